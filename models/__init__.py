@@ -1,0 +1,253 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Robot descriptions and their specs: which frames are the feet, where the sole corners are,
+which sensors exist and what the limits are.
+
+This package knows files and names; it controls nothing. The simulator and the controller both
+load the file named by a :class:`RobotSpec`, so the model the controller believes in is the model
+that is simulated.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+__all__ = [
+    "FootSpec",
+    "JointLimits",
+    "ModelError",
+    "ModelFileNotFoundError",
+    "RobotSpec",
+    "UnknownRobotError",
+    "available_robots",
+    "get_robot_spec",
+    "parse_joint_limits",
+]
+
+MODELS_DIR = Path(__file__).resolve().parent
+
+
+class ModelError(Exception):
+    """Base class of the errors a robot description can raise."""
+
+
+class UnknownRobotError(ModelError, KeyError):
+    """A robot name that no spec is registered for."""
+
+    def __str__(self) -> str:  # KeyError quotes its message; keep it readable
+        return str(self.args[0])
+
+
+class ModelFileNotFoundError(ModelError, FileNotFoundError):
+    """The model file a spec points to does not exist."""
+
+
+@dataclass(frozen=True)
+class FootSpec:
+    """Names of one foot's frames and sensors.
+
+    Attributes:
+        side: "left" or "right".
+        ankle_frame: frame of the ankle roll link (the last actuated link of the leg).
+        sole_frame: frame of the sole plate body (below the force sensor).
+        sole_center_frame: site at the centre of the sole's contact plane, under the ankle.
+        corner_frames: sites at the four sole corners on the contact plane, in the order
+            toe-left, toe-right, heel-left, heel-right. These are the contact points.
+        ft_site: site of the six-axis force/torque sensor between ankle and sole.
+        force_sensor, torque_sensor: names of the sensor's force (N) and torque (Nm) channels.
+    """
+
+    side: str
+    ankle_frame: str
+    sole_frame: str
+    sole_center_frame: str
+    corner_frames: tuple[str, str, str, str]
+    ft_site: str
+    force_sensor: str
+    torque_sensor: str
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Limits of the actuated joints, in actuated-joint order.
+
+    Attributes:
+        position_min_rad, position_max_rad: joint range (rad).
+        velocity_max_rad_s: largest joint speed (rad/s).
+        torque_max_nm: largest joint torque magnitude (Nm), from the MJCF ``actuatorfrcrange``.
+    """
+
+    position_min_rad: tuple[float, ...]
+    position_max_rad: tuple[float, ...]
+    velocity_max_rad_s: tuple[float, ...]
+    torque_max_nm: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """Everything the rest of the code needs to know about a robot by name.
+
+    Attributes:
+        name: registry key.
+        mjcf_path: the single model file both MuJoCo and Pinocchio load.
+        root_body: the floating-base body (free joint).
+        upper_body: the body whose inclination is controlled (carries the IMU).
+        push_body: the body an external push is applied to.
+        imu_site, gyro_sensor, accel_sensor: the IMU and its channels (rad/s, m/s^2).
+        truth_quat_sensor: ground-truth orientation of the IMU site, for logging only.
+        feet: left and right :class:`FootSpec`.
+        actuated_joints: joint names in actuated (command) order.
+        nominal_joint_positions_rad: the standing pose: knees slightly bent, soles flat.
+        velocity_max_rad_s: joint speed limits by joint name (the MJCF has no field for them).
+    """
+
+    name: str
+    mjcf_path: Path
+    root_body: str
+    upper_body: str
+    push_body: str
+    imu_site: str
+    gyro_sensor: str
+    accel_sensor: str
+    truth_quat_sensor: str
+    feet: tuple[FootSpec, FootSpec]
+    actuated_joints: tuple[str, ...]
+    nominal_joint_positions_rad: dict[str, float] = field(repr=False)
+    velocity_max_rad_s: dict[str, float] = field(repr=False)
+
+    @property
+    def left_foot(self) -> FootSpec:
+        return self.feet[0]
+
+    @property
+    def right_foot(self) -> FootSpec:
+        return self.feet[1]
+
+    def nominal_pose(self) -> list[float]:
+        """Nominal joint positions (rad) in actuated-joint order."""
+        return [self.nominal_joint_positions_rad.get(j, 0.0) for j in self.actuated_joints]
+
+    def joint_limits(self) -> JointLimits:
+        """Joint ranges and torque limits read from the model file, speed limits from the spec."""
+        ranges, torques = parse_joint_limits(self.mjcf_path)
+        missing = [j for j in self.actuated_joints if j not in ranges]
+        if missing:
+            raise ModelError(f"{self.mjcf_path}: actuated joints {missing} not found in the model")
+        return JointLimits(
+            position_min_rad=tuple(ranges[j][0] for j in self.actuated_joints),
+            position_max_rad=tuple(ranges[j][1] for j in self.actuated_joints),
+            velocity_max_rad_s=tuple(self.velocity_max_rad_s[j] for j in self.actuated_joints),
+            torque_max_nm=tuple(torques[j] for j in self.actuated_joints),
+        )
+
+
+def parse_joint_limits(mjcf_path: Path) -> tuple[dict[str, tuple[float, float]], dict[str, float]]:
+    """Read hinge ranges (rad) and actuator force ranges (Nm) from an MJCF file.
+
+    Returns:
+        (ranges, torque_max) keyed by joint name.
+    """
+    root = ET.parse(mjcf_path).getroot()
+    ranges: dict[str, tuple[float, float]] = {}
+    torques: dict[str, float] = {}
+    for joint in root.iter("joint"):
+        name = joint.get("name")
+        if name is None:
+            continue
+        if "range" in joint.attrib:
+            lo, hi = (float(x) for x in joint.get("range", "").split())
+            ranges[name] = (lo, hi)
+        if "actuatorfrcrange" in joint.attrib:
+            lo, hi = (float(x) for x in joint.get("actuatorfrcrange", "").split())
+            torques[name] = min(-lo, hi)
+    return ranges, torques
+
+
+def _foot(prefix: str, side: str) -> FootSpec:
+    return FootSpec(
+        side=side,
+        ankle_frame=f"{prefix}_foot",
+        sole_frame=f"{prefix}_sole",
+        sole_center_frame=f"{prefix}_sole_center",
+        corner_frames=(
+            f"{prefix}_toe_left",
+            f"{prefix}_toe_right",
+            f"{prefix}_heel_left",
+            f"{prefix}_heel_right",
+        ),
+        ft_site=f"{prefix}_ft_sensor",
+        force_sensor=f"{prefix}_ft_force",
+        torque_sensor=f"{prefix}_ft_torque",
+    )
+
+
+_LEG = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+_ARM = ("shoulder_pitch", "shoulder_roll", "elbow")
+
+# Knees bent by 2 * 15 deg; hip and ankle pitch undo it so the soles stay flat.
+_KNEE_BEND_RAD = math.radians(15.0)
+_BIPED130_NOMINAL = {
+    "l_hip_pitch": -_KNEE_BEND_RAD,
+    "l_knee": 2 * _KNEE_BEND_RAD,
+    "l_ankle_pitch": -_KNEE_BEND_RAD,
+    "r_hip_pitch": -_KNEE_BEND_RAD,
+    "r_knee": 2 * _KNEE_BEND_RAD,
+    "r_ankle_pitch": -_KNEE_BEND_RAD,
+    "l_shoulder_roll": 0.15,
+    "r_shoulder_roll": -0.15,
+    "l_elbow": -0.3,
+    "r_elbow": -0.3,
+}
+# Joint speed limits (rad/s) of electric joints of a robot this size.
+_SPEED_RAD_S = {"waist_yaw": 6.0, **{a: 8.0 for a in _ARM}, "hip_yaw": 8.0, "hip_roll": 8.0,
+                "hip_pitch": 10.0, "knee": 12.0, "ankle_pitch": 10.0, "ankle_roll": 8.0}
+
+
+def _biped130() -> RobotSpec:
+    joints = ("waist_yaw",) + tuple(f"{s}_{j}" for s in "lr" for j in _ARM) + tuple(
+        f"{s}_{j}" for s in "lr" for j in _LEG
+    )
+    speed = {j: _SPEED_RAD_S[j.split("_", 1)[1] if j[1] == "_" else j] for j in joints}
+    return RobotSpec(
+        name="biped130",
+        mjcf_path=MODELS_DIR / "biped130.xml",
+        root_body="pelvis",
+        upper_body="torso",
+        push_body="torso",
+        imu_site="imu",
+        gyro_sensor="imu_gyro",
+        accel_sensor="imu_accel",
+        truth_quat_sensor="imu_quat_truth",
+        feet=(_foot("l", "left"), _foot("r", "right")),
+        actuated_joints=joints,
+        nominal_joint_positions_rad=dict(_BIPED130_NOMINAL),
+        velocity_max_rad_s=speed,
+    )
+
+
+_REGISTRY = {"biped130": _biped130}
+
+
+def available_robots() -> list[str]:
+    """Names accepted by :func:`get_robot_spec`."""
+    return sorted(_REGISTRY)
+
+
+def get_robot_spec(name: str = "biped130") -> RobotSpec:
+    """Spec of a registered robot.
+
+    Raises:
+        UnknownRobotError: the name is not registered (the message lists the valid names).
+        ModelFileNotFoundError: the spec's model file is missing.
+    """
+    try:
+        spec = _REGISTRY[name]()
+    except KeyError:
+        raise UnknownRobotError(
+            f"unknown robot {name!r}; available robots: {', '.join(available_robots())}"
+        ) from None
+    if not spec.mjcf_path.is_file():
+        raise ModelFileNotFoundError(f"model file of robot {name!r} not found: {spec.mjcf_path}")
+    return spec

@@ -1,0 +1,159 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The ``wbc`` command line: inspect the model, list and run scenarios."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from models import ModelError
+from wbc.errors import WbcError
+
+__all__ = ["main"]
+
+
+def model_facts(robot_name: str = "biped130") -> dict[str, Any]:
+    """Mass, height, CoM height, sole size and DoF of a robot in its nominal pose."""
+    import mujoco
+
+    from models import get_robot_spec
+    from wbc.robot_model import RobotModel
+    from wbc.sim import Simulator
+
+    spec = get_robot_spec(robot_name)
+    robot = RobotModel(spec)
+    sim = Simulator(spec, robot.joint_names)
+    q0 = robot.nominal_configuration()
+    sim.reset(q0)
+    m, d = sim.model, sim.data
+    top = -np.inf
+    for g in range(m.ngeom):
+        if m.geom_bodyid[g] == 0:
+            continue
+        pos, rot, size = d.geom_xpos[g], d.geom_xmat[g].reshape(3, 3), m.geom_size[g]
+        kind = m.geom_type[g]
+        if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+            z = pos[2] + size[0]
+        elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+            z = pos[2] + abs(rot[2, 2]) * size[1] + size[0]
+        elif kind == mujoco.mjtGeom.mjGEOM_BOX:
+            z = pos[2] + np.abs(rot[2]) @ size
+        else:
+            z = pos[2] + m.geom_rbound[g]
+        top = max(top, z)
+    limits = spec.joint_limits()
+    return {
+        "robot": spec.name,
+        "model_file": str(spec.mjcf_path),
+        "mass_kg": round(robot.mass_kg, 4),
+        "height_m": round(float(top), 4),
+        "com_height_m": round(float(robot.com_world(q0)[2]), 4),
+        "sole_size_m": [round(x, 4) for x in robot.sole_size_m()],
+        "dof": robot.nv,
+        "actuated_joints": list(robot.joint_names),
+        "torque_limits_nm": dict(zip(spec.actuated_joints, limits.torque_max_nm)),
+    }
+
+
+def _cmd_check_model(args: argparse.Namespace) -> int:
+    facts = model_facts(args.robot)
+    if args.json:
+        print(json.dumps({k: facts[k] for k in
+                          ("mass_kg", "height_m", "com_height_m", "sole_size_m", "dof")}))
+        return 0
+    print(f"robot           {facts['robot']}  ({facts['model_file']})")
+    print(f"mass            {facts['mass_kg']:.2f} kg")
+    print(f"height          {facts['height_m']:.3f} m (nominal pose)")
+    print(f"CoM height      {facts['com_height_m']:.3f} m")
+    length, width = facts["sole_size_m"]
+    print(f"sole size       {length:.3f} x {width:.3f} m")
+    print(f"DoF             {facts['dof']} (6 floating base + {len(facts['actuated_joints'])} actuated)")
+    print("actuated joints (torque limit):")
+    for name, tau in facts["torque_limits_nm"].items():
+        print(f"  {name:18s} {tau:6.0f} Nm")
+    return 0
+
+
+def _cmd_scenarios(args: argparse.Namespace) -> int:
+    from wbc.scenario import available_scenarios
+
+    scenarios = available_scenarios()
+    width = max(len(n) for n in scenarios)
+    for name, description in scenarios.items():
+        print(f"{name:{width}s}  {description}")
+    return 0
+
+
+def _print_summary(summary: dict[str, Any]) -> None:
+    print(f"scenario        {summary['scenario']}")
+    print(f"result          {'PASSED' if summary['passed'] else 'FAILED'}"
+          f"{' (fell)' if summary['fell'] else ''}")
+    print(f"duration        {summary['duration_s']:.2f} s")
+    print(f"max inclination {summary['max_inclination_deg']:.3f} deg")
+    print(f"CoM drift       {summary['com_drift_m'] * 1000:.2f} mm")
+    print(f"QP failures     {summary['qp_failures']}")
+    tick = summary["tick_us"]
+    print(f"controller tick {tick['median']:.0f} us median, {tick['p99']:.0f} us p99")
+    print(f"steps           {len(summary['steps'])}")
+    for name, c in summary["criteria"].items():
+        print(f"  {'ok  ' if c['passed'] else 'FAIL'} {name}: {c['value']:.4g} (limit {c['limit']})")
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from wbc.runner import run_scenario
+    from wbc.scenario import apply_overrides, load_scenario
+
+    scenario = apply_overrides(load_scenario(args.name), args.set or [])
+    if args.solver is not None:
+        from wbc.qp_solvers import check_solver_name
+
+        check_solver_name(args.solver)
+    out_dir = Path(args.out) if args.out else Path("runs") / scenario.name
+    result = run_scenario(scenario, out_dir=out_dir, solver=args.solver)
+    if args.json:
+        print(json.dumps(result.summary))
+    else:
+        _print_summary(result.summary)
+        print(f"wrote {out_dir / 'log.npz'} and {out_dir / 'summary.json'}")
+    return 0 if result.passed else 1
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="wbc", description="Integrated balance control of a biped.")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("check-model", help="print the robot model's mass, height, sole, DoF")
+    p.add_argument("--robot", default="biped130")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.set_defaults(func=_cmd_check_model)
+
+    p = sub.add_parser("scenarios", help="list the scenarios")
+    p.set_defaults(func=_cmd_scenarios)
+
+    p = sub.add_parser("run", help="run a scenario in simulation")
+    p.add_argument("name")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a scenario value, e.g. push.force_n=40 (repeatable)")
+    p.add_argument("--out", help="output directory (default runs/NAME)")
+    p.add_argument("--solver", help="QP solver name (default: the scenario's, proxqp)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON only")
+    p.set_defaults(func=_cmd_run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (WbcError, ModelError) as exc:
+        print(f"wbc: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

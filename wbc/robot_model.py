@@ -1,0 +1,120 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The controller's model of the robot: a Pinocchio model built from the spec's MJCF file."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from models import ModelError, RobotSpec
+
+__all__ = ["FootFrames", "RobotModel"]
+
+
+@dataclass(frozen=True)
+class FootFrames:
+    """Pinocchio frame ids of one foot."""
+
+    side: str
+    ankle: int
+    sole: int
+    sole_center: int
+    corners: tuple[int, int, int, int]
+    ft_sensor: int
+
+
+class RobotModel:
+    """Pinocchio model and data of a robot, with the spec's frames resolved to ids.
+
+    Attributes:
+        spec: the robot spec.
+        model, data: Pinocchio model and a data buffer owned by this object.
+        feet: (left, right) :class:`FootFrames`.
+        upper_body_frame, imu_frame: frame ids of the controlled upper body and of the IMU.
+        joint_names: actuated joints in ``q[7:]`` order (the command order of the controller).
+        mass_kg: total mass.
+    """
+
+    def __init__(self, spec: RobotSpec):
+        self.spec = spec
+        self.model = pin.buildModelFromMJCF(str(spec.mjcf_path))
+        self.data = self.model.createData()
+        self.joint_names = tuple(self.model.names[j] for j in range(2, self.model.njoints))
+        if set(self.joint_names) != set(spec.actuated_joints):
+            raise ModelError(
+                f"{spec.mjcf_path}: model joints {sorted(self.joint_names)} differ from the spec's "
+                f"{sorted(spec.actuated_joints)}"
+            )
+        self.feet = tuple(self._foot_frames(f) for f in spec.feet)
+        self.upper_body_frame = self.frame_id(spec.upper_body)
+        self.imu_frame = self.frame_id(spec.imu_site)
+        self.mass_kg = float(sum(inertia.mass for inertia in self.model.inertias))
+        nominal = dict(spec.nominal_joint_positions_rad)
+        self._nominal_joints = np.array([nominal.get(j, 0.0) for j in self.joint_names])
+
+    @property
+    def nq(self) -> int:
+        return self.model.nq
+
+    @property
+    def nv(self) -> int:
+        return self.model.nv
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.joint_names)
+
+    def frame_id(self, name: str) -> int:
+        """Frame id by name; raises ``ModelError`` naming a frame the model lacks."""
+        if not self.model.existFrame(name):
+            raise ModelError(f"frame {name!r} not found in {self.spec.mjcf_path}")
+        return self.model.getFrameId(name)
+
+    def _foot_frames(self, foot) -> FootFrames:
+        return FootFrames(
+            side=foot.side,
+            ankle=self.frame_id(foot.ankle_frame),
+            sole=self.frame_id(foot.sole_frame),
+            sole_center=self.frame_id(foot.sole_center_frame),
+            corners=tuple(self.frame_id(c) for c in foot.corner_frames),
+            ft_sensor=self.frame_id(foot.ft_site),
+        )
+
+    def joint_vector(self, values_by_name: dict[str, float]) -> np.ndarray:
+        """Actuated-joint vector (``q[7:]`` order) from a dict by joint name."""
+        return np.array([values_by_name[j] for j in self.joint_names])
+
+    def nominal_configuration(self) -> np.ndarray:
+        """Configuration of the nominal standing pose, soles flat on the ground (z = 0),
+        the midpoint of the two ankles at the world origin."""
+        q = pin.neutral(self.model)
+        q[7:] = self._nominal_joints
+        pin.framesForwardKinematics(self.model, self.data, q)
+        corners = np.array(
+            [self.data.oMf[c].translation for foot in self.feet for c in foot.corners]
+        )
+        centers = np.array([self.data.oMf[f.sole_center].translation for f in self.feet])
+        q[0] -= centers[:, 0].mean()
+        q[1] -= centers[:, 1].mean()
+        q[2] -= corners[:, 2].min()
+        return q
+
+    def corner_positions_world(self, q: np.ndarray) -> np.ndarray:
+        """Sole corner positions (8 x 3, m, world): left foot's four, then the right foot's."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return np.array([self.data.oMf[c].translation for foot in self.feet for c in foot.corners])
+
+    def com_world(self, q: np.ndarray) -> np.ndarray:
+        """Centre of mass (m, world)."""
+        return pin.centerOfMass(self.model, self.data, q).copy()
+
+    def sole_size_m(self) -> tuple[float, float]:
+        """(length, width) of a sole (m), from its corner frames."""
+        q = self.nominal_configuration()
+        pin.framesForwardKinematics(self.model, self.data, q)
+        foot = self.feet[0]
+        sole = self.data.oMf[foot.sole]
+        local = np.array([sole.actInv(self.data.oMf[c]).translation for c in foot.corners])
+        return (float(np.ptp(local[:, 0])), float(np.ptp(local[:, 1])))

@@ -1,0 +1,185 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Runs a scenario: wires the robot model, the simulator and a controller, logs every tick,
+and checks the scenario's success criteria. The command line, examples and tests call this."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from models import get_robot_spec
+from wbc.errors import ConfigError
+from wbc.joint_pd import JointPdController
+from wbc.log import TickLog
+from wbc.robot_model import RobotModel
+from wbc.scenario import Scenario, flat_keys
+from wbc.sim import Simulator, SoleBush
+from wbc.summary import summarize
+
+__all__ = ["RunResult", "check_criteria", "run_scenario"]
+
+FALL_INCLINATION_DEG = 45.0
+FALL_COM_HEIGHT_RATIO = 0.6
+
+_UNITS = {
+    "time_s": "s", "com_world": "m", "com_vel_world": "m/s", "inclination_deg": "deg",
+    "contact_force_world": "N", "sole_center_world": "m", "push_force_world": "N",
+    "q": "pinocchio configuration", "v": "pinocchio velocity", "torque_nm": "Nm",
+    "ft_left": "N, Nm (sensor frame)", "ft_right": "N, Nm (sensor frame)",
+    "gyro_rad_s": "rad/s", "accel_m_s2": "m/s^2", "controller_s": "s",
+}
+
+
+@dataclass
+class RunResult:
+    summary: dict[str, Any]
+    log: dict[str, np.ndarray]
+    passed: bool
+
+
+def _make_controller(scenario: Scenario, robot: RobotModel, sim: Simulator, solver: str | None):
+    params = scenario.controller_params
+    if scenario.controller == "joint-pd":
+        q0 = robot.nominal_configuration()
+        return JointPdController(
+            q0[7:], params["kp_nm_rad"], params["kd_nms_rad"], sim.actuator_torque_limits()
+        )
+    if scenario.controller == "balance":
+        from wbc.controller import BalanceController
+
+        return BalanceController.from_params(robot, params, solver=solver,
+                                             control_period_s=sim.control_period_s)
+    raise ConfigError(f"unknown controller {scenario.controller!r} in scenario {scenario.name!r}")
+
+
+def _bush(sim_params: dict[str, Any]) -> SoleBush | None:
+    if not sim_params.get("bush", False):
+        return None
+    fields = {k[len("bush_"):]: float(v) for k, v in sim_params.items()
+              if k.startswith("bush_") and k != "bush"}
+    return SoleBush(**fields)
+
+
+def run_scenario(
+    scenario: Scenario,
+    out_dir: Path | None = None,
+    solver: str | None = None,
+    progress: Callable[[float, float], None] | None = None,
+) -> RunResult:
+    """Simulate ``scenario`` closed loop; write ``log.npz`` and ``summary.json`` to ``out_dir``.
+
+    Args:
+        solver: QP solver name for controllers that solve QPs (``None``: the scenario's default).
+        progress: called as ``progress(time_s, duration_s)`` once per simulated 0.1 s.
+    """
+    spec = get_robot_spec(scenario.robot)
+    robot = RobotModel(spec)
+    sim_params = scenario.sim
+    sim = Simulator(
+        spec, robot.joint_names,
+        timestep_s=float(sim_params.get("timestep_s", 0.001)),
+        control_rate_hz=float(sim_params.get("control_rate_hz", 1000.0)),
+        bush=_bush(sim_params),
+        pushes=scenario.pushes(),
+    )
+    controller = _make_controller(scenario, robot, sim, solver)
+    q0 = robot.nominal_configuration()
+    sim.reset(q0)
+    com_height0 = sim.truth().com_world[2]
+    controller.reset(sim.measure())
+
+    log = TickLog()
+    log.units.update(_UNITS)
+    n_ticks = int(round(scenario.duration_s / sim.control_period_s))
+    report_every = max(1, int(round(0.1 / sim.control_period_s)))
+    fell = False
+    for tick in range(n_ticks):
+        meas = sim.measure()
+        t0 = time.perf_counter()
+        command = controller.compute(meas)
+        elapsed = time.perf_counter() - t0
+        truth = sim.truth()
+        row = {
+            "time_s": meas.time_s,
+            "com_world": truth.com_world,
+            "com_vel_world": truth.com_vel_world,
+            "inclination_deg": math.degrees(truth.upper_body_inclination_rad),
+            "contact_force_world": truth.contact_force_world,
+            "sole_center_world": truth.sole_center_world,
+            "push_force_world": sim.push_force_world(),
+            "q": truth.q,
+            "v": truth.v,
+            "torque_nm": command.torque_nm,
+            "ft_left": np.r_[meas.ft_left.force_n, meas.ft_left.torque_nm],
+            "ft_right": np.r_[meas.ft_right.force_n, meas.ft_right.torque_nm],
+            "gyro_rad_s": meas.gyro_rad_s,
+            "accel_m_s2": meas.accel_m_s2,
+            "controller_s": elapsed,
+        }
+        row.update(controller.log_row())
+        log.append(row)
+        if (math.degrees(truth.upper_body_inclination_rad) > FALL_INCLINATION_DEG
+                or truth.com_world[2] < FALL_COM_HEIGHT_RATIO * com_height0):
+            fell = True
+            break
+        sim.step(command.torque_nm)
+        if progress is not None and tick % report_every == 0:
+            progress(sim.time_s, scenario.duration_s)
+
+    arrays = log.arrays()
+    summary = summarize(arrays, fell, flat_keys(scenario.tree))
+    summary["scenario"] = scenario.name
+    if solver is not None:
+        summary["solver"] = solver
+    summary["criteria"] = check_criteria(scenario.criteria, summary, arrays)
+    passed = (not fell) and all(c["passed"] for c in summary["criteria"].values())
+    summary["passed"] = passed
+    if out_dir is not None:
+        import json
+
+        out_dir.mkdir(parents=True, exist_ok=True)
+        log.save(out_dir / "log.npz")
+        (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return RunResult(summary=summary, log=arrays, passed=passed)
+
+
+def _recovery_time_s(log: dict[str, np.ndarray], threshold_deg: float, after_s: float) -> float:
+    """Time after ``after_s`` from which the inclination stays below ``threshold_deg``."""
+    t, incl = log["time_s"], log["inclination_deg"]
+    above = np.flatnonzero((incl >= threshold_deg) & (t >= after_s))
+    if above.size == 0:
+        return 0.0
+    if above[-1] == t.size - 1:
+        return math.inf
+    return float(t[above[-1] + 1] - after_s)
+
+
+def check_criteria(criteria: dict[str, Any], summary: dict[str, Any],
+                   log: dict[str, np.ndarray]) -> dict[str, dict[str, Any]]:
+    """Evaluate the scenario's success criteria; each entry has value, limit and passed."""
+    out: dict[str, dict[str, Any]] = {}
+    for name, limit in criteria.items():
+        if name == "max_inclination_deg":
+            value = summary["max_inclination_deg"]
+        elif name == "max_com_drift_m":
+            value = summary["com_drift_m"]
+        elif name == "max_qp_failures":
+            value = summary["qp_failures"]
+        elif name == "recover_within_s":
+            threshold = float(criteria.get("recover_below_deg", 0.2))
+            after = float(summary["params"].get("push.start_s", 0.0)) + float(
+                summary["params"].get("push.duration_s", 0.0))
+            value = _recovery_time_s(log, threshold, after)
+        elif name == "recover_below_deg":
+            continue
+        elif name == "max_steps":
+            value = len(summary["steps"])
+        else:
+            raise ConfigError(f"unknown criterion {name!r}")
+        out[name] = {"value": value, "limit": limit, "passed": bool(value <= limit)}
+    return out

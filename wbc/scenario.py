@@ -1,0 +1,160 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Scenarios are data: a TOML file per scenario under ``wbc/scenarios/``.
+
+A scenario names the robot, the controller and its settings, the simulation settings, the push
+and the success criteria. The command line, the examples, the tests and the benchmarks all load
+scenarios through :func:`load_scenario` and override values with dotted keys
+(``push.force_n=40``) through :func:`apply_overrides`.
+"""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from typing import Any
+
+from wbc.errors import ConfigError, UnknownScenarioError
+from wbc.push import Push
+
+__all__ = ["Scenario", "apply_overrides", "available_scenarios", "flat_keys", "load_scenario"]
+
+_TOP_KEYS = {"name", "description", "robot", "controller", "duration_s"}
+_TABLES = {"sim", "push", "criteria", "controller_params", "gait"}
+
+
+@dataclass
+class Scenario:
+    """A scenario as run: its raw tree (for the summary) and typed accessors."""
+
+    tree: dict[str, Any]
+
+    @property
+    def name(self) -> str:
+        return self.tree["name"]
+
+    @property
+    def description(self) -> str:
+        return self.tree.get("description", "")
+
+    @property
+    def robot(self) -> str:
+        return self.tree.get("robot", "biped130")
+
+    @property
+    def controller(self) -> str:
+        return self.tree["controller"]
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.tree["duration_s"])
+
+    @property
+    def sim(self) -> dict[str, Any]:
+        return self.tree.get("sim", {})
+
+    @property
+    def controller_params(self) -> dict[str, Any]:
+        return self.tree.get("controller_params", {})
+
+    @property
+    def criteria(self) -> dict[str, Any]:
+        return self.tree.get("criteria", {})
+
+    def pushes(self) -> tuple[Push, ...]:
+        table = self.tree.get("push")
+        if not table or float(table.get("force_n", 0.0)) == 0.0:
+            return ()
+        return (Push(**{k: float(v) for k, v in table.items()}),)
+
+
+def available_scenarios() -> dict[str, str]:
+    """Scenario names and their one-line descriptions."""
+    out = {}
+    for entry in sorted(resources.files("wbc.scenarios").iterdir(), key=lambda p: p.name):
+        if entry.name.endswith(".toml"):
+            tree = tomllib.loads(entry.read_text())
+            out[tree["name"]] = tree.get("description", "")
+    return out
+
+
+def load_scenario(name: str) -> Scenario:
+    """The named scenario; raises :class:`UnknownScenarioError` listing the valid names."""
+    entry = resources.files("wbc.scenarios").joinpath(f"{name}.toml")
+    if not entry.is_file():
+        raise UnknownScenarioError(
+            f"unknown scenario {name!r}; available: {', '.join(available_scenarios())}"
+        )
+    tree = tomllib.loads(entry.read_text())
+    _validate(tree, entry.name)
+    return Scenario(tree)
+
+
+def _validate(tree: dict[str, Any], source: str) -> None:
+    unknown = set(tree) - _TOP_KEYS - _TABLES
+    if unknown:
+        raise ConfigError(f"{source}: unknown keys {sorted(unknown)}")
+    for key in ("name", "controller", "duration_s"):
+        if key not in tree:
+            raise ConfigError(f"{source}: missing key {key!r}")
+    if "push" in tree:
+        Push(**{k: float(v) for k, v in tree["push"].items()})
+
+
+def flat_keys(tree: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Dotted keys of a scenario tree and their values (``{'push.force_n': 40.0, ...}``)."""
+    out = {}
+    for key, value in tree.items():
+        if isinstance(value, dict):
+            out.update(flat_keys(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def _parse_value(key: str, text: str, default: Any) -> Any:
+    try:
+        if isinstance(default, bool):
+            if text.lower() in ("true", "1", "yes", "on"):
+                return True
+            if text.lower() in ("false", "0", "no", "off"):
+                return False
+            raise ValueError(text)
+        if isinstance(default, int):
+            return int(text)
+        if isinstance(default, float):
+            return float(text)
+        return text
+    except ValueError:
+        raise ConfigError(
+            f"malformed value {text!r} for {key!r}: expected {type(default).__name__}"
+        ) from None
+
+
+def apply_overrides(scenario: Scenario, assignments: list[str]) -> Scenario:
+    """A copy of ``scenario`` with ``key=value`` assignments applied.
+
+    Only keys the scenario already has can be set (``name`` and ``controller`` excepted), so a
+    typo is an error that lists the valid keys.
+    """
+    tree = copy.deepcopy(scenario.tree)
+    valid = {k: v for k, v in flat_keys(tree).items() if k not in ("name", "controller")}
+    for assignment in assignments:
+        key, sep, text = assignment.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ConfigError(f"malformed assignment {assignment!r}: expected key=value")
+        if key not in valid:
+            raise ConfigError(
+                f"unknown key {key!r} for scenario {scenario.name!r}; valid keys: "
+                + ", ".join(sorted(valid))
+            )
+        value = _parse_value(key, text.strip(), valid[key])
+        node = tree
+        *parents, leaf = key.split(".")
+        for part in parents:
+            node = node[part]
+        node[leaf] = value
+    _validate(tree, f"scenario {scenario.name!r}")
+    return Scenario(tree)

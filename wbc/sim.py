@@ -1,0 +1,281 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Simulator harness: the only module that imports MuJoCo.
+
+It loads the same MJCF file as the controller's Pinocchio model, optionally adds the compliant
+sole bush, steps the physics at a fixed timestep, calls a controller at its own rate, applies
+external pushes, and hands out measurements as a real controller would see them, with the ground
+truth kept apart.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import mujoco
+import numpy as np
+
+from models import ModelError, RobotSpec
+from wbc.measurement import Command, ForceTorque, GroundTruth, Measurement
+from wbc.push import Push
+from wbc.state_map import StateMap
+
+__all__ = ["Controller", "Simulator", "SoleBush", "load_mujoco_model", "state_map_for"]
+
+
+@dataclass(frozen=True)
+class SoleBush:
+    """The rubber bush between force sensor and sole: a spring-damper in three directions.
+
+    Attributes:
+        vertical_stiffness_n_m, vertical_damping_n_s_m: along the sole normal.
+        tilt_stiffness_nm_rad, tilt_damping_nms_rad: about the sole's x and y axes.
+    """
+
+    vertical_stiffness_n_m: float = 2.0e5
+    vertical_damping_n_s_m: float = 1.5e3
+    tilt_stiffness_nm_rad: float = 2.0e3
+    tilt_damping_nms_rad: float = 10.0
+
+
+def load_mujoco_model(
+    spec: RobotSpec, *, bush: SoleBush | None = None, timestep_s: float = 0.001
+) -> mujoco.MjModel:
+    """Compile the spec's MJCF file; with ``bush`` the two soles get passive spring-damper
+    joints (slide along z, hinges about x and y) under the force sensors."""
+    try:
+        mj_spec = mujoco.MjSpec.from_file(str(spec.mjcf_path))
+    except ValueError as exc:
+        raise ModelError(f"MuJoCo cannot load {spec.mjcf_path}: {exc}") from None
+    mj_spec.option.timestep = timestep_s
+    if bush is not None:
+        for foot in spec.feet:
+            sole = mj_spec.body(foot.sole_frame)
+            axes = (
+                ("z", mujoco.mjtJoint.mjJNT_SLIDE, [0, 0, 1], bush.vertical_stiffness_n_m,
+                 bush.vertical_damping_n_s_m),
+                ("x", mujoco.mjtJoint.mjJNT_HINGE, [1, 0, 0], bush.tilt_stiffness_nm_rad,
+                 bush.tilt_damping_nms_rad),
+                ("y", mujoco.mjtJoint.mjJNT_HINGE, [0, 1, 0], bush.tilt_stiffness_nm_rad,
+                 bush.tilt_damping_nms_rad),
+            )
+            for axis_name, kind, axis, stiffness, damping in axes:
+                sole.add_joint(
+                    name=f"{foot.sole_frame}_bush_{axis_name}", type=kind, axis=axis,
+                    stiffness=[stiffness, 0, 0], damping=[damping, 0, 0], armature=0.0,
+                )
+    try:
+        return mj_spec.compile()
+    except ValueError as exc:
+        raise ModelError(f"MuJoCo cannot compile {spec.mjcf_path}: {exc}") from None
+
+
+def state_map_for(mj_model: mujoco.MjModel, joint_names: tuple[str, ...]) -> StateMap:
+    """The :class:`StateMap` between this MuJoCo model and a Pinocchio model whose
+    actuated joints are ``joint_names`` (in ``q[7:]`` order)."""
+    qpos_adr, dof_adr = {}, {}
+    for j in range(mj_model.njnt):
+        name = mujoco.mj_id2name(mj_model, mujoco.mjtObj.mjOBJ_JOINT, j)
+        qpos_adr[name] = int(mj_model.jnt_qposadr[j])
+        dof_adr[name] = int(mj_model.jnt_dofadr[j])
+    return StateMap.from_tables(list(joint_names), qpos_adr, dof_adr, mj_model.nq, mj_model.nv)
+
+
+class Controller(Protocol):
+    """What the harness calls at the control rate."""
+
+    def reset(self, measurement: Measurement) -> None: ...
+
+    def compute(self, measurement: Measurement) -> Command: ...
+
+    def log_row(self) -> dict[str, np.ndarray | float]: ...
+
+
+class Simulator:
+    """A MuJoCo simulation of one robot, with pushes and a controller loop.
+
+    Args:
+        spec: the robot.
+        joint_names: the controller's joint order (Pinocchio ``q[7:]`` order).
+        timestep_s: physics timestep (s).
+        control_rate_hz: rate at which :meth:`run` calls the controller; must divide the
+            physics rate.
+        bush: compliant sole layer, or ``None`` for rigid soles.
+        pushes: external pushes.
+        gravity: set to ``False`` for zero-gravity tests.
+    """
+
+    def __init__(
+        self,
+        spec: RobotSpec,
+        joint_names: tuple[str, ...],
+        *,
+        timestep_s: float = 0.001,
+        control_rate_hz: float = 1000.0,
+        bush: SoleBush | None = None,
+        pushes: tuple[Push, ...] = (),
+        gravity: bool = True,
+    ):
+        self.spec = spec
+        self.model = load_mujoco_model(spec, bush=bush, timestep_s=timestep_s)
+        if not gravity:
+            self.model.opt.gravity[:] = 0.0
+        self.data = mujoco.MjData(self.model)
+        self.state_map = state_map_for(self.model, joint_names)
+        self.pushes = tuple(pushes)
+        steps = 1.0 / (timestep_s * control_rate_hz)
+        if steps < 1 or abs(steps - round(steps)) > 1e-9:
+            raise ValueError(
+                f"control_rate_hz={control_rate_hz} must divide the physics rate {1 / timestep_s} Hz"
+            )
+        self.steps_per_tick = int(round(steps))
+        self.control_period_s = self.steps_per_tick * timestep_s
+        self._actuator_dof = self._actuator_order(joint_names)
+        self._id = self._resolve_ids()
+        self.mass_kg = float(self.model.body_subtreemass[self._id["root"]])
+
+    def _actuator_order(self, joint_names: tuple[str, ...]) -> np.ndarray:
+        """Actuator index for each controller joint."""
+        by_joint = {}
+        for a in range(self.model.nu):
+            joint = int(self.model.actuator_trnid[a, 0])
+            by_joint[mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT, joint)] = a
+        return np.array([by_joint[j] for j in joint_names], dtype=int)
+
+    def _resolve_ids(self) -> dict[str, int]:
+        m, spec = self.model, self.spec
+
+        def sensor_adr(name: str) -> int:
+            return int(m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, name)])
+
+        ids = {
+            "root": mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, spec.root_body),
+            "upper_body": mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, spec.upper_body),
+            "push_body": mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, spec.push_body),
+            "gyro": sensor_adr(spec.gyro_sensor),
+            "accel": sensor_adr(spec.accel_sensor),
+            "truth_quat": sensor_adr(spec.truth_quat_sensor),
+        }
+        for foot in spec.feet:
+            ids[f"{foot.side}_force"] = sensor_adr(foot.force_sensor)
+            ids[f"{foot.side}_torque"] = sensor_adr(foot.torque_sensor)
+            ids[f"{foot.side}_sole"] = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, foot.sole_frame)
+            ids[f"{foot.side}_center"] = mujoco.mj_name2id(
+                m, mujoco.mjtObj.mjOBJ_SITE, foot.sole_center_frame
+            )
+        return ids
+
+    # -- state ---------------------------------------------------------------------------
+
+    @property
+    def time_s(self) -> float:
+        return float(self.data.time)
+
+    def reset(self, q: np.ndarray, v: np.ndarray | None = None) -> None:
+        """Put the robot in Pinocchio configuration ``q`` (velocity ``v``, default zero)."""
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[:] = self.state_map.qpos_from_q(q, self.data.qpos)
+        if v is not None:
+            self.data.qvel[:] = self.state_map.qvel_from_v(q, v, self.data.qvel)
+        mujoco.mj_forward(self.model, self.data)
+
+    def measure(self) -> Measurement:
+        """Sensor readings at the current state (after ``mj_forward`` or a step)."""
+        d, ids, sm = self.data, self._id, self.state_map
+        s = d.sensordata
+
+        def ft(side: str) -> ForceTorque:
+            # MuJoCo reports the force the sole exerts on its parent; the ground reaction
+            # felt by the foot is its negative.
+            f, t = ids[f"{side}_force"], ids[f"{side}_torque"]
+            return ForceTorque(force_n=-s[f : f + 3].copy(), torque_nm=-s[t : t + 3].copy())
+
+        return Measurement(
+            time_s=float(d.time),
+            joint_pos_rad=d.qpos[sm.mj_qpos_index].copy(),
+            joint_vel_rad_s=d.qvel[sm.mj_dof_index].copy(),
+            gyro_rad_s=s[ids["gyro"] : ids["gyro"] + 3].copy(),
+            accel_m_s2=s[ids["accel"] : ids["accel"] + 3].copy(),
+            ft_left=ft("left"),
+            ft_right=ft("right"),
+        )
+
+    def truth(self) -> GroundTruth:
+        """Ground-truth state, for logging and checks only."""
+        d, ids, sm = self.data, self._id, self.state_map
+        root = ids["root"]
+        com = d.subtree_com[root].copy()
+        # subtree linear momentum / mass = CoM velocity (needs mj_subtreeVel)
+        mujoco.mj_subtreeVel(self.model, d)
+        com_vel = d.subtree_linvel[root].copy()
+        xmat = d.xmat[ids["upper_body"]].reshape(3, 3)
+        inclination = math.acos(max(-1.0, min(1.0, xmat[2, 2])))
+        q = ids["truth_quat"]
+        return GroundTruth(
+            q=sm.q_from_qpos(d.qpos),
+            v=sm.v_from_qvel(d.qpos, d.qvel),
+            com_world=com,
+            com_vel_world=com_vel,
+            imu_quat_wxyz=d.sensordata[q : q + 4].copy(),
+            upper_body_inclination_rad=inclination,
+            contact_force_world=self.contact_forces_world(),
+            sole_center_world=d.site_xpos[[ids["left_center"], ids["right_center"]]].copy(),
+        )
+
+    def contact_forces_world(self) -> np.ndarray:
+        """Summed contact force (N, world) on each sole, (2, 3): left, right."""
+        m, d = self.model, self.data
+        out = np.zeros((2, 3))
+        soles = (self._id["left_sole"], self._id["right_sole"])
+        wrench = np.zeros(6)
+        for i in range(d.ncon):
+            con = d.contact[i]
+            for k, sole in enumerate(soles):
+                b1, b2 = m.geom_bodyid[con.geom1], m.geom_bodyid[con.geom2]
+                if sole not in (b1, b2):
+                    continue
+                mujoco.mj_contactForce(m, d, i, wrench)
+                frame = con.frame.reshape(3, 3)  # rows: contact normal and tangents, world
+                f_world = frame.T @ wrench[:3]
+                # the contact force acts on geom2's body from geom1's; flip for geom1
+                out[k] += f_world if b2 == sole else -f_world
+        return out
+
+    # -- stepping ------------------------------------------------------------------------
+
+    def _apply_pushes(self) -> None:
+        d = self.data
+        body = self._id["push_body"]
+        d.xfrc_applied[body] = 0.0
+        t = float(d.time)
+        for push in self.pushes:
+            force = push.force_world(t)
+            if not force.any():
+                continue
+            com = d.xipos[body]
+            point = np.array([com[0], com[1], push.height_m])
+            d.xfrc_applied[body, 0:3] += force
+            d.xfrc_applied[body, 3:6] += np.cross(point - com, force)
+
+    def push_force_world(self) -> np.ndarray:
+        """Total push force (N, world) acting now."""
+        t = float(self.data.time)
+        return sum((p.force_world(t) for p in self.pushes), np.zeros(3))
+
+    def step(self, torque_nm: np.ndarray, n_steps: int | None = None) -> None:
+        """Hold ``torque_nm`` (controller joint order) for one control period (or ``n_steps``
+        physics steps). Non-finite torques are never sent: they are replaced by zero."""
+        ctrl = np.zeros(self.model.nu)
+        torque = np.where(np.isfinite(torque_nm), torque_nm, 0.0)
+        ctrl[self._actuator_dof] = torque
+        self.data.ctrl[:] = ctrl
+        for _ in range(self.steps_per_tick if n_steps is None else n_steps):
+            self._apply_pushes()
+            mujoco.mj_step(self.model, self.data)
+        mujoco.mj_forward(self.model, self.data)  # sensors at the new state
+
+    def actuator_torque_limits(self) -> np.ndarray:
+        """Torque limit (Nm) per controller joint, as the simulator enforces it."""
+        joint_ids = self.model.actuator_trnid[self._actuator_dof, 0]
+        return np.abs(self.model.jnt_actfrcrange[joint_ids, 1])

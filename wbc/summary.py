@@ -1,0 +1,79 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Summaries computed from a run's log (never from the controller's insides)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+__all__ = ["detect_steps", "summarize"]
+
+CONTACT_FZ_N = 20.0
+"""A foot is in contact while its vertical contact force exceeds this (N)."""
+
+
+def detect_steps(
+    time_s: np.ndarray,
+    fz_n: np.ndarray,
+    sole_center_world: np.ndarray,
+    contact_fz_n: float = CONTACT_FZ_N,
+) -> list[dict[str, float]]:
+    """Steps from the contact forces: a step is a foot's lift-off followed by its touchdown.
+
+    Args:
+        time_s: (T,) tick times.
+        fz_n: (T, 2) vertical contact force of the left and right sole.
+        sole_center_world: (T, 2, 3) sole centres.
+
+    Returns:
+        One dict per step, in touchdown order: ``start_s`` (lift-off), ``single_support_s``
+        (time in the air), ``length_m`` and ``width_m`` (landing foot relative to the other
+        foot at touchdown, along world x and y), ``foot`` ("left" or "right").
+    """
+    contact = fz_n > contact_fz_n
+    steps = []
+    for k, side in enumerate(("left", "right")):
+        c = contact[:, k]
+        lift = np.flatnonzero(c[:-1] & ~c[1:]) + 1
+        land = np.flatnonzero(~c[:-1] & c[1:]) + 1
+        for t_lift in lift:
+            later = land[land > t_lift]
+            if later.size == 0:
+                break
+            t_land = later[0]
+            rel = sole_center_world[t_land, k] - sole_center_world[t_land, 1 - k]
+            steps.append({
+                "foot": side,
+                "start_s": float(time_s[t_lift]),
+                "single_support_s": float(time_s[t_land] - time_s[t_lift]),
+                "length_m": float(rel[0]),
+                "width_m": float(abs(rel[1])),
+            })
+    return sorted(steps, key=lambda s: s["start_s"] + s["single_support_s"])
+
+
+def _percentiles_us(samples_s: np.ndarray) -> dict[str, float]:
+    if samples_s.size == 0:
+        return {"median": math.nan, "p99": math.nan}
+    return {"median": float(np.median(samples_s) * 1e6), "p99": float(np.percentile(samples_s, 99) * 1e6)}
+
+
+def summarize(log: dict[str, np.ndarray], fell: bool, params: dict[str, Any]) -> dict[str, Any]:
+    """The run summary: the keys every scenario reports, then the parameters as run."""
+    time_s = log["time_s"]
+    com = log["com_world"]
+    incl = log["inclination_deg"]
+    summary: dict[str, Any] = {
+        "fell": bool(fell),
+        "duration_s": float(time_s[-1] - time_s[0]) if time_s.size else 0.0,
+        "max_inclination_deg": float(np.max(incl)) if incl.size else 0.0,
+        "final_inclination_deg": float(incl[-1]) if incl.size else 0.0,
+        "com_drift_m": float(np.linalg.norm(com[-1, :2] - com[0, :2])) if com.size else 0.0,
+        "qp_failures": int(np.sum(log["qp_failed"])) if "qp_failed" in log else 0,
+        "tick_us": _percentiles_us(log["controller_s"]),
+        "steps": detect_steps(time_s, log["contact_force_world"][:, :, 2], log["sole_center_world"]),
+        "params": params,
+    }
+    return summary
