@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from models import ModelError, RobotSpec
+from models import ModelError, ModelFileNotFoundError, RobotSpec
 
 __all__ = ["FootFrames", "RobotModel"]
 
@@ -39,6 +39,8 @@ class RobotModel:
 
     def __init__(self, spec: RobotSpec):
         self.spec = spec
+        if not spec.mjcf_path.is_file():
+            raise ModelFileNotFoundError(f"model file not found: {spec.mjcf_path}")
         self.model = pin.buildModelFromMJCF(str(spec.mjcf_path))
         self.data = self.model.createData()
         self.joint_names = tuple(self.model.names[j] for j in range(2, self.model.njoints))

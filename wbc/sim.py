@@ -16,7 +16,7 @@ from typing import Protocol
 import mujoco
 import numpy as np
 
-from models import ModelError, RobotSpec
+from models import ModelError, ModelFileNotFoundError, RobotSpec
 from wbc.measurement import Command, ForceTorque, GroundTruth, Measurement
 from wbc.push import Push
 from wbc.state_map import StateMap
@@ -31,12 +31,17 @@ class SoleBush:
     Attributes:
         vertical_stiffness_n_m, vertical_damping_n_s_m: along the sole normal.
         tilt_stiffness_nm_rad, tilt_damping_nms_rad: about the sole's x and y axes.
+
+    The joints carry a small armature: the sole plate alone is so light that the springs'
+    natural frequency would exceed what an explicit spring term integrates stably at 1 ms.
     """
 
     vertical_stiffness_n_m: float = 2.0e5
     vertical_damping_n_s_m: float = 1.5e3
-    tilt_stiffness_nm_rad: float = 2.0e3
-    tilt_damping_nms_rad: float = 10.0
+    tilt_stiffness_nm_rad: float = 3.0e3
+    tilt_damping_nms_rad: float = 100.0
+    vertical_armature_kg: float = 0.5
+    tilt_armature_kgm2: float = 0.005
 
 
 def load_mujoco_model(
@@ -44,6 +49,8 @@ def load_mujoco_model(
 ) -> mujoco.MjModel:
     """Compile the spec's MJCF file; with ``bush`` the two soles get passive spring-damper
     joints (slide along z, hinges about x and y) under the force sensors."""
+    if not spec.mjcf_path.is_file():
+        raise ModelFileNotFoundError(f"model file not found: {spec.mjcf_path}")
     try:
         mj_spec = mujoco.MjSpec.from_file(str(spec.mjcf_path))
     except ValueError as exc:
@@ -52,18 +59,19 @@ def load_mujoco_model(
     if bush is not None:
         for foot in spec.feet:
             sole = mj_spec.body(foot.sole_frame)
+            slide, hinge = mujoco.mjtJoint.mjJNT_SLIDE, mujoco.mjtJoint.mjJNT_HINGE
             axes = (
-                ("z", mujoco.mjtJoint.mjJNT_SLIDE, [0, 0, 1], bush.vertical_stiffness_n_m,
-                 bush.vertical_damping_n_s_m),
-                ("x", mujoco.mjtJoint.mjJNT_HINGE, [1, 0, 0], bush.tilt_stiffness_nm_rad,
-                 bush.tilt_damping_nms_rad),
-                ("y", mujoco.mjtJoint.mjJNT_HINGE, [0, 1, 0], bush.tilt_stiffness_nm_rad,
-                 bush.tilt_damping_nms_rad),
+                ("z", slide, [0, 0, 1], bush.vertical_stiffness_n_m,
+                 bush.vertical_damping_n_s_m, bush.vertical_armature_kg),
+                ("x", hinge, [1, 0, 0], bush.tilt_stiffness_nm_rad,
+                 bush.tilt_damping_nms_rad, bush.tilt_armature_kgm2),
+                ("y", hinge, [0, 1, 0], bush.tilt_stiffness_nm_rad,
+                 bush.tilt_damping_nms_rad, bush.tilt_armature_kgm2),
             )
-            for axis_name, kind, axis, stiffness, damping in axes:
+            for axis_name, kind, axis, stiffness, damping, armature in axes:
                 sole.add_joint(
                     name=f"{foot.sole_frame}_bush_{axis_name}", type=kind, axis=axis,
-                    stiffness=[stiffness, 0, 0], damping=[damping, 0, 0], armature=0.0,
+                    stiffness=[stiffness, 0, 0], damping=[damping, 0, 0], armature=armature,
                 )
     try:
         return mj_spec.compile()

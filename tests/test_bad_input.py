@@ -1,0 +1,78 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Errors a user can cause name the bad value."""
+
+import dataclasses
+import json
+from pathlib import Path
+
+import pytest
+
+from models import ModelFileNotFoundError, UnknownRobotError, get_robot_spec
+from wbc.cli import main
+from wbc.errors import ConfigError, UnknownScenarioError
+from wbc.push import Push
+from wbc.robot_model import RobotModel
+from wbc.scenario import apply_overrides, load_scenario
+from wbc.sim import load_mujoco_model
+
+
+def test_missing_model_file(spec):
+    bad = dataclasses.replace(spec, mjcf_path=Path("/nonexistent/robot.xml"))
+    with pytest.raises(ModelFileNotFoundError, match="/nonexistent/robot.xml"):
+        RobotModel(bad)
+    with pytest.raises(ModelFileNotFoundError, match="/nonexistent/robot.xml"):
+        load_mujoco_model(bad)
+
+
+def test_unknown_robot():
+    with pytest.raises(UnknownRobotError, match="'asimo'.*biped130"):
+        get_robot_spec("asimo")
+
+
+def test_unknown_scenario():
+    with pytest.raises(UnknownScenarioError, match="'no-such'.*pd-stand"):
+        load_scenario("no-such")
+
+
+def test_push_with_negative_duration():
+    with pytest.raises(ConfigError, match=r"push.duration_s.*-0.1"):
+        Push(force_n=10.0, duration_s=-0.1)
+    with pytest.raises(ConfigError, match=r"push.duration_s"):
+        apply_overrides(load_scenario("pd-stand"), ["push.duration_s=-0.1"])
+
+
+def test_unknown_key_lists_valid_keys():
+    with pytest.raises(ConfigError, match=r"'push.forse_n'.*push.force_n"):
+        apply_overrides(load_scenario("pd-stand"), ["push.forse_n=1"])
+
+
+def test_malformed_value():
+    with pytest.raises(ConfigError, match=r"'abc'.*push.force_n"):
+        apply_overrides(load_scenario("pd-stand"), ["push.force_n=abc"])
+    with pytest.raises(ConfigError, match=r"key=value"):
+        apply_overrides(load_scenario("pd-stand"), ["push.force_n"])
+
+
+def test_cli_exits_nonzero_naming_the_key(capsys):
+    assert main(["run", "pd-stand", "--set", "push.forse_n=1"]) == 2
+    err = capsys.readouterr().err
+    assert "push.forse_n" in err and "push.force_n" in err
+
+
+def test_cli_unknown_scenario(capsys):
+    assert main(["run", "no-such-scenario"]) == 2
+    assert "no-such-scenario" in capsys.readouterr().err
+
+
+def test_cli_unknown_robot(capsys):
+    assert main(["check-model", "--robot", "asimo"]) == 2
+    assert "asimo" in capsys.readouterr().err
+
+
+def test_check_model_json(capsys):
+    assert main(["check-model", "--json"]) == 0
+    facts = json.loads(capsys.readouterr().out)
+    assert set(facts) == {"mass_kg", "height_m", "com_height_m", "sole_size_m", "dof"}
+    assert 48.0 <= facts["mass_kg"] <= 54.0
+    assert facts["height_m"] == pytest.approx(1.30, abs=0.02)
+    assert facts["dof"] == 25

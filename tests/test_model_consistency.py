@@ -1,0 +1,74 @@
+# SPDX-License-Identifier: Apache-2.0
+"""MuJoCo and Pinocchio, loaded from the one MJCF file, describe the same robot."""
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from conftest import random_configuration
+from wbc.sim import Simulator
+
+N_CONFIGS = 20
+REL = 1e-9
+
+
+@pytest.fixture(scope="module")
+def sim(spec, robot):
+    return Simulator(spec, robot.joint_names)
+
+
+def _set_state(sim, q, v):
+    sim.data.qpos[:] = sim.state_map.qpos_from_q(q)
+    sim.data.qvel[:] = sim.state_map.qvel_from_v(q, v)
+    mujoco.mj_forward(sim.model, sim.data)
+
+
+def _assert_rel(a, b, rel=REL):
+    scale = max(1.0, float(np.max(np.abs(b))))
+    np.testing.assert_allclose(a, b, rtol=0, atol=rel * scale)
+
+
+def test_mass_and_dimensions(spec, robot, sim):
+    assert robot.mass_kg == pytest.approx(float(np.sum(sim.model.body_mass)), rel=REL)
+    assert 48.0 <= robot.mass_kg <= 54.0
+    assert robot.nv == sim.model.nv == 25
+    assert robot.sole_size_m() == pytest.approx((0.22, 0.12), abs=0.01)
+
+
+def test_leg_mass_is_about_a_third(spec, robot):
+    legs = sum(robot.model.inertias[j].mass for j in range(robot.model.njoints)
+               if robot.model.names[j][:2] in ("l_", "r_")
+               and not any(a in robot.model.names[j] for a in ("shoulder", "elbow")))
+    assert 0.28 <= legs / robot.mass_kg <= 0.40
+
+
+@pytest.mark.parametrize("seed", range(N_CONFIGS))
+def test_com_jacobians_and_mass_matrix_agree(robot, sim, seed):
+    rng = np.random.default_rng(seed)
+    q = random_configuration(robot, rng)
+    v = rng.normal(size=robot.nv)
+    _set_state(sim, q, v)
+    m, d = sim.model, sim.data
+    model, data = robot.model, robot.data
+
+    _assert_rel(pin.centerOfMass(model, data, q), d.subtree_com[sim._id["root"]])
+
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    t = sim.state_map.velocity_jacobian(q)
+    for foot in robot.spec.feet:
+        for site in (foot.sole_center_frame, *foot.corner_frames):
+            site_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, site)
+            jac_pos, jac_rot = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+            mujoco.mj_jacSite(m, d, jac_pos, jac_rot, site_id)
+            j_pin = pin.getFrameJacobian(model, data, robot.frame_id(site),
+                                         pin.LOCAL_WORLD_ALIGNED)
+            _assert_rel(j_pin[:3], jac_pos @ t)
+            _assert_rel(j_pin[3:], jac_rot @ t)
+
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    mass_pin = pin.crba(model, data, q)
+    mass_pin = np.triu(mass_pin) + np.triu(mass_pin, 1).T
+    _assert_rel(mass_pin, t.T @ full @ t)

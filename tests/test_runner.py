@@ -1,0 +1,59 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The scenario runner writes the log and summary and reports what happened."""
+
+import json
+
+import numpy as np
+import pytest
+
+from wbc.cli import main
+from wbc.log import load_log
+from wbc.scenario import apply_overrides, load_scenario
+from wbc.summary import detect_steps
+from wbc.runner import run_scenario
+
+
+def test_pd_stand_run_writes_log_and_summary(tmp_path, capsys):
+    rc = main(["run", "pd-stand", "--set", "duration_s=0.5", "--out", str(tmp_path), "--json"])
+    summary = json.loads(capsys.readouterr().out)
+    assert rc == 0
+    for key in ("fell", "duration_s", "max_inclination_deg", "qp_failures", "tick_us", "steps",
+                "params"):
+        assert key in summary
+    assert summary["params"]["duration_s"] == 0.5
+    assert not summary["fell"]
+    log, units = load_log(tmp_path / "log.npz")
+    assert log["time_s"].shape == (500,)
+    assert units["com_world"] == "m"
+    assert json.loads((tmp_path / "summary.json").read_text())["scenario"] == "pd-stand"
+
+
+def test_failing_criterion_exits_nonzero(tmp_path):
+    rc = main(["run", "pd-stand", "--set", "duration_s=0.3", "--set",
+               "criteria.max_inclination_deg=0.0", "--out", str(tmp_path)])
+    assert rc == 1
+
+
+def test_strong_push_knocks_the_pd_robot_over():
+    """Without balance control a hard push must topple the robot, and the run says so."""
+    scenario = apply_overrides(load_scenario("pd-stand"), [
+        "duration_s=3.0", "push.force_n=400", "push.start_s=0.2", "push.duration_s=0.2"])
+    result = run_scenario(scenario)
+    assert result.summary["fell"]
+    assert not result.passed
+
+
+def test_detect_steps_from_contact_forces():
+    t = np.arange(0, 2.0, 0.01)
+    fz = np.full((t.size, 2), 250.0)
+    fz[(t >= 0.5) & (t < 0.9), 0] = 0.0  # left foot in the air 0.4 s
+    soles = np.zeros((t.size, 2, 3))
+    soles[:, 0, 1], soles[:, 1, 1] = 0.08, -0.08
+    soles[t >= 0.9, 0, 0] = 0.2  # lands 0.2 m ahead
+    steps = detect_steps(t, fz, soles)
+    assert len(steps) == 1
+    assert steps[0]["foot"] == "left"
+    assert steps[0]["start_s"] == pytest.approx(0.5)
+    assert steps[0]["single_support_s"] == pytest.approx(0.4)
+    assert steps[0]["length_m"] == pytest.approx(0.2)
+    assert steps[0]["width_m"] == pytest.approx(0.16)
