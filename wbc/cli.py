@@ -110,7 +110,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     scenario = apply_overrides(load_scenario(args.name), args.set or [])
     if args.solver is not None:
-        from wbc.qp_solvers import check_solver_name
+        from wbc.qp.solvers import check_solver_name
 
         check_solver_name(args.solver)
     out_dir = Path(args.out) if args.out else Path("runs") / scenario.name

@@ -52,6 +52,7 @@ def _make_controller(scenario: Scenario, robot: RobotModel, sim: Simulator, solv
     if scenario.controller == "balance":
         from wbc.controller import BalanceController
 
+        params = {"bush": bool(scenario.sim.get("bush", False)), **params}
         return BalanceController.from_params(robot, params, solver=solver,
                                              control_period_s=sim.control_period_s)
     raise ConfigError(f"unknown controller {scenario.controller!r} in scenario {scenario.name!r}")

@@ -1,0 +1,470 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The balance controller: estimator, stabilizer and the per-tick whole-body QP (paper Fig. 2).
+
+One tick: estimate the floating base from the IMU and the legs; compute the stabilizing
+moment M_stab from the pendulum's displacement error (Eq. 1, critical-damping gains of the
+LIPM); predict how much of it the support polygon allows and route the rest (M_model_zmp,
+Eq. 2) to the model's pendulum and to the flywheel (Sec. VI-C); correct the ground-reaction
+target from the six-axis sensors (Sec. V); solve the QP; send its torques; advance the model
+pendulum with the moment the QP gave it (Eq. 3-5).
+
+This module never imports MuJoCo: it takes a :class:`Measurement` and returns a :class:`Command`.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, fields
+
+import numpy as np
+import pinocchio as pin
+
+from gait.lipm import critical_damping_gains, natural_frequency
+from wbc.errors import ConfigError
+from wbc.estimator import KinematicInertialEstimator
+from wbc.measurement import Command, Measurement
+from wbc.qp import blocks
+from wbc.qp.formulation import QpWeights, TickQuantities, build_whole_body_qp, recover_torques
+from wbc.qp.solvers import QpProblem, make_solver
+from wbc.robot_model import RobotModel
+from wbc.stabilizer import ModelPendulum, moment_split_references, stabilizing_moment
+
+__all__ = ["BalanceController", "BalanceParams"]
+
+log = logging.getLogger(__name__)
+GRAVITY_M_S2 = 9.81
+
+
+@dataclass(frozen=True)
+class BalanceParams:
+    """Settings of the balance controller (scenario table ``controller_params``).
+
+    Attributes:
+        mu: friction coefficient of the pyramids.
+        f_min_n: smallest vertical force per sole corner (N).
+        yaw_gamma_m: yaw moment bound per unit vertical force (m).
+        stab_omega_rad_s: closed-loop frequency of the critical-damping design of Eq. 1.
+        pend_omega_rad_s: closed-loop frequency of the model pendulum's own stabilization (Eq. 5).
+        zmp_margin_m: margin from the sole edge the split prediction keeps (m).
+        cmpl_limit_m: if > 0, the ground-reaction moment is limited to this equivalent ZMP
+            offset from the desired ZMP (m), as in the paper's Fig. 14 experiment.
+        split_lowpass_s: time constant of the pendulum/flywheel frequency split (s).
+        model_zmp: route what the feet cannot take to the pendulum and flywheel; off = ground
+            reaction force control only.
+        wheel_angle_max_rad, wheel_rate_max_rad_s, wheel_moment_max_nm: upper-body range.
+        wheel_kp, wheel_kd: return of the upper body to upright (1/s^2, 1/s).
+        com_height_kp, com_height_kd: CoM height PD (1/s^2, 1/s).
+        foot_kp, foot_kd: stance-foot pose PD (1/s^2, 1/s).
+        posture_kp, posture_kd: joint posture PD (1/s^2, 1/s).
+        cmpl_feedback_gain: ground-reaction moment feedback rate (1/s): 0 disables Sec. V.
+        cmpl_feedback_max_nm: clamp of the feedback correction (Nm).
+        bush: the robot has compliant sole bushes (of the stiffnesses below).
+        bush_compensation: with a bush, offset the stance-foot targets by the deformation the
+            desired wrench causes (Sec. V, last paragraph).
+        bush_vertical_stiffness_n_m, bush_tilt_stiffness_nm_rad: the bush the controller assumes.
+        joint_limit_horizon_s: horizon of the joint-limit acceleration bounds (s).
+        fallback_hold_ticks: failed ticks that reuse the last good torques before damping.
+    """
+
+    mu: float = 0.7
+    f_min_n: float = 3.0
+    yaw_gamma_m: float = 0.02
+    stab_omega_rad_s: float = 4.0
+    pend_omega_rad_s: float = 1.5
+    zmp_margin_m: float = 0.01
+    cmpl_limit_m: float = 0.0
+    split_lowpass_s: float = 0.3
+    model_zmp: bool = True
+    wheel_angle_max_rad: float = 0.35
+    wheel_rate_max_rad_s: float = 2.0
+    wheel_moment_max_nm: float = 60.0
+    wheel_kp: float = 25.0
+    wheel_kd: float = 10.0
+    com_height_kp: float = 100.0
+    com_height_kd: float = 20.0
+    foot_kp: float = 400.0
+    foot_kd: float = 40.0
+    posture_kp: float = 50.0
+    posture_kd: float = 14.0
+    cmpl_feedback_gain: float = 20.0
+    cmpl_feedback_max_nm: float = 20.0
+    bush: bool = False
+    bush_compensation: bool = True
+    bush_vertical_stiffness_n_m: float = 2.0e5
+    bush_tilt_stiffness_nm_rad: float = 3.0e3
+    joint_limit_horizon_s: float = 0.05
+    fallback_hold_ticks: int = 20
+
+    @classmethod
+    def from_dict(cls, values: dict) -> BalanceParams:
+        known = {f.name: f for f in fields(cls)}
+        unknown = sorted(set(values) - set(known))
+        if unknown:
+            raise ConfigError(f"unknown controller parameters {unknown}; valid: {sorted(known)}")
+        return cls(**{k: type(getattr(cls, k))(v) for k, v in values.items()})
+
+
+def _rotation_error(rot_world: np.ndarray) -> np.ndarray:
+    """Tilt of a frame from upright as a rotation vector (x, y; z ignored), world frame."""
+    z_axis = rot_world[:, 2]
+    return np.cross(z_axis, [0.0, 0.0, 1.0]) * -1.0
+
+
+class BalanceController:
+    """Integrated balance control for standing (see the module docstring).
+
+    Args:
+        robot: the controller's model.
+        params: :class:`BalanceParams`.
+        solver: QP solver name (``None``: ProxQP with a persistent workspace).
+        control_period_s: tick period (s).
+        weights: QP cost weights.
+    """
+
+    def __init__(self, robot: RobotModel, params: BalanceParams, solver: str | None,
+                 control_period_s: float, weights: QpWeights | None = None):
+        self.robot, self.p = robot, params
+        self.dt = control_period_s
+        self.weights = weights or QpWeights()
+        self.solver = make_solver(solver)
+        self.estimator = KinematicInertialEstimator(
+            robot, bush_stiffness_n_m=params.bush_vertical_stiffness_n_m if params.bush else None)
+        model = robot.model
+        self.data = model.createData()
+        limits = robot.spec.joint_limits()
+        order = [robot.spec.actuated_joints.index(j) for j in robot.joint_names]
+        self.q_min = np.array(limits.position_min_rad)[order]
+        self.q_max = np.array(limits.position_max_rad)[order]
+        self.dq_max = np.array(limits.velocity_max_rad_s)[order]
+        self.torque_max = np.array(limits.torque_max_nm)[order]
+        self.damping = np.asarray(model.damping)[6:].copy()
+        self.q_nominal = robot.nominal_configuration()
+        self.mass = robot.mass_kg
+        self.com_nominal = robot.com_world(self.q_nominal)
+        self.height = float(self.com_nominal[2])
+        self.omega0 = natural_frequency(self.height)
+        self.stab_gains = critical_damping_gains(self.mass, self.height, params.stab_omega_rad_s)
+        self.pendulum = ModelPendulum(self.mass, self.height, self.omega0,
+                                      critical_damping_gains(self.mass, self.height,
+                                                             params.pend_omega_rad_s))
+        self.wheel_inertia = self._upper_body_inertia()
+        self.last_problem: QpProblem | None = None
+        self._reset_state()
+
+    @classmethod
+    def from_params(cls, robot: RobotModel, params: dict, solver: str | None,
+                    control_period_s: float) -> BalanceController:
+        return cls(robot, BalanceParams.from_dict(params), solver, control_period_s)
+
+    def _upper_body_inertia(self) -> np.ndarray:
+        """Inertia (kg m^2) of the upper body (waist subtree) about the waist, x and y."""
+        model, data = self.robot.model, self.data
+        pin.crba(model, data, self.q_nominal, pin.Convention.WORLD)
+        joint = model.getJointId(self.robot.joint_names[0])
+        ycrb = data.oYcrb[joint]
+        com = ycrb.lever
+        origin = data.oMi[joint].translation
+        inertia = ycrb.inertia + ycrb.mass * (
+            np.dot(com - origin, com - origin) * np.eye(3) - np.outer(com - origin, com - origin))
+        return np.array([inertia[0, 0], inertia[1, 1]])
+
+    def _reset_state(self) -> None:
+        self.pendulum.reset()
+        self._lowpass = np.zeros(2)
+        self._cmpl_feedback = np.zeros(2)
+        self._m_cmpl_cmd = np.zeros(2)
+        self._tau = np.zeros(self.robot.n_joints)
+        self._good_tau = None
+        self._failed_streak = 0
+        self.qp_failures = 0
+        self.sensor_faults = 0
+        self._row: dict = {}
+        self._last_meas: Measurement | None = None
+        self._foot_force_des = np.zeros((2, 3))
+        self._foot_moment_des = np.zeros((2, 2))
+
+    # -- tick ------------------------------------------------------------------------------
+
+    def reset(self, measurement: Measurement) -> None:
+        self._reset_state()
+        self._last_meas = measurement
+        est = self.estimator.reset(measurement, self.q_nominal)
+        pin.framesForwardKinematics(self.robot.model, self.data, est.q)
+        self.com_ref = self.robot.com_world(est.q)
+        self.zmp_des = self.com_ref[:2].copy()
+        self.foot_targets = [self.data.oMf[f.sole_center].copy() for f in self.robot.feet]
+        self.upper_body_yaw = 0.0
+        self.compute(measurement)
+
+    def _sanitize(self, m: Measurement) -> Measurement:
+        """Replace a non-finite reading with the previous one; count the fault."""
+        arrays = (m.joint_pos_rad, m.joint_vel_rad_s, m.gyro_rad_s, m.accel_m_s2,
+                  m.ft_left.force_n, m.ft_left.torque_nm, m.ft_right.force_n, m.ft_right.torque_nm)
+        if all(np.all(np.isfinite(a)) for a in arrays) or self._last_meas is None:
+            self._last_meas = m
+            return m
+        self.sensor_faults += 1
+        log.warning("non-finite sensor reading at t=%.3f s: using the previous one", m.time_s)
+        prev = self._last_meas
+        for new, old in ((m.joint_pos_rad, prev.joint_pos_rad), (m.joint_vel_rad_s, prev.joint_vel_rad_s),
+                         (m.gyro_rad_s, prev.gyro_rad_s), (m.accel_m_s2, prev.accel_m_s2),
+                         (m.ft_left.force_n, prev.ft_left.force_n), (m.ft_left.torque_nm, prev.ft_left.torque_nm),
+                         (m.ft_right.force_n, prev.ft_right.force_n),
+                         (m.ft_right.torque_nm, prev.ft_right.torque_nm)):
+            bad = ~np.isfinite(new)
+            new[bad] = old[bad]
+        self._last_meas = m
+        return m
+
+    def compute(self, measurement: Measurement) -> Command:
+        t_start = time.perf_counter()
+        meas = self._sanitize(measurement)
+        est = self.estimator.update(meas)
+        q, v = est.q, est.v
+        t_est = time.perf_counter()
+        quantities, extras = self._tick_quantities(q, v, meas)
+        t_model = time.perf_counter()
+        problem, layout = build_whole_body_qp(quantities, self.weights)
+        self.last_problem = problem
+        t_build = time.perf_counter()
+        result = self.solver.solve(problem)
+        t_solve = time.perf_counter()
+
+        failed = not result.ok
+        if not failed:
+            tau = recover_torques(quantities, layout, result.x)
+            failed = not np.all(np.isfinite(tau))
+        if failed:
+            self.qp_failures += 1
+            self._failed_streak += 1
+            log.warning("QP failed at t=%.3f s (%s): fallback", meas.time_s, result.status)
+            tau = self._fallback(meas)
+            m_cmpl = m_pend = m_wheel = np.full(2, np.nan)
+            active = {}
+        else:
+            self._failed_streak = 0
+            tau = np.clip(tau, -self.torque_max, self.torque_max)
+            self._good_tau = tau.copy()
+            x = result.x
+            m_cmpl, m_pend, m_wheel = x[layout.m_cmpl], x[layout.m_pend], x[layout.m_wheel]
+            self.pendulum.step(m_pend if self.p.model_zmp else np.zeros(2), self.dt)
+            self._m_cmpl_cmd = m_cmpl.copy()
+            forces = x[layout.f].reshape(-1, 3)
+            self._store_foot_wrench_des(forces, quantities)
+            active = self._active_limits(problem, layout, x, quantities)
+        self._tau = tau
+        m_stab = quantities.m_stab
+        self._row = {
+            "m_stab": m_stab, "m_cmpl": m_cmpl, "m_pend": m_pend, "m_wheel": m_wheel,
+            "m_model_zmp": m_stab - m_cmpl,  # Eq. 2
+            "m_model_zmp_predicted": extras["m_model_zmp_predicted"],
+            "m_pend_stab": extras["m_pend_stab"],
+            "m_act": extras["m_act"], "cmpl_feedback": self._cmpl_feedback.copy(),
+            "cmpl_lower": extras["cmpl_lower"], "cmpl_upper": extras["cmpl_upper"],
+            "x_err": extras["x_err"], "xdot_err": extras["xdot_err"],
+            "x_pend": self.pendulum.x.copy(), "xdot_pend": self.pendulum.xdot.copy(),
+            "zmp_des": self.zmp_des.copy(), "zmp_meas": extras["zmp_meas"],
+            "upper_body_tilt_rad": extras["tilt"], "est_q": q.copy(), "est_v": v.copy(),
+            "qp_failed": float(failed), "qp_solve_s": t_solve - t_build,
+            "qp_iterations": float(result.info.get("iter", np.nan)) if result.ok else np.nan,
+            "time_estimate_s": t_est - t_start, "time_model_s": t_model - t_est,
+            "time_build_s": t_build - t_model, "time_solve_s": t_solve - t_build,
+            "sensor_faults": float(self.sensor_faults),
+        }
+        for name in ("polygon", "friction", "torque", "joint", "pend", "wheel"):
+            self._row[f"active_{name}"] = float(active.get(name, False))
+        return Command(torque_nm=tau.copy())
+
+    def log_row(self) -> dict:
+        return self._row
+
+    # -- pieces ----------------------------------------------------------------------------
+
+    def _fallback(self, meas: Measurement) -> np.ndarray:
+        """Last good torques for a few ticks, then a damped hold of the nominal posture."""
+        if self._good_tau is not None and self._failed_streak <= self.p.fallback_hold_ticks:
+            return self._good_tau.copy()
+        q_err = self.q_nominal[7:] - meas.joint_pos_rad
+        tau = 300.0 * q_err - 20.0 * meas.joint_vel_rad_s
+        return np.clip(np.nan_to_num(tau), -self.torque_max, self.torque_max)
+
+    def _store_foot_wrench_des(self, forces: np.ndarray, t: TickQuantities) -> None:
+        for k, sl in enumerate(t.foot_corner_slices):
+            f = forces[sl]
+            pts = t.contact_points[sl] - t.foot_centers[k]
+            self._foot_force_des[k] = f.sum(axis=0)
+            # moments about the sole centre: x (roll) and y (pitch)
+            moment = np.cross(pts, f).sum(axis=0)
+            self._foot_moment_des[k] = moment[:2]
+
+    def _measured_moment(self, meas: Measurement) -> tuple[np.ndarray, np.ndarray]:
+        """Ground-reaction moment about the desired ZMP (ZMP convention) and the measured
+        ZMP, from the two six-axis sensors (Sec. V)."""
+        data = self.data
+        z = np.array([self.zmp_des[0], self.zmp_des[1], 0.0])
+        moment, force = np.zeros(3), np.zeros(3)
+        for foot, ft in zip(self.robot.feet, (meas.ft_left, meas.ft_right)):
+            pose = data.oMf[foot.ft_sensor]
+            f = pose.rotation @ ft.force_n
+            moment += pose.rotation @ ft.torque_nm + np.cross(pose.translation - z, f)
+            force += f
+        m_act = np.array([-moment[1], moment[0]])
+        zmp = self.zmp_des + (m_act / force[2] if force[2] > 1.0 else np.zeros(2))
+        return m_act, zmp
+
+    def _tick_quantities(self, q: np.ndarray, v: np.ndarray, meas: Measurement):
+        robot, model, data, p = self.robot, self.robot.model, self.data, self.p
+        nv = model.nv
+        zero = np.zeros(nv)
+        pin.forwardKinematics(model, data, q, v, zero)
+        pin.updateFramePlacements(model, data)
+        pin.computeJointJacobians(model, data, q)
+        mass_matrix = pin.crba(model, data, q)
+        mass_matrix = np.triu(mass_matrix) + np.triu(mass_matrix, 1).T
+        bias = pin.nonLinearEffects(model, data, q, v).copy()
+        bias[6:] += self.damping * v[6:]
+        ag = pin.ccrba(model, data, q, v).copy()
+        com = data.com[0].copy()
+        com_vel = data.hg.linear / self.mass
+        pin.computeCentroidalMomentumTimeVariation(model, data, q, v, zero)
+        ag_drift = np.r_[data.dhg.linear, data.dhg.angular]
+        # ccrba/dhg overwrite kinematics with their own passes; frames are still at q.
+        pin.forwardKinematics(model, data, q, v, zero)
+        pin.updateFramePlacements(model, data)
+
+        rf = pin.LOCAL_WORLD_ALIGNED
+        points, jac_rows, foot_j, foot_drift, foot_acc, slices, centers = [], [], [], [], [], [], []
+        for k, foot in enumerate(robot.feet):
+            start = len(points)
+            for c in foot.corners:
+                points.append(data.oMf[c].translation.copy())
+                jac_rows.append(pin.getFrameJacobian(model, data, c, rf)[:3])
+            slices.append(slice(start, len(points)))
+            centers.append(data.oMf[foot.sole_center].translation.copy())
+            foot_j.append(pin.getFrameJacobian(model, data, foot.sole_center, rf))
+            acc = pin.getFrameClassicalAcceleration(model, data, foot.sole_center, rf)
+            foot_drift.append(np.r_[acc.linear, acc.angular])
+            vel = pin.getFrameVelocity(model, data, foot.sole_center, rf)
+            target = self._foot_target(k)
+            pose = data.oMf[foot.sole_center]
+            err_pos = pose.translation - target.translation
+            err_rot = pin.log3(pose.rotation @ target.rotation.T)
+            foot_acc.append(-p.foot_kp * np.r_[err_pos, err_rot]
+                            - p.foot_kd * np.r_[vel.linear, vel.angular])
+        points = np.array(points)
+        jc = np.vstack(jac_rows)
+
+        # upper body orientation and the flywheel's return to upright
+        ub = data.oMf[robot.upper_body_frame]
+        tilt = _rotation_error(ub.rotation)[:2]
+        yaw_err = math.atan2(ub.rotation[1, 0], ub.rotation[0, 0]) - self.upper_body_yaw
+        ub_vel = pin.getFrameVelocity(model, data, robot.upper_body_frame, rf).angular
+        ub_acc = pin.getFrameClassicalAcceleration(model, data, robot.upper_body_frame, rf).angular
+        ub_jac = pin.getFrameJacobian(model, data, robot.upper_body_frame, rf)[3:]
+        ub_acc_des = np.r_[-p.wheel_kp * tilt - p.wheel_kd * ub_vel[:2],
+                           -p.wheel_kp * yaw_err - p.wheel_kd * ub_vel[2]]
+        ldot_return = self.wheel_inertia * ub_acc_des[:2]  # (x, y) world
+        m_wheel_return = np.array([ldot_return[1], -ldot_return[0]])
+
+        # Eq. 1 on the pendulum's displacement error; the reference moves with the model pendulum
+        x_err = com[:2] - (self.com_ref[:2] + self.pendulum.x)
+        xdot_err = com_vel[:2] - self.pendulum.xdot
+        m_stab = stabilizing_moment(self.stab_gains, x_err, xdot_err)
+
+        # the support polygon's bound on M_cmpl (Sec. IV): vertical force x distance to the edge
+        fz_total = self.mass * GRAVITY_M_S2
+        lo_xy = points[:, :2].min(axis=0) + p.zmp_margin_m - self.zmp_des
+        hi_xy = points[:, :2].max(axis=0) - p.zmp_margin_m - self.zmp_des
+        if p.cmpl_limit_m > 0:
+            lo_xy = np.maximum(lo_xy, -p.cmpl_limit_m)
+            hi_xy = np.minimum(hi_xy, p.cmpl_limit_m)
+        cmpl_lower, cmpl_upper = fz_total * lo_xy, fz_total * hi_xy
+
+        pend_limit = np.full(2, p.mu * self.mass * GRAVITY_M_S2 * self.height)
+        m_pend_stab = self.pendulum.stabilizing_moment()
+        if p.model_zmp:
+            refs = moment_split_references(m_stab, cmpl_lower, cmpl_upper, m_pend_stab,
+                                           m_wheel_return, self._lowpass,
+                                           self.dt / p.split_lowpass_s, pend_limit)
+            self._lowpass = refs.m_model_zmp_lowpass
+            pend_ref, wheel_ref = refs.m_pend_ref, refs.m_wheel_ref
+            predicted = refs.m_model_zmp_predicted
+            # the flywheel's angle is the upper body's pitch for x and minus its roll for y
+            wheel_lo, wheel_hi = blocks.wheel_moment_bounds(
+                np.array([tilt[1], -tilt[0]]), np.array([ub_vel[1], -ub_vel[0]]),
+                p.wheel_angle_max_rad, p.wheel_rate_max_rad_s, self.wheel_inertia[::-1],
+                0.2, p.wheel_moment_max_nm)
+            wheel_lo = np.minimum(wheel_lo, m_wheel_return)
+            wheel_hi = np.maximum(wheel_hi, m_wheel_return)
+        else:  # ground reaction force control only: no pendulum, the upper body just returns
+            pend_ref = np.zeros(2)
+            pend_limit = np.zeros(2)
+            wheel_ref = wheel_lo = wheel_hi = m_wheel_return
+            predicted = m_stab - np.clip(m_stab, cmpl_lower, cmpl_upper)
+
+        # Sec. V: the moment actually produced, measured by the six-axis sensors, tracks M_cmpl
+        m_act, zmp_meas = self._measured_moment(meas)
+        if p.cmpl_feedback_gain > 0:
+            err = self._m_cmpl_cmd - m_act
+            self._cmpl_feedback = np.clip(self._cmpl_feedback + p.cmpl_feedback_gain * self.dt * err,
+                                          -p.cmpl_feedback_max_nm, p.cmpl_feedback_max_nm)
+
+        com_z_acc = p.com_height_kp * (self.com_ref[2] - com[2]) - p.com_height_kd * com_vel[2]
+        joint_lo, joint_hi = blocks.acceleration_bounds_from_joint_limits(
+            q[7:], v[6:], self.q_min, self.q_max, self.dq_max, 500.0, p.joint_limit_horizon_s)
+        posture = p.posture_kp * (self.q_nominal[7:] - q[7:]) - p.posture_kd * v[6:]
+
+        quantities = TickQuantities(
+            mass_matrix=mass_matrix, bias=bias, contact_points=points, contact_jacobian=jc,
+            foot_jacobian=np.vstack(foot_j), foot_drift=np.concatenate(foot_drift),
+            foot_acc_des=np.concatenate(foot_acc), foot_corner_slices=slices,
+            foot_centers=np.array(centers), centroidal_map=ag, centroidal_drift=ag_drift,
+            upper_body_jacobian=ub_jac, upper_body_drift=ub_acc, upper_body_acc_des=ub_acc_des,
+            posture_acc_des=posture, joint_acc_lower=joint_lo, joint_acc_upper=joint_hi,
+            torque_max=self.torque_max, zmp_des=self.zmp_des, m_stab=m_stab,
+            m_pend_ref=pend_ref, m_wheel_ref=wheel_ref, m_pend_limit=pend_limit,
+            m_wheel_lower=wheel_lo, m_wheel_upper=wheel_hi, cmpl_feedback=self._cmpl_feedback,
+            com_height_force_des=self.mass * com_z_acc,
+            yaw_momentum_rate_des=-2.0 * (ag[5] @ v), mu=p.mu, f_min_n=p.f_min_n,
+            yaw_gamma_m=p.yaw_gamma_m,
+        )
+        extras = {"m_model_zmp_predicted": predicted, "m_pend_stab": m_pend_stab,
+                  "m_act": m_act, "zmp_meas": zmp_meas, "cmpl_lower": cmpl_lower,
+                  "cmpl_upper": cmpl_upper, "x_err": x_err, "xdot_err": xdot_err, "tilt": tilt}
+        return quantities, extras
+
+    def _foot_target(self, k: int) -> pin.SE3:
+        """Stance-foot target; with bush compensation lowered and tilted by the deformation
+        the desired wrench causes (Sec. V, last paragraph)."""
+        target = self.foot_targets[k]
+        if not (self.p.bush and self.p.bush_compensation):
+            return target
+        sink = self._foot_force_des[k, 2] / self.p.bush_vertical_stiffness_n_m
+        tilt = self._foot_moment_des[k] / self.p.bush_tilt_stiffness_nm_rad
+        # the sole stays flat; the foot above the bush is moved by the bush's deformation,
+        # so the rigid model's sole frame is commanded that much lower and tilted the other way
+        rot = pin.exp3(np.array([-tilt[0], -tilt[1], 0.0])) @ target.rotation
+        return pin.SE3(rot, target.translation - np.array([0.0, 0.0, sink]))
+
+    def _active_limits(self, problem: QpProblem, layout, x: np.ndarray,
+                       t: TickQuantities) -> dict[str, bool]:
+        tol = 1e-4
+        f = x[layout.f]
+        cx = problem.C @ x
+        n_fric = 4 * t.contact_points.shape[0]
+        n_yaw = 2 * len(t.foot_corner_slices)
+        torque_rows = slice(n_fric + n_yaw, None)
+        joint = x[6:layout.nv]
+        return {
+            "polygon": bool(np.any(f[2::3] <= t.f_min_n + tol)),
+            "friction": bool(np.any(cx[:n_fric] >= problem.u[:n_fric] - tol)),
+            "torque": bool(np.any(cx[torque_rows] >= problem.u[torque_rows] - tol)
+                           or np.any(cx[torque_rows] <= problem.l[torque_rows] + tol)),
+            "joint": bool(np.any(joint <= t.joint_acc_lower + tol)
+                          or np.any(joint >= t.joint_acc_upper - tol)),
+            "pend": bool(np.any(np.abs(x[layout.m_pend]) >= t.m_pend_limit - tol)),
+            "wheel": bool(np.any(x[layout.m_wheel] <= t.m_wheel_lower + tol)
+                          or np.any(x[layout.m_wheel] >= t.m_wheel_upper - tol)),
+        }

@@ -1,0 +1,143 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Floating-base state estimation from what a real robot measures: IMU and joint encoders,
+with the six-axis sensors telling which feet are on the ground.
+
+* Orientation: the IMU's gyro integrated, its tilt corrected towards the accelerometer's
+  gravity direction (a complementary filter, time constant ``tilt_time_constant_s``).
+* Position and linear velocity: leg kinematics from each foot in contact, whose sole is
+  assumed not to slip, weighted by the feet's vertical forces. A foot's anchor is taken where
+  it touches down. With compliant soles (rubber bushes of known vertical stiffness) the foot
+  above the bush sits lower than its anchor by the measured vertical force over the stiffness.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from wbc.measurement import Measurement
+from wbc.robot_model import RobotModel
+
+__all__ = ["BaseEstimate", "KinematicInertialEstimator"]
+
+GRAVITY_M_S2 = 9.81
+
+
+@dataclass
+class BaseEstimate:
+    """Estimated Pinocchio configuration ``q`` and velocity ``v``, and feet in contact."""
+
+    q: np.ndarray
+    v: np.ndarray
+    contact: np.ndarray
+    imu_rotation_world: np.ndarray
+
+
+class KinematicInertialEstimator:
+    """See the module docstring.
+
+    Args:
+        robot: the controller's model.
+        contact_force_n: a foot is in contact above this vertical sensor force (N).
+        tilt_time_constant_s: how fast the tilt follows the accelerometer (s).
+        bush_stiffness_n_m: vertical stiffness of the sole bush, or ``None`` for rigid soles.
+    """
+
+    def __init__(self, robot: RobotModel, contact_force_n: float = 30.0,
+                 tilt_time_constant_s: float = 1.0, bush_stiffness_n_m: float | None = None):
+        self.robot = robot
+        self.bush_stiffness_n_m = bush_stiffness_n_m
+        self.data = robot.model.createData()
+        self.contact_force_n = contact_force_n
+        self.tilt_time_constant_s = tilt_time_constant_s
+        self._rot_imu = np.eye(3)
+        self._anchor_pos = np.zeros((2, 3))
+        self._anchor_rot = np.tile(np.eye(3), (2, 1, 1))
+        self._contact = np.ones(2, bool)
+        self._last_time = None
+        self._q = pin.neutral(robot.model)
+        self._v = np.zeros(robot.nv)
+
+    def reset(self, measurement: Measurement, q_initial: np.ndarray) -> BaseEstimate:
+        """Start from a known initial configuration (the robot's pose at power-on)."""
+        model = self.robot.model
+        pin.framesForwardKinematics(model, self.data, q_initial)
+        self._rot_imu = self.data.oMf[self.robot.imu_frame].rotation.copy()
+        for k, foot in enumerate(self.robot.feet):
+            self._anchor_pos[k] = self.data.oMf[foot.sole_center].translation
+            self._anchor_rot[k] = self.data.oMf[foot.sole_center].rotation
+        self._contact[:] = True
+        self._last_time = measurement.time_s
+        self._q = q_initial.copy()
+        self._v = np.zeros(self.robot.nv)
+        return self.update(measurement)
+
+    def _update_orientation(self, gyro: np.ndarray, accel: np.ndarray, dt: float) -> None:
+        rot = self._rot_imu @ pin.exp3(gyro * dt)
+        norm = np.linalg.norm(accel)
+        if 0.8 * GRAVITY_M_S2 < norm < 1.2 * GRAVITY_M_S2 and dt > 0:
+            up_measured = rot @ (accel / norm)  # world direction the accelerometer calls up
+            correction = np.cross(up_measured, np.array([0.0, 0.0, 1.0]))
+            rot = pin.exp3(correction * dt / self.tilt_time_constant_s) @ rot
+        u, _, vt = np.linalg.svd(rot)  # keep it a rotation
+        self._rot_imu = u @ vt
+
+    def update(self, measurement: Measurement) -> BaseEstimate:
+        robot, model, data = self.robot, self.robot.model, self.data
+        dt = 0.0 if self._last_time is None else measurement.time_s - self._last_time
+        self._last_time = measurement.time_s
+        self._update_orientation(measurement.gyro_rad_s, measurement.accel_m_s2, dt)
+
+        # leg kinematics with the base at the origin: everything below is in the base frame
+        q_rel = pin.neutral(model)
+        q_rel[7:] = measurement.joint_pos_rad
+        v_rel = np.zeros(robot.nv)
+        v_rel[6:] = measurement.joint_vel_rad_s
+        pin.forwardKinematics(model, data, q_rel, v_rel)
+        pin.updateFramePlacements(model, data)
+        base_imu = data.oMf[robot.imu_frame]
+        rot_base = self._rot_imu @ base_imu.rotation.T
+        omega_imu_rel = pin.getFrameVelocity(model, data, robot.imu_frame,
+                                             pin.LOCAL_WORLD_ALIGNED).angular
+        omega_world = self._rot_imu @ measurement.gyro_rad_s - rot_base @ omega_imu_rel
+
+        fz = np.array([measurement.ft_left.force_n[2], measurement.ft_right.force_n[2]])
+        contact = fz > self.contact_force_n
+        positions, velocities, weights = [], [], []
+        for k, foot in enumerate(robot.feet):
+            sole = data.oMf[foot.sole_center]
+            p_rel, v_rel_foot = sole.translation, pin.getFrameVelocity(
+                model, data, foot.sole_center, pin.LOCAL_WORLD_ALIGNED).linear
+            if contact[k] and not self._contact[k]:  # touchdown: anchor where it landed
+                self._anchor_pos[k] = self._q[:3] + pin.Quaternion(self._q[3:7]).matrix() @ p_rel
+                self._anchor_pos[k, 2] = 0.0
+            if contact[k]:
+                r = rot_base @ p_rel
+                anchor = self._anchor_pos[k].copy()
+                if self.bush_stiffness_n_m:
+                    anchor[2] -= fz[k] / self.bush_stiffness_n_m
+                positions.append(anchor - r)
+                velocities.append(-np.cross(omega_world, r) - rot_base @ v_rel_foot)
+                weights.append(fz[k])
+        self._contact = contact
+        q = self._q.copy()
+        v = self._v.copy()
+        if weights:
+            w = np.array(weights) / np.sum(weights)
+            q[:3] = w @ np.array(positions)
+            lin_world = w @ np.array(velocities)
+        else:  # airborne: coast on the last velocity
+            lin_world = self._q_lin_world() if dt > 0 else np.zeros(3)
+            q[:3] = self._q[:3] + lin_world * dt
+        q[3:7] = pin.Quaternion(rot_base).normalized().coeffs()
+        q[7:] = measurement.joint_pos_rad
+        v[0:3] = rot_base.T @ lin_world
+        v[3:6] = rot_base.T @ omega_world
+        v[6:] = measurement.joint_vel_rad_s
+        self._q, self._v = q, v
+        return BaseEstimate(q=q, v=v, contact=contact.copy(), imu_rotation_world=self._rot_imu)
+
+    def _q_lin_world(self) -> np.ndarray:
+        return pin.Quaternion(self._q[3:7]).matrix() @ self._v[:3]

@@ -1,0 +1,186 @@
+# SPDX-License-Identifier: Apache-2.0
+"""QP solvers behind one interface, chosen by name.
+
+``proxqp`` (the default) keeps one ProxSuite dense workspace alive across ticks and warm-starts
+it from the previous solution. Every other name is a qpsolvers backend, called one-shot, so a
+user can compare solvers on the same problems by installing them.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from wbc.errors import SolverNotAvailableError
+
+__all__ = [
+    "DEFAULT_SOLVER",
+    "ProxQpSolver",
+    "QpProblem",
+    "QpResult",
+    "QpsolversSolver",
+    "available_solvers",
+    "check_solver_name",
+    "make_solver",
+]
+
+DEFAULT_SOLVER = "proxqp"
+_PROXQP_INF = 1e20
+
+
+@dataclass
+class QpProblem:
+    """``min 1/2 x^T H x + g^T x`` s.t. ``A x = b``, ``l <= C x <= u``, ``lb <= x <= ub``.
+
+    Infinite bounds are ``np.inf``; each solver converts them to what it wants.
+    """
+
+    H: np.ndarray
+    g: np.ndarray
+    A: np.ndarray
+    b: np.ndarray
+    C: np.ndarray
+    l: np.ndarray
+    u: np.ndarray
+    lb: np.ndarray
+    ub: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return self.H.shape[0]
+
+    def residuals(self, x: np.ndarray) -> dict[str, float]:
+        """Largest violation of each constraint group at ``x`` (0 when satisfied)."""
+        cx = self.C @ x
+        return {
+            "eq": float(np.max(np.abs(self.A @ x - self.b), initial=0.0)),
+            "in": float(max(np.max(self.l - cx, initial=0.0), np.max(cx - self.u, initial=0.0))),
+            "box": float(max(np.max(self.lb - x, initial=0.0), np.max(x - self.ub, initial=0.0))),
+        }
+
+    def save(self, path) -> None:
+        np.savez(path, **{k: getattr(self, k) for k in ("H", "g", "A", "b", "C", "l", "u", "lb", "ub")})
+
+    @classmethod
+    def load(cls, path) -> QpProblem:
+        with np.load(path) as f:
+            return cls(**{k: f[k] for k in ("H", "g", "A", "b", "C", "l", "u", "lb", "ub")})
+
+
+@dataclass
+class QpResult:
+    """Solution ``x`` (None on failure), whether it is usable, the solver's status, time (s)."""
+
+    x: np.ndarray | None
+    ok: bool
+    status: str
+    solve_s: float
+    info: dict = field(default_factory=dict)
+
+
+class ProxQpSolver:
+    """ProxSuite's dense QP with a persistent, warm-started workspace.
+
+    The workspace is rebuilt only when the problem's dimensions change.
+    """
+
+    name = "proxqp"
+
+    def __init__(self, eps_abs: float = 1e-9, max_iter: int = 1000):
+        from proxsuite import proxqp
+
+        self._proxqp = proxqp
+        self._qp = None
+        self._dims: tuple[int, int, int] | None = None
+        self.eps_abs = eps_abs
+        self.max_iter = max_iter
+
+    def _clip(self, v: np.ndarray) -> np.ndarray:
+        return np.clip(v, -_PROXQP_INF, _PROXQP_INF)
+
+    def solve(self, p: QpProblem) -> QpResult:
+        proxqp = self._proxqp
+        dims = (p.n, p.A.shape[0], p.C.shape[0])
+        t0 = time.perf_counter()
+        args = (p.H, p.g, p.A, p.b, p.C, self._clip(p.l), self._clip(p.u),
+                self._clip(p.lb), self._clip(p.ub))
+        if self._qp is None or dims != self._dims:
+            self._qp = proxqp.dense.QP(*dims, True)
+            self._qp.settings.eps_abs = self.eps_abs
+            self._qp.settings.eps_rel = 0.0
+            self._qp.settings.max_iter = self.max_iter
+            self._qp.settings.verbose = False
+            self._qp.init(*args)
+            self._dims = dims
+            self._qp.solve()
+            # only now is there a previous result to warm-start from (before the first
+            # solve, ProxSuite 0.8 crashes on WARM_START_WITH_PREVIOUS_RESULT)
+            self._qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        else:
+            self._qp.update(*args, update_preconditioner=True)
+            self._qp.solve()
+        elapsed = time.perf_counter() - t0
+        status = self._qp.results.info.status
+        ok = status == proxqp.QPSolverOutput.PROXQP_SOLVED
+        x = np.array(self._qp.results.x)
+        if not ok or not np.all(np.isfinite(x)):
+            self._qp = None  # a failed workspace is not a good warm start
+            return QpResult(None, False, str(status.name), elapsed)
+        return QpResult(x, True, "solved", elapsed, {"iter": self._qp.results.info.iter})
+
+
+class QpsolversSolver:
+    """Any qpsolvers backend by name, called one-shot."""
+
+    def __init__(self, name: str):
+        check_solver_name(name)
+        import qpsolvers
+
+        self._qpsolvers = qpsolvers
+        self.name = name
+
+    def solve(self, p: QpProblem) -> QpResult:
+        qps = self._qpsolvers
+        finite_l, finite_u = np.isfinite(p.l), np.isfinite(p.u)
+        g_rows = np.vstack([p.C[finite_u], -p.C[finite_l]])
+        h = np.concatenate([p.u[finite_u], -p.l[finite_l]])
+        problem = qps.Problem(p.H, p.g, g_rows, h, p.A, p.b, p.lb, p.ub)
+        t0 = time.perf_counter()
+        try:
+            solution = qps.solve_problem(problem, solver=self.name)
+        except Exception as exc:  # a backend may raise on a hard problem: report, not crash
+            return QpResult(None, False, f"exception: {exc}", time.perf_counter() - t0)
+        elapsed = time.perf_counter() - t0
+        x = solution.x
+        if x is None or not solution.found or not np.all(np.isfinite(x)):
+            return QpResult(None, False, "not found", elapsed)
+        return QpResult(np.asarray(x, dtype=float), True, "solved", elapsed)
+
+
+def available_solvers() -> list[str]:
+    """Solver names usable here: ``proxqp`` (persistent workspace) and every installed
+    qpsolvers backend."""
+    import qpsolvers
+
+    names = set(qpsolvers.available_solvers)
+    return sorted(names | {DEFAULT_SOLVER})
+
+
+def check_solver_name(name: str) -> None:
+    """Raise :class:`SolverNotAvailableError` listing the available solvers if ``name`` is
+    not one of them."""
+    if name not in available_solvers():
+        raise SolverNotAvailableError(
+            f"QP solver {name!r} is unknown or not installed; available: "
+            + ", ".join(available_solvers()))
+
+
+def make_solver(name: str | None = None):
+    """A solver object by name (``None``: the default, ``proxqp``)."""
+    name = DEFAULT_SOLVER if name is None else name
+    check_solver_name(name)
+    if name == DEFAULT_SOLVER:
+        return ProxQpSolver()
+    return QpsolversSolver(name)
