@@ -100,6 +100,13 @@ def _print_summary(summary: dict[str, Any]) -> None:
     tick = summary["tick_us"]
     print(f"controller tick {tick['median']:.0f} us median, {tick['p99']:.0f} us p99")
     print(f"steps           {len(summary['steps'])}")
+    split = summary.get("split")
+    if split:
+        print("moment split    peak |M| (x, y) Nm:  "
+              + "  ".join(f"{k[5:-3]} {v[0]:.1f},{v[1]:.1f}" for k, v in split.items()
+                          if k.startswith("peak_m_")))
+        print(f"M_cmpl          peak {split['peak_cmpl_saturation'] * 100:.0f} % of the support "
+              f"polygon's bound; tracking error rms {max(split['cmpl_tracking_rms_nm']):.3f} Nm")
     for name, c in summary["criteria"].items():
         print(f"  {'ok  ' if c['passed'] else 'FAIL'} {name}: {c['value']:.4g} (limit {c['limit']})")
 
@@ -123,6 +130,22 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0 if result.passed else 1
 
 
+def _cmd_bench_qp(args: argparse.Namespace) -> int:
+    from wbc.bench import benchmark_solvers, format_table, record_measurements
+    from wbc.qp.solvers import available_solvers, check_solver_name
+    from wbc.scenario import apply_overrides, load_scenario
+
+    scenario = apply_overrides(load_scenario(args.scenario), args.set or [])
+    solvers = args.solvers.split(",") if args.solvers else available_solvers()
+    solvers = sorted(solvers, key=lambda s: s != "proxqp")  # the default first: ratios to it
+    for name in solvers:
+        check_solver_name(name)
+    robot, params, period, meas = record_measurements(scenario, args.ticks)
+    print(f"{args.ticks} ticks of {scenario.name!r} replayed per solver; median / p99 in us")
+    print(format_table(benchmark_solvers(robot, params, period, meas, solvers)))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="wbc", description="Integrated balance control of a biped.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -143,6 +166,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--solver", help="QP solver name (default: the scenario's, proxqp)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON only")
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("bench-qp", help="time the controller tick for each QP solver")
+    p.add_argument("--scenario", default="stand-push")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE")
+    p.add_argument("--ticks", type=int, default=1500, help="recorded ticks (default 1500)")
+    p.add_argument("--solvers", help="comma-separated names (default: all installed)")
+    p.set_defaults(func=_cmd_bench_qp)
     return parser
 
 

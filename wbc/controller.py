@@ -26,7 +26,7 @@ from wbc.errors import ConfigError
 from wbc.estimator import KinematicInertialEstimator
 from wbc.measurement import Command, Measurement
 from wbc.qp import blocks
-from wbc.qp.formulation import QpWeights, TickQuantities, build_whole_body_qp, recover_torques
+from wbc.qp.formulation import QpWeights, TickQuantities, WholeBodyQp, recover_torques
 from wbc.qp.solvers import QpProblem, make_solver
 from wbc.robot_model import RobotModel
 from wbc.stabilizer import ModelPendulum, moment_split_references, stabilizing_moment
@@ -106,10 +106,14 @@ class BalanceParams:
         return cls(**{k: type(getattr(cls, k))(v) for k, v in values.items()})
 
 
-def _rotation_error(rot_world: np.ndarray) -> np.ndarray:
-    """Tilt of a frame from upright as a rotation vector (x, y; z ignored), world frame."""
-    z_axis = rot_world[:, 2]
-    return np.cross(z_axis, [0.0, 0.0, 1.0]) * -1.0
+def _tilt(rot_world: np.ndarray) -> np.ndarray:
+    """Tilt of a frame from upright, (x, y) of the rotation vector e_z x z_axis (rad, world)."""
+    return np.array([-rot_world[1, 2], rot_world[0, 2]])
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """3-D cross product (numpy's is slow on single vectors)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 class BalanceController:
@@ -150,7 +154,20 @@ class BalanceController:
                                       critical_damping_gains(self.mass, self.height,
                                                              params.pend_omega_rad_s))
         self.wheel_inertia = self._upper_body_inertia()
-        self.last_problem: QpProblem | None = None
+        # buffers and index sets reused every tick
+        self._zero_v = np.zeros(model.nv)
+        self._lower = np.tril_indices(model.nv, -1)
+        n_corners = sum(len(f.corners) for f in robot.feet)
+        self._points = np.zeros((n_corners, 3))
+        self._jc = np.zeros((3 * n_corners, model.nv))
+        self._foot_j = np.zeros((6 * len(robot.feet), model.nv))
+        self._slices = [slice(4 * k, 4 * k + 4) for k in range(len(robot.feet))]
+        self._frames_used = sorted({robot.upper_body_frame, *(
+            fid for f in robot.feet for fid in (f.sole_center, f.ft_sensor, *f.corners))})
+        n_corners = sum(len(f.corners) for f in robot.feet)
+        self.qp = WholeBodyQp(robot.nv, n_corners, len(robot.feet), params.mu, self.weights)
+        self.last_problem: QpProblem | None = None  # views of reused buffers: copy to keep
+        self.last_quantities: TickQuantities | None = None
         self._reset_state()
 
     @classmethod
@@ -226,8 +243,8 @@ class BalanceController:
         t_est = time.perf_counter()
         quantities, extras = self._tick_quantities(q, v, meas)
         t_model = time.perf_counter()
-        problem, layout = build_whole_body_qp(quantities, self.weights)
-        self.last_problem = problem
+        problem, layout = self.qp.build(quantities), self.qp.layout
+        self.last_problem, self.last_quantities = problem, quantities
         t_build = time.perf_counter()
         result = self.solver.solve(problem)
         t_solve = time.perf_counter()
@@ -239,11 +256,16 @@ class BalanceController:
         if failed:
             self.qp_failures += 1
             self._failed_streak += 1
-            log.warning("QP failed at t=%.3f s (%s): fallback", meas.time_s, result.status)
+            if self._failed_streak == 1:
+                log.warning("QP failed at t=%.3f s (%s): sending the fallback torques",
+                            meas.time_s, result.status)
             tau = self._fallback(meas)
             m_cmpl = m_pend = m_wheel = np.full(2, np.nan)
             active = {}
         else:
+            if self._failed_streak:
+                log.warning("QP solved again at t=%.3f s after %d failed ticks", meas.time_s,
+                            self._failed_streak)
             self._failed_streak = 0
             tau = np.clip(tau, -self.torque_max, self.torque_max)
             self._good_tau = tau.copy()
@@ -255,7 +277,7 @@ class BalanceController:
             self._store_foot_wrench_des(forces, quantities)
             active = self._active_limits(problem, layout, x, quantities)
         self._tau = tau
-        m_stab = quantities.m_stab
+        m_stab = extras["m_stab"]
         self._row = {
             "m_stab": m_stab, "m_cmpl": m_cmpl, "m_pend": m_pend, "m_wheel": m_wheel,
             "m_model_zmp": m_stab - m_cmpl,  # Eq. 2
@@ -296,8 +318,9 @@ class BalanceController:
             pts = t.contact_points[sl] - t.foot_centers[k]
             self._foot_force_des[k] = f.sum(axis=0)
             # moments about the sole centre: x (roll) and y (pitch)
-            moment = np.cross(pts, f).sum(axis=0)
-            self._foot_moment_des[k] = moment[:2]
+            # x and y of sum(r x f) about the sole centre
+            self._foot_moment_des[k] = (pts[:, 1] @ f[:, 2] - pts[:, 2] @ f[:, 1],
+                                        pts[:, 2] @ f[:, 0] - pts[:, 0] @ f[:, 2])
 
     def _measured_moment(self, meas: Measurement) -> tuple[np.ndarray, np.ndarray]:
         """Ground-reaction moment about the desired ZMP (ZMP convention) and the measured
@@ -308,7 +331,7 @@ class BalanceController:
         for foot, ft in zip(self.robot.feet, (meas.ft_left, meas.ft_right)):
             pose = data.oMf[foot.ft_sensor]
             f = pose.rotation @ ft.force_n
-            moment += pose.rotation @ ft.torque_nm + np.cross(pose.translation - z, f)
+            moment += pose.rotation @ ft.torque_nm + _cross(pose.translation - z, f)
             force += f
         m_act = np.array([-moment[1], moment[0]])
         zmp = self.zmp_des + (m_act / force[2] if force[2] > 1.0 else np.zeros(2))
@@ -317,54 +340,57 @@ class BalanceController:
     def _tick_quantities(self, q: np.ndarray, v: np.ndarray, meas: Measurement):
         robot, model, data, p = self.robot, self.robot.model, self.data, self.p
         nv = model.nv
-        zero = np.zeros(nv)
-        pin.forwardKinematics(model, data, q, v, zero)
-        pin.updateFramePlacements(model, data)
-        pin.computeJointJacobians(model, data, q)
+        zero = self._zero_v
         mass_matrix = pin.crba(model, data, q)
-        mass_matrix = np.triu(mass_matrix) + np.triu(mass_matrix, 1).T
+        mass_matrix[self._lower] = mass_matrix.T[self._lower]  # crba fills the upper triangle
         bias = pin.nonLinearEffects(model, data, q, v).copy()
         bias[6:] += self.damping * v[6:]
         ag = pin.ccrba(model, data, q, v).copy()
         com = data.com[0].copy()
         com_vel = data.hg.linear / self.mass
         pin.computeCentroidalMomentumTimeVariation(model, data, q, v, zero)
-        ag_drift = np.r_[data.dhg.linear, data.dhg.angular]
-        # ccrba/dhg overwrite kinematics with their own passes; frames are still at q.
+        ag_drift = np.concatenate((data.dhg.linear, data.dhg.angular))
+        # kinematics last: frame accelerations with qdd = 0 are the Jdot v drifts
         pin.forwardKinematics(model, data, q, v, zero)
-        pin.updateFramePlacements(model, data)
+        pin.computeJointJacobians(model, data)
+        for frame in self._frames_used:
+            pin.updateFramePlacement(model, data, frame)
 
         rf = pin.LOCAL_WORLD_ALIGNED
-        points, jac_rows, foot_j, foot_drift, foot_acc, slices, centers = [], [], [], [], [], [], []
+        n_feet = len(robot.feet)
+        points = self._points
+        jc = self._jc
+        foot_j = self._foot_j
+        foot_drift = np.empty(6 * n_feet)
+        foot_acc = np.empty(6 * n_feet)
+        centers = np.empty((n_feet, 3))
         for k, foot in enumerate(robot.feet):
-            start = len(points)
-            for c in foot.corners:
-                points.append(data.oMf[c].translation.copy())
-                jac_rows.append(pin.getFrameJacobian(model, data, c, rf)[:3])
-            slices.append(slice(start, len(points)))
-            centers.append(data.oMf[foot.sole_center].translation.copy())
-            foot_j.append(pin.getFrameJacobian(model, data, foot.sole_center, rf))
-            acc = pin.getFrameClassicalAcceleration(model, data, foot.sole_center, rf)
-            foot_drift.append(np.r_[acc.linear, acc.angular])
-            vel = pin.getFrameVelocity(model, data, foot.sole_center, rf)
-            target = self._foot_target(k)
+            for i, c in enumerate(foot.corners):
+                row = 4 * k + i
+                points[row] = data.oMf[c].translation
+                jc[3 * row : 3 * row + 3] = pin.getFrameJacobian(model, data, c, rf)[:3]
             pose = data.oMf[foot.sole_center]
-            err_pos = pose.translation - target.translation
-            err_rot = pin.log3(pose.rotation @ target.rotation.T)
-            foot_acc.append(-p.foot_kp * np.r_[err_pos, err_rot]
-                            - p.foot_kd * np.r_[vel.linear, vel.angular])
-        points = np.array(points)
-        jc = np.vstack(jac_rows)
+            centers[k] = pose.translation
+            foot_j[6 * k : 6 * k + 6] = pin.getFrameJacobian(model, data, foot.sole_center, rf)
+            foot_drift[6 * k : 6 * k + 6] = pin.getFrameClassicalAcceleration(
+                model, data, foot.sole_center, rf).vector
+            vel = pin.getFrameVelocity(model, data, foot.sole_center, rf).vector
+            target = self._foot_target(k)
+            foot_acc[6 * k : 6 * k + 3] = -p.foot_kp * (pose.translation - target.translation)
+            foot_acc[6 * k + 3 : 6 * k + 6] = -p.foot_kp * pin.log3(pose.rotation @ target.rotation.T)
+            foot_acc[6 * k : 6 * k + 6] -= p.foot_kd * vel
+        slices = self._slices
 
         # upper body orientation and the flywheel's return to upright
         ub = data.oMf[robot.upper_body_frame]
-        tilt = _rotation_error(ub.rotation)[:2]
+        tilt = _tilt(ub.rotation)
         yaw_err = math.atan2(ub.rotation[1, 0], ub.rotation[0, 0]) - self.upper_body_yaw
         ub_vel = pin.getFrameVelocity(model, data, robot.upper_body_frame, rf).angular
         ub_acc = pin.getFrameClassicalAcceleration(model, data, robot.upper_body_frame, rf).angular
         ub_jac = pin.getFrameJacobian(model, data, robot.upper_body_frame, rf)[3:]
-        ub_acc_des = np.r_[-p.wheel_kp * tilt - p.wheel_kd * ub_vel[:2],
-                           -p.wheel_kp * yaw_err - p.wheel_kd * ub_vel[2]]
+        ub_acc_des = np.empty(3)
+        ub_acc_des[:2] = -p.wheel_kp * tilt - p.wheel_kd * ub_vel[:2]
+        ub_acc_des[2] = -p.wheel_kp * yaw_err - p.wheel_kd * ub_vel[2]
         ldot_return = self.wheel_inertia * ub_acc_des[:2]  # (x, y) world
         m_wheel_return = np.array([ldot_return[1], -ldot_return[0]])
 
@@ -384,6 +410,14 @@ class BalanceController:
 
         pend_limit = np.full(2, p.mu * self.mass * GRAVITY_M_S2 * self.height)
         m_pend_stab = self.pendulum.stabilizing_moment()
+        # the flywheel's angle is the upper body's pitch for x and minus its roll for y
+        wheel_lo, wheel_hi = blocks.wheel_moment_bounds(
+            np.array([tilt[1], -tilt[0]]), np.array([ub_vel[1], -ub_vel[0]]),
+            p.wheel_angle_max_rad, p.wheel_rate_max_rad_s, self.wheel_inertia[::-1],
+            0.2, p.wheel_moment_max_nm)
+        wheel_lo = np.minimum(wheel_lo, m_wheel_return)
+        wheel_hi = np.maximum(wheel_hi, m_wheel_return)
+        split_target = m_stab
         if p.model_zmp:
             refs = moment_split_references(m_stab, cmpl_lower, cmpl_upper, m_pend_stab,
                                            m_wheel_return, self._lowpass,
@@ -391,18 +425,13 @@ class BalanceController:
             self._lowpass = refs.m_model_zmp_lowpass
             pend_ref, wheel_ref = refs.m_pend_ref, refs.m_wheel_ref
             predicted = refs.m_model_zmp_predicted
-            # the flywheel's angle is the upper body's pitch for x and minus its roll for y
-            wheel_lo, wheel_hi = blocks.wheel_moment_bounds(
-                np.array([tilt[1], -tilt[0]]), np.array([ub_vel[1], -ub_vel[0]]),
-                p.wheel_angle_max_rad, p.wheel_rate_max_rad_s, self.wheel_inertia[::-1],
-                0.2, p.wheel_moment_max_nm)
-            wheel_lo = np.minimum(wheel_lo, m_wheel_return)
-            wheel_hi = np.maximum(wheel_hi, m_wheel_return)
-        else:  # ground reaction force control only: no pendulum, the upper body just returns
-            pend_ref = np.zeros(2)
-            pend_limit = np.zeros(2)
-            wheel_ref = wheel_lo = wheel_hi = m_wheel_return
+        else:
+            # ground reaction force control only: what the polygon cannot take is dropped, the
+            # pendulum stays put and the upper body only returns to upright
+            pend_ref, pend_limit = np.zeros(2), np.zeros(2)
+            wheel_ref = m_wheel_return
             predicted = m_stab - np.clip(m_stab, cmpl_lower, cmpl_upper)
+            split_target = m_stab - predicted + m_wheel_return
 
         # Sec. V: the moment actually produced, measured by the six-axis sensors, tracks M_cmpl
         m_act, zmp_meas = self._measured_moment(meas)
@@ -418,19 +447,19 @@ class BalanceController:
 
         quantities = TickQuantities(
             mass_matrix=mass_matrix, bias=bias, contact_points=points, contact_jacobian=jc,
-            foot_jacobian=np.vstack(foot_j), foot_drift=np.concatenate(foot_drift),
-            foot_acc_des=np.concatenate(foot_acc), foot_corner_slices=slices,
-            foot_centers=np.array(centers), centroidal_map=ag, centroidal_drift=ag_drift,
+            foot_jacobian=foot_j, foot_drift=foot_drift,
+            foot_acc_des=foot_acc, foot_corner_slices=slices,
+            foot_centers=centers, centroidal_map=ag, centroidal_drift=ag_drift,
             upper_body_jacobian=ub_jac, upper_body_drift=ub_acc, upper_body_acc_des=ub_acc_des,
             posture_acc_des=posture, joint_acc_lower=joint_lo, joint_acc_upper=joint_hi,
-            torque_max=self.torque_max, zmp_des=self.zmp_des, m_stab=m_stab,
+            torque_max=self.torque_max, zmp_des=self.zmp_des, m_stab=split_target,
             m_pend_ref=pend_ref, m_wheel_ref=wheel_ref, m_pend_limit=pend_limit,
             m_wheel_lower=wheel_lo, m_wheel_upper=wheel_hi, cmpl_feedback=self._cmpl_feedback,
             com_height_force_des=self.mass * com_z_acc,
             yaw_momentum_rate_des=-2.0 * (ag[5] @ v), mu=p.mu, f_min_n=p.f_min_n,
             yaw_gamma_m=p.yaw_gamma_m,
         )
-        extras = {"m_model_zmp_predicted": predicted, "m_pend_stab": m_pend_stab,
+        extras = {"m_stab": m_stab, "m_model_zmp_predicted": predicted, "m_pend_stab": m_pend_stab,
                   "m_act": m_act, "zmp_meas": zmp_meas, "cmpl_lower": cmpl_lower,
                   "cmpl_upper": cmpl_upper, "x_err": x_err, "xdot_err": xdot_err, "tilt": tilt}
         return quantities, extras

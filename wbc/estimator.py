@@ -58,6 +58,7 @@ class KinematicInertialEstimator:
         self._contact = np.ones(2, bool)
         self._last_time = None
         self._q = pin.neutral(robot.model)
+        self._frames = [robot.imu_frame] + [f.sole_center for f in robot.feet]
         self._v = np.zeros(robot.nv)
 
     def reset(self, measurement: Measurement, q_initial: np.ndarray) -> BaseEstimate:
@@ -79,10 +80,9 @@ class KinematicInertialEstimator:
         norm = np.linalg.norm(accel)
         if 0.8 * GRAVITY_M_S2 < norm < 1.2 * GRAVITY_M_S2 and dt > 0:
             up_measured = rot @ (accel / norm)  # world direction the accelerometer calls up
-            correction = np.cross(up_measured, np.array([0.0, 0.0, 1.0]))
+            correction = np.array([up_measured[1], -up_measured[0], 0.0])  # up_measured x e_z
             rot = pin.exp3(correction * dt / self.tilt_time_constant_s) @ rot
-        u, _, vt = np.linalg.svd(rot)  # keep it a rotation
-        self._rot_imu = u @ vt
+        self._rot_imu = pin.Quaternion(rot).normalized().matrix()  # keep it a rotation
 
     def update(self, measurement: Measurement) -> BaseEstimate:
         robot, model, data = self.robot, self.robot.model, self.data
@@ -96,7 +96,8 @@ class KinematicInertialEstimator:
         v_rel = np.zeros(robot.nv)
         v_rel[6:] = measurement.joint_vel_rad_s
         pin.forwardKinematics(model, data, q_rel, v_rel)
-        pin.updateFramePlacements(model, data)
+        for frame in self._frames:
+            pin.updateFramePlacement(model, data, frame)
         base_imu = data.oMf[robot.imu_frame]
         rot_base = self._rot_imu @ base_imu.rotation.T
         omega_imu_rel = pin.getFrameVelocity(model, data, robot.imu_frame,
@@ -119,7 +120,10 @@ class KinematicInertialEstimator:
                 if self.bush_stiffness_n_m:
                     anchor[2] -= fz[k] / self.bush_stiffness_n_m
                 positions.append(anchor - r)
-                velocities.append(-np.cross(omega_world, r) - rot_base @ v_rel_foot)
+                w_x_r = np.array([omega_world[1] * r[2] - omega_world[2] * r[1],
+                                  omega_world[2] * r[0] - omega_world[0] * r[2],
+                                  omega_world[0] * r[1] - omega_world[1] * r[0]])
+                velocities.append(-w_x_r - rot_base @ v_rel_foot)
                 weights.append(fz[k])
         self._contact = contact
         q = self._q.copy()

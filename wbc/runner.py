@@ -180,7 +180,14 @@ def check_criteria(criteria: dict[str, Any], summary: dict[str, Any],
             continue
         elif name == "max_steps":
             value = len(summary["steps"])
+        elif name == "min_cmpl_saturation":
+            value = summary["split"]["peak_cmpl_saturation"]
+        elif name == "min_model_zmp_peak_nm":
+            value = float(np.nanmax(np.linalg.norm(log["m_pend"] + log["m_wheel"], axis=1)))
+        elif name == "max_cmpl_tracking_rms_nm":
+            value = max(summary["split"]["cmpl_tracking_rms_nm"])
         else:
             raise ConfigError(f"unknown criterion {name!r}")
-        out[name] = {"value": value, "limit": limit, "passed": bool(value <= limit)}
+        ok = value >= limit if name.startswith("min_") else value <= limit
+        out[name] = {"value": value, "limit": limit, "passed": bool(ok)}
     return out

@@ -76,4 +76,25 @@ def summarize(log: dict[str, np.ndarray], fell: bool, params: dict[str, Any]) ->
         "steps": detect_steps(time_s, log["contact_force_world"][:, :, 2], log["sole_center_world"]),
         "params": params,
     }
+    if "m_stab" in log:
+        summary["split"] = split_statistics(log)
     return summary
+
+
+def split_statistics(log: dict[str, np.ndarray]) -> dict[str, Any]:
+    """Peaks of the moment split (Nm, per axis x/y) and how many ticks each limit was active."""
+    def peak(key: str) -> list[float]:
+        return [float(v) for v in np.nanmax(np.abs(log[key]), axis=0)]
+
+    stats: dict[str, Any] = {f"peak_{k}_nm": peak(k) for k in
+                             ("m_stab", "m_cmpl", "m_pend", "m_wheel", "m_model_zmp")}
+    upper, lower = log["cmpl_upper"], log["cmpl_lower"]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(log["m_cmpl"] >= 0, log["m_cmpl"] / upper, log["m_cmpl"] / lower)
+    stats["peak_cmpl_saturation"] = float(np.nanmax(ratio))
+    stats["active_ticks"] = {k[len("active_"):]: int(np.sum(log[k])) for k in log
+                             if k.startswith("active_")}
+    if "m_act" in log:
+        err = log["m_act"] - log["m_cmpl"]
+        stats["cmpl_tracking_rms_nm"] = [float(v) for v in np.sqrt(np.nanmean(err**2, axis=0))]
+    return stats

@@ -7,7 +7,11 @@ the dynamics, ``tau = M_j qdd + h_j - J_j^T f`` (eliminating them makes the QP 2
 
 Equalities
     * floating-base rows of ``M qdd + h = J_c^T f`` (6);
-    * each stance foot: ``J qdd + Jdot v = a_des`` (a PD on its pose error, 6 per foot);
+    * each stance foot: ``J qdd + Jdot v = a_des`` (a PD on its pose error, 6 per foot), when
+      ``hard_contacts``; by default this is instead a task of weight ``QpWeights.contact``
+      (1e4, far above every other), which keeps the QP feasible when a hard push asks for a
+      wrench outside the contact cones - then the feet give way last instead of the solver
+      failing;
     * ``m_cmpl`` is the contact forces' moment about the desired ZMP (Sec. IV-V), less the
       ground-reaction feedback correction ``delta`` (Sec. V): ``R f - m_cmpl = delta``;
     * ``m_wheel`` is the centroidal angular momentum rate, seen as the flywheel (Sec. VI-C).
@@ -24,7 +28,8 @@ Costs (weights in :class:`QpWeights`)
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import copy
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -32,13 +37,16 @@ from wbc.qp import blocks
 from wbc.qp.solvers import QpProblem
 from wbc.stabilizer import WHEEL_FROM_LDOT
 
-__all__ = ["QpLayout", "QpWeights", "TickQuantities", "build_whole_body_qp", "recover_torques"]
+__all__ = [
+    "QpLayout", "QpWeights", "TickQuantities", "WholeBodyQp", "build_whole_body_qp", "recover_torques",
+]
 
 
 @dataclass(frozen=True)
 class QpWeights:
     """Cost weights; units make each term comparable (moments in Nm, accelerations in SI)."""
 
+    contact: float = 1.0e4
     split: float = 1.0e3
     pend_ref: float = 10.0
     wheel_ref: float = 10.0
@@ -46,7 +54,8 @@ class QpWeights:
     yaw_momentum: float = 1.0e-1
     upper_body: float = 10.0
     posture: float = 1.0e-1
-    force: float = 1.0e-5
+    force: float = 1.0e-3
+    tangential_force: float = 1.0e-2
     acceleration: float = 1.0e-6
 
 
@@ -90,6 +99,12 @@ class TickQuantities:
     f_min_n: float
     yaw_gamma_m: float
 
+    def copy(self) -> TickQuantities:
+        """An independent copy (the controller reuses some of these arrays every tick)."""
+        return TickQuantities(**{
+            f.name: (getattr(self, f.name).copy() if isinstance(getattr(self, f.name), np.ndarray)
+                     else copy.copy(getattr(self, f.name))) for f in fields(self)})
+
 
 @dataclass(frozen=True)
 class QpLayout:
@@ -126,89 +141,120 @@ class QpLayout:
         return self.nv + self.n_forces + 6
 
 
-def _add_least_squares(H, g, cols, A, b, w):
-    """Add ``w ||A x[cols] - b||^2`` (times 1/2 convention folded in) to (H, g)."""
-    H[cols, cols] += w * A.T @ A
-    g[cols] -= w * A.T @ b
+class WholeBodyQp:
+    """Assembles the QP of each tick into preallocated arrays.
 
+    Blocks that do not change between ticks (friction pyramids on flat ground, the split's
+    Hessian, the regularizations) are written once; the rest is written in place each tick.
+    The returned :class:`QpProblem` views these arrays: copy it to keep it past the next tick.
 
-def build_whole_body_qp(t: TickQuantities, w: QpWeights) -> tuple[QpProblem, QpLayout]:
-    """The QP of one tick (see the module docstring)."""
-    nv = t.mass_matrix.shape[0]
-    nj = nv - 6
-    k = t.contact_points.shape[0]
-    lay = QpLayout(nv=nv, n_forces=3 * k)
-    n = lay.n
-    jc = t.contact_jacobian
+    Args:
+        nv: velocity dimension; n_contacts: contact corners; n_feet: stance feet (with
+            ``n_contacts // n_feet`` corners each); mu: friction; weights: cost weights;
+        hard_contacts: stance-foot accelerations as equalities rather than a heavy task.
+    """
 
-    # --- equalities
-    rows_a, rows_b = [], []
-    a = np.zeros((6, n))
-    a[:, lay.qdd] = t.mass_matrix[:6]
-    a[:, lay.f] = -jc[:, :6].T
-    rows_a.append(a)
-    rows_b.append(-t.bias[:6])
-    if t.foot_jacobian.shape[0]:
-        a = np.zeros((t.foot_jacobian.shape[0], n))
-        a[:, lay.qdd] = t.foot_jacobian
-        rows_a.append(a)
-        rows_b.append(t.foot_acc_des - t.foot_drift)
-    a = np.zeros((2, n))
-    a[:, lay.f] = blocks.cop_moment_rows(t.contact_points, t.zmp_des)
-    a[:, lay.m_cmpl] = -np.eye(2)
-    rows_a.append(a)
-    rows_b.append(np.asarray(t.cmpl_feedback, float))
-    a = np.zeros((2, n))
-    a[:, lay.qdd] = WHEEL_FROM_LDOT @ t.centroidal_map[3:6]
-    a[:, lay.m_wheel] = -np.eye(2)
-    rows_a.append(a)
-    rows_b.append(-WHEEL_FROM_LDOT @ t.centroidal_drift[3:6])
-    A, b = np.vstack(rows_a), np.concatenate(rows_b)
+    def __init__(self, nv: int, n_contacts: int, n_feet: int, mu: float, weights: QpWeights,
+                 hard_contacts: bool = False):
+        self.nv, self.k, self.n_feet, self.w = nv, n_contacts, n_feet, weights
+        self.hard_contacts = hard_contacts
+        self.layout = lay = QpLayout(nv=nv, n_forces=3 * n_contacts)
+        n, nj, k = lay.n, nv - 6, n_contacts
+        self._n_foot_rows = 6 * n_feet if hard_contacts else 0
+        self.n_eq = 6 + self._n_foot_rows + 4
+        self.n_fric, self.n_yaw = 4 * k, 2 * n_feet
+        self.n_in = self.n_fric + self.n_yaw + nj
+        self.H, self.g = np.zeros((n, n)), np.zeros(n)
+        self.A, self.b = np.zeros((self.n_eq, n)), np.zeros(self.n_eq)
+        self.C = np.zeros((self.n_in, n))
+        self.l, self.u = np.zeros(self.n_in), np.zeros(self.n_in)
+        self.lb, self.ub = np.full(n, -np.inf), np.full(n, np.inf)
+        # constant blocks
+        c, lo, up = blocks.friction_pyramid(mu, np.tile([0.0, 0.0, 1.0], (k, 1)))
+        self.C[: self.n_fric, lay.f] = c
+        self.l[: self.n_fric], self.u[: self.n_fric] = lo, up
+        self.l[self.n_fric : self.n_fric + self.n_yaw] = -np.inf
+        self.u[self.n_fric : self.n_fric + self.n_yaw] = 0.0
+        row = 6 + self._n_foot_rows
+        self.A[row : row + 2, lay.m_cmpl] = -np.eye(2)
+        self.A[row + 2 : row + 4, lay.m_wheel] = -np.eye(2)
+        self._h_const = np.zeros((n, n))
+        split = np.zeros((2, n))
+        split[:, lay.m_cmpl] = split[:, lay.m_pend] = split[:, lay.m_wheel] = np.eye(2)
+        self._split = split
+        self._h_const += weights.split * split.T @ split
+        self._h_const[lay.m_pend, lay.m_pend] += weights.pend_ref * np.eye(2)
+        self._h_const[lay.m_wheel, lay.m_wheel] += weights.wheel_ref * np.eye(2)
+        self._h_const[6:nv, 6:nv] += weights.posture * np.eye(nj)
+        # horizontal corner forces also squeeze the feet against each other; regularize them
+        # more, so that this internal force is well defined (and equal for every solver)
+        force_diag = np.tile([weights.tangential_force, weights.tangential_force, weights.force], k)
+        self._h_const[lay.f, lay.f] += np.diag(force_diag)
+        self._h_const[lay.qdd, lay.qdd] += weights.acceleration * np.eye(nv)
+        self._sqrt_w = np.sqrt([weights.com_height, weights.yaw_momentum] + [weights.upper_body] * 3)
 
-    # --- inequalities
-    rows_c, rows_l, rows_u = [], [], []
-    if k:
-        normals = np.tile([0.0, 0.0, 1.0], (k, 1))
-        c, lo, up = blocks.friction_pyramid(t.mu, normals)
-        full = np.zeros((c.shape[0], n))
-        full[:, lay.f] = c
-        rows_c.append(full), rows_l.append(lo), rows_u.append(up)
+    def build(self, t: TickQuantities) -> QpProblem:
+        """Write the tick's numbers into the arrays and return the problem."""
+        lay, w, nv, k = self.layout, self.w, self.nv, self.k
+        nj = nv - 6
+        jc = t.contact_jacobian
+        A, b, C = self.A, self.b, self.C
+        # equalities: floating-base dynamics, stance feet, M_cmpl and M_wheel definitions
+        A[:6, lay.qdd] = t.mass_matrix[:6]
+        A[:6, lay.f] = -jc[:, :6].T
+        b[:6] = -t.bias[:6]
+        nf = self._n_foot_rows
+        if nf:
+            A[6 : 6 + nf, lay.qdd] = t.foot_jacobian
+            b[6 : 6 + nf] = t.foot_acc_des - t.foot_drift
+        r = 6 + nf
+        A[r : r + 2, lay.f] = blocks.cop_moment_rows(t.contact_points, t.zmp_des)
+        b[r : r + 2] = t.cmpl_feedback
+        A[r + 2 : r + 4, lay.qdd] = WHEEL_FROM_LDOT @ t.centroidal_map[3:6]
+        b[r + 2 : r + 4] = -WHEEL_FROM_LDOT @ t.centroidal_drift[3:6]
+        # inequalities: yaw moment per foot, torque limits (friction rows are constant)
+        row = self.n_fric
         for sl, center in zip(t.foot_corner_slices, t.foot_centers):
-            c, lo, up = blocks.yaw_moment_rows(t.contact_points[sl], center, t.yaw_gamma_m)
-            full = np.zeros((2, n))
-            full[:, lay.nv + 3 * sl.start : lay.nv + 3 * sl.stop] = c
-            rows_c.append(full), rows_l.append(lo), rows_u.append(up)
-    c, lo, up = blocks.torque_limit_rows(t.mass_matrix[6:], t.bias[6:], jc[:, 6:], t.torque_max)
-    full = np.zeros((nj, n))
-    full[:, : nv + 3 * k] = c
-    rows_c.append(full), rows_l.append(lo), rows_u.append(up)
-    C, l, u = np.vstack(rows_c), np.concatenate(rows_l), np.concatenate(rows_u)
+            c, _, _ = blocks.yaw_moment_rows(t.contact_points[sl], center, t.yaw_gamma_m)
+            C[row : row + 2, lay.nv + 3 * sl.start : lay.nv + 3 * sl.stop] = c
+            row += 2
+        C[row:, : nv] = t.mass_matrix[6:]
+        C[row:, lay.f] = -jc[:, 6:].T
+        self.l[row:] = -t.torque_max - t.bias[6:]
+        self.u[row:] = t.torque_max - t.bias[6:]
+        # bounds
+        self.lb[6:nv], self.ub[6:nv] = t.joint_acc_lower, t.joint_acc_upper
+        self.lb[lay.f], self.ub[lay.f] = blocks.normal_force_bounds(t.f_min_n, k)
+        self.lb[lay.m_pend], self.ub[lay.m_pend] = -t.m_pend_limit, t.m_pend_limit
+        self.lb[lay.m_wheel], self.ub[lay.m_wheel] = t.m_wheel_lower, t.m_wheel_upper
+        # costs: constant Hessian blocks plus the tasks on qdd stacked into one product
+        H, g = self.H, self.g
+        H[:] = self._h_const
+        g[:] = 0.0
+        g -= w.split * self._split.T @ t.m_stab
+        g[lay.m_pend] -= w.pend_ref * t.m_pend_ref
+        g[lay.m_wheel] -= w.wheel_ref * t.m_wheel_ref
+        ag = t.centroidal_map
+        tasks = np.vstack([ag[2], ag[5], t.upper_body_jacobian]) * self._sqrt_w[:, None]
+        targets = np.r_[t.com_height_force_des - t.centroidal_drift[2],
+                        t.yaw_momentum_rate_des - t.centroidal_drift[5],
+                        t.upper_body_acc_des - t.upper_body_drift] * self._sqrt_w
+        H[:nv, :nv] += tasks.T @ tasks
+        g[:nv] -= tasks.T @ targets
+        if not self.hard_contacts:
+            jf = t.foot_jacobian
+            H[:nv, :nv] += w.contact * jf.T @ jf
+            g[:nv] -= w.contact * jf.T @ (t.foot_acc_des - t.foot_drift)
+        g[6:nv] -= w.posture * t.posture_acc_des
+        return QpProblem(H=H, g=g, A=A, b=b, C=C, l=self.l, u=self.u, lb=self.lb, ub=self.ub)
 
-    lb, ub = np.full(n, -np.inf), np.full(n, np.inf)
-    lb[6:nv], ub[6:nv] = t.joint_acc_lower, t.joint_acc_upper
-    lb[lay.f], ub[lay.f] = blocks.normal_force_bounds(t.f_min_n, k)
-    lb[lay.m_pend], ub[lay.m_pend] = -t.m_pend_limit, t.m_pend_limit
-    lb[lay.m_wheel], ub[lay.m_wheel] = t.m_wheel_lower, t.m_wheel_upper
 
-    # --- costs
-    H, g = np.zeros((n, n)), np.zeros(n)
-    split = np.zeros((2, n))
-    split[:, lay.m_cmpl] = split[:, lay.m_pend] = split[:, lay.m_wheel] = np.eye(2)
-    _add_least_squares(H, g, slice(None), split, t.m_stab, w.split)
-    _add_least_squares(H, g, lay.m_pend, np.eye(2), t.m_pend_ref, w.pend_ref)
-    _add_least_squares(H, g, lay.m_wheel, np.eye(2), t.m_wheel_ref, w.wheel_ref)
-    ag = t.centroidal_map
-    _add_least_squares(H, g, lay.qdd, ag[2:3], np.array([t.com_height_force_des])
-                       - t.centroidal_drift[2:3], w.com_height)
-    _add_least_squares(H, g, lay.qdd, ag[5:6], np.array([t.yaw_momentum_rate_des])
-                       - t.centroidal_drift[5:6], w.yaw_momentum)
-    _add_least_squares(H, g, lay.qdd, t.upper_body_jacobian,
-                       t.upper_body_acc_des - t.upper_body_drift, w.upper_body)
-    H[6:nv, 6:nv] += w.posture * np.eye(nj)
-    g[6:nv] -= w.posture * t.posture_acc_des
-    H[lay.f, lay.f] += w.force * np.eye(3 * k)
-    H[lay.qdd, lay.qdd] += w.acceleration * np.eye(nv)
-    return QpProblem(H=H, g=g, A=A, b=b, C=C, l=l, u=u, lb=lb, ub=ub), lay
+def build_whole_body_qp(t: TickQuantities, w: QpWeights, hard_contacts: bool = False
+                        ) -> tuple[QpProblem, QpLayout]:
+    """The QP of one tick as a fresh, independent problem (see :class:`WholeBodyQp`)."""
+    qp = WholeBodyQp(t.mass_matrix.shape[0], t.contact_points.shape[0],
+                     len(t.foot_corner_slices), t.mu, w, hard_contacts)
+    return qp.build(t), qp.layout
 
 
 def recover_torques(t: TickQuantities, lay: QpLayout, x: np.ndarray) -> np.ndarray:

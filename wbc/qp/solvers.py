@@ -27,6 +27,16 @@ __all__ = [
 ]
 
 DEFAULT_SOLVER = "proxqp"
+# qpsolvers backends whose defaults are too loose for a whole-body QP (OSQP stops at 1e-3)
+_SOLVER_OPTIONS = {
+    "osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "polish": True, "polish_refine_iter": 50,
+             "max_iter": 200000, "scaling": 20, "delta": 1e-10,
+             "raise_error": False},
+    "qpalm": {"eps_abs": 1e-8, "eps_rel": 1e-8},
+    "clarabel": {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9},
+    "piqp": {"eps_abs": 1e-10, "eps_rel": 1e-10},
+}
+_SPARSE_SOLVERS = {"osqp", "clarabel", "scs", "highs", "qpalm", "ecos", "gurobi", "mosek", "kvxopt"}
 _PROXQP_INF = 1e20
 
 
@@ -60,6 +70,11 @@ class QpProblem:
             "box": float(max(np.max(self.lb - x, initial=0.0), np.max(x - self.ub, initial=0.0))),
         }
 
+    def copy(self) -> QpProblem:
+        """An independent copy (the assembler reuses its arrays every tick)."""
+        return QpProblem(*(getattr(self, k).copy() for k in
+                           ("H", "g", "A", "b", "C", "l", "u", "lb", "ub")))
+
     def save(self, path) -> None:
         np.savez(path, **{k: getattr(self, k) for k in ("H", "g", "A", "b", "C", "l", "u", "lb", "ub")})
 
@@ -88,7 +103,7 @@ class ProxQpSolver:
 
     name = "proxqp"
 
-    def __init__(self, eps_abs: float = 1e-9, max_iter: int = 1000):
+    def __init__(self, eps_abs: float = 1e-8, max_iter: int = 50):
         from proxsuite import proxqp
 
         self._proxqp = proxqp
@@ -111,7 +126,13 @@ class ProxQpSolver:
             self._qp.settings.eps_abs = self.eps_abs
             self._qp.settings.eps_rel = 0.0
             self._qp.settings.max_iter = self.max_iter
+            self._qp.settings.max_iter_in = 30  # bounds the cost of a failing tick
             self._qp.settings.verbose = False
+            # ProxSuite 0.8's infeasibility test flags feasible contact QPs with many active
+            # bounds as primal infeasible (seen down to thresholds of 1e-14): switch it off;
+            # a truly infeasible tick then ends at max_iter and is reported as a failure
+            self._qp.settings.eps_primal_inf = 0.0
+            self._qp.settings.eps_dual_inf = 0.0
             self._qp.init(*args)
             self._dims = dims
             self._qp.solve()
@@ -119,7 +140,7 @@ class ProxQpSolver:
             # solve, ProxSuite 0.8 crashes on WARM_START_WITH_PREVIOUS_RESULT)
             self._qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         else:
-            self._qp.update(*args, update_preconditioner=True)
+            self._qp.update(*args, update_preconditioner=False)
             self._qp.solve()
         elapsed = time.perf_counter() - t0
         status = self._qp.results.info.status
@@ -146,10 +167,16 @@ class QpsolversSolver:
         finite_l, finite_u = np.isfinite(p.l), np.isfinite(p.u)
         g_rows = np.vstack([p.C[finite_u], -p.C[finite_l]])
         h = np.concatenate([p.u[finite_u], -p.l[finite_l]])
-        problem = qps.Problem(p.H, p.g, g_rows, h, p.A, p.b, p.lb, p.ub)
+        matrices = [p.H, g_rows, p.A]
+        if self.name in _SPARSE_SOLVERS:
+            import scipy.sparse as sp
+
+            matrices = [sp.csc_matrix(m) for m in matrices]
+        problem = qps.Problem(matrices[0], p.g, matrices[1], h, matrices[2], p.b, p.lb, p.ub)
         t0 = time.perf_counter()
         try:
-            solution = qps.solve_problem(problem, solver=self.name)
+            solution = qps.solve_problem(problem, solver=self.name,
+                                         **_SOLVER_OPTIONS.get(self.name, {}))
         except Exception as exc:  # a backend may raise on a hard problem: report, not crash
             return QpResult(None, False, f"exception: {exc}", time.perf_counter() - t0)
         elapsed = time.perf_counter() - t0

@@ -1,0 +1,135 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Short closed-loop runs of the balance controller on the full humanoid in MuJoCo, and its
+fault handling."""
+
+import copy
+
+import numpy as np
+import pytest
+
+from wbc.controller import BalanceController, BalanceParams
+from wbc.estimator import KinematicInertialEstimator
+from wbc.joint_pd import JointPdController
+from wbc.push import Push
+from wbc.qp.solvers import QpResult
+from wbc.runner import run_scenario
+from wbc.scenario import apply_overrides, load_scenario
+from wbc.sim import Simulator
+
+
+def _run(name, *overrides, solver=None):
+    return run_scenario(apply_overrides(load_scenario(name), list(overrides)), solver=solver)
+
+
+def test_stand_short():
+    result = _run("stand", "duration_s=3.0")
+    assert result.passed, result.summary["criteria"]
+    assert result.summary["com_drift_m"] < 0.005
+    assert result.summary["qp_failures"] == 0
+
+
+@pytest.mark.parametrize("direction_deg", [0.0, 90.0])
+def test_stand_push_recovers_without_a_step(direction_deg):
+    result = _run("stand-push", "duration_s=3.2", f"push.direction_deg={direction_deg}")
+    s = result.summary
+    assert result.passed, s["criteria"]
+    assert s["steps"] == []
+    assert s["criteria"]["recover_within_s"]["value"] < 2.0
+    # the push really disturbed the robot, and the ground reaction did the work
+    assert s["max_inclination_deg"] > 1.0
+    axis = 0 if direction_deg == 0.0 else 1
+    assert s["split"]["peak_m_cmpl_nm"][axis] > 10.0
+
+
+def test_saturating_push_clips_m_cmpl_and_uses_pendulum_and_flywheel():
+    result = _run("stand-push-saturate", "duration_s=3.5")
+    s, log = result.summary, result.log
+    assert result.passed, s["criteria"]
+    assert s["split"]["peak_cmpl_saturation"] >= 0.95
+    # while M_cmpl sits at the polygon's bound (corners at f_min), it stays clipped there and
+    # the remainder of M_stab is carried by the pendulum and flywheel parts
+    at_bound = (log["m_cmpl"][:, 0] >= 0.95 * log["cmpl_upper"][:, 0]) & (log["active_polygon"] > 0)
+    assert at_bound.sum() > 50
+    weight = 49.9 * 9.81
+    edge = 0.13 - log["zmp_des"][at_bound, 0]  # toe edge ahead of the desired ZMP
+    assert np.all(log["m_cmpl"][at_bound, 0] <= weight * edge * 1.05)
+    split = log["m_cmpl"] + log["m_pend"] + log["m_wheel"]
+    np.testing.assert_allclose(split[at_bound], log["m_stab"][at_bound], atol=1.0)
+    np.testing.assert_allclose(log["m_model_zmp"], log["m_stab"] - log["m_cmpl"])  # Eq. 2
+
+
+def test_daqp_gives_the_same_push_response():
+    a = _run("stand-push", "duration_s=2.0").summary
+    b = _run("stand-push", "duration_s=2.0", solver="daqp").summary
+    assert b["max_inclination_deg"] == pytest.approx(a["max_inclination_deg"], rel=1e-3)
+
+
+def test_ground_reaction_only_falls_where_model_zmp_recovers():
+    """A 160 N push: with model ZMP control (pendulum and flywheel) the robot recovers; with
+    ground reaction force control alone it falls."""
+    full = _run("stand-push-saturate", "duration_s=5.0", "push.force_n=160")
+    grf = _run("stand-push-saturate", "duration_s=5.0", "push.force_n=160",
+               "controller_params.model_zmp=false")
+    assert not full.summary["fell"] and full.passed, full.summary["criteria"]
+    assert grf.summary["fell"]
+
+
+def _controller_and_measurement(spec, robot):
+    sim = Simulator(spec, robot.joint_names)
+    sim.reset(robot.nominal_configuration())
+    ctrl = BalanceController(robot, BalanceParams(), None, sim.control_period_s)
+    meas = sim.measure()
+    ctrl.reset(meas)
+    return ctrl, sim
+
+
+def test_nan_sensor_is_counted_and_never_reaches_the_torque(spec, robot):
+    ctrl, sim = _controller_and_measurement(spec, robot)
+    meas = copy.deepcopy(sim.measure())
+    meas.gyro_rad_s[1] = np.nan
+    meas.joint_pos_rad[3] = np.inf
+    tau = ctrl.compute(meas).torque_nm
+    assert np.all(np.isfinite(tau))
+    assert ctrl.sensor_faults == 1
+    assert ctrl.log_row()["sensor_faults"] == 1
+
+
+class _FailingSolver:
+    name = "failing"
+
+    def solve(self, problem):
+        return QpResult(None, False, "injected failure", 0.0)
+
+
+def test_solver_failure_falls_back_safely(spec, robot):
+    ctrl, sim = _controller_and_measurement(spec, robot)
+    good = ctrl.compute(sim.measure()).torque_nm
+    ctrl.solver = _FailingSolver()
+    for i in range(ctrl.p.fallback_hold_ticks + 5):
+        tau = ctrl.compute(sim.measure()).torque_nm
+        assert np.all(np.isfinite(tau))
+        assert np.all(np.abs(tau) <= ctrl.torque_max + 1e-9)
+        if i == 0:
+            np.testing.assert_allclose(tau, good)  # the last good torques first
+    assert ctrl.qp_failures == ctrl.p.fallback_hold_ticks + 5
+    assert ctrl.log_row()["qp_failed"] == 1.0
+
+
+def test_estimator_tracks_ground_truth_under_a_push(spec, robot):
+    sim = Simulator(spec, robot.joint_names, pushes=(Push(force_n=30.0, start_s=0.3),))
+    q0 = robot.nominal_configuration()
+    sim.reset(q0)
+    pd = JointPdController(q0[7:], 3000.0, 60.0, sim.actuator_torque_limits())
+    est = KinematicInertialEstimator(robot)
+    est.reset(sim.measure(), q0)
+    worst = np.zeros(3)
+    for _ in range(1000):
+        meas = sim.measure()
+        e, truth = est.update(meas), sim.truth()
+        quat_err = 2 * np.linalg.norm((e.q[3:6] * np.sign(e.q[6]) - truth.q[3:6] * np.sign(truth.q[6])))
+        worst = np.maximum(worst, [np.linalg.norm(e.q[:3] - truth.q[:3]),
+                                   np.linalg.norm(e.v[:6] - truth.v[:6]), quat_err])
+        sim.step(pd.compute(meas).torque_nm)
+    assert worst[0] < 0.01   # base position, m
+    assert worst[1] < 0.05   # base twist, m/s and rad/s
+    assert worst[2] < 0.01   # orientation, rad
