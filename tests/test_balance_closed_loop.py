@@ -58,6 +58,25 @@ def test_saturating_push_clips_m_cmpl_and_uses_pendulum_and_flywheel():
     np.testing.assert_allclose(log["m_model_zmp"], log["m_stab"] - log["m_cmpl"])  # Eq. 2
 
 
+def test_bush_compensation_restores_the_posture_on_compliant_soles():
+    """Sec. V, last paragraph: on rubber bushes the deformation computed from the desired
+    wrench is compensated; without it the robot settles tilted after the push."""
+    on = _run("stand-push-bush", "duration_s=3.5")
+    off = _run("stand-push-bush", "duration_s=3.5", "controller_params.bush_compensation=false")
+    assert on.passed, on.summary["criteria"]
+    assert not off.summary["fell"]
+    assert off.summary["final_inclination_deg"] > 2 * on.summary["final_inclination_deg"]
+    assert max(on.summary["split"]["cmpl_tracking_rms_nm"]) < 1.0
+
+
+def test_force_sensor_feedback_reduces_the_moment_tracking_error():
+    """Sec. V: the damping feedback from the six-axis sensors makes M_act follow M_cmpl."""
+    with_fb = _run("stand-push-bush", "duration_s=3.0").summary
+    without = _run("stand-push-bush", "duration_s=3.0", "controller_params.cmpl_feedback_gain=0")
+    assert max(with_fb["split"]["cmpl_tracking_rms_nm"]) < \
+        0.9 * max(without.summary["split"]["cmpl_tracking_rms_nm"])
+
+
 def test_daqp_gives_the_same_push_response():
     a = _run("stand-push", "duration_s=2.0").summary
     b = _run("stand-push", "duration_s=2.0", solver="daqp").summary

@@ -34,6 +34,8 @@ class SoleBush:
 
     The joints carry a small armature: the sole plate alone is so light that the springs'
     natural frequency would exceed what an explicit spring term integrates stably at 1 ms.
+    Under a torque-controlled robot the bush needs a physics step of 0.2 ms (the scenarios
+    with a bush set it); at 1 ms the closed loop through the springs goes unstable.
     """
 
     vertical_stiffness_n_m: float = 2.0e5

@@ -29,7 +29,7 @@ __all__ = [
 DEFAULT_SOLVER = "proxqp"
 # qpsolvers backends whose defaults are too loose for a whole-body QP (OSQP stops at 1e-3)
 _SOLVER_OPTIONS = {
-    "osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "polish": True, "polish_refine_iter": 50,
+    "osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "polishing": True, "polish_refine_iter": 50,
              "max_iter": 200000, "scaling": 20, "delta": 1e-10,
              "raise_error": False},
     "qpalm": {"eps_abs": 1e-8, "eps_rel": 1e-8},
