@@ -339,7 +339,6 @@ class BalanceController:
 
     def _tick_quantities(self, q: np.ndarray, v: np.ndarray, meas: Measurement):
         robot, model, data, p = self.robot, self.robot.model, self.data, self.p
-        nv = model.nv
         zero = self._zero_v
         mass_matrix = pin.crba(model, data, q)
         mass_matrix[self._lower] = mass_matrix.T[self._lower]  # crba fills the upper triangle

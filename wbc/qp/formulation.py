@@ -196,7 +196,6 @@ class WholeBodyQp:
     def build(self, t: TickQuantities) -> QpProblem:
         """Write the tick's numbers into the arrays and return the problem."""
         lay, w, nv, k = self.layout, self.w, self.nv, self.k
-        nj = nv - 6
         jc = t.contact_jacobian
         A, b, C = self.A, self.b, self.C
         # equalities: floating-base dynamics, stance feet, M_cmpl and M_wheel definitions
