@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from conftest import random_configuration
-from wbc.sim import Simulator
+from wbc.sim import Simulator, load_robot
 
 N_CONFIGS = 20
 REL = 1e-9
@@ -72,3 +72,11 @@ def test_com_jacobians_and_mass_matrix_agree(robot, sim, seed):
     mass_pin = pin.crba(model, data, q)
     mass_pin = np.triu(mass_pin) + np.triu(mass_pin, 1).T
     _assert_rel(mass_pin, t.T @ full @ t)
+
+
+def test_one_loader_builds_both_models_from_one_file(spec):
+    loaded = load_robot("biped130")
+    assert loaded.pinocchio.spec.mjcf_path == loaded.spec.mjcf_path == spec.mjcf_path
+    assert loaded.mujoco.nv == loaded.pinocchio.nv
+    assert loaded.state_map.joint_names == loaded.pinocchio.joint_names
+    assert float(np.sum(loaded.mujoco.body_mass)) == pytest.approx(loaded.pinocchio.mass_kg)

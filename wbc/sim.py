@@ -16,12 +16,16 @@ from typing import Protocol
 import mujoco
 import numpy as np
 
-from models import ModelError, ModelFileNotFoundError, RobotSpec
+from models import ModelError, ModelFileNotFoundError, RobotSpec, get_robot_spec
 from wbc.measurement import Command, ForceTorque, GroundTruth, Measurement
 from wbc.push import Push
+from wbc.robot_model import RobotModel
 from wbc.state_map import StateMap
 
-__all__ = ["Controller", "Simulator", "SoleBush", "load_mujoco_model", "state_map_for"]
+__all__ = [
+    "Controller", "LoadedRobot", "Simulator", "SoleBush", "load_mujoco_model", "load_robot",
+    "state_map_for",
+]
 
 
 @dataclass(frozen=True)
@@ -79,6 +83,26 @@ def load_mujoco_model(
         return mj_spec.compile()
     except ValueError as exc:
         raise ModelError(f"MuJoCo cannot compile {spec.mjcf_path}: {exc}") from None
+
+
+@dataclass(frozen=True)
+class LoadedRobot:
+    """Both models of one robot, built from its one MJCF file, and the map between them."""
+
+    spec: RobotSpec
+    pinocchio: RobotModel
+    mujoco: mujoco.MjModel
+    state_map: StateMap
+
+
+def load_robot(name: str = "biped130", *, bush: SoleBush | None = None,
+               timestep_s: float = 0.001) -> LoadedRobot:
+    """The one loader: the robot's spec, its Pinocchio model (the controller's) and its MuJoCo
+    model (the simulated robot, optionally on compliant soles), from the same file."""
+    spec = get_robot_spec(name)
+    robot = RobotModel(spec)
+    mj_model = load_mujoco_model(spec, bush=bush, timestep_s=timestep_s)
+    return LoadedRobot(spec, robot, mj_model, state_map_for(mj_model, robot.joint_names))
 
 
 def state_map_for(mj_model: mujoco.MjModel, joint_names: tuple[str, ...]) -> StateMap:
