@@ -154,6 +154,8 @@ class BalanceController:
                                       critical_damping_gains(self.mass, self.height,
                                                              params.pend_omega_rad_s))
         self.wheel_inertia = self._upper_body_inertia()
+        # the model pendulum's horizontal force m x'' within friction: |M_pend| <= mu m g h
+        self._pend_limit = np.full(2, params.mu * self.mass * GRAVITY_M_S2 * self.height)
         # buffers and index sets reused every tick
         self._zero_v = np.zeros(model.nv)
         self._lower = np.tril_indices(model.nv, -1)
@@ -407,7 +409,7 @@ class BalanceController:
             hi_xy = np.minimum(hi_xy, p.cmpl_limit_m)
         cmpl_lower, cmpl_upper = fz_total * lo_xy, fz_total * hi_xy
 
-        pend_limit = np.full(2, p.mu * self.mass * GRAVITY_M_S2 * self.height)
+        pend_limit = self._pend_limit
         m_pend_stab = self.pendulum.stabilizing_moment()
         # the flywheel's angle is the upper body's pitch for x and minus its roll for y
         wheel_lo, wheel_hi = blocks.wheel_moment_bounds(

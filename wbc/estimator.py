@@ -12,6 +12,7 @@ with the six-axis sensors telling which feet are on the ground.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,6 +20,7 @@ import pinocchio as pin
 
 from wbc.measurement import Measurement
 from wbc.robot_model import RobotModel
+from wbc.state_map import quat_wxyz_to_matrix
 
 __all__ = ["BaseEstimate", "KinematicInertialEstimator"]
 
@@ -33,6 +35,23 @@ class BaseEstimate:
     v: np.ndarray
     contact: np.ndarray
     imu_rotation_world: np.ndarray
+
+
+def _quat_mul(a: tuple, b: tuple) -> tuple:
+    """Hamilton product of (w, x, y, z) quaternions, in plain floats (cheap at this size)."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw)
+
+
+def _quat_from_rotvec(x: float, y: float, z: float) -> tuple:
+    """Unit quaternion (w, x, y, z) of the rotation vector (x, y, z) (rad)."""
+    angle = math.sqrt(x * x + y * y + z * z)
+    if angle < 1e-12:
+        return (1.0, 0.5 * x, 0.5 * y, 0.5 * z)
+    s = math.sin(0.5 * angle) / angle
+    return (math.cos(0.5 * angle), s * x, s * y, s * z)
 
 
 class KinematicInertialEstimator:
@@ -53,6 +72,7 @@ class KinematicInertialEstimator:
         self.contact_force_n = contact_force_n
         self.tilt_time_constant_s = tilt_time_constant_s
         self._rot_imu = np.eye(3)
+        self._quat_imu = (1.0, 0.0, 0.0, 0.0)  # (w, x, y, z), IMU frame to world
         self._anchor_pos = np.zeros((2, 3))
         self._anchor_rot = np.tile(np.eye(3), (2, 1, 1))
         self._contact = np.ones(2, bool)
@@ -76,13 +96,17 @@ class KinematicInertialEstimator:
         return self.update(measurement)
 
     def _update_orientation(self, gyro: np.ndarray, accel: np.ndarray, dt: float) -> None:
-        rot = self._rot_imu @ pin.exp3(gyro * dt)
-        norm = np.linalg.norm(accel)
+        quat = _quat_mul(self._quat_imu, _quat_from_rotvec(*(float(g) * dt for g in gyro)))
+        ax, ay, az = (float(a) for a in accel)
+        norm = math.sqrt(ax * ax + ay * ay + az * az)
         if 0.8 * GRAVITY_M_S2 < norm < 1.2 * GRAVITY_M_S2 and dt > 0:
-            up_measured = rot @ (accel / norm)  # world direction the accelerometer calls up
-            correction = np.array([up_measured[1], -up_measured[0], 0.0])  # up_measured x e_z
-            rot = pin.exp3(correction * dt / self.tilt_time_constant_s) @ rot
-        self._rot_imu = pin.Quaternion(rot).normalized().matrix()  # keep it a rotation
+            # the world direction the accelerometer calls up, pulled towards e_z
+            up = quat_wxyz_to_matrix(np.array(quat)) @ np.array([ax / norm, ay / norm, az / norm])
+            gain = dt / self.tilt_time_constant_s
+            quat = _quat_mul(_quat_from_rotvec(up[1] * gain, -up[0] * gain, 0.0), quat)
+        n = math.sqrt(sum(c * c for c in quat))
+        self._quat_imu = tuple(c / n for c in quat)
+        self._rot_imu = quat_wxyz_to_matrix(np.array(self._quat_imu))
 
     def update(self, measurement: Measurement) -> BaseEstimate:
         robot, model, data = self.robot, self.robot.model, self.data
@@ -129,9 +153,9 @@ class KinematicInertialEstimator:
         q = self._q.copy()
         v = self._v.copy()
         if weights:
-            w = np.array(weights) / np.sum(weights)
-            q[:3] = w @ np.array(positions)
-            lin_world = w @ np.array(velocities)
+            total = sum(weights)
+            q[:3] = sum(wk * p for wk, p in zip(weights, positions)) / total
+            lin_world = sum(wk * vk for wk, vk in zip(weights, velocities)) / total
         else:  # airborne: coast on the last velocity
             lin_world = self._q_lin_world() if dt > 0 else np.zeros(3)
             q[:3] = self._q[:3] + lin_world * dt

@@ -166,13 +166,15 @@ def wheel_moment_bounds(angle_rad: np.ndarray, rate_rad_s: np.ndarray, angle_max
                         rate_max_rad_s: float, inertia_kgm2: np.ndarray, horizon_s: float,
                         moment_max_nm: float) -> tuple[np.ndarray, np.ndarray]:
     """Bounds on the flywheel moment (the upper body's rotation, Sec. VI-C) from the upper
-    body's angle and rate range: the same position/speed-to-acceleration rule as the joints,
-    scaled by the upper body's inertia, and capped at ``moment_max_nm``."""
-    lo, hi = acceleration_bounds_from_joint_limits(
-        np.asarray(angle_rad, float), np.asarray(rate_rad_s, float),
-        np.full_like(np.asarray(angle_rad, float), -angle_max_rad),
-        np.full_like(np.asarray(angle_rad, float), angle_max_rad),
-        np.full_like(np.asarray(angle_rad, float), rate_max_rad_s),
-        moment_max_nm / np.min(inertia_kgm2), horizon_s)
-    lo, hi = lo * inertia_kgm2, hi * inertia_kgm2
-    return np.clip(lo, -moment_max_nm, moment_max_nm), np.clip(hi, -moment_max_nm, moment_max_nm)
+    body's angle and rate range: the same position/speed-to-acceleration rule as the joints
+    (:func:`acceleration_bounds_from_joint_limits`), scaled by the upper body's inertia and
+    capped at ``moment_max_nm``."""
+    t = horizon_s
+    angle, rate = np.asarray(angle_rad, float), np.asarray(rate_rad_s, float)
+    lower = np.maximum(2.0 * (-angle_max_rad - angle - rate * t) / t**2, (-rate_max_rad_s - rate) / t)
+    upper = np.minimum(2.0 * (angle_max_rad - angle - rate * t) / t**2, (rate_max_rad_s - rate) / t)
+    mid = 0.5 * (lower + upper)
+    lower, upper = np.minimum(lower, mid), np.maximum(upper, mid)  # consistent past a limit
+    lower = np.clip(lower * inertia_kgm2, -moment_max_nm, moment_max_nm)
+    upper = np.clip(upper * inertia_kgm2, -moment_max_nm, moment_max_nm)
+    return lower, upper
