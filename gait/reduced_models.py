@@ -1,0 +1,58 @@
+# SPDX-License-Identifier: Apache-2.0
+"""ZMP equations of the reduced models the gait generator uses (paper Sec. II, VI; refs [3][4]).
+
+All positions and accelerations in the world frame (m, m/s^2), ground at z = 0, x horizontal.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["zmp_lipm", "zmp_pendulum_flywheel", "zmp_point_masses", "zmp_three_mass"]
+
+GRAVITY_M_S2 = 9.81
+
+
+def zmp_point_masses(masses_kg: np.ndarray, positions_m: np.ndarray, accelerations_m_s2: np.ndarray,
+                     gravity_m_s2: float = GRAVITY_M_S2) -> np.ndarray:
+    """ZMP (x, y) of point masses: where the moment of gravity and inertia forces has no
+    horizontal component,
+    ``p = sum m_i (r_i (z_i'' + g) - z_i r_i'') / sum m_i (z_i'' + g)`` for r in (x, y).
+
+    Args:
+        masses_kg: (n,); positions_m, accelerations_m_s2: (n, 3).
+    """
+    m = np.asarray(masses_kg, float)
+    r, a = np.atleast_2d(positions_m), np.atleast_2d(accelerations_m_s2)
+    vertical = m * (a[:, 2] + gravity_m_s2)
+    num = (r[:, :2] * vertical[:, None] - m[:, None] * r[:, 2:3] * a[:, :2]).sum(axis=0)
+    return num / vertical.sum()
+
+
+def zmp_lipm(x_m, xddot_m_s2, height_m: float, gravity_m_s2: float = GRAVITY_M_S2):
+    """Linear inverted pendulum: ``p = x - (h / g) x''``."""
+    return np.asarray(x_m) - height_m / gravity_m_s2 * np.asarray(xddot_m_s2)
+
+
+def zmp_three_mass(pendulum_mass_kg: float, pendulum_pos_m, pendulum_acc_m_s2,
+                   foot_mass_kg: float, feet_pos_m, feet_acc_m_s2,
+                   gravity_m_s2: float = GRAVITY_M_S2) -> np.ndarray:
+    """The three-mass model: the inverted pendulum's mass plus one mass per foot whose motion
+    is known from the feet trajectories (refs [3][4])."""
+    masses = np.r_[pendulum_mass_kg, foot_mass_kg, foot_mass_kg]
+    pos = np.vstack([pendulum_pos_m, feet_pos_m])
+    acc = np.vstack([pendulum_acc_m_s2, feet_acc_m_s2])
+    return zmp_point_masses(masses, pos, acc, gravity_m_s2)
+
+
+def zmp_pendulum_flywheel(mass_kg: float, com_m, com_acc_m_s2, wheel_inertia_kgm2,
+                          wheel_angular_acc_rad_s2, gravity_m_s2: float = GRAVITY_M_S2):
+    """Inverted pendulum plus flywheel (Sec. VI-C): the flywheel's angular momentum rate
+    ``J theta''`` (about y for x, about x for y) shifts the ZMP by ``-J theta'' / (m (z'' + g))``
+    along x and by ``+J theta'' / (m (z'' + g))`` along y."""
+    c, a = np.asarray(com_m, float), np.asarray(com_acc_m_s2, float)
+    j = np.asarray(wheel_inertia_kgm2, float) * np.asarray(wheel_angular_acc_rad_s2, float)
+    fz = mass_kg * (a[2] + gravity_m_s2)
+    base = zmp_point_masses([mass_kg], c[None], a[None], gravity_m_s2)
+    # j = (J_x theta_x'', J_y theta_y''): L_y rate moves p_x back, L_x rate moves p_y forward
+    return base + np.array([-j[1], j[0]]) / fz

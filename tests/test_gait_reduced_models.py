@@ -1,0 +1,47 @@
+# SPDX-License-Identifier: Apache-2.0
+"""ZMP equations of the reduced models against Newton-Euler sums of the ground moment."""
+
+import numpy as np
+import pytest
+
+from gait.reduced_models import (zmp_lipm, zmp_pendulum_flywheel, zmp_point_masses,
+                                 zmp_three_mass)
+
+G = 9.81
+
+
+def _ground_moment_about(p, masses, pos, acc, ldot=np.zeros(3)):
+    """Horizontal moment about ground point p of the ground reaction that makes the masses
+    move as given (Newton-Euler): sum (r_i - p) x m_i (a_i + g e_z) + L_dot."""
+    p3 = np.array([p[0], p[1], 0.0])
+    total = ldot.copy()
+    for m, r, a in zip(masses, pos, acc):
+        total += np.cross(r - p3, m * (a + np.array([0, 0, G])))
+    return total[:2]
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_point_mass_zmp_cancels_the_horizontal_moment(seed):
+    rng = np.random.default_rng(seed)
+    m = rng.uniform(1, 30, 3)
+    pos = np.c_[rng.uniform(-0.3, 0.3, (3, 2)), rng.uniform(0.05, 1.0, 3)]
+    acc = rng.normal(size=(3, 3))
+    p = zmp_point_masses(m, pos, acc)
+    np.testing.assert_allclose(_ground_moment_about(p, m, pos, acc), 0.0, atol=1e-9)
+    p3 = zmp_three_mass(m[0], pos[0], acc[0], 2.0, pos[1:], acc[1:])
+    np.testing.assert_allclose(
+        _ground_moment_about(p3, [m[0], 2.0, 2.0], pos, acc), 0.0, atol=1e-9)
+
+
+def test_lipm_is_the_single_mass_at_constant_height():
+    x, xdd, h = 0.03, 0.8, 0.74
+    p = zmp_point_masses([50.0], [[x, 0.0, h]], [[xdd, 0.0, 0.0]])
+    assert zmp_lipm(x, xdd, h) == pytest.approx(p[0])
+
+
+def test_flywheel_shifts_the_zmp_by_its_momentum_rate():
+    m, c, a = 50.0, np.array([0.01, -0.02, 0.74]), np.array([0.3, -0.2, 0.5])
+    j, alpha = np.array([1.6, 2.0]), np.array([3.0, -4.0])
+    p = zmp_pendulum_flywheel(m, c, a, j, alpha)
+    ldot = np.array([j[0] * alpha[0], j[1] * alpha[1], 0.0])
+    np.testing.assert_allclose(_ground_moment_about(p, [m], [c], [a], ldot), 0.0, atol=1e-9)
