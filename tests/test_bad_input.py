@@ -76,3 +76,27 @@ def test_check_model_json(capsys):
     assert 48.0 <= facts["mass_kg"] <= 54.0
     assert facts["height_m"] == pytest.approx(1.30, abs=0.02)
     assert facts["dof"] == 25
+
+
+def test_bad_controller_parameters_are_named():
+    from wbc.controller import BalanceParams
+
+    with pytest.raises(ConfigError, match="split_lowpass_s"):
+        BalanceParams.from_dict({"split_lowpass_s": 0.0})
+    with pytest.raises(ConfigError, match="model_zmp"):
+        BalanceParams.from_dict({"model_zmp": "false"})
+    with pytest.raises(ConfigError, match="fallback_hold_ticks"):
+        BalanceParams.from_dict({"fallback_hold_ticks": 2.5})
+    with pytest.raises(ConfigError, match="nope"):
+        BalanceParams.from_dict({"nope": 1.0})
+
+
+def test_cli_bad_control_rate_exits_2(capsys):
+    assert main(["run", "pd-stand", "--set", "sim.control_rate_hz=300"]) == 2
+    assert "control_rate_hz=300" in capsys.readouterr().err
+
+
+def test_cli_unknown_solver_lists_the_available_ones(capsys):
+    assert main(["run", "stand", "--solver", "nosuch"]) == 2
+    err = capsys.readouterr().err
+    assert "'nosuch'" in err and "proxqp" in err

@@ -163,7 +163,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a scenario value, e.g. push.force_n=40 (repeatable)")
     p.add_argument("--out", help="output directory (default runs/NAME)")
-    p.add_argument("--solver", help="QP solver name (default: the scenario's, proxqp)")
+    p.add_argument("--solver", help="QP solver name (default: proxqp)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON only")
     p.set_defaults(func=_cmd_run)
 

@@ -24,7 +24,7 @@ import pinocchio as pin
 from gait.lipm import critical_damping_gains, natural_frequency
 from wbc.errors import ConfigError
 from wbc.estimator import KinematicInertialEstimator
-from wbc.measurement import Command, Measurement
+from wbc.measurement import Command, ForceTorque, Measurement
 from wbc.qp import blocks
 from wbc.qp.formulation import QpWeights, TickQuantities, WholeBodyQp, recover_torques
 from wbc.qp.solvers import QpProblem, make_solver
@@ -48,8 +48,10 @@ class BalanceParams:
         stab_omega_rad_s: closed-loop frequency of the critical-damping design of Eq. 1.
         pend_omega_rad_s: closed-loop frequency of the model pendulum's own stabilization (Eq. 5).
         zmp_margin_m: margin from the sole edge the split prediction keeps (m).
-        cmpl_limit_m: if > 0, the ground-reaction moment is limited to this equivalent ZMP
-            offset from the desired ZMP (m), as in the paper's Fig. 14 experiment.
+        cmpl_limit_m: if > 0, the split treats the ground-reaction moment as limited to this
+            equivalent ZMP offset from the desired ZMP (m), as in the paper's Fig. 14
+            experiment: the rest is routed to model ZMP control. (The QP's own bound on
+            M_cmpl is the support polygon, through ``f_z >= f_min`` per corner.)
         split_lowpass_s: time constant of the pendulum/flywheel frequency split (s).
         model_zmp: route what the feet cannot take to the pendulum and flywheel; off = ground
             reaction force control only.
@@ -103,11 +105,42 @@ class BalanceParams:
         unknown = sorted(set(values) - set(known))
         if unknown:
             raise ConfigError(f"unknown controller parameters {unknown}; valid: {sorted(known)}")
-        return cls(**{k: type(getattr(cls, k))(v) for k, v in values.items()})
+        typed = {}
+        for key, value in values.items():
+            default = getattr(cls, key)
+            if isinstance(default, bool):
+                if not isinstance(value, bool):
+                    raise ConfigError(f"controller parameter {key!r} must be true or false, "
+                                      f"got {value!r}")
+                typed[key] = value
+            elif isinstance(default, int) and (isinstance(value, bool) or value != int(value)):
+                raise ConfigError(f"controller parameter {key!r} must be an integer, got {value!r}")
+            else:
+                typed[key] = type(default)(value)
+        params = cls(**typed)
+        params.validate()
+        return params
+
+    def validate(self) -> None:
+        """Raise :class:`ConfigError` naming a value that would break the loop."""
+        positive = ("mu", "stab_omega_rad_s", "pend_omega_rad_s", "split_lowpass_s",
+                    "wheel_angle_max_rad", "wheel_rate_max_rad_s", "wheel_moment_max_nm",
+                    "bush_vertical_stiffness_n_m", "bush_tilt_stiffness_nm_rad",
+                    "joint_limit_horizon_s")
+        for name in positive:
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"controller parameter {name} must be > 0, got "
+                                  f"{getattr(self, name)!r}")
+        for name in ("f_min_n", "yaw_gamma_m", "zmp_margin_m", "cmpl_limit_m",
+                     "cmpl_feedback_gain", "cmpl_feedback_max_nm", "fallback_hold_ticks"):
+            if getattr(self, name) < 0:
+                raise ConfigError(f"controller parameter {name} must be >= 0, got "
+                                  f"{getattr(self, name)!r}")
 
 
 def _tilt(rot_world: np.ndarray) -> np.ndarray:
-    """Tilt of a frame from upright, (x, y) of the rotation vector e_z x z_axis (rad, world)."""
+    """Tilt of a frame from upright: (x, y) of e_z x z_axis, the axis of the tilt scaled by
+    the sine of its angle (rad for small tilts), world frame."""
     return np.array([-rot_world[1, 2], rot_world[0, 2]])
 
 
@@ -166,7 +199,6 @@ class BalanceController:
         self._slices = [slice(4 * k, 4 * k + 4) for k in range(len(robot.feet))]
         self._frames_used = sorted({robot.upper_body_frame, *(
             fid for f in robot.feet for fid in (f.sole_center, f.ft_sensor, *f.corners))})
-        n_corners = sum(len(f.corners) for f in robot.feet)
         self.qp = WholeBodyQp(robot.nv, n_corners, len(robot.feet), params.mu, self.weights)
         self.last_problem: QpProblem | None = None  # views of reused buffers: copy to keep
         self.last_quantities: TickQuantities | None = None
@@ -214,28 +246,33 @@ class BalanceController:
         self.com_ref = self.robot.com_world(est.q)
         self.zmp_des = self.com_ref[:2].copy()
         self.foot_targets = [self.data.oMf[f.sole_center].copy() for f in self.robot.feet]
+        if self.p.bush:  # the estimate has the loaded feet lower: targets are the unloaded pose
+            for target, ft in zip(self.foot_targets, (measurement.ft_left, measurement.ft_right)):
+                target.translation = target.translation + np.array(
+                    [0.0, 0.0, max(ft.force_n[2], 0.0) / self.p.bush_vertical_stiffness_n_m])
         self.upper_body_yaw = 0.0
-        self.compute(measurement)
 
     def _sanitize(self, m: Measurement) -> Measurement:
-        """Replace a non-finite reading with the previous one; count the fault."""
+        """A copy of ``m`` with each non-finite reading replaced by the previous one (zero
+        before there is one); the fault is logged and counted."""
         arrays = (m.joint_pos_rad, m.joint_vel_rad_s, m.gyro_rad_s, m.accel_m_s2,
                   m.ft_left.force_n, m.ft_left.torque_nm, m.ft_right.force_n, m.ft_right.torque_nm)
-        if all(np.all(np.isfinite(a)) for a in arrays) or self._last_meas is None:
+        if all(np.all(np.isfinite(a)) for a in arrays):
             self._last_meas = m
             return m
         self.sensor_faults += 1
         log.warning("non-finite sensor reading at t=%.3f s: using the previous one", m.time_s)
         prev = self._last_meas
-        for new, old in ((m.joint_pos_rad, prev.joint_pos_rad), (m.joint_vel_rad_s, prev.joint_vel_rad_s),
-                         (m.gyro_rad_s, prev.gyro_rad_s), (m.accel_m_s2, prev.accel_m_s2),
-                         (m.ft_left.force_n, prev.ft_left.force_n), (m.ft_left.torque_nm, prev.ft_left.torque_nm),
-                         (m.ft_right.force_n, prev.ft_right.force_n),
-                         (m.ft_right.torque_nm, prev.ft_right.torque_nm)):
-            bad = ~np.isfinite(new)
-            new[bad] = old[bad]
-        self._last_meas = m
-        return m
+        olds = (() if prev is None else
+                (prev.joint_pos_rad, prev.joint_vel_rad_s, prev.gyro_rad_s, prev.accel_m_s2,
+                 prev.ft_left.force_n, prev.ft_left.torque_nm, prev.ft_right.force_n,
+                 prev.ft_right.torque_nm))
+        fixed = [np.where(np.isfinite(new), new, old if prev is not None else 0.0)
+                 for new, old in zip(arrays, olds or [0.0] * len(arrays))]
+        clean = Measurement(m.time_s, *fixed[:4], ForceTorque(fixed[4], fixed[5]),
+                            ForceTorque(fixed[6], fixed[7]))
+        self._last_meas = clean
+        return clean
 
     def compute(self, measurement: Measurement) -> Command:
         t_start = time.perf_counter()
@@ -255,6 +292,8 @@ class BalanceController:
         if not failed:
             tau = recover_torques(quantities, layout, result.x)
             failed = not np.all(np.isfinite(tau))
+            if failed:
+                result.status = "non-finite torques"
         if failed:
             self.qp_failures += 1
             self._failed_streak += 1
@@ -291,7 +330,7 @@ class BalanceController:
             "x_pend": self.pendulum.x.copy(), "xdot_pend": self.pendulum.xdot.copy(),
             "zmp_des": self.zmp_des.copy(), "zmp_meas": extras["zmp_meas"],
             "upper_body_tilt_rad": extras["tilt"], "est_q": q.copy(), "est_v": v.copy(),
-            "qp_failed": float(failed), "qp_solve_s": t_solve - t_build,
+            "qp_failed": float(failed),
             "qp_iterations": float(result.info.get("iter", np.nan)) if result.ok else np.nan,
             "time_estimate_s": t_est - t_start, "time_model_s": t_model - t_est,
             "time_build_s": t_build - t_model, "time_solve_s": t_solve - t_build,
@@ -385,7 +424,8 @@ class BalanceController:
         # upper body orientation and the flywheel's return to upright
         ub = data.oMf[robot.upper_body_frame]
         tilt = _tilt(ub.rotation)
-        yaw_err = math.atan2(ub.rotation[1, 0], ub.rotation[0, 0]) - self.upper_body_yaw
+        yaw_err = math.remainder(
+            math.atan2(ub.rotation[1, 0], ub.rotation[0, 0]) - self.upper_body_yaw, math.tau)
         ub_vel = pin.getFrameVelocity(model, data, robot.upper_body_frame, rf).angular
         ub_acc = pin.getFrameClassicalAcceleration(model, data, robot.upper_body_frame, rf).angular
         ub_jac = pin.getFrameJacobian(model, data, robot.upper_body_frame, rf)[3:]
@@ -432,7 +472,7 @@ class BalanceController:
             pend_ref, pend_limit = np.zeros(2), np.zeros(2)
             wheel_ref = m_wheel_return
             predicted = m_stab - np.clip(m_stab, cmpl_lower, cmpl_upper)
-            split_target = m_stab - predicted + m_wheel_return
+            split_target = m_stab - predicted  # the ground also cancels the return moment
 
         # Sec. V: the moment actually produced, measured by the six-axis sensors, tracks M_cmpl
         m_act, zmp_meas = self._measured_moment(meas)

@@ -74,7 +74,6 @@ class KinematicInertialEstimator:
         self._rot_imu = np.eye(3)
         self._quat_imu = (1.0, 0.0, 0.0, 0.0)  # (w, x, y, z), IMU frame to world
         self._anchor_pos = np.zeros((2, 3))
-        self._anchor_rot = np.tile(np.eye(3), (2, 1, 1))
         self._contact = np.ones(2, bool)
         self._last_time = None
         self._q = pin.neutral(robot.model)
@@ -86,9 +85,10 @@ class KinematicInertialEstimator:
         model = self.robot.model
         pin.framesForwardKinematics(model, self.data, q_initial)
         self._rot_imu = self.data.oMf[self.robot.imu_frame].rotation.copy()
+        xyzw = pin.Quaternion(self._rot_imu).coeffs()
+        self._quat_imu = (float(xyzw[3]), float(xyzw[0]), float(xyzw[1]), float(xyzw[2]))
         for k, foot in enumerate(self.robot.feet):
             self._anchor_pos[k] = self.data.oMf[foot.sole_center].translation
-            self._anchor_rot[k] = self.data.oMf[foot.sole_center].rotation
         self._contact[:] = True
         self._last_time = measurement.time_s
         self._q = q_initial.copy()

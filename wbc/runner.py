@@ -75,7 +75,7 @@ def run_scenario(
     """Simulate ``scenario`` closed loop; write ``log.npz`` and ``summary.json`` to ``out_dir``.
 
     Args:
-        solver: QP solver name for controllers that solve QPs (``None``: the scenario's default).
+        solver: QP solver name for controllers that solve QPs (``None``: proxqp).
         progress: called as ``progress(time_s, duration_s)`` once per simulated 0.1 s.
     """
     spec = get_robot_spec(scenario.robot)

@@ -66,7 +66,7 @@ class Scenario:
         table = self.tree.get("push")
         if not table or float(table.get("force_n", 0.0)) == 0.0:
             return ()
-        return (Push(**{k: float(v) for k, v in table.items()}),)
+        return (_push_from_table(table, self.name),)
 
 
 def available_scenarios() -> dict[str, str]:
@@ -99,7 +99,15 @@ def _validate(tree: dict[str, Any], source: str) -> None:
         if key not in tree:
             raise ConfigError(f"{source}: missing key {key!r}")
     if "push" in tree:
-        Push(**{k: float(v) for k, v in tree["push"].items()})
+        _push_from_table(tree["push"], source)
+
+
+def _push_from_table(table: dict[str, Any], source: str) -> Push:
+    valid = set(Push.__dataclass_fields__)
+    unknown = sorted(set(table) - valid)
+    if unknown:
+        raise ConfigError(f"{source}: unknown push keys {unknown}; valid: {sorted(valid)}")
+    return Push(**{k: float(v) for k, v in table.items()})
 
 
 def flat_keys(tree: dict[str, Any], prefix: str = "") -> dict[str, Any]:

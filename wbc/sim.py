@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from models import ModelError, ModelFileNotFoundError, RobotSpec, get_robot_spec
+from wbc.errors import ConfigError
 from wbc.measurement import Command, ForceTorque, GroundTruth, Measurement
 from wbc.push import Push
 from wbc.robot_model import RobotModel
@@ -160,7 +161,7 @@ class Simulator:
         self.pushes = tuple(pushes)
         steps = 1.0 / (timestep_s * control_rate_hz)
         if steps < 1 or abs(steps - round(steps)) > 1e-9:
-            raise ValueError(
+            raise ConfigError(
                 f"control_rate_hz={control_rate_hz} must divide the physics rate {1 / timestep_s} Hz"
             )
         self.steps_per_tick = int(round(steps))

@@ -93,7 +93,7 @@ class TickQuantities:
     m_wheel_lower: np.ndarray        # (2,)
     m_wheel_upper: np.ndarray        # (2,)
     cmpl_feedback: np.ndarray        # (2,) delta of the ground-reaction feedback
-    com_height_force_des: float      # desired total vertical force m (g + zdd) ... as momentum rate
+    com_height_force_des: float      # desired vertical momentum rate m zdd (N)
     yaw_momentum_rate_des: float
     mu: float
     f_min_n: float

@@ -116,11 +116,18 @@ class ProxQpSolver:
         return np.clip(v, -_PROXQP_INF, _PROXQP_INF)
 
     def solve(self, p: QpProblem) -> QpResult:
-        proxqp = self._proxqp
         dims = (p.n, p.A.shape[0], p.C.shape[0])
         t0 = time.perf_counter()
         args = (p.H, p.g, p.A, p.b, p.C, self._clip(p.l), self._clip(p.u),
                 self._clip(p.lb), self._clip(p.ub))
+        try:
+            return self._solve(p, dims, args, t0)
+        except (RuntimeError, ValueError) as exc:  # a bad problem must not end the loop
+            self._qp = None
+            return QpResult(None, False, f"exception: {exc}", time.perf_counter() - t0)
+
+    def _solve(self, p: QpProblem, dims, args, t0: float) -> QpResult:
+        proxqp = self._proxqp
         if self._qp is None or dims != self._dims:
             self._qp = proxqp.dense.QP(*dims, True)
             self._qp.settings.eps_abs = self.eps_abs
