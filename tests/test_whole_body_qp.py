@@ -165,3 +165,17 @@ def test_closed_form_rigid_box(solver):
     np.testing.assert_allclose(f[:, 2], fz, atol=1e-4)
     np.testing.assert_allclose(f[:, :2], 0.0, atol=1e-4)
     np.testing.assert_allclose(x[layout.qdd], 0.0, atol=1e-6)
+
+
+def test_a_reused_assembler_follows_a_new_friction_coefficient(recorded):
+    """The controller keeps one WholeBodyQp; its friction rows must follow TickQuantities.mu."""
+    from wbc.qp.formulation import WholeBodyQp
+
+    _, _, t, _, _ = recorded[len(recorded) // 2]
+    qp = WholeBodyQp(t.mass_matrix.shape[0], t.contact_points.shape[0],
+                     len(t.foot_corner_slices), 0.9, QpWeights())
+    qp.build(t)
+    low = dataclasses.replace(t, mu=0.05, m_stab=t.m_stab + np.array([60.0, 0.0]))
+    x = make_solver("daqp" if "daqp" in SOLVERS else "proxqp").solve(qp.build(low)).x
+    f = x[qp.layout.f].reshape(-1, 3)
+    assert np.all(np.abs(f[:, :2]) <= 0.05 * f[:, 2:3] + 1e-6)

@@ -9,7 +9,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 
 from models import ModelError
 from wbc.errors import WbcError
@@ -19,8 +18,6 @@ __all__ = ["main"]
 
 def model_facts(robot_name: str = "biped130") -> dict[str, Any]:
     """Mass, height, CoM height, sole size and DoF of a robot in its nominal pose."""
-    import mujoco
-
     from models import get_robot_spec
     from wbc.robot_model import RobotModel
     from wbc.sim import Simulator
@@ -30,22 +27,7 @@ def model_facts(robot_name: str = "biped130") -> dict[str, Any]:
     sim = Simulator(spec, robot.joint_names)
     q0 = robot.nominal_configuration()
     sim.reset(q0)
-    m, d = sim.model, sim.data
-    top = -np.inf
-    for g in range(m.ngeom):
-        if m.geom_bodyid[g] == 0:
-            continue
-        pos, rot, size = d.geom_xpos[g], d.geom_xmat[g].reshape(3, 3), m.geom_size[g]
-        kind = m.geom_type[g]
-        if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
-            z = pos[2] + size[0]
-        elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
-            z = pos[2] + abs(rot[2, 2]) * size[1] + size[0]
-        elif kind == mujoco.mjtGeom.mjGEOM_BOX:
-            z = pos[2] + np.abs(rot[2]) @ size
-        else:
-            z = pos[2] + m.geom_rbound[g]
-        top = max(top, z)
+    top = sim.highest_point_m()
     limits = spec.joint_limits()
     return {
         "robot": spec.name,

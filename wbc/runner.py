@@ -4,6 +4,7 @@ and checks the scenario's success criteria. The command line, examples and tests
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from dataclasses import dataclass
@@ -141,8 +142,6 @@ def run_scenario(
     passed = (not fell) and all(c["passed"] for c in summary["criteria"].values())
     summary["passed"] = passed
     if out_dir is not None:
-        import json
-
         out_dir.mkdir(parents=True, exist_ok=True)
         log.save(out_dir / "log.npz")
         (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")

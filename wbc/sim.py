@@ -293,6 +293,27 @@ class Simulator:
             d.xfrc_applied[body, 0:3] += force
             d.xfrc_applied[body, 3:6] += np.cross(point - com, force)
 
+    def highest_point_m(self) -> float:
+        """Height (m) of the robot's highest geometry point at the current state (spheres,
+        capsules and boxes exactly, other shapes by their bounding sphere)."""
+        m, d = self.model, self.data
+        top = -np.inf
+        for g in range(m.ngeom):
+            if m.geom_bodyid[g] == 0:
+                continue
+            pos, rot, size = d.geom_xpos[g], d.geom_xmat[g].reshape(3, 3), m.geom_size[g]
+            kind = m.geom_type[g]
+            if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+                z = pos[2] + size[0]
+            elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+                z = pos[2] + abs(rot[2, 2]) * size[1] + size[0]
+            elif kind == mujoco.mjtGeom.mjGEOM_BOX:
+                z = pos[2] + np.abs(rot[2]) @ size
+            else:
+                z = pos[2] + m.geom_rbound[g]
+            top = max(top, float(z))
+        return top
+
     def push_force_world(self) -> np.ndarray:
         """Total push force (N, world) acting now."""
         t = float(self.data.time)

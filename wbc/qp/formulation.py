@@ -169,10 +169,9 @@ class WholeBodyQp:
         self.C = np.zeros((self.n_in, n))
         self.l, self.u = np.zeros(self.n_in), np.zeros(self.n_in)
         self.lb, self.ub = np.full(n, -np.inf), np.full(n, np.inf)
-        # constant blocks
-        c, lo, up = blocks.friction_pyramid(mu, np.tile([0.0, 0.0, 1.0], (k, 1)))
-        self.C[: self.n_fric, lay.f] = c
-        self.l[: self.n_fric], self.u[: self.n_fric] = lo, up
+        # constant blocks (the friction rows change only with mu: see _set_friction)
+        self.mu = None
+        self._set_friction(mu)
         self.l[self.n_fric : self.n_fric + self.n_yaw] = -np.inf
         self.u[self.n_fric : self.n_fric + self.n_yaw] = 0.0
         row = 6 + self._n_foot_rows
@@ -193,8 +192,17 @@ class WholeBodyQp:
         self._h_const[lay.qdd, lay.qdd] += weights.acceleration * np.eye(nv)
         self._sqrt_w = np.sqrt([weights.com_height, weights.yaw_momentum] + [weights.upper_body] * 3)
 
+    def _set_friction(self, mu: float) -> None:
+        """Friction pyramids of flat ground (normals +z) for every corner."""
+        c, lo, up = blocks.friction_pyramid(mu, np.tile([0.0, 0.0, 1.0], (self.k, 1)))
+        self.C[: self.n_fric, self.layout.f] = c
+        self.l[: self.n_fric], self.u[: self.n_fric] = lo, up
+        self.mu = mu
+
     def build(self, t: TickQuantities) -> QpProblem:
         """Write the tick's numbers into the arrays and return the problem."""
+        if t.mu != self.mu:
+            self._set_friction(t.mu)
         lay, w, nv, k = self.layout, self.w, self.nv, self.k
         jc = t.contact_jacobian
         A, b, C = self.A, self.b, self.C
@@ -217,10 +225,8 @@ class WholeBodyQp:
             c, _, _ = blocks.yaw_moment_rows(t.contact_points[sl], center, t.yaw_gamma_m)
             C[row : row + 2, lay.nv + 3 * sl.start : lay.nv + 3 * sl.stop] = c
             row += 2
-        C[row:, : nv] = t.mass_matrix[6:]
-        C[row:, lay.f] = -jc[:, 6:].T
-        self.l[row:] = -t.torque_max - t.bias[6:]
-        self.u[row:] = t.torque_max - t.bias[6:]
+        C[row:, : nv + 3 * k], self.l[row:], self.u[row:] = blocks.torque_limit_rows(
+            t.mass_matrix[6:], t.bias[6:], jc[:, 6:], t.torque_max)
         # bounds
         self.lb[6:nv], self.ub[6:nv] = t.joint_acc_lower, t.joint_acc_upper
         self.lb[lay.f], self.ub[lay.f] = blocks.normal_force_bounds(t.f_min_n, k)
