@@ -4,7 +4,7 @@ QP built from the blocks returns satisfies them."""
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from wbc.qp import blocks
@@ -138,6 +138,9 @@ SOLVERS = available_solvers()
 @given(mu=st.floats(0.2, 1.2), f_min=st.floats(0.0, 20.0),
        target=st.lists(st.floats(-300, 300), min_size=6, max_size=6),
        seed=st.integers(0, 10_000))
+# cases hypothesis found: ProxQP needs ~100 iterations; OSQP stalls at tight tolerances
+@example(mu=1.0, f_min=1e-5, target=[0.0, 0.0, 0.0, 0.0, 132.0, 0.0], seed=0)
+@example(mu=1.0, f_min=1.0, target=[166.0, 230.0, 1.0, 1.0, 6.0, -8.0], seed=300)
 def test_any_solution_satisfies_friction_unilateral_and_polygon(solver, mu, f_min, target, seed):
     rng = np.random.default_rng(seed)
     points = np.c_[rng.uniform(-0.15, 0.15, (4, 2)), np.zeros(4)]
@@ -155,3 +158,14 @@ def test_any_solution_satisfies_friction_unilateral_and_polygon(solver, mu, f_mi
     assert np.all(cop >= points[:, :2].min(axis=0) - TOL)
     assert np.all(cop <= points[:, :2].max(axis=0) + TOL)
     assert max(problem.residuals(result.x).values()) <= TOL * max(1.0, np.abs(f).max())
+
+
+def test_proxqp_solves_a_hard_feasible_contact_qp():
+    """Found by hypothesis: a feasible QP that needs about 100 ProxQP iterations, beyond the
+    per-tick budget; the solver retries cold with a larger budget rather than failing."""
+    rng = np.random.default_rng(0)
+    points = np.c_[rng.uniform(-0.15, 0.15, (4, 2)), np.zeros(4)]
+    problem = _contact_qp(points, 1.0, 1e-5, np.array([0.0, 0.0, 100.0, 0.0, 132.0, 0.0]))
+    result = make_solver("proxqp").solve(problem)
+    assert result.ok, result.status
+    assert max(problem.residuals(result.x).values()) <= 1e-6

@@ -36,6 +36,10 @@ _SOLVER_OPTIONS = {
     "clarabel": {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9},
     "piqp": {"eps_abs": 1e-10, "eps_rel": 1e-10},
 }
+# further tries when the strict options do not terminate: OSQP at 1e-10 can stall on a
+# degenerate problem that it solves at a looser tolerance, its polishing then making the
+# solution exact; a retry counts only if that polishing succeeded
+_RETRY_OPTIONS = {"osqp": [{"eps_abs": e, "eps_rel": e} for e in (1e-8, 1e-6, 1e-5, 1e-4)]}
 _SPARSE_SOLVERS = {"osqp", "clarabel", "scs", "highs", "qpalm", "ecos", "gurobi", "mosek", "kvxopt"}
 _PROXQP_INF = 1e20
 
@@ -103,7 +107,7 @@ class ProxQpSolver:
 
     name = "proxqp"
 
-    def __init__(self, eps_abs: float = 1e-8, max_iter: int = 50):
+    def __init__(self, eps_abs: float = 1e-8, max_iter: int = 50, retry_max_iter: int = 300):
         from proxsuite import proxqp
 
         self._proxqp = proxqp
@@ -111,6 +115,7 @@ class ProxQpSolver:
         self._dims: tuple[int, int, int] | None = None
         self.eps_abs = eps_abs
         self.max_iter = max_iter
+        self.retry_max_iter = retry_max_iter
 
     def _clip(self, v: np.ndarray) -> np.ndarray:
         return np.clip(v, -_PROXQP_INF, _PROXQP_INF)
@@ -121,18 +126,22 @@ class ProxQpSolver:
         args = (p.H, p.g, p.A, p.b, p.C, self._clip(p.l), self._clip(p.u),
                 self._clip(p.lb), self._clip(p.ub))
         try:
-            return self._solve(p, dims, args, t0)
+            result = self._solve(dims, args, t0, self.max_iter)
+            if result.status == "PROXQP_MAX_ITER_REACHED":
+                # a hard tick: one cold retry with a larger (still bounded) budget
+                result = self._solve(dims, args, t0, self.retry_max_iter)
+            return result
         except (RuntimeError, ValueError) as exc:  # a bad problem must not end the loop
             self._qp = None
             return QpResult(None, False, f"exception: {exc}", time.perf_counter() - t0)
 
-    def _solve(self, p: QpProblem, dims, args, t0: float) -> QpResult:
+    def _solve(self, dims, args, t0: float, max_iter: int) -> QpResult:
         proxqp = self._proxqp
         if self._qp is None or dims != self._dims:
             self._qp = proxqp.dense.QP(*dims, True)
             self._qp.settings.eps_abs = self.eps_abs
             self._qp.settings.eps_rel = 0.0
-            self._qp.settings.max_iter = self.max_iter
+            self._qp.settings.max_iter = max_iter
             self._qp.settings.max_iter_in = 30  # bounds the cost of a failing tick
             self._qp.settings.verbose = False
             # ProxSuite 0.8's infeasibility test flags feasible contact QPs with many active
@@ -143,6 +152,7 @@ class ProxQpSolver:
             self._qp.init(*args)
             self._dims = dims
             self._qp.solve()
+            self._qp.settings.max_iter = self.max_iter
             # only now is there a previous result to warm-start from (before the first
             # solve, ProxSuite 0.8 crashes on WARM_START_WITH_PREVIOUS_RESULT)
             self._qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
@@ -181,16 +191,19 @@ class QpsolversSolver:
             matrices = [sp.csc_matrix(m) for m in matrices]
         problem = qps.Problem(matrices[0], p.g, matrices[1], h, matrices[2], p.b, p.lb, p.ub)
         t0 = time.perf_counter()
-        try:
-            solution = qps.solve_problem(problem, solver=self.name,
-                                         **_SOLVER_OPTIONS.get(self.name, {}))
-        except Exception as exc:  # a backend may raise on a hard problem: report, not crash
-            return QpResult(None, False, f"exception: {exc}", time.perf_counter() - t0)
-        elapsed = time.perf_counter() - t0
-        x = solution.x
-        if x is None or not solution.found or not np.all(np.isfinite(x)):
-            return QpResult(None, False, "not found", elapsed)
-        return QpResult(np.asarray(x, dtype=float), True, "solved", elapsed)
+        options = _SOLVER_OPTIONS.get(self.name, {})
+        tries = [options] + [{**options, **r} for r in _RETRY_OPTIONS.get(self.name, [])]
+        for i, opts in enumerate(tries):
+            try:
+                solution = qps.solve_problem(problem, solver=self.name, **opts)
+            except Exception as exc:  # a backend may raise on a hard problem: report, not crash
+                return QpResult(None, False, f"exception: {exc}", time.perf_counter() - t0)
+            x = solution.x
+            polished = i == 0 or getattr(solution.extras.get("info"), "status_polish", 0) == 1
+            if x is not None and solution.found and polished and np.all(np.isfinite(x)):
+                return QpResult(np.asarray(x, dtype=float), True, "solved",
+                                time.perf_counter() - t0)
+        return QpResult(None, False, "not found", time.perf_counter() - t0)
 
 
 def available_solvers() -> list[str]:
