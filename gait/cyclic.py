@@ -34,7 +34,7 @@ def step_zmp_samples(prev_center: np.ndarray, next_center: np.ndarray, heel_toe_
     q1 = np.asarray(prev_center, float) + heel_toe_m * d
     q2 = np.asarray(next_center, float) - heel_toe_m * d
     toe = np.asarray(next_center, float) + heel_toe_m * d
-    n_ds, n_ss = int(round(double_support_s / dt_s)), int(round(single_support_s / dt_s))
+    n_ds, n_ss = round(double_support_s / dt_s), round(single_support_s / dt_s)
     s_ds = (np.arange(n_ds) + 0.5) / max(n_ds, 1)
     s_ss = (np.arange(n_ss) + 0.5) / max(n_ss, 1)
     zmp = np.vstack([q1 + s_ds[:, None] * (q2 - q1), q2 + s_ss[:, None] * (toe - q2)])
@@ -65,28 +65,51 @@ def cyclic_dcm(cycle_zmp: np.ndarray, shift_xy: np.ndarray, omega0: float, dt_s:
 
 @dataclass
 class BoundaryResult:
-    """The ZMP shift of the current step's single support (m, x and y), and whether the solver
-    succeeded (otherwise the closed form was used)."""
+    """The ZMP shifts (m, x and y; one row per adjustable group, or a 2-vector for a single
+    group), and whether the solver succeeded (otherwise the closed form was used)."""
 
     zmp_shift: np.ndarray
     solved: bool
 
 
 class BoundaryConditionSolver:
-    """A small CasADi program: the smallest shift of the current step's single-support ZMP,
-    within ``|shift| <= max_shift_m`` (the sole), such that the divergent component at the end
-    of the step equals the cyclic gait's (a soft equality of weight ``weight``, so that a
-    boundary beyond the sole gives the best shift rather than no answer).
+    """A small CasADi program: the smallest shifts of the current step's ZMP such that the
+    divergent component at the end of the step equals the cyclic gait's.
 
-    Solved with ``sqpmethod`` and ``qrqp`` (about 0.1 ms here); a failed solve falls back to
-    the clipped closed form.
+    The ZMP of the rest of the step is adjustable in ``n_groups`` groups of samples (e.g. the
+    single support, and a bulge of the double support); group ``g`` moves the end divergent
+    component by ``sensitivity[g]`` times its shift (Eq. 6). The program is
+
+        min  sum_g c_g |s_g|^2 + W |q_end + sum_g a_g s_g - q_target|^2
+        s.t. |s_g| <= max_shift[g]   (per axis)
+
+    - a soft equality of weight ``W`` (``weight``), so that a boundary beyond the sole gives the
+    best shifts rather than no answer. Solved with ``sqpmethod`` and ``qrqp`` (about 0.1 ms
+    here); a failed solve falls back to the clipped closed form.
+
+    Args:
+        max_shift_m: per-axis bound, a scalar, (2,) or (n_groups, 2) (m).
+        weight: W.
+        n_groups: number of shift groups.
+        group_costs: c_g (default all 1).
     """
 
-    def __init__(self, max_shift_m: float = 0.1, weight: float = 1e6):
-        shift = ca.SX.sym("shift", 2)
-        p = ca.SX.sym("p", 5)  # q_end without shift (2), sensitivity (1), target (2)
-        residual = p[0:2] + p[2] * shift - p[3:5]
-        nlp = {"x": shift, "p": p, "f": ca.dot(shift, shift) + weight * ca.dot(residual, residual)}
+    def __init__(self, max_shift_m: float | np.ndarray = 0.1, weight: float = 1e6,
+                 n_groups: int = 1, group_costs: np.ndarray | None = None):
+        if n_groups < 1:
+            raise ValueError(f"n_groups must be >= 1, got {n_groups!r}")
+        self.n_groups = n_groups
+        self.group_costs = (np.ones(n_groups) if group_costs is None
+                            else np.asarray(group_costs, float).reshape(n_groups))
+        shift = ca.SX.sym("shift", 2 * n_groups)
+        p = ca.SX.sym("p", 4 + n_groups)  # q_end (2), target (2), sensitivities (G)
+        residual = p[0:2] - p[2:4]
+        cost = 0
+        for g in range(n_groups):
+            s_g = shift[2 * g : 2 * g + 2]
+            residual = residual + p[4 + g] * s_g
+            cost = cost + float(self.group_costs[g]) * ca.dot(s_g, s_g)
+        nlp = {"x": shift, "p": p, "f": cost + weight * ca.dot(residual, residual)}
         opts = {"qpsol": "qrqp", "print_header": False, "print_iteration": False,
                 "print_status": False,
                 "print_time": False, "qpsol_options": {"print_iter": False, "print_header": False,
@@ -96,17 +119,29 @@ class BoundaryConditionSolver:
         self.max_shift_m = max_shift_m
         self.weight = weight
 
-    def closed_form(self, q_end: np.ndarray, sensitivity: float, target: np.ndarray) -> np.ndarray:
-        """Minimizer of the same cost without the bound, then clipped."""
-        s, w = sensitivity, self.weight
-        shift = w * s * (np.asarray(target) - q_end) / (1.0 + w * s * s)
-        return np.clip(shift, -self.max_shift_m, self.max_shift_m)
+    def _bounds(self, max_shift_m) -> np.ndarray:
+        bound = self.max_shift_m if max_shift_m is None else max_shift_m
+        return np.broadcast_to(np.asarray(bound, float), (self.n_groups, 2))
 
-    def solve(self, q_end: np.ndarray, sensitivity: float, target: np.ndarray) -> BoundaryResult:
-        p = np.r_[q_end, sensitivity, target]
-        bound = np.full(2, self.max_shift_m)
-        sol = self._solver(x0=np.zeros(2), p=p, lbx=-bound, ubx=bound)
+    def closed_form(self, q_end: np.ndarray, sensitivity, target: np.ndarray,
+                    max_shift_m=None) -> np.ndarray:
+        """Minimizer of the same cost without the bounds, then clipped to them."""
+        a = np.atleast_1d(np.asarray(sensitivity, float))
+        c, w = self.group_costs, self.weight
+        error = (np.asarray(q_end, float) - np.asarray(target, float)) / (1.0 + w * np.sum(a * a / c))
+        shifts = -w * (a / c)[:, None] * error[None, :]
+        bound = self._bounds(max_shift_m)
+        shifts = np.clip(shifts, -bound, bound)
+        return shifts[0] if self.n_groups == 1 else shifts
+
+    def solve(self, q_end: np.ndarray, sensitivity, target: np.ndarray,
+              max_shift_m=None) -> BoundaryResult:
+        a = np.atleast_1d(np.asarray(sensitivity, float))
+        p = np.r_[q_end, target, a]
+        bound = self._bounds(max_shift_m).ravel()
+        sol = self._solver(x0=np.zeros(2 * self.n_groups), p=p, lbx=-bound, ubx=bound)
         x = np.array(sol["x"]).ravel()
         if not self._solver.stats()["success"] or not np.all(np.isfinite(x)):
-            return BoundaryResult(self.closed_form(q_end, sensitivity, target), False)
-        return BoundaryResult(x, True)
+            return BoundaryResult(self.closed_form(q_end, a, target, max_shift_m), False)
+        shifts = x.reshape(self.n_groups, 2)
+        return BoundaryResult(shifts[0] if self.n_groups == 1 else shifts, True)

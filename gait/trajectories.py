@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["quintic", "swing_foot", "zmp_single_support", "zmp_double_support"]
+__all__ = ["eval_quintic", "lift_bump", "quintic", "quintic_coefficients", "swing_foot",
+           "zmp_double_support", "zmp_single_support"]
 
 
 def quintic(s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -58,3 +59,49 @@ def swing_foot(start_m: np.ndarray, end_m: np.ndarray, height_m: float, duration
     pos[..., 2] += height_m * bump
     vel[..., 2] += height_m * dbump
     return pos, vel
+
+
+def quintic_coefficients(p0: np.ndarray, v0: np.ndarray, a0: np.ndarray, p1: np.ndarray,
+                         duration_s: float) -> np.ndarray:
+    """Coefficients ``c`` (6, d), lowest power first, of the quintic from position ``p0``,
+    velocity ``v0`` and acceleration ``a0`` to ``p1`` at rest (zero velocity and acceleration)
+    after ``duration_s``: ``p(t) = sum_i c_i t^i``. Used to replan a swing foot from wherever it
+    is, so that the new trajectory continues the old one in position, velocity and acceleration.
+    """
+    if duration_s <= 0:
+        raise ValueError(f"quintic duration must be > 0, got {duration_s!r}")
+    p0, v0, a0, p1 = (np.atleast_1d(np.asarray(a, float)) for a in (p0, v0, a0, p1))
+    t = duration_s
+    d = p1 - p0 - v0 * t - 0.5 * a0 * t * t  # what the cubic..quintic part must add at t
+    # the end conditions p(t) = p1, p'(t) = 0, p''(t) = 0 solved for c3, c4, c5
+    dv = -v0 - a0 * t
+    da = -a0
+    c3 = (10 * d - 4 * dv * t + 0.5 * da * t * t) / t**3
+    c4 = (-15 * d + 7 * dv * t - da * t * t) / t**4
+    c5 = (6 * d - 3 * dv * t + 0.5 * da * t * t) / t**5
+    return np.vstack([p0, v0, 0.5 * a0, c3, c4, c5])
+
+
+def eval_quintic(coefficients: np.ndarray, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray,
+                                                                        np.ndarray]:
+    """Position, velocity and acceleration (n, d) of :func:`quintic_coefficients` at times
+    ``t_s`` (n,) since its start; clamped to the end state after its duration is not handled
+    here (callers evaluate within it)."""
+    t = np.asarray(t_s, float)[:, None]
+    c = coefficients
+    pos = c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * (c[4] + t * c[5]))))
+    vel = c[1] + t * (2 * c[2] + t * (3 * c[3] + t * (4 * c[4] + t * 5 * c[5])))
+    acc = 2 * c[2] + t * (6 * c[3] + t * (12 * c[4] + t * 20 * c[5]))
+    return pos, vel, acc
+
+
+def lift_bump(height_m: float, duration_s: float, t_s: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The swing foot's lift ``h 64 s^3 (1 - s)^3``, s = t / T, and its first two time
+    derivatives: peak ``h`` mid-swing, zero value, velocity and acceleration at both ends."""
+    s = np.clip(np.asarray(t_s, float) / duration_s, 0.0, 1.0)
+    u = 1.0 - s
+    pos = 64.0 * height_m * s**3 * u**3
+    vel = 64.0 * height_m * 3.0 * s**2 * u**2 * (u - s) / duration_s
+    acc = 64.0 * height_m * 6.0 * s * u * (u * u - 3.0 * s * u + s * s) / duration_s**2
+    return pos, vel, acc

@@ -1,0 +1,662 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Real-time walking pattern generator (paper Sec. II, Fig. 2(a)-(b), Sec. VI-B; refs [3][4]).
+
+From a command to move it decides the footsteps, the desired ZMP and the feet trajectories of
+the current step, and the upper-body (pendulum) trajectory of the three-mass model that
+satisfies that ZMP without diverging: at every replan it adjusts the current step's
+single-support ZMP (a small CasADi program, :class:`gait.cyclic.BoundaryConditionSolver`) so
+that the divergent component at the end of the step equals that of the cyclic gait that
+follows (Eq. 6).
+
+The generator is a *model*: its pendulum is integrated exactly, tick by tick, under the ZMP it
+plans, and it accepts each tick a virtual external moment ``M_virtual`` (Sec. VI-B) that
+accelerates the pendulum; the next replan starts from the pendulum as it is, so what
+``M_virtual`` did flows into the plan. Replans happen at each step change, when the command
+changes, and every ``replan_period_s`` while ``M_virtual`` acts. The pendulum's state is never
+reset and a replanned swing foot starts from its current position, velocity and acceleration,
+so every trajectory stays continuous through a replan.
+
+Three-mass model: the pendulum (mass ``M - 2 m_f`` at constant height) plus one mass ``m_f``
+per foot, riding with the foot's trajectory. The pendulum's own ZMP is what remains of the
+desired ZMP once the feet's moments are taken out (:func:`pendulum_zmp`).
+
+Frames: world, z up, ground at z = 0; feet poses are sole centres (x, y, z) and yaw (rad).
+Feet are indexed 0 = left, 1 = right. Only numpy and CasADi are imported.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from gait.cyclic import BoundaryConditionSolver, cyclic_dcm, dcm_end_of_samples
+from gait.lipm import natural_frequency
+from gait.step_plan import MoveCommand, StepLimits, plan_steps
+from gait.trajectories import eval_quintic, lift_bump, quintic_coefficients
+
+__all__ = ["GaitReference", "PatternParams", "WalkingPatternGenerator", "pendulum_zmp"]
+
+GRAVITY_M_S2 = 9.81
+SIDES = ("left", "right")
+
+
+def pendulum_zmp(zmp_des: np.ndarray, pendulum_mass_kg: float, foot_mass_kg: float,
+                 feet_pos_m: np.ndarray, feet_acc_m_s2: np.ndarray,
+                 gravity_m_s2: float = GRAVITY_M_S2) -> np.ndarray:
+    """The ZMP the three-mass model's pendulum must have so that the whole model's ZMP is
+    ``zmp_des`` (n, 2), given the feet masses' positions and accelerations (n, 2, 3).
+
+    Inverts :func:`gait.reduced_models.zmp_three_mass` for a pendulum at constant height:
+    ``m_p g p_pend = p_des F_z - sum_f m_f (r_f (z_f'' + g) - z_f r_f'')`` with
+    ``F_z = m_p g + sum_f m_f (z_f'' + g)``.
+    """
+    vertical = foot_mass_kg * (feet_acc_m_s2[..., 2] + gravity_m_s2)          # (n, 2)
+    feet_moment = (feet_pos_m[..., :2] * vertical[..., None]
+                   - foot_mass_kg * feet_pos_m[..., 2:3] * feet_acc_m_s2[..., :2]).sum(axis=-2)
+    fz = pendulum_mass_kg * gravity_m_s2 + vertical.sum(axis=-1)
+    return (zmp_des * fz[..., None] - feet_moment) / (pendulum_mass_kg * gravity_m_s2)
+
+
+@dataclass(frozen=True)
+class PatternParams:
+    """Settings of the pattern generator (scenario table ``gait``, robot facts from the model).
+
+    Attributes:
+        total_mass_kg: robot mass.
+        foot_mass_kg: mass lumped at each foot (three-mass model).
+        com_height_m: whole-body CoM height when standing (m); the pendulum's height follows.
+        foot_com_height_m: height of a foot's lumped mass above its sole (m).
+        width_m: lateral distance of the soles when standing and walking (m).
+        heel_toe_m: the single-support ZMP moves from this far behind the sole centre to this
+            far ahead of it (m), at full step length.
+        heel_toe_full_length_m: step length from which the heel-to-toe travel is full (m).
+        swing_height_m: swing-foot lift (m).
+        zmp_shift_max_m: largest adjustment of the single-support ZMP (sole frame x, y) the
+            boundary condition may use (m): the sole less a margin.
+        ds_shift_max_m: largest bulge of the double support's ZMP path (m), within the feet.
+        start_double_support_s: double support of the first step from rest (s).
+        terminal_double_support_s: the last double support, to the middle of the feet (s).
+        max_speed_change_m_s: largest change of the walking speed from one step to the next.
+        max_turn_change_rad_s: largest change of the turning rate per step.
+        replan_period_s: replan period while ``M_virtual`` acts (s).
+        cycle_dt_s: sample period of the cyclic gait's prediction (s).
+        stand_dcm_rate_rad_s: when standing, the model's divergent component returns to the
+            rest point at this rate.
+        min_replan_swing_s: a command change later than this before touchdown keeps the
+            current landing point (s).
+        limits: kinematic step limits.
+    """
+
+    total_mass_kg: float
+    foot_mass_kg: float
+    com_height_m: float
+    foot_com_height_m: float = 0.03
+    width_m: float = 0.16
+    heel_toe_m: float = 0.04
+    heel_toe_full_length_m: float = 0.2
+    swing_height_m: float = 0.05
+    zmp_shift_max_m: tuple[float, float] = (0.07, 0.035)
+    ds_shift_max_m: tuple[float, float] = (0.08, 0.10)
+    start_double_support_s: float = 0.3
+    terminal_double_support_s: float = 0.5
+    max_speed_change_m_s: float = 0.15
+    max_turn_change_rad_s: float = math.radians(20.0)
+    replan_period_s: float = 0.02
+    cycle_dt_s: float = 0.005
+    stand_dcm_rate_rad_s: float = 3.0
+    min_replan_swing_s: float = 0.1
+    limits: StepLimits = field(default_factory=StepLimits)
+
+    @property
+    def pendulum_mass_kg(self) -> float:
+        return self.total_mass_kg - 2.0 * self.foot_mass_kg
+
+    @property
+    def pendulum_height_m(self) -> float:
+        """Pendulum height that puts the model's CoM at ``com_height_m`` when standing."""
+        return (self.total_mass_kg * self.com_height_m
+                - 2.0 * self.foot_mass_kg * self.foot_com_height_m) / self.pendulum_mass_kg
+
+    def validate(self) -> None:
+        if not 0 <= 2 * self.foot_mass_kg < self.total_mass_kg:
+            raise ValueError(f"foot_mass_kg={self.foot_mass_kg!r} must be >= 0 and leave mass "
+                             f"for the pendulum of total_mass_kg={self.total_mass_kg!r}")
+        for name in ("com_height_m", "width_m", "start_double_support_s",
+                     "terminal_double_support_s", "replan_period_s", "cycle_dt_s",
+                     "stand_dcm_rate_rad_s"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"gait parameter {name} must be > 0, got {getattr(self, name)!r}")
+        for name in ("heel_toe_m", "swing_height_m", "max_speed_change_m_s",
+                     "max_turn_change_rad_s", "min_replan_swing_s"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"gait parameter {name} must be >= 0, got {getattr(self, name)!r}")
+
+
+@dataclass
+class GaitReference:
+    """The gait at one tick (world frame, SI units).
+
+    ``com_*`` is the three-mass model's centre of mass, ``pendulum_*`` its pendulum (x, y),
+    ``zmp_m`` the desired ZMP, ``dcm_m`` the pendulum's divergent component; ``feet_*`` the
+    sole centres (2, 3) and yaws (2,) of the left and right foot, ``landing_m`` where each foot
+    stands or will land (2, 3: x, y, yaw); ``contact`` which feet support the robot.
+    """
+
+    time_s: float
+    phase: str
+    step_index: int
+    com_m: np.ndarray
+    com_vel_m_s: np.ndarray
+    com_acc_m_s2: np.ndarray
+    pendulum_m: np.ndarray
+    pendulum_vel_m_s: np.ndarray
+    dcm_m: np.ndarray
+    zmp_m: np.ndarray
+    feet_pos_m: np.ndarray
+    feet_vel_m_s: np.ndarray
+    feet_acc_m_s2: np.ndarray
+    feet_yaw_rad: np.ndarray
+    feet_yaw_rate_rad_s: np.ndarray
+    feet_yaw_acc_rad_s2: np.ndarray
+    contact: np.ndarray
+    landing_m: np.ndarray
+    body_yaw_rad: float
+    body_yaw_rate_rad_s: float
+
+
+@dataclass
+class _Swing:
+    """A swing foot's plan: quintics in (x, y, yaw) and z from ``t0_s`` (phase time) to
+    touchdown at the phase's end, plus the lift bump of ``height_m``."""
+
+    t0_s: float
+    duration_s: float
+    coeffs_xyyaw: np.ndarray
+    coeffs_z: np.ndarray
+    height_m: float
+
+
+@dataclass
+class _Phase:
+    """One phase of the gait: ``walk`` (double then single support on ``support``),
+    ``terminal`` (a double support to the middle of the feet) or ``stand``."""
+
+    kind: str
+    index: int
+    start_tick: int
+    ds_s: float
+    ss_s: float
+    zmp_q1: np.ndarray
+    zmp_q2: np.ndarray
+    zmp_heel: np.ndarray
+    zmp_toe: np.ndarray
+    feet: np.ndarray          # (2, 3) x, y, yaw at the phase start
+    support: int              # single-support foot, -1 if none
+    landing: np.ndarray       # (2, 3) where each foot stands or lands
+    swing: _Swing | None = None
+    ends_walk: bool = False   # the boundary condition was the terminal one: stop after it
+    n_ticks: int = 0          # control ticks of the phase
+
+    @property
+    def duration_s(self) -> float:
+        return self.ds_s + self.ss_s
+
+
+def _heading(yaw: float) -> np.ndarray:
+    return np.array([math.cos(yaw), math.sin(yaw)])
+
+
+def _rotation(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+class WalkingPatternGenerator:
+    """See the module docstring.
+
+    Args:
+        params: :class:`PatternParams`.
+        dt_s: control period (s): the pendulum is integrated and the trajectories sampled at it.
+        feet: (2, 3) initial left and right sole centres as (x, y, yaw).
+        com_xy_m: initial CoM (x, y); the model starts at rest there.
+        time_s: the time of the first tick.
+        solver: the boundary-condition program (one is built if not given).
+    """
+
+    def __init__(self, params: PatternParams, dt_s: float, feet: np.ndarray,
+                 com_xy_m: np.ndarray, time_s: float = 0.0,
+                 solver: BoundaryConditionSolver | None = None):
+        params.validate()
+        if not dt_s > 0:
+            raise ValueError(f"dt_s must be > 0, got {dt_s!r}")
+        self.p, self.dt = params, dt_s
+        self.m_p, self.m_f, self.m = params.pendulum_mass_kg, params.foot_mass_kg, params.total_mass_kg
+        self.h_p = params.pendulum_height_m
+        self.omega = natural_frequency(self.h_p)
+        self._cosh, self._sinh = math.cosh(self.omega * dt_s), math.sinh(self.omega * dt_s)
+        self.solver = solver or BoundaryConditionSolver(n_groups=2, group_costs=(1.0, 10.0))
+        self._shift_bounds = np.array([params.zmp_shift_max_m, params.ds_shift_max_m], float)
+        self.t0 = time_s
+        self.tick = 0
+        feet = np.asarray(feet, float).reshape(2, 3)
+        # the pendulum at rest where the model's CoM is the robot's
+        feet_mass_xy = feet[:, :2].sum(axis=0)
+        self.x = (self.m * np.asarray(com_xy_m, float)[:2] - self.m_f * feet_mass_xy) / self.m_p
+        self.xdot = np.zeros(2)
+        self._m_virtual_acted = False
+        self._last_replan_tick = 0
+        self.command: MoveCommand | None = None
+        self._planned = MoveCommand()  # the ramped command the footsteps follow
+        self._stopping = False
+        self.shift = np.zeros((2, 2))  # boundary shifts (world) of the two groups
+        self.dcm_target = self.x.copy()
+        self.replan_times_s: list[float] = []
+        self._cyclic_cache: dict = {}
+        self.replans = 0
+        self.boundary_failures = 0
+        self._enter(self._stand_phase(0, 0, feet, np.asarray(com_xy_m, float)[:2]))
+
+    # -- commands --------------------------------------------------------------------------
+
+    def start(self, command: MoveCommand, first_swing: str = "right") -> None:
+        """Start walking at the next tick (from standing)."""
+        command.validate(self.p.limits)
+        if first_swing not in SIDES:
+            raise ValueError(f"first_swing must be 'left' or 'right', got {first_swing!r}")
+        if self.phase.kind != "stand":
+            raise RuntimeError("start() while walking: use set_command()")
+        self.command, self._stopping = command, False
+        self._planned = replace(command, forward_speed_m_s=0.0, lateral_speed_m_s=0.0,
+                                turn_rate_rad_s=0.0)
+        self._planned = self._ramped(command)
+        swing = SIDES.index(first_swing)
+        self._enter(self._walk_phase(self.phase.index + 1, self.tick, 1 - swing, self.phase.feet,
+                                     start_zmp=self._current_zmp(), first=True))
+
+    def set_command(self, command: MoveCommand) -> None:
+        """Change the command now; the current swing foot is redirected if there is time."""
+        command.validate(self.p.limits)
+        if self.phase.kind != "walk":
+            raise RuntimeError(f"set_command() in phase {self.phase.kind!r}: call start() first")
+        self.command = command
+        self._planned = self._ramped(command, from_planned=self._planned)
+        self._replan_current(new_target=True)
+
+    def stop(self) -> None:
+        """Slow down to walking in place, then stand still with the feet side by side."""
+        if self.command is not None and not self._stopping:
+            self._stopping = True
+            self.command = replace(self.command, forward_speed_m_s=0.0, lateral_speed_m_s=0.0,
+                                   turn_rate_rad_s=0.0)
+            if self.phase.kind == "walk":
+                self._replan_current(new_target=False)
+
+    # -- per tick --------------------------------------------------------------------------
+
+    @property
+    def time_s(self) -> float:
+        return self.t0 + self.tick * self.dt
+
+    def _pendulum_zmp_now(self, i: int) -> np.ndarray:
+        p = self._cache["p_pend"][i]
+        return self._stand_zmp(p) if self.phase.kind == "stand" else p
+
+    def reference(self) -> GaitReference:
+        """The gait at the current tick (before ``M_virtual`` of this tick acts)."""
+        i = self._row()
+        c = self._cache
+        p_pend = self._pendulum_zmp_now(i)
+        share = self.m_p / self.m  # the pendulum's share of the model's CoM
+        com, com_vel, com_acc = c["com_feet"][i].copy(), c["com_feet_vel"][i].copy(), c["com_feet_acc"][i].copy()
+        com[:2] += share * self.x
+        com[2] += share * self.h_p
+        com_vel[:2] += share * self.xdot
+        com_acc[:2] += (share * self.omega**2) * (self.x - p_pend)
+        if self.phase.kind == "stand":  # the whole model's ZMP under the pendulum's feedback
+            zmp = share * p_pend + c["zmp_feet"][i]
+        else:
+            zmp = c["zmp"][i].copy()
+        yaw, rate = c["yaw"][i], c["yaw_rate"][i]
+        return GaitReference(
+            time_s=self.time_s, phase=c["phase"][i], step_index=self.phase.index,
+            com_m=com, com_vel_m_s=com_vel, com_acc_m_s2=com_acc,
+            pendulum_m=self.x.copy(), pendulum_vel_m_s=self.xdot.copy(),
+            dcm_m=self.x + self.xdot / self.omega, zmp_m=zmp,
+            feet_pos_m=c["feet_pos"][i].copy(), feet_vel_m_s=c["feet_vel"][i].copy(),
+            feet_acc_m_s2=c["feet_acc"][i].copy(), feet_yaw_rad=yaw.copy(),
+            feet_yaw_rate_rad_s=rate.copy(), feet_yaw_acc_rad_s2=c["yaw_acc"][i].copy(),
+            contact=c["contact"][i].copy(), landing_m=self.phase.landing.copy(),
+            body_yaw_rad=0.5 * (yaw[0] + yaw[1]), body_yaw_rate_rad_s=0.5 * (rate[0] + rate[1]))
+
+    def step(self, m_virtual_nm: np.ndarray | None = None) -> None:
+        """Advance one tick; ``m_virtual_nm`` (x, y, ZMP convention of Eq. 3: it accelerates the
+        pendulum along the axis) acts on the model's pendulum during it (Sec. VI-B)."""
+        p = self._pendulum_zmp_now(self._row())
+        if m_virtual_nm is not None and (m_virtual_nm[0] != 0 or m_virtual_nm[1] != 0):
+            # x'' = w^2 (x - p) + M / (m h) = w^2 (x - (p - M / (m g)))
+            p = p - np.asarray(m_virtual_nm, float) / (self.m_p * GRAVITY_M_S2)
+            self._m_virtual_acted = True
+        # exact LIPM step under a constant ZMP
+        e = self.x - p
+        self.x, self.xdot = (p + e * self._cosh + self.xdot * (self._sinh / self.omega),
+                             e * (self.omega * self._sinh) + self.xdot * self._cosh)
+        self.tick += 1
+        if self.tick - self.phase.start_tick >= self.phase.n_ticks:
+            self._next_phase()
+        elif (self._m_virtual_acted and self.phase.kind == "walk"
+              and (self.tick - self._last_replan_tick) * self.dt >= self.p.replan_period_s):
+            self._replan_current(new_target=False)
+
+    # -- phases ----------------------------------------------------------------------------
+
+    def _row(self) -> int:
+        return min(self.tick - self.phase.start_tick, self._cache["zmp"].shape[0] - 1)
+
+    def _phase_ticks(self, phase: _Phase) -> int:
+        return 1 << 62 if phase.kind == "stand" else round(phase.duration_s / self.dt)
+
+    def _current_zmp(self) -> np.ndarray:
+        return self._cache["zmp"][self._row()].copy()
+
+    def _ramped(self, target: MoveCommand, from_planned: MoveCommand | None = None) -> MoveCommand:
+        """The command one step closer to ``target`` within the speed-change limits."""
+        prev = from_planned or self._planned
+        dv, dw = self.p.max_speed_change_m_s, self.p.max_turn_change_rad_s
+
+        def toward(a: float, b: float, limit: float) -> float:
+            return a + float(np.clip(b - a, -limit, limit))
+
+        return replace(target,
+                       forward_speed_m_s=toward(prev.forward_speed_m_s, target.forward_speed_m_s, dv),
+                       lateral_speed_m_s=toward(prev.lateral_speed_m_s, target.lateral_speed_m_s, dv),
+                       turn_rate_rad_s=toward(prev.turn_rate_rad_s, target.turn_rate_rad_s, dw))
+
+    def _body_pose(self, foot: np.ndarray, side: int) -> tuple[float, float, float]:
+        """The body pose (x, y, yaw) a foot at ``foot`` stands beside."""
+        offset = 0.5 * self.p.width_m if side == 0 else -0.5 * self.p.width_m
+        yaw = float(foot[2])
+        return (float(foot[0] + offset * math.sin(yaw)), float(foot[1] - offset * math.cos(yaw)),
+                yaw)
+
+    def _footsteps(self, support_pose: np.ndarray, support: int, command: MoveCommand,
+                   n: int) -> list[np.ndarray]:
+        """The next ``n`` landing poses (x, y, yaw) after a support on ``support``."""
+        bx, by, byaw = self._body_pose(support_pose, support)
+        steps = plan_steps(command, n, start_x_m=bx, start_y_m=by, start_yaw_rad=byaw,
+                           width_m=self.p.width_m, first_swing=SIDES[1 - support],
+                           limits=self.p.limits)
+        return [np.array([s.x_m, s.y_m, s.yaw_rad]) for s in steps]
+
+    def _heel_toe(self, length_m: float) -> float:
+        full = self.p.heel_toe_full_length_m
+        return self.p.heel_toe_m * min(1.0, abs(length_m) / full) if full > 0 else self.p.heel_toe_m
+
+    def _walk_phase(self, index: int, start_tick: int, support: int, feet: np.ndarray,
+                    start_zmp: np.ndarray | None = None, first: bool = False,
+                    landing: np.ndarray | None = None, command: MoveCommand | None = None) -> _Phase:
+        """A step: double support from the previous foot's toe (or ``start_zmp``) to the
+        support foot's heel, then single support on ``support`` while the other foot swings to
+        ``landing`` (planned from the command if not given)."""
+        command = command or self._planned
+        feet = np.array(feet, float)
+        swing = 1 - support
+        if landing is None:
+            landing = self._footsteps(feet[support], support, command, 1)[0]
+        ds = self.p.start_double_support_s if first else command.double_support_s
+        ds = round(ds / self.dt) * self.dt
+        ss = round((command.step_s - command.double_support_s) / self.dt) * self.dt
+        sup = feet[support]
+        d_sup = _heading(sup[2])
+        ht_sup = self._heel_toe(float(d_sup @ (landing[:2] - feet[swing, :2])) / 2.0)
+        if start_zmp is None:
+            prev = feet[swing]
+            ht_prev = self._heel_toe(float(_heading(prev[2]) @ (sup[:2] - prev[:2])))
+            q1 = prev[:2] + ht_prev * _heading(prev[2])
+        else:
+            q1 = np.asarray(start_zmp, float)
+        length_next = float(d_sup @ (landing[:2] - sup[:2]))
+        ht = self._heel_toe(max(length_next, ht_sup))
+        land = np.array(feet)
+        land[swing] = landing
+        phase = _Phase("walk", index, start_tick, ds, ss, q1, sup[:2] - ht * d_sup,
+                       sup[:2] - ht * d_sup, sup[:2] + ht * d_sup, feet, support, land)
+        phase.swing = self._swing_plan(phase, feet[swing], np.zeros(3), np.zeros(3), 0.0, 0.0,
+                                       0.0, ds)
+        return phase
+
+    def _terminal_phase(self, index: int, start_tick: int, feet: np.ndarray, q1: np.ndarray) -> _Phase:
+        middle = feet[:, :2].mean(axis=0)
+        ds = round(self.p.terminal_double_support_s / self.dt) * self.dt
+        return _Phase("terminal", index, start_tick, ds, 0.0, np.asarray(q1, float), middle,
+                      middle, middle, np.array(feet, float), -1, np.array(feet, float))
+
+    def _stand_phase(self, index: int, start_tick: int, feet: np.ndarray, zmp: np.ndarray) -> _Phase:
+        zmp = np.asarray(zmp, float)
+        return _Phase("stand", index, start_tick, self.dt, 0.0, zmp, zmp, zmp, zmp,
+                      np.array(feet, float), -1, np.array(feet, float))
+
+    def _swing_plan(self, phase: _Phase, pose: np.ndarray, vel: np.ndarray, acc: np.ndarray,
+                    z: float, vz: float, az: float, t0_s: float) -> _Swing:
+        """A swing from (pose, vel, acc) at phase time ``t0_s`` to the landing at the phase end."""
+        swing = 1 - phase.support
+        target = phase.landing[swing].copy()
+        target[2] = pose[2] + math.remainder(target[2] - pose[2], math.tau)  # shortest turn
+        duration = phase.duration_s - t0_s
+        coeffs = quintic_coefficients(pose, vel, acc, target, duration)
+        coeffs_z = quintic_coefficients([z], [vz], [az], [0.0], duration)
+        fresh = duration >= 0.5 * phase.ss_s
+        height = max(0.0, self.p.swing_height_m - z) if fresh else 0.0
+        return _Swing(t0_s, duration, coeffs, coeffs_z, height)
+
+    # -- sampling --------------------------------------------------------------------------
+
+    def _sample(self, phase: _Phase, tau: np.ndarray) -> dict[str, np.ndarray]:
+        """Everything of ``phase`` at phase times ``tau`` (n,) before the boundary shift."""
+        n = tau.shape[0]
+        feet_pos = np.zeros((n, 2, 3))
+        feet_pos[:, :, :2] = phase.feet[:, :2]
+        feet_vel, feet_acc = np.zeros((n, 2, 3)), np.zeros((n, 2, 3))
+        yaw = np.tile(phase.feet[:, 2], (n, 1))
+        yaw_rate, yaw_acc = np.zeros((n, 2)), np.zeros((n, 2))
+        contact = np.ones((n, 2), bool)
+        adjust = np.zeros((n, 2))  # how much of each boundary shift group each sample takes
+        phase_name = np.full(n, phase.kind if phase.kind != "walk" else "double", dtype=object)
+        if phase.kind == "stand":
+            zmp = np.tile(phase.zmp_q1, (n, 1))
+        else:
+            s_ds = np.clip(tau / phase.ds_s, 0.0, 1.0)[:, None]
+            zmp = phase.zmp_q1 + s_ds * (phase.zmp_q2 - phase.zmp_q1)
+            adjust[:, 0] = s_ds[:, 0]
+            adjust[:, 1] = 4.0 * s_ds[:, 0] * (1.0 - s_ds[:, 0])
+        if phase.kind == "walk":
+            in_ss = tau >= phase.ds_s - 1e-12
+            # group 0, the single-support shift, fades in over the double support so that the
+            # ZMP stays continuous; group 1 bulges the double support's path (zero at its ends)
+            adjust[:, 0] = np.where(in_ss, 1.0, s_ds[:, 0])
+            adjust[:, 1] = np.where(in_ss, 0.0, 4.0 * s_ds[:, 0] * (1.0 - s_ds[:, 0]))
+            s_ss = np.clip((tau - phase.ds_s) / phase.ss_s, 0.0, 1.0)[:, None]
+            zmp = np.where(in_ss[:, None], phase.zmp_heel + s_ss * (phase.zmp_toe - phase.zmp_heel), zmp)
+            sw, plan = 1 - phase.support, phase.swing
+            contact[in_ss, sw] = False
+            phase_name[in_ss] = "single"
+            moving = tau >= plan.t0_s - 1e-12
+            t_rel = tau[moving] - plan.t0_s
+            pos, vel, acc = eval_quintic(plan.coeffs_xyyaw, t_rel)
+            zp, zv, za = eval_quintic(plan.coeffs_z, t_rel)
+            bp, bv, ba = lift_bump(plan.height_m, plan.duration_s, t_rel)
+            feet_pos[moving, sw, :2], feet_vel[moving, sw, :2], feet_acc[moving, sw, :2] = (
+                pos[:, :2], vel[:, :2], acc[:, :2])
+            feet_pos[moving, sw, 2] = zp[:, 0] + bp
+            feet_vel[moving, sw, 2] = zv[:, 0] + bv
+            feet_acc[moving, sw, 2] = za[:, 0] + ba
+            yaw[moving, sw], yaw_rate[moving, sw], yaw_acc[moving, sw] = pos[:, 2], vel[:, 2], acc[:, 2]
+        mass_pos = feet_pos.copy()
+        mass_pos[..., 2] += self.p.foot_com_height_m
+        p_pend = pendulum_zmp(zmp, self.m_p, self.m_f, mass_pos, feet_acc)
+        feet_share = self.m_f / self.m  # the feet's part of the model's CoM
+        com_feet = feet_share * mass_pos.sum(axis=1)
+        # d p_pend / d shift of the desired ZMP: F_z / (m_p g) on the adjustable samples
+        fz = self.m_p * GRAVITY_M_S2 + self.m_f * (feet_acc[..., 2] + GRAVITY_M_S2).sum(axis=1)
+        sens = adjust * (fz / (self.m_p * GRAVITY_M_S2))[:, None]
+        return {"zmp": zmp, "p_pend": p_pend, "sens": sens, "adjust": adjust,
+                "com_feet": com_feet, "com_feet_vel": feet_share * feet_vel.sum(axis=1),
+                "com_feet_acc": feet_share * feet_acc.sum(axis=1), "zmp_feet": com_feet[:, :2],
+                "feet_pos": feet_pos, "feet_vel": feet_vel, "feet_acc": feet_acc, "yaw": yaw,
+                "yaw_rate": yaw_rate, "yaw_acc": yaw_acc, "contact": contact, "phase": phase_name}
+
+    def _enter(self, phase: _Phase) -> None:
+        phase.n_ticks = self._phase_ticks(phase)
+        self.phase = phase
+        n = 1 if phase.kind == "stand" else self._phase_ticks(phase)
+        self._cache = self._sample(phase, np.arange(n) * self.dt)
+        self._base_zmp = self._cache["zmp"].copy()
+        self._base_pend = self._cache["p_pend"].copy()
+        self.shift = np.zeros((2, 2))
+        if phase.kind in ("walk", "terminal"):
+            self._solve_boundary(0)
+
+    def _next_phase(self) -> None:
+        ph, tick = self.phase, self.tick
+        feet = ph.landing.copy()
+        if ph.kind == "walk":
+            landed = 1 - ph.support
+            if ph.ends_walk:
+                q1 = self._cache["zmp"][-1]
+                self._enter(self._terminal_phase(ph.index + 1, tick, feet, q1))
+                return
+            self._planned = self._ramped(self.command)
+            self._enter(self._walk_phase(ph.index + 1, tick, landed, feet,
+                                         start_zmp=self._cache["zmp"][-1]))
+        elif ph.kind == "terminal":
+            self.command, self._stopping = None, False
+            self._enter(self._stand_phase(ph.index + 1, tick, feet, ph.zmp_q2))
+
+    @staticmethod
+    def _is_still(command: MoveCommand | None) -> bool:
+        return command is None or (command.forward_speed_m_s == 0 and command.lateral_speed_m_s == 0
+                                   and command.turn_rate_rad_s == 0)
+
+    def _stand_zmp(self, p_rest: np.ndarray) -> np.ndarray:
+        """Standing: the pendulum's ZMP that returns its divergent component to the rest
+        point ``p_rest`` at ``stand_dcm_rate_rad_s`` (q' = w (q - p))."""
+        q = self.x + self.xdot / self.omega
+        return p_rest + (1.0 + self.p.stand_dcm_rate_rad_s / self.omega) * (q - p_rest)
+
+    # -- replanning ------------------------------------------------------------------------
+
+    def _replan_current(self, new_target: bool) -> None:
+        """Redo the rest of the current step from this tick: the landing point (if the command
+        changed and there is time), the swing from where the foot is, the boundary shift."""
+        ph, i0 = self.phase, self._row()
+        tau0 = i0 * self.dt
+        if new_target:
+            remaining = ph.duration_s - tau0
+            if remaining > self.p.min_replan_swing_s:
+                swing = 1 - ph.support
+                ph.landing[swing] = self._footsteps(ph.feet[ph.support], ph.support,
+                                                    self._planned, 1)[0]
+                c = self._cache
+                if tau0 >= ph.ds_s:  # mid-swing: from the foot's current motion
+                    pose = np.r_[c["feet_pos"][i0, swing, :2], c["yaw"][i0, swing]]
+                    vel = np.r_[c["feet_vel"][i0, swing, :2], c["yaw_rate"][i0, swing]]
+                    acc = np.r_[c["feet_acc"][i0, swing, :2], c["yaw_acc"][i0, swing]]
+                    ph.swing = self._swing_plan(ph, pose, vel, acc, c["feet_pos"][i0, swing, 2],
+                                                c["feet_vel"][i0, swing, 2],
+                                                c["feet_acc"][i0, swing, 2], tau0)
+                else:
+                    ph.swing = self._swing_plan(ph, ph.feet[swing], np.zeros(3), np.zeros(3),
+                                                0.0, 0.0, 0.0, ph.ds_s)
+                rows = self._sample(ph, np.arange(i0, self._phase_ticks(ph)) * self.dt)
+                for key, value in rows.items():
+                    self._cache[key][i0:] = value
+                self._base_zmp[i0:] = rows["zmp"]
+                self._base_pend[i0:] = rows["p_pend"]
+        self._solve_boundary(i0)
+
+    def _boundary_target(self) -> np.ndarray:
+        """The divergent component the current step must end with: the cyclic gait's of the
+        two steps after it (Eq. 6), or, when the walk stops, the terminal double support's."""
+        ph, dt = self.phase, self.p.cycle_dt_s
+        feet = ph.landing
+        landed = 1 - ph.support
+        if ph.kind == "terminal":
+            return self._rest_point(feet)
+        if self.tick == ph.start_tick:  # the decision to stop is taken at a step's start
+            ph.ends_walk = self._stopping and self._is_still(self._planned)
+        if ph.ends_walk:
+            term = self._terminal_phase(0, 0, feet, ph.zmp_toe + self.shift[0])
+            tau = np.arange(round(term.duration_s / dt)) * dt
+            samples = self._sample(term, tau)["p_pend"]
+            rest = self._rest_point(feet)
+            a = math.exp(self.omega * samples.shape[0] * dt)
+            c = dcm_end_of_samples(np.zeros(2), samples, self.omega, dt)
+            return (rest - c) / a
+        return self._cyclic_target(feet, landed, self._ramped(self.command))
+
+    def _cyclic_target(self, feet: np.ndarray, landed: int, command: MoveCommand) -> np.ndarray:
+        """The cyclic gait's divergent component at the start of the next step (world).
+
+        It depends only on the command and on where the feet are relative to each other, so it
+        is computed in the frame of the foot that lands next and memoized: in a steady gait
+        every step after the first few reuses it."""
+        origin, rot = feet[landed], _rotation(float(feet[landed, 2]))
+        other = feet[1 - landed]
+        rel = np.r_[rot.T @ (other[:2] - origin[:2]), math.remainder(other[2] - origin[2], math.tau)]
+        key = (landed, *np.round(rel, 9), command)
+        local = self._cyclic_cache.get(key)
+        if local is None:
+            local_feet = np.zeros((2, 3))
+            local_feet[1 - landed] = rel
+            local = self._cyclic_target_local(local_feet, landed, command)
+            if len(self._cyclic_cache) > 256:
+                self._cyclic_cache.clear()
+            self._cyclic_cache[key] = local
+        return origin[:2] + rot @ local
+
+    def _cyclic_target_local(self, feet: np.ndarray, landed: int, command: MoveCommand
+                             ) -> np.ndarray:
+        dt = self.p.cycle_dt_s
+        steps = self._footsteps(feet[landed], landed, command, 2)
+        first = self._walk_phase(0, 0, landed, feet, command=command, landing=steps[0])
+        second = self._walk_phase(0, 0, 1 - landed, first.landing, command=command,
+                                  landing=steps[1])
+        cycle = np.vstack([self._sample(ph, np.arange(round(ph.duration_s / dt)) * dt)["p_pend"]
+                           for ph in (first, second)])
+        return cyclic_dcm(cycle, steps[1][:2] - feet[landed, :2], self.omega, dt)
+
+    def _rest_point(self, feet: np.ndarray) -> np.ndarray:
+        """Where the pendulum rests when the model's ZMP is midway between the feet."""
+        pos = np.zeros((1, 2, 3))
+        pos[0, :, :2] = feet[:, :2]
+        pos[0, :, 2] = self.p.foot_com_height_m
+        return pendulum_zmp(feet[:, :2].mean(axis=0)[None], self.m_p, self.m_f, pos,
+                            np.zeros((1, 2, 3)))[0]
+
+    def _solve_boundary(self, i0: int) -> None:
+        """Shift the ZMP of the rest of the step so that its end meets the boundary condition
+        (the CasADi program, in the support sole's frame): the single-support ZMP within the
+        sole, and, if that is not enough, the double support's path within the feet."""
+        t_start = time.perf_counter()
+        ph = self.phase
+        target = self._boundary_target()
+        base, sens_w = self._base_pend[i0:], self._cache["sens"][i0:]
+        q_now = self.x + self.xdot / self.omega
+        q_end = dcm_end_of_samples(q_now, base, self.omega, self.dt)
+        growth = math.exp(self.omega * base.shape[0] * self.dt)
+        decay = np.exp(-self.omega * self.dt * np.arange(base.shape[0]))
+        sens = growth * (math.exp(-self.omega * self.dt) - 1.0) * (decay @ sens_w)  # Eq. 6
+        rot = _rotation(float(ph.feet[ph.support, 2] if ph.support >= 0 else ph.feet[:, 2].mean()))
+        result = self.solver.solve(rot.T @ q_end, sens, rot.T @ target, self._shift_bounds)
+        if not result.solved:
+            self.boundary_failures += 1
+        shift = result.zmp_shift @ rot.T  # rows: the groups' shifts, world frame
+        self.shift, self.dcm_target = shift, target
+        self._cache["zmp"][i0:] = self._base_zmp[i0:] + self._cache["adjust"][i0:] @ shift
+        self._cache["p_pend"][i0:] = base + sens_w @ shift
+        self._m_virtual_acted = False
+        self._last_replan_tick = self.tick
+        self.replans += 1
+        self.replan_times_s.append(time.perf_counter() - t_start)
