@@ -69,12 +69,19 @@ def test_bush_compensation_restores_the_posture_on_compliant_soles():
     assert max(on.summary["split"]["cmpl_tracking_rms_nm"]) < 1.0
 
 
+def _tracking_rms_after(log, t0_s):
+    late = log["time_s"] >= t0_s
+    return float(np.sqrt(np.mean((log["m_act"][late] - log["m_cmpl"][late]) ** 2)))
+
+
 def test_force_sensor_feedback_reduces_the_moment_tracking_error():
-    """Sec. V: the damping feedback from the six-axis sensors makes M_act follow M_cmpl."""
-    with_fb = _run("stand-push-bush", "duration_s=3.0").summary
+    """Sec. V: the damping feedback from the six-axis sensors makes M_act follow M_cmpl
+    through the push and after it (the bushes' first loading at the start is the same
+    either way, so the error is taken from the push on)."""
+    with_fb = _run("stand-push-bush", "duration_s=3.0")
     without = _run("stand-push-bush", "duration_s=3.0", "controller_params.cmpl_feedback_gain=0")
-    assert max(with_fb["split"]["cmpl_tracking_rms_nm"]) < \
-        0.9 * max(without.summary["split"]["cmpl_tracking_rms_nm"])
+    push_s = with_fb.summary["params"]["push.start_s"]
+    assert _tracking_rms_after(with_fb.log, push_s) < 0.9 * _tracking_rms_after(without.log, push_s)
 
 
 def test_daqp_gives_the_same_push_response():
@@ -148,7 +155,7 @@ def test_estimator_tracks_ground_truth_under_a_push(spec, robot):
     for _ in range(1000):
         meas = sim.measure()
         e, truth = est.update(meas), sim.truth()
-        quat_err = 2 * np.linalg.norm((e.q[3:6] * np.sign(e.q[6]) - truth.q[3:6] * np.sign(truth.q[6])))
+        quat_err = 2 * np.linalg.norm(e.q[3:6] * np.sign(e.q[6]) - truth.q[3:6] * np.sign(truth.q[6]))
         worst = np.maximum(worst, [np.linalg.norm(e.q[:3] - truth.q[:3]),
                                    np.linalg.norm(e.v[:6] - truth.v[:6]), quat_err])
         sim.step(pd.compute(meas).torque_nm)

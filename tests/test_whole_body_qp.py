@@ -12,7 +12,12 @@ from hypothesis import strategies as st
 
 from wbc.controller import BalanceController, BalanceParams
 from wbc.push import Push
-from wbc.qp.formulation import QpWeights, TickQuantities, build_whole_body_qp, recover_torques
+from wbc.qp.formulation import (
+    QpWeights,
+    TickQuantities,
+    build_whole_body_qp,
+    recover_torques,
+)
 from wbc.qp.solvers import available_solvers, make_solver
 from wbc.sim import Simulator
 
@@ -130,6 +135,7 @@ def _rigid_box_tick(m_stab, zmp_des, feedback=np.zeros(2)):
         mass_matrix=mass_matrix, bias=bias, contact_points=corners, contact_jacobian=jc,
         foot_jacobian=np.eye(6), foot_drift=np.zeros(6), foot_acc_des=np.zeros(6),
         foot_corner_slices=[slice(0, 4)], foot_centers=np.array([[0.0, 0.0, 0.0]]),
+        contact_active=np.ones(4, bool),
         centroidal_map=mass_matrix.copy(), centroidal_drift=np.zeros(6),
         upper_body_jacobian=np.c_[np.zeros((3, 3)), np.eye(3)], upper_body_drift=np.zeros(3),
         upper_body_acc_des=np.zeros(3), posture_acc_des=np.zeros(0),
@@ -137,6 +143,7 @@ def _rigid_box_tick(m_stab, zmp_des, feedback=np.zeros(2)):
         zmp_des=np.asarray(zmp_des, float), m_stab=np.asarray(m_stab, float),
         m_pend_ref=np.zeros(2), m_wheel_ref=np.zeros(2), m_pend_limit=np.full(2, 1e3),
         m_wheel_lower=np.full(2, -1e3), m_wheel_upper=np.full(2, 1e3),
+        flywheel_map=mass_matrix[3:].copy(), flywheel_drift=np.zeros(3),
         cmpl_feedback=np.asarray(feedback, float), com_height_force_des=0.0,
         yaw_momentum_rate_des=0.0, mu=0.7, f_min_n=0.0, yaw_gamma_m=0.05)
     return t, mass, corners, com

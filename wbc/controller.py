@@ -21,7 +21,9 @@ from dataclasses import dataclass, fields
 import numpy as np
 import pinocchio as pin
 
+from gait.generator import GaitReference, PatternParams, WalkingPatternGenerator
 from gait.lipm import critical_damping_gains, natural_frequency
+from gait.step_plan import MoveCommand, StepLimits
 from wbc.errors import ConfigError
 from wbc.estimator import KinematicInertialEstimator
 from wbc.measurement import Command, ForceTorque, Measurement
@@ -31,10 +33,12 @@ from wbc.qp.solvers import QpProblem, make_solver
 from wbc.robot_model import RobotModel
 from wbc.stabilizer import ModelPendulum, moment_split_references, stabilizing_moment
 
-__all__ = ["BalanceController", "BalanceParams"]
+__all__ = ["GAIT_PHASES", "BalanceController", "BalanceParams"]
 
 log = logging.getLogger(__name__)
 GRAVITY_M_S2 = 9.81
+GAIT_PHASES = ("stand", "double", "single", "terminal")
+"""Codes of the logged ``gait_phase``."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +72,9 @@ class BalanceParams:
         bush_vertical_stiffness_n_m, bush_tilt_stiffness_nm_rad: the bush the controller assumes.
         joint_limit_horizon_s: horizon of the joint-limit acceleration bounds (s).
         fallback_hold_ticks: failed ticks that reuse the last good torques before damping.
+        touchdown_force_n, touchdown_height_m: a descending swing foot planned lower than
+            this height whose sensor reads more than this vertical force has landed early.
+        tilt_time_constant_s: how slowly the estimated tilt follows the accelerometer (s).
     """
 
     mu: float = 0.7
@@ -98,6 +105,9 @@ class BalanceParams:
     bush_tilt_stiffness_nm_rad: float = 3.0e3
     joint_limit_horizon_s: float = 0.05
     fallback_hold_ticks: int = 20
+    touchdown_force_n: float = 20.0
+    tilt_time_constant_s: float = 1.0
+    touchdown_height_m: float = 0.01
 
     @classmethod
     def from_dict(cls, values: dict) -> BalanceParams:
@@ -126,7 +136,7 @@ class BalanceParams:
         positive = ("mu", "stab_omega_rad_s", "pend_omega_rad_s", "split_lowpass_s",
                     "wheel_angle_max_rad", "wheel_rate_max_rad_s", "wheel_moment_max_nm",
                     "bush_vertical_stiffness_n_m", "bush_tilt_stiffness_nm_rad",
-                    "joint_limit_horizon_s")
+                    "joint_limit_horizon_s", "touchdown_force_n", "tilt_time_constant_s")
         for name in positive:
             if not getattr(self, name) > 0:
                 raise ConfigError(f"controller parameter {name} must be > 0, got "
@@ -138,10 +148,45 @@ class BalanceParams:
                                   f"{getattr(self, name)!r}")
 
 
+_GAIT_KEYS = {f.name for f in fields(PatternParams)} - {
+    "total_mass_kg", "foot_mass_kg", "com_height_m", "width_m", "limits"}
+_LIMIT_KEYS = {f.name for f in fields(StepLimits)}
+
+
+def _pattern_options(options: dict) -> dict:
+    """Pattern-generator settings from a scenario's ``gait`` table (robot facts excluded:
+    the controller takes those from its model); raises :class:`ConfigError` naming an
+    unknown key."""
+    unknown = sorted(set(options) - _GAIT_KEYS - _LIMIT_KEYS)
+    if unknown:
+        raise ConfigError(f"unknown gait generator settings {unknown}; valid: "
+                          f"{sorted(_GAIT_KEYS | _LIMIT_KEYS)}")
+    out = {k: (tuple(float(x) for x in v) if isinstance(v, (list, tuple)) else float(v))
+           for k, v in options.items() if k in _GAIT_KEYS}
+    limits = {k: float(v) for k, v in options.items() if k in _LIMIT_KEYS}
+    if limits:
+        out["limits"] = StepLimits(**limits)
+    return out
+
+
 def _tilt(rot_world: np.ndarray) -> np.ndarray:
     """Tilt of a frame from upright: (x, y) of e_z x z_axis, the axis of the tilt scaled by
     the sine of its angle (rad for small tilts), world frame."""
     return np.array([-rot_world[1, 2], rot_world[0, 2]])
+
+
+_ZERO6 = np.zeros(6)
+
+
+def _yaw_rotation(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _flat_pose(pose: pin.SE3) -> pin.SE3:
+    """The pose on flat ground under ``pose``: same x, y and yaw, z = 0, no tilt."""
+    yaw = math.atan2(pose.rotation[1, 0], pose.rotation[0, 0])
+    return pin.SE3(_yaw_rotation(yaw), np.array([pose.translation[0], pose.translation[1], 0.0]))
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -161,13 +206,16 @@ class BalanceController:
     """
 
     def __init__(self, robot: RobotModel, params: BalanceParams, solver: str | None,
-                 control_period_s: float, weights: QpWeights | None = None):
+                 control_period_s: float, weights: QpWeights | None = None,
+                 gait_options: dict | None = None):
         self.robot, self.p = robot, params
+        self.gait_options = _pattern_options(gait_options or {})
         self.dt = control_period_s
         self.weights = weights or QpWeights()
         self.solver = make_solver(solver)
         self.estimator = KinematicInertialEstimator(
-            robot, bush_stiffness_n_m=params.bush_vertical_stiffness_n_m if params.bush else None)
+            robot, tilt_time_constant_s=params.tilt_time_constant_s,
+            bush_stiffness_n_m=params.bush_vertical_stiffness_n_m if params.bush else None)
         model = robot.model
         self.data = model.createData()
         limits = robot.spec.joint_limits()
@@ -187,6 +235,10 @@ class BalanceController:
                                       critical_damping_gains(self.mass, self.height,
                                                              params.pend_omega_rad_s))
         self.wheel_inertia = self._upper_body_inertia()
+        # copies of the model with a leg (or both) massless, for the flywheel without them
+        legs = [self._leg_joints(model, f.ankle) for f in robot.feet]
+        self._massless_leg = [self._without_mass(model, joints) for joints in legs]
+        self._massless_legs = self._without_mass(model, legs[0] + legs[1])
         # the model pendulum's horizontal force m x'' within friction: |M_pend| <= mu m g h
         self._pend_limit = np.full(2, params.mu * self.mass * GRAVITY_M_S2 * self.height)
         # buffers and index sets reused every tick
@@ -199,15 +251,55 @@ class BalanceController:
         self._slices = [slice(4 * k, 4 * k + 4) for k in range(len(robot.feet))]
         self._frames_used = sorted({robot.upper_body_frame, *(
             fid for f in robot.feet for fid in (f.sole_center, f.ft_sensor, *f.corners))})
-        self.qp = WholeBodyQp(robot.nv, n_corners, len(robot.feet), params.mu, self.weights)
+        legs = np.array([any(part in j for part in ("hip", "knee", "ankle")) for j in robot.joint_names])
+        self.qp = WholeBodyQp(robot.nv, n_corners, len(robot.feet), params.mu, self.weights,
+                              leg_joints=legs)
         self.last_problem: QpProblem | None = None  # views of reused buffers: copy to keep
         self.last_quantities: TickQuantities | None = None
         self._reset_state()
 
     @classmethod
     def from_params(cls, robot: RobotModel, params: dict, solver: str | None,
-                    control_period_s: float) -> BalanceController:
-        return cls(robot, BalanceParams.from_dict(params), solver, control_period_s)
+                    control_period_s: float, gait_options: dict | None = None
+                    ) -> BalanceController:
+        return cls(robot, BalanceParams.from_dict(params), solver, control_period_s,
+                   gait_options=gait_options)
+
+    # -- walking commands ------------------------------------------------------------------
+
+    def start_walking(self, command: MoveCommand, first_swing: str = "right") -> None:
+        """Start walking from standing (the gait generator plans from the next tick)."""
+        self.gait.start(command, first_swing)
+
+    def set_move_command(self, command: MoveCommand) -> None:
+        """Change the walking command mid-walk."""
+        self.gait.set_command(command)
+
+    def stop_walking(self) -> None:
+        """Slow to walking in place, then stand with the feet side by side."""
+        self.gait.stop()
+
+    def _foot_mass_kg(self) -> float:
+        """Mass below the ankle pitch joint of one leg (the three-mass model's foot)."""
+        model = self.robot.model
+        pin.computeSubtreeMasses(model, self.data)
+        ankle_roll = model.frames[self.robot.feet[0].ankle].parentJoint
+        return float(self.data.mass[model.parents[ankle_roll]])
+
+    @staticmethod
+    def _leg_joints(model: pin.Model, ankle_frame: int) -> list[int]:
+        """The joints from the hip (the child of the floating base) down to the foot."""
+        joints = [model.frames[ankle_frame].parentJoint]
+        while model.parents[joints[-1]] > 1:
+            joints.append(model.parents[joints[-1]])
+        return joints
+
+    @staticmethod
+    def _without_mass(model: pin.Model, joints: list[int]) -> tuple[pin.Model, pin.Data]:
+        reduced = pin.Model(model)
+        for joint in joints:
+            reduced.inertias[joint] = pin.Inertia.Zero()
+        return reduced, reduced.createData()
 
     def _upper_body_inertia(self) -> np.ndarray:
         """Inertia (kg m^2) of the upper body (waist subtree) about the waist, x and y."""
@@ -251,6 +343,18 @@ class BalanceController:
                 target.translation = target.translation + np.array(
                     [0.0, 0.0, max(ft.force_n[2], 0.0) / self.p.bush_vertical_stiffness_n_m])
         self.upper_body_yaw = 0.0
+        feet = np.array([[t.translation[0], t.translation[1],
+                          math.atan2(t.rotation[1, 0], t.rotation[0, 0])] for t in self.foot_targets])
+        params = PatternParams(total_mass_kg=self.mass, foot_mass_kg=self._foot_mass_kg(),
+                               com_height_m=float(self.com_ref[2]),
+                               width_m=float(np.linalg.norm(feet[0, :2] - feet[1, :2])),
+                               **self.gait_options)
+        self.gait = WalkingPatternGenerator(params, self.dt, feet, self.com_ref[:2],
+                                            time_s=measurement.time_s)
+        self._contact_plan = np.ones(len(self.robot.feet), bool)
+        self._early_touchdown = np.zeros(len(self.robot.feet), bool)
+        self._corner_active = np.ones(self._points.shape[0], bool)
+        self._ref: GaitReference = self.gait.reference()
 
     def _sanitize(self, m: Measurement) -> Measurement:
         """A copy of ``m`` with each non-finite reading replaced by the previous one (zero
@@ -317,6 +421,7 @@ class BalanceController:
             forces = x[layout.f].reshape(-1, 3)
             self._store_foot_wrench_des(forces, quantities)
             active = self._active_limits(problem, layout, x, quantities)
+        self.gait.step()
         self._tau = tau
         m_stab = extras["m_stab"]
         self._row = {
@@ -335,6 +440,10 @@ class BalanceController:
             "time_estimate_s": t_est - t_start, "time_model_s": t_model - t_est,
             "time_build_s": t_build - t_model, "time_solve_s": t_solve - t_build,
             "sensor_faults": float(self.sensor_faults),
+            "com_ref": self.com_ref.copy(), "gait_com": self._ref.com_m,
+            "gait_dcm": self._ref.dcm_m, "gait_phase": float(GAIT_PHASES.index(self._ref.phase)),
+            "gait_step": float(self._ref.step_index), "contact_plan": self._ref.contact,
+            "landing_plan": self._ref.landing_m, "feet_ref": self._ref.feet_pos_m,
         }
         for name in ("polygon", "friction", "torque", "joint", "pend", "wheel"):
             self._row[f"active_{name}"] = float(active.get(name, False))
@@ -390,6 +499,10 @@ class BalanceController:
         com_vel = data.hg.linear / self.mass
         pin.computeCentroidalMomentumTimeVariation(model, data, q, v, zero)
         ag_drift = np.concatenate((data.dhg.linear, data.dhg.angular))
+        # the flywheel is the whole body but a swinging leg (its motion is the gait's)
+        swinging = [k for k, contact in enumerate(self._contact_plan) if not contact]
+        fly_map, fly_drift = self._flywheel_without_legs(q, v, ag[3:6], ag_drift[3:6], com,
+                                                         com_vel, swinging)
         # kinematics last: frame accelerations with qdd = 0 are the Jdot v drifts
         pin.forwardKinematics(model, data, q, v, zero)
         pin.computeJointJacobians(model, data)
@@ -398,6 +511,8 @@ class BalanceController:
 
         rf = pin.LOCAL_WORLD_ALIGNED
         n_feet = len(robot.feet)
+        ref = self._ref = self.gait.reference()
+        fz_measured = (meas.ft_left.force_n[2], meas.ft_right.force_n[2])
         points = self._points
         jc = self._jc
         foot_j = self._foot_j
@@ -415,15 +530,30 @@ class BalanceController:
             foot_drift[6 * k : 6 * k + 6] = pin.getFrameClassicalAcceleration(
                 model, data, foot.sole_center, rf).vector
             vel = pin.getFrameVelocity(model, data, foot.sole_center, rf).vector
-            target = self._foot_target(k)
+            if ref.contact[k]:
+                self._early_touchdown[k] = False
+            elif not self._early_touchdown[k]:
+                self._early_touchdown[k] = self._landed_early(k, ref, fz_measured[k])
+            contact = ref.contact[k] or self._early_touchdown[k]
+            if contact and not self._contact_plan[k]:  # touchdown: hold where it landed
+                self.foot_targets[k] = _flat_pose(pose)
+            self._contact_plan[k] = contact
+            self._corner_active[4 * k : 4 * k + 4] = contact
+            if contact:
+                target, vel_ref, acc_ref = self._foot_target(k), _ZERO6, _ZERO6
+            else:  # swing: the gait's trajectory, with its velocity and acceleration
+                target = pin.SE3(_yaw_rotation(ref.feet_yaw_rad[k]), ref.feet_pos_m[k])
+                vel_ref = np.r_[ref.feet_vel_m_s[k], 0.0, 0.0, ref.feet_yaw_rate_rad_s[k]]
+                acc_ref = np.r_[ref.feet_acc_m_s2[k], 0.0, 0.0, ref.feet_yaw_acc_rad_s2[k]]
             foot_acc[6 * k : 6 * k + 3] = -p.foot_kp * (pose.translation - target.translation)
             foot_acc[6 * k + 3 : 6 * k + 6] = -p.foot_kp * pin.log3(pose.rotation @ target.rotation.T)
-            foot_acc[6 * k : 6 * k + 6] -= p.foot_kd * vel
+            foot_acc[6 * k : 6 * k + 6] += acc_ref + p.foot_kd * (vel_ref - vel)
         slices = self._slices
 
         # upper body orientation and the flywheel's return to upright
         ub = data.oMf[robot.upper_body_frame]
         tilt = _tilt(ub.rotation)
+        self.upper_body_yaw = ref.body_yaw_rad
         yaw_err = math.remainder(
             math.atan2(ub.rotation[1, 0], ub.rotation[0, 0]) - self.upper_body_yaw, math.tau)
         ub_vel = pin.getFrameVelocity(model, data, robot.upper_body_frame, rf).angular
@@ -431,19 +561,24 @@ class BalanceController:
         ub_jac = pin.getFrameJacobian(model, data, robot.upper_body_frame, rf)[3:]
         ub_acc_des = np.empty(3)
         ub_acc_des[:2] = -p.wheel_kp * tilt - p.wheel_kd * ub_vel[:2]
-        ub_acc_des[2] = -p.wheel_kp * yaw_err - p.wheel_kd * ub_vel[2]
+        ub_acc_des[2] = -p.wheel_kp * yaw_err - p.wheel_kd * (ub_vel[2] - ref.body_yaw_rate_rad_s)
         ldot_return = self.wheel_inertia * ub_acc_des[:2]  # (x, y) world
         m_wheel_return = np.array([ldot_return[1], -ldot_return[0]])
 
-        # Eq. 1 on the pendulum's displacement error; the reference moves with the model pendulum
-        x_err = com[:2] - (self.com_ref[:2] + self.pendulum.x)
-        xdot_err = com_vel[:2] - self.pendulum.xdot
+        # Eq. 1 on the pendulum's displacement error from the gait's CoM, which moves with the
+        # model pendulum
+        self.zmp_des = ref.zmp_m
+        self.com_ref = ref.com_m.copy()
+        self.com_ref[:2] += self.pendulum.x
+        x_err = com[:2] - self.com_ref[:2]
+        xdot_err = com_vel[:2] - (ref.com_vel_m_s[:2] + self.pendulum.xdot)
         m_stab = stabilizing_moment(self.stab_gains, x_err, xdot_err)
 
         # the support polygon's bound on M_cmpl (Sec. IV): vertical force x distance to the edge
         fz_total = self.mass * GRAVITY_M_S2
-        lo_xy = points[:, :2].min(axis=0) + p.zmp_margin_m - self.zmp_des
-        hi_xy = points[:, :2].max(axis=0) - p.zmp_margin_m - self.zmp_des
+        support = points[self._corner_active, :2]
+        lo_xy = support.min(axis=0) + p.zmp_margin_m - self.zmp_des
+        hi_xy = support.max(axis=0) - p.zmp_margin_m - self.zmp_des
         if p.cmpl_limit_m > 0:
             lo_xy = np.maximum(lo_xy, -p.cmpl_limit_m)
             hi_xy = np.minimum(hi_xy, p.cmpl_limit_m)
@@ -481,7 +616,8 @@ class BalanceController:
             self._cmpl_feedback = np.clip(self._cmpl_feedback + p.cmpl_feedback_gain * self.dt * err,
                                           -p.cmpl_feedback_max_nm, p.cmpl_feedback_max_nm)
 
-        com_z_acc = p.com_height_kp * (self.com_ref[2] - com[2]) - p.com_height_kd * com_vel[2]
+        com_z_acc = (ref.com_acc_m_s2[2] + p.com_height_kp * (self.com_ref[2] - com[2])
+                     + p.com_height_kd * (ref.com_vel_m_s[2] - com_vel[2]))
         joint_lo, joint_hi = blocks.acceleration_bounds_from_joint_limits(
             q[7:], v[6:], self.q_min, self.q_max, self.dq_max, 500.0, p.joint_limit_horizon_s)
         posture = p.posture_kp * (self.q_nominal[7:] - q[7:]) - p.posture_kd * v[6:]
@@ -490,12 +626,13 @@ class BalanceController:
             mass_matrix=mass_matrix, bias=bias, contact_points=points, contact_jacobian=jc,
             foot_jacobian=foot_j, foot_drift=foot_drift,
             foot_acc_des=foot_acc, foot_corner_slices=slices,
-            foot_centers=centers, centroidal_map=ag, centroidal_drift=ag_drift,
+            foot_centers=centers, contact_active=self._corner_active.copy(), centroidal_map=ag, centroidal_drift=ag_drift,
             upper_body_jacobian=ub_jac, upper_body_drift=ub_acc, upper_body_acc_des=ub_acc_des,
             posture_acc_des=posture, joint_acc_lower=joint_lo, joint_acc_upper=joint_hi,
             torque_max=self.torque_max, zmp_des=self.zmp_des, m_stab=split_target,
             m_pend_ref=pend_ref, m_wheel_ref=wheel_ref, m_pend_limit=pend_limit,
-            m_wheel_lower=wheel_lo, m_wheel_upper=wheel_hi, cmpl_feedback=self._cmpl_feedback,
+            m_wheel_lower=wheel_lo, m_wheel_upper=wheel_hi,
+            flywheel_map=fly_map, flywheel_drift=fly_drift, cmpl_feedback=self._cmpl_feedback,
             com_height_force_des=self.mass * com_z_acc,
             yaw_momentum_rate_des=-2.0 * (ag[5] @ v), mu=p.mu, f_min_n=p.f_min_n,
             yaw_gamma_m=p.yaw_gamma_m,
@@ -505,11 +642,39 @@ class BalanceController:
                   "cmpl_upper": cmpl_upper, "x_err": x_err, "xdot_err": xdot_err, "tilt": tilt}
         return quantities, extras
 
+    def _landed_early(self, k: int, ref: GaitReference, fz_n: float) -> bool:
+        """A swing foot that the six-axis sensor finds loaded while the gait lowers it to the
+        ground is treated as landed (the touchdown came before the planned one)."""
+        landing = ref.feet_vel_m_s[k, 2] < 0.0 and ref.feet_pos_m[k, 2] < self.p.touchdown_height_m
+        return landing and fz_n > self.p.touchdown_force_n
+
+    def _flywheel_without_legs(self, q, v, ang_map, ang_drift, com, com_vel, legs):
+        """The centroidal angular momentum map (3, nv) and its drift (3,) (world, about the
+        CoM) less the part of the legs ``legs`` (indices into ``robot.feet``).
+
+        Exact: Pinocchio's centroidal map of a copy of the model in which that leg is
+        massless gives the rest's momentum about the rest's CoM ``c'``; about the CoM ``c``
+        it is ``L' + (c' - c) x p'``, whose rate is linear in qdd.
+        """
+        if not legs:
+            return ang_map.copy(), ang_drift.copy()
+        model, data = self._massless_leg[legs[0]] if len(legs) == 1 else self._massless_legs
+        a_rest = pin.ccrba(model, data, q, v)
+        c_rest, p_rest = data.com[0], data.hg.linear
+        pin.computeCentroidalMomentumTimeVariation(model, data, q, v, self._zero_v)
+        r = c_rest - com
+        skew = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+        mass_rest = data.mass[0]
+        fly_map = a_rest[3:6] + skew @ a_rest[0:3]
+        fly_drift = (data.dhg.angular + _cross(p_rest / mass_rest - com_vel, p_rest)
+                     + _cross(r, data.dhg.linear))
+        return fly_map, fly_drift
+
     def _foot_target(self, k: int) -> pin.SE3:
         """Stance-foot target; with bush compensation lowered and tilted by the deformation
         the desired wrench causes (Sec. V, last paragraph)."""
         target = self.foot_targets[k]
-        if not (self.p.bush and self.p.bush_compensation):
+        if not (self.p.bush and self.p.bush_compensation) or not self._contact_plan[k]:
             return target
         sink = self._foot_force_des[k, 2] / self.p.bush_vertical_stiffness_n_m
         tilt = self._foot_moment_des[k] / self.p.bush_tilt_stiffness_nm_rad
@@ -525,16 +690,18 @@ class BalanceController:
         cx = problem.C @ x
         n_fric = 4 * t.contact_points.shape[0]
         n_yaw = 2 * len(t.foot_corner_slices)
-        torque_rows = slice(n_fric + n_yaw, None)
+        nj = layout.nv - 6
+        torque_rows = slice(n_fric + n_yaw, n_fric + n_yaw + nj)
+        wheel_rows = slice(n_fric + n_yaw + nj, n_fric + n_yaw + nj + 2)
         joint = x[6:layout.nv]
         return {
-            "polygon": bool(np.any(f[2::3] <= t.f_min_n + tol)),
+            "polygon": bool(np.any(f[2::3][t.contact_active] <= t.f_min_n + tol)),
             "friction": bool(np.any(cx[:n_fric] >= problem.u[:n_fric] - tol)),
             "torque": bool(np.any(cx[torque_rows] >= problem.u[torque_rows] - tol)
                            or np.any(cx[torque_rows] <= problem.l[torque_rows] + tol)),
             "joint": bool(np.any(joint <= t.joint_acc_lower + tol)
                           or np.any(joint >= t.joint_acc_upper - tol)),
             "pend": bool(np.any(np.abs(x[layout.m_pend]) >= t.m_pend_limit - tol)),
-            "wheel": bool(np.any(x[layout.m_wheel] <= t.m_wheel_lower + tol)
-                          or np.any(x[layout.m_wheel] >= t.m_wheel_upper - tol)),
+            "wheel": bool(np.any(cx[wheel_rows] <= problem.l[wheel_rows] + tol)
+                          or np.any(cx[wheel_rows] >= problem.u[wheel_rows] - tol)),
         }

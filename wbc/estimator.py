@@ -3,7 +3,9 @@
 with the six-axis sensors telling which feet are on the ground.
 
 * Orientation: the IMU's gyro integrated, its tilt corrected towards the accelerometer's
-  gravity direction (a complementary filter, time constant ``tilt_time_constant_s``).
+  gravity direction (a complementary filter, time constant ``tilt_time_constant_s``), after
+  taking out the IMU's own acceleration as the leg kinematics see it - walking and pushes
+  would otherwise tilt the sensed gravity by a degree or more.
 * Position and linear velocity: leg kinematics from each foot in contact, whose sole is
   assumed not to slip, weighted by the feet's vertical forces. A foot's anchor is taken where
   it touches down. With compliant soles (rubber bushes of known vertical stiffness) the foot
@@ -37,6 +39,10 @@ class BaseEstimate:
     imu_rotation_world: np.ndarray
 
 
+def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def _quat_mul(a: tuple, b: tuple) -> tuple:
     """Hamilton product of (w, x, y, z) quaternions, in plain floats (cheap at this size)."""
     aw, ax, ay, az = a
@@ -62,11 +68,15 @@ class KinematicInertialEstimator:
         contact_force_n: a foot is in contact above this vertical sensor force (N).
         tilt_time_constant_s: how fast the tilt follows the accelerometer (s).
         bush_stiffness_n_m: vertical stiffness of the sole bush, or ``None`` for rigid soles.
+        acceleration_time_constant_s: low-pass of the IMU acceleration that is taken out of
+            the accelerometer's reading before it corrects the tilt (s).
     """
 
     def __init__(self, robot: RobotModel, contact_force_n: float = 30.0,
-                 tilt_time_constant_s: float = 1.0, bush_stiffness_n_m: float | None = None):
+                 tilt_time_constant_s: float = 1.0, bush_stiffness_n_m: float | None = None,
+                 acceleration_time_constant_s: float = 0.02):
         self.robot = robot
+        self.acceleration_time_constant_s = acceleration_time_constant_s
         self.bush_stiffness_n_m = bush_stiffness_n_m
         self.data = robot.model.createData()
         self.contact_force_n = contact_force_n
@@ -79,6 +89,8 @@ class KinematicInertialEstimator:
         self._q = pin.neutral(robot.model)
         self._frames = [robot.imu_frame] + [f.sole_center for f in robot.feet]
         self._v = np.zeros(robot.nv)
+        self._vel_imu_world = None
+        self._acc_imu_world = np.zeros(3)
 
     def reset(self, measurement: Measurement, q_initial: np.ndarray) -> BaseEstimate:
         """Start from a known initial configuration (the robot's pose at power-on)."""
@@ -93,15 +105,19 @@ class KinematicInertialEstimator:
         self._last_time = measurement.time_s
         self._q = q_initial.copy()
         self._v = np.zeros(self.robot.nv)
+        self._vel_imu_world = None
+        self._acc_imu_world = np.zeros(3)
         return self.update(measurement)
 
     def _update_orientation(self, gyro: np.ndarray, accel: np.ndarray, dt: float) -> None:
         quat = _quat_mul(self._quat_imu, _quat_from_rotvec(*(float(g) * dt for g in gyro)))
-        ax, ay, az = (float(a) for a in accel)
-        norm = math.sqrt(ax * ax + ay * ay + az * az)
+        # specific force in the world, less the IMU's own acceleration (from the kinematic
+        # velocity of the previous ticks): what remains is gravity's direction
+        up = quat_wxyz_to_matrix(np.array(quat)) @ np.asarray(accel, float) - self._acc_imu_world
+        norm = math.sqrt(float(up @ up))
         if 0.8 * GRAVITY_M_S2 < norm < 1.2 * GRAVITY_M_S2 and dt > 0:
             # the world direction the accelerometer calls up, pulled towards e_z
-            up = quat_wxyz_to_matrix(np.array(quat)) @ np.array([ax / norm, ay / norm, az / norm])
+            up = up / norm
             gain = dt / self.tilt_time_constant_s
             quat = _quat_mul(_quat_from_rotvec(up[1] * gain, -up[0] * gain, 0.0), quat)
         n = math.sqrt(sum(c * c for c in quat))
@@ -165,7 +181,24 @@ class KinematicInertialEstimator:
         v[3:6] = rot_base.T @ omega_world
         v[6:] = measurement.joint_vel_rad_s
         self._q, self._v = q, v
+        self._track_imu_acceleration(base_imu.translation, rot_base, lin_world, omega_world,
+                                     omega_imu_rel, dt)
         return BaseEstimate(q=q, v=v, contact=contact.copy(), imu_rotation_world=self._rot_imu)
+
+    def _track_imu_acceleration(self, imu_rel: np.ndarray, rot_base: np.ndarray,
+                                base_vel_world: np.ndarray, omega_world: np.ndarray,
+                                omega_imu_rel: np.ndarray, dt: float) -> None:
+        """Low-passed derivative of the IMU's world velocity (the base's, plus the rotation
+        and the leg kinematics' share), the acceleration the accelerometer also senses."""
+        data = self.data
+        v_rel = pin.getFrameVelocity(self.robot.model, data, self.robot.imu_frame,
+                                     pin.LOCAL_WORLD_ALIGNED).linear
+        r = rot_base @ imu_rel
+        vel = base_vel_world + _cross3(omega_world, r) + rot_base @ v_rel
+        if self._vel_imu_world is not None and dt > 0:
+            alpha = dt / (dt + self.acceleration_time_constant_s)
+            self._acc_imu_world += alpha * ((vel - self._vel_imu_world) / dt - self._acc_imu_world)
+        self._vel_imu_world = vel
 
     def _q_lin_world(self) -> np.ndarray:
         return pin.Quaternion(self._q[3:7]).matrix() @ self._v[:3]

@@ -7,12 +7,14 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
+from gait.step_plan import MoveCommand, StepLimits
 from models import get_robot_spec
 from wbc.errors import ConfigError
 from wbc.joint_pd import JointPdController
@@ -22,7 +24,7 @@ from wbc.scenario import Scenario, flat_keys
 from wbc.sim import Simulator, SoleBush
 from wbc.summary import summarize
 
-__all__ = ["RunResult", "check_criteria", "run_scenario"]
+__all__ = ["GaitSchedule", "RunResult", "check_criteria", "run_scenario"]
 
 FALL_INCLINATION_DEG = 45.0
 FALL_COM_HEIGHT_RATIO = 0.6
@@ -34,6 +36,50 @@ _UNITS = {
     "ft_left": "N, Nm (sensor frame)", "ft_right": "N, Nm (sensor frame)",
     "gyro_rad_s": "rad/s", "accel_m_s2": "m/s^2", "controller_s": "s",
 }
+
+
+SCHEDULE_KEYS = ("speed_kmh", "lateral_kmh", "turn_deg_s", "step_s", "double_support_s",
+                 "start_s", "stop_s", "first_swing")
+"""Keys of a scenario's ``gait`` table that say when and how to walk; the table's other keys
+are settings of the pattern generator (:class:`gait.generator.PatternParams`)."""
+
+
+@dataclass(frozen=True)
+class GaitSchedule:
+    """When the robot walks in a scenario: start at ``start_s`` with ``command``, stop at
+    ``stop_s`` (never if 0)."""
+
+    command: MoveCommand
+    start_s: float
+    stop_s: float
+    first_swing: str
+
+    @classmethod
+    def from_table(cls, table: dict[str, Any], source: str) -> GaitSchedule:
+        get = lambda key, default: float(table.get(key, default))
+        command = MoveCommand(forward_speed_m_s=get("speed_kmh", 0.0) / 3.6,
+                              lateral_speed_m_s=get("lateral_kmh", 0.0) / 3.6,
+                              turn_rate_rad_s=math.radians(get("turn_deg_s", 0.0)),
+                              step_s=get("step_s", 0.5),
+                              double_support_s=get("double_support_s", 0.1))
+        try:
+            command.validate(_step_limits(table))
+        except ValueError as exc:
+            raise ConfigError(f"{source}: gait: {exc}") from None
+        first_swing = str(table.get("first_swing", "right"))
+        if first_swing not in ("left", "right"):
+            raise ConfigError(f"{source}: gait.first_swing must be 'left' or 'right', "
+                              f"got {first_swing!r}")
+        start_s, stop_s = get("start_s", 0.5), get("stop_s", 0.0)
+        if start_s < 0 or stop_s < 0 or (stop_s and stop_s <= start_s):
+            raise ConfigError(f"{source}: gait.stop_s={stop_s} must be 0 (never) or after "
+                              f"gait.start_s={start_s} >= 0")
+        return cls(command, start_s, stop_s, first_swing)
+
+
+def _step_limits(table: dict[str, Any]) -> StepLimits:
+    keys = set(StepLimits.__dataclass_fields__)
+    return StepLimits(**{k: float(v) for k, v in table.items() if k in keys})
 
 
 @dataclass
@@ -54,8 +100,10 @@ def _make_controller(scenario: Scenario, robot: RobotModel, sim: Simulator, solv
         from wbc.controller import BalanceController
 
         params = {"bush": bool(scenario.sim.get("bush", False)), **params}
+        gait_options = {k: v for k, v in scenario.gait.items() if k not in SCHEDULE_KEYS}
         return BalanceController.from_params(robot, params, solver=solver,
-                                             control_period_s=sim.control_period_s)
+                                             control_period_s=sim.control_period_s,
+                                             gait_options=gait_options)
     raise ConfigError(f"unknown controller {scenario.controller!r} in scenario {scenario.name!r}")
 
 
@@ -89,7 +137,12 @@ def run_scenario(
         bush=_bush(sim_params),
         pushes=scenario.pushes(),
     )
+    schedule = (GaitSchedule.from_table(scenario.gait, f"scenario {scenario.name!r}")
+                if scenario.gait else None)
     controller = _make_controller(scenario, robot, sim, solver)
+    if schedule is not None and not hasattr(controller, "start_walking"):
+        raise ConfigError(f"scenario {scenario.name!r}: controller {scenario.controller!r} "
+                          "cannot walk (its gait table needs the balance controller)")
     q0 = robot.nominal_configuration()
     sim.reset(q0)
     com_height0 = sim.truth().com_world[2]
@@ -100,8 +153,16 @@ def run_scenario(
     n_ticks = int(round(scenario.duration_s / sim.control_period_s))
     report_every = max(1, int(round(0.1 / sim.control_period_s)))
     fell = False
+    walking = stopped = False
     for tick in range(n_ticks):
         meas = sim.measure()
+        if schedule is not None:
+            if not walking and meas.time_s >= schedule.start_s - 1e-9:
+                controller.start_walking(schedule.command, schedule.first_swing)
+                walking = True
+            if walking and not stopped and schedule.stop_s and meas.time_s >= schedule.stop_s - 1e-9:
+                controller.stop_walking()
+                stopped = True
         t0 = time.perf_counter()
         command = controller.compute(meas)
         elapsed = time.perf_counter() - t0
@@ -183,6 +244,12 @@ def check_criteria(criteria: dict[str, Any], summary: dict[str, Any],
             value = summary["split"]["peak_cmpl_saturation"]
         elif name == "min_model_zmp_peak_nm":
             value = float(np.nanmax(np.linalg.norm(log["m_pend"] + log["m_wheel"], axis=1)))
+        elif name == "min_steps":
+            value = len(summary["steps"])
+        elif name == "max_landing_error_m":
+            value = summary["walking"]["max_landing_error_m"]
+        elif name == "max_com_tracking_error_m":
+            value = summary["walking"]["com_tracking_max_m"]
         elif name == "max_cmpl_tracking_rms_nm":
             value = max(summary["split"]["cmpl_tracking_rms_nm"])
         else:

@@ -59,6 +59,11 @@ class Scenario:
         return self.tree.get("controller_params", {})
 
     @property
+    def gait(self) -> dict[str, Any]:
+        """The ``gait`` table: when and how to walk, and pattern-generator settings."""
+        return self.tree.get("gait", {})
+
+    @property
     def criteria(self) -> dict[str, Any]:
         return self.tree.get("criteria", {})
 

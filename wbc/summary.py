@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["detect_steps", "summarize"]
+__all__ = ["detect_steps", "split_statistics", "summarize", "walking_statistics"]
 
 CONTACT_FZ_N = 20.0
 """A foot is in contact while its vertical contact force exceeds this (N)."""
@@ -19,8 +19,11 @@ def detect_steps(
     fz_n: np.ndarray,
     sole_center_world: np.ndarray,
     contact_fz_n: float = CONTACT_FZ_N,
+    min_air_s: float = 0.03,
 ) -> list[dict[str, float]]:
-    """Steps from the contact forces: a step is a foot's lift-off followed by its touchdown.
+    """Steps from the contact forces: a step is a foot's lift-off followed by its touchdown
+    at least ``min_air_s`` later (a shorter dip of the force below the threshold, as when a
+    foot is unloaded before it lifts, is not a step).
 
     Args:
         time_s: (T,) tick times.
@@ -43,6 +46,8 @@ def detect_steps(
             if later.size == 0:
                 break
             t_land = later[0]
+            if time_s[t_land] - time_s[t_lift] < min_air_s:
+                continue
             rel = sole_center_world[t_land, k] - sole_center_world[t_land, 1 - k]
             steps.append({
                 "foot": side,
@@ -78,7 +83,36 @@ def summarize(log: dict[str, np.ndarray], fell: bool, params: dict[str, Any]) ->
     }
     if "m_stab" in log:
         summary["split"] = split_statistics(log)
+    if "landing_plan" in log and np.any(log["gait_phase"] > 0):
+        summary["walking"] = walking_statistics(log, summary["steps"])
     return summary
+
+
+def walking_statistics(log: dict[str, np.ndarray], steps: list[dict[str, Any]]) -> dict[str, Any]:
+    """How the walk followed its plan; adds ``landing_error_m`` to each step of ``steps``.
+
+    Landing error: the sole centre (x, y, ground truth) at the detected touchdown against the
+    landing point the gait generator planned for that foot just before it. CoM tracking
+    error: horizontal distance of the true centre of mass from the controller's reference,
+    over the ticks the gait is not standing still."""
+    time_s = log["time_s"]
+    errors = []
+    for step in steps:
+        k = 0 if step["foot"] == "left" else 1
+        touchdown = int(np.searchsorted(time_s, step["start_s"] + step["single_support_s"]))
+        planned = log["landing_plan"][max(touchdown - 1, 0), k, :2]
+        error = float(np.linalg.norm(log["sole_center_world"][touchdown, k, :2] - planned))
+        step["landing_error_m"] = error
+        errors.append(error)
+    moving = log["gait_phase"] > 0
+    com_err = np.linalg.norm(log["com_world"][:, :2] - log["com_ref"][:, :2], axis=1)[moving]
+    return {
+        "steps_planned": int(np.max(log["gait_step"])),
+        "max_landing_error_m": float(max(errors)) if errors else math.nan,
+        "mean_landing_error_m": float(np.mean(errors)) if errors else math.nan,
+        "com_tracking_max_m": float(np.max(com_err)) if com_err.size else math.nan,
+        "com_tracking_rms_m": float(np.sqrt(np.mean(com_err**2))) if com_err.size else math.nan,
+    }
 
 
 def split_statistics(log: dict[str, np.ndarray]) -> dict[str, Any]:

@@ -19,10 +19,13 @@ Inequalities
     friction pyramids, ``f_z >= f_min`` at each contact corner (so the CoP stays inside the
     support polygon), recovered torques within limits, joint position/speed limits as
     acceleration bounds, bounded yaw moment per foot, the pendulum part within the friction
-    limit and the flywheel part within the upper body's angle and rate range.
+    limit, and the flywheel moment of the body without its swinging leg
+    (:func:`flywheel_rows`) within the upper body's angle and rate range.
 Costs (weights in :class:`QpWeights`)
-    the split ``m_cmpl + m_pend + m_wheel = M_stab`` (Eq. 1-2, 5, 11), the pendulum and
-    flywheel references, CoM height, yaw angular momentum, upper-body orientation, posture,
+    the split ``m_cmpl + m_pend + m_wheel = M_stab`` (Eq. 1-2, 5, 11), the pendulum
+    reference, the flywheel reference on the flywheel moment without the swinging leg (what
+    a swinging leg adds to ``m_wheel`` is left to the ground rather than cancelled by turning
+    the trunk), CoM height, yaw angular momentum, upper-body orientation, posture,
     force regularization.
 """
 
@@ -38,7 +41,13 @@ from wbc.qp.solvers import QpProblem
 from wbc.stabilizer import WHEEL_FROM_LDOT
 
 __all__ = [
-    "QpLayout", "QpWeights", "TickQuantities", "WholeBodyQp", "build_whole_body_qp", "recover_torques",
+    "QpLayout",
+    "QpWeights",
+    "TickQuantities",
+    "WholeBodyQp",
+    "build_whole_body_qp",
+    "flywheel_rows",
+    "recover_torques",
 ]
 
 
@@ -51,9 +60,10 @@ class QpWeights:
     pend_ref: float = 10.0
     wheel_ref: float = 10.0
     com_height: float = 1.0
-    yaw_momentum: float = 1.0e-1
+    yaw_momentum: float = 1.0e-3
     upper_body: float = 10.0
     posture: float = 1.0e-1
+    posture_legs: float = 1.0e-3
     force: float = 1.0e-3
     tangential_force: float = 1.0e-2
     acceleration: float = 1.0e-6
@@ -76,6 +86,7 @@ class TickQuantities:
     foot_acc_des: np.ndarray         # (6s,)
     foot_corner_slices: list[slice]  # contact corners of each stance foot, into range(k)
     foot_centers: np.ndarray         # (s, 3)
+    contact_active: np.ndarray       # (k,) bool: corners touching the ground (others carry 0)
     centroidal_map: np.ndarray       # (6, nv) A_g: [linear; angular] momentum
     centroidal_drift: np.ndarray     # (6,) Adot_g v
     upper_body_jacobian: np.ndarray  # (3, nv) angular
@@ -90,8 +101,10 @@ class TickQuantities:
     m_pend_ref: np.ndarray           # (2,)
     m_wheel_ref: np.ndarray          # (2,)
     m_pend_limit: np.ndarray         # (2,) |m_pend| <= limit
-    m_wheel_lower: np.ndarray        # (2,)
+    m_wheel_lower: np.ndarray        # (2,) bounds of the flywheel moment (see flywheel_map)
     m_wheel_upper: np.ndarray        # (2,)
+    flywheel_map: np.ndarray         # (3, nv) centroidal angular momentum less a swinging leg's
+    flywheel_drift: np.ndarray       # (3,) its rate at qdd = 0
     cmpl_feedback: np.ndarray        # (2,) delta of the ground-reaction feedback
     com_height_force_des: float      # desired vertical momentum rate m zdd (N)
     yaw_momentum_rate_des: float
@@ -152,10 +165,14 @@ class WholeBodyQp:
         nv: velocity dimension; n_contacts: contact corners; n_feet: stance feet (with
             ``n_contacts // n_feet`` corners each); mu: friction; weights: cost weights;
         hard_contacts: stance-foot accelerations as equalities rather than a heavy task.
+        leg_joints: (nv - 6,) bool, the joints between the base and the feet; their posture
+            weight is ``weights.posture_legs`` (small: the feet and the base already decide
+            them, and a stronger pull to the standing posture would tilt the base when the
+            legs step). Default: no joint is a leg joint.
     """
 
     def __init__(self, nv: int, n_contacts: int, n_feet: int, mu: float, weights: QpWeights,
-                 hard_contacts: bool = False):
+                 hard_contacts: bool = False, leg_joints: np.ndarray | None = None):
         self.nv, self.k, self.n_feet, self.w = nv, n_contacts, n_feet, weights
         self.hard_contacts = hard_contacts
         self.layout = lay = QpLayout(nv=nv, n_forces=3 * n_contacts)
@@ -163,7 +180,7 @@ class WholeBodyQp:
         self._n_foot_rows = 6 * n_feet if hard_contacts else 0
         self.n_eq = 6 + self._n_foot_rows + 4
         self.n_fric, self.n_yaw = 4 * k, 2 * n_feet
-        self.n_in = self.n_fric + self.n_yaw + nj
+        self.n_in = self.n_fric + self.n_yaw + nj + 2
         self.H, self.g = np.zeros((n, n)), np.zeros(n)
         self.A, self.b = np.zeros((self.n_eq, n)), np.zeros(self.n_eq)
         self.C = np.zeros((self.n_in, n))
@@ -183,13 +200,18 @@ class WholeBodyQp:
         self._split = split
         self._h_const += weights.split * split.T @ split
         self._h_const[lay.m_pend, lay.m_pend] += weights.pend_ref * np.eye(2)
-        self._h_const[lay.m_wheel, lay.m_wheel] += weights.wheel_ref * np.eye(2)
-        self._h_const[6:nv, 6:nv] += weights.posture * np.eye(nj)
+        legs = np.zeros(nj, bool) if leg_joints is None else np.asarray(leg_joints, bool)
+        self.posture_weights = np.where(legs, weights.posture_legs, weights.posture)
+        self._h_const[6:nv, 6:nv] += np.diag(self.posture_weights)
         # horizontal corner forces also squeeze the feet against each other; regularize them
         # more, so that this internal force is well defined (and equal for every solver)
         force_diag = np.tile([weights.tangential_force, weights.tangential_force, weights.force], k)
         self._h_const[lay.f, lay.f] += np.diag(force_diag)
         self._h_const[lay.qdd, lay.qdd] += weights.acceleration * np.eye(nv)
+        # M_cmpl and M_wheel are fixed by equalities; a tiny weight keeps H positive definite
+        # for solvers that need it (quadprog)
+        for group in (lay.m_cmpl, lay.m_wheel):
+            self._h_const[group, group] += weights.acceleration * np.eye(2)
         self._sqrt_w = np.sqrt([weights.com_height, weights.yaw_momentum] + [weights.upper_body] * 3)
 
     def _set_friction(self, mu: float) -> None:
@@ -225,20 +247,24 @@ class WholeBodyQp:
             c, _, _ = blocks.yaw_moment_rows(t.contact_points[sl], center, t.yaw_gamma_m)
             C[row : row + 2, lay.nv + 3 * sl.start : lay.nv + 3 * sl.stop] = c
             row += 2
-        C[row:, : nv + 3 * k], self.l[row:], self.u[row:] = blocks.torque_limit_rows(
-            t.mass_matrix[6:], t.bias[6:], jc[:, 6:], t.torque_max)
+        nj = nv - 6
+        C[row : row + nj, : nv + 3 * k], self.l[row : row + nj], self.u[row : row + nj] = (
+            blocks.torque_limit_rows(t.mass_matrix[6:], t.bias[6:], jc[:, 6:], t.torque_max))
+        wheel_rows, wheel_drift = flywheel_rows(t)
+        row += nj
+        C[row : row + 2, lay.qdd] = wheel_rows
+        self.l[row : row + 2] = t.m_wheel_lower - wheel_drift
+        self.u[row : row + 2] = t.m_wheel_upper - wheel_drift
         # bounds
         self.lb[6:nv], self.ub[6:nv] = t.joint_acc_lower, t.joint_acc_upper
-        self.lb[lay.f], self.ub[lay.f] = blocks.normal_force_bounds(t.f_min_n, k)
+        self.lb[lay.f], self.ub[lay.f] = blocks.normal_force_bounds(t.f_min_n, k, t.contact_active)
         self.lb[lay.m_pend], self.ub[lay.m_pend] = -t.m_pend_limit, t.m_pend_limit
-        self.lb[lay.m_wheel], self.ub[lay.m_wheel] = t.m_wheel_lower, t.m_wheel_upper
         # costs: constant Hessian blocks plus the tasks on qdd stacked into one product
         H, g = self.H, self.g
         H[:] = self._h_const
         g[:] = 0.0
         g -= w.split * self._split.T @ t.m_stab
         g[lay.m_pend] -= w.pend_ref * t.m_pend_ref
-        g[lay.m_wheel] -= w.wheel_ref * t.m_wheel_ref
         ag = t.centroidal_map
         tasks = np.vstack([ag[2], ag[5], t.upper_body_jacobian]) * self._sqrt_w[:, None]
         targets = np.r_[t.com_height_force_des - t.centroidal_drift[2],
@@ -250,7 +276,10 @@ class WholeBodyQp:
             jf = t.foot_jacobian
             H[:nv, :nv] += w.contact * jf.T @ jf
             g[:nv] -= w.contact * jf.T @ (t.foot_acc_des - t.foot_drift)
-        g[6:nv] -= w.posture * t.posture_acc_des
+        g[6:nv] -= self.posture_weights * t.posture_acc_des
+        H[:nv, :nv] += w.wheel_ref * wheel_rows.T @ wheel_rows
+        g[:nv] -= w.wheel_ref * wheel_rows.T @ (t.m_wheel_ref - wheel_drift)
+
         return QpProblem(H=H, g=g, A=A, b=b, C=C, l=self.l, u=self.u, lb=self.lb, ub=self.ub)
 
 
@@ -260,6 +289,13 @@ def build_whole_body_qp(t: TickQuantities, w: QpWeights, hard_contacts: bool = F
     qp = WholeBodyQp(t.mass_matrix.shape[0], t.contact_points.shape[0],
                      len(t.foot_corner_slices), t.mu, w, hard_contacts)
     return qp.build(t), qp.layout
+
+
+def flywheel_rows(t: TickQuantities) -> tuple[np.ndarray, np.ndarray]:
+    """The flywheel of Sec. VI-C as the body without a swinging leg: the rate of the
+    centroidal angular momentum less that leg's part, ``M_wheel = F qdd + f`` in the ZMP convention of
+    :data:`wbc.stabilizer.WHEEL_FROM_LDOT`. Returns ``(F, f)``, (2, nv) and (2,)."""
+    return WHEEL_FROM_LDOT @ t.flywheel_map, WHEEL_FROM_LDOT @ t.flywheel_drift
 
 
 def recover_torques(t: TickQuantities, lay: QpLayout, x: np.ndarray) -> np.ndarray:
