@@ -114,14 +114,15 @@ class BoundaryConditionSolver:
                 "print_status": False,
                 "print_time": False, "qpsol_options": {"print_iter": False, "print_header": False,
                                                         "error_on_fail": False},
-                "error_on_fail": False}
+                "error_on_fail": True}
         self._solver = ca.nlpsol("boundary", "sqpmethod", nlp, opts)
         self.max_shift_m = max_shift_m
         self.weight = weight
 
     def _bounds(self, max_shift_m) -> np.ndarray:
-        bound = self.max_shift_m if max_shift_m is None else max_shift_m
-        return np.broadcast_to(np.asarray(bound, float), (self.n_groups, 2))
+        bound = np.asarray(self.max_shift_m if max_shift_m is None else max_shift_m, float)
+        return bound if bound.shape == (self.n_groups, 2) else np.broadcast_to(
+            bound, (self.n_groups, 2))
 
     def closed_form(self, q_end: np.ndarray, sensitivity, target: np.ndarray,
                     max_shift_m=None) -> np.ndarray:
@@ -137,11 +138,14 @@ class BoundaryConditionSolver:
     def solve(self, q_end: np.ndarray, sensitivity, target: np.ndarray,
               max_shift_m=None) -> BoundaryResult:
         a = np.atleast_1d(np.asarray(sensitivity, float))
-        p = np.r_[q_end, target, a]
+        p = np.concatenate((q_end, target, a))
         bound = self._bounds(max_shift_m).ravel()
-        sol = self._solver(x0=np.zeros(2 * self.n_groups), p=p, lbx=-bound, ubx=bound)
-        x = np.array(sol["x"]).ravel()
-        if not self._solver.stats()["success"] or not np.all(np.isfinite(x)):
+        try:  # the solver raises on a failed solve (error_on_fail)
+            x = np.array(self._solver(x0=np.zeros(2 * self.n_groups), p=p, lbx=-bound,
+                                      ubx=bound)["x"]).ravel()
+        except RuntimeError:
+            x = np.full(2 * self.n_groups, np.nan)
+        if not np.all(np.isfinite(x)):
             return BoundaryResult(self.closed_form(q_end, a, target, max_shift_m), False)
         shifts = x.reshape(self.n_groups, 2)
         return BoundaryResult(shifts[0] if self.n_groups == 1 else shifts, True)

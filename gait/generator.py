@@ -37,10 +37,12 @@ from gait.lipm import natural_frequency
 from gait.step_plan import MoveCommand, StepLimits, plan_steps
 from gait.trajectories import eval_quintic, lift_bump, quintic_coefficients
 
-__all__ = ["GaitReference", "PatternParams", "WalkingPatternGenerator", "pendulum_zmp"]
+__all__ = ["PHASES", "GaitReference", "PatternParams", "WalkingPatternGenerator", "pendulum_zmp"]
 
 GRAVITY_M_S2 = 9.81
 SIDES = ("left", "right")
+PHASES = ("stand", "double", "single", "terminal")
+"""Names of the phase codes a :class:`GaitReference` reports."""
 
 
 def pendulum_zmp(zmp_des: np.ndarray, pendulum_mass_kg: float, foot_mass_kg: float,
@@ -53,11 +55,13 @@ def pendulum_zmp(zmp_des: np.ndarray, pendulum_mass_kg: float, foot_mass_kg: flo
     ``m_p g p_pend = p_des F_z - sum_f m_f (r_f (z_f'' + g) - z_f r_f'')`` with
     ``F_z = m_p g + sum_f m_f (z_f'' + g)``.
     """
-    vertical = foot_mass_kg * (feet_acc_m_s2[..., 2] + gravity_m_s2)          # (n, 2)
-    feet_moment = (feet_pos_m[..., :2] * vertical[..., None]
-                   - foot_mass_kg * feet_pos_m[..., 2:3] * feet_acc_m_s2[..., :2]).sum(axis=-2)
-    fz = pendulum_mass_kg * gravity_m_s2 + vertical.sum(axis=-1)
-    return (zmp_des * fz[..., None] - feet_moment) / (pendulum_mass_kg * gravity_m_s2)
+    lift = feet_acc_m_s2[..., 2] + gravity_m_s2                                   # (n, 2)
+    feet_moment = (feet_pos_m[..., 0, :2] * lift[..., 0:1] + feet_pos_m[..., 1, :2] * lift[..., 1:2]
+                   - feet_pos_m[..., 0, 2:3] * feet_acc_m_s2[..., 0, :2]
+                   - feet_pos_m[..., 1, 2:3] * feet_acc_m_s2[..., 1, :2])
+    weight = pendulum_mass_kg * gravity_m_s2
+    fz = weight + foot_mass_kg * (lift[..., 0] + lift[..., 1])
+    return (zmp_des * fz[..., None] - foot_mass_kg * feet_moment) / weight
 
 
 @dataclass(frozen=True)
@@ -169,13 +173,12 @@ class GaitReference:
 
 @dataclass
 class _Swing:
-    """A swing foot's plan: quintics in (x, y, yaw) and z from ``t0_s`` (phase time) to
-    touchdown at the phase's end, plus the lift bump of ``height_m``."""
+    """A swing foot's plan: quintics in (x, y, z, yaw) from ``t0_s`` (phase time) to
+    touchdown at the phase's end, plus the lift bump of ``height_m`` on z."""
 
     t0_s: float
     duration_s: float
-    coeffs_xyyaw: np.ndarray
-    coeffs_z: np.ndarray
+    coeffs: np.ndarray  # (6, 4)
     height_m: float
 
 
@@ -205,6 +208,16 @@ class _Phase:
         return self.ds_s + self.ss_s
 
 
+def _swing_motion(plan: _Swing, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Position, velocity and acceleration (m, 4: x, y, z, yaw) of a swing plan at times
+    ``t_s`` since its start: the quintics plus the lift bump on z."""
+    pos, vel, acc = eval_quintic(plan.coeffs, t_s)
+    bump = lift_bump(plan.height_m, plan.duration_s, t_s)
+    for out, b in zip((pos, vel, acc), bump):
+        out[:, 2] += b
+    return pos, vel, acc
+
+
 def _heading(yaw: float) -> np.ndarray:
     return np.array([math.cos(yaw), math.sin(yaw)])
 
@@ -224,11 +237,12 @@ class WalkingPatternGenerator:
         com_xy_m: initial CoM (x, y); the model starts at rest there.
         time_s: the time of the first tick.
         solver: the boundary-condition program (one is built if not given).
+        memoize_cyclic: reuse the cyclic gait of a command and feet geometry seen before.
     """
 
     def __init__(self, params: PatternParams, dt_s: float, feet: np.ndarray,
                  com_xy_m: np.ndarray, time_s: float = 0.0,
-                 solver: BoundaryConditionSolver | None = None):
+                 solver: BoundaryConditionSolver | None = None, memoize_cyclic: bool = True):
         params.validate()
         if not dt_s > 0:
             raise ValueError(f"dt_s must be > 0, got {dt_s!r}")
@@ -253,8 +267,8 @@ class WalkingPatternGenerator:
         self._stopping = False
         self.shift = np.zeros((2, 2))  # boundary shifts (world) of the two groups
         self.dcm_target = self.x.copy()
-        self.replan_times_s: list[float] = []
-        self._cyclic_cache: dict = {}
+        self.replan_log: list[tuple[str, float]] = []  # (reason, seconds) of each replan
+        self._cyclic_cache: dict | None = {} if memoize_cyclic else None
         self.replans = 0
         self.boundary_failures = 0
         self._enter(self._stand_phase(0, 0, feet, np.asarray(com_xy_m, float)[:2]))
@@ -283,7 +297,7 @@ class WalkingPatternGenerator:
             raise RuntimeError(f"set_command() in phase {self.phase.kind!r}: call start() first")
         self.command = command
         self._planned = self._ramped(command, from_planned=self._planned)
-        self._replan_current(new_target=True)
+        self._timed("command", self._replan_current, True)
 
     def stop(self) -> None:
         """Slow down to walking in place, then stand still with the feet side by side."""
@@ -321,7 +335,7 @@ class WalkingPatternGenerator:
             zmp = c["zmp"][i].copy()
         yaw, rate = c["yaw"][i], c["yaw_rate"][i]
         return GaitReference(
-            time_s=self.time_s, phase=c["phase"][i], step_index=self.phase.index,
+            time_s=self.time_s, phase=PHASES[c["phase"][i]], step_index=self.phase.index,
             com_m=com, com_vel_m_s=com_vel, com_acc_m_s2=com_acc,
             pendulum_m=self.x.copy(), pendulum_vel_m_s=self.xdot.copy(),
             dcm_m=self.x + self.xdot / self.omega, zmp_m=zmp,
@@ -345,10 +359,15 @@ class WalkingPatternGenerator:
                              e * (self.omega * self._sinh) + self.xdot * self._cosh)
         self.tick += 1
         if self.tick - self.phase.start_tick >= self.phase.n_ticks:
-            self._next_phase()
+            self._timed("step", self._next_phase)
         elif (self._m_virtual_acted and self.phase.kind == "walk"
               and (self.tick - self._last_replan_tick) * self.dt >= self.p.replan_period_s):
-            self._replan_current(new_target=False)
+            self._timed("virtual", self._replan_current, False)
+
+    def _timed(self, reason: str, replan, *args) -> None:
+        start = time.perf_counter()
+        replan(*args)
+        self.replan_log.append((reason, time.perf_counter() - start))
 
     # -- phases ----------------------------------------------------------------------------
 
@@ -445,11 +464,13 @@ class WalkingPatternGenerator:
         target = phase.landing[swing].copy()
         target[2] = pose[2] + math.remainder(target[2] - pose[2], math.tau)  # shortest turn
         duration = phase.duration_s - t0_s
-        coeffs = quintic_coefficients(pose, vel, acc, target, duration)
-        coeffs_z = quintic_coefficients([z], [vz], [az], [0.0], duration)
+        coeffs = quintic_coefficients(np.array([pose[0], pose[1], z, pose[2]]),
+                                      np.array([vel[0], vel[1], vz, vel[2]]),
+                                      np.array([acc[0], acc[1], az, acc[2]]),
+                                      np.array([target[0], target[1], 0.0, target[2]]), duration)
         fresh = duration >= 0.5 * phase.ss_s
         height = max(0.0, self.p.swing_height_m - z) if fresh else 0.0
-        return _Swing(t0_s, duration, coeffs, coeffs_z, height)
+        return _Swing(t0_s, duration, coeffs, height)
 
     # -- sampling --------------------------------------------------------------------------
 
@@ -459,53 +480,49 @@ class WalkingPatternGenerator:
         feet_pos = np.zeros((n, 2, 3))
         feet_pos[:, :, :2] = phase.feet[:, :2]
         feet_vel, feet_acc = np.zeros((n, 2, 3)), np.zeros((n, 2, 3))
-        yaw = np.tile(phase.feet[:, 2], (n, 1))
+        yaw = np.empty((n, 2))
+        yaw[:] = phase.feet[:, 2]
         yaw_rate, yaw_acc = np.zeros((n, 2)), np.zeros((n, 2))
         contact = np.ones((n, 2), bool)
         adjust = np.zeros((n, 2))  # how much of each boundary shift group each sample takes
-        phase_name = np.full(n, phase.kind if phase.kind != "walk" else "double", dtype=object)
+        code = np.full(n, PHASES.index("double" if phase.kind == "walk" else phase.kind), np.int8)
         if phase.kind == "stand":
-            zmp = np.tile(phase.zmp_q1, (n, 1))
+            zmp = np.empty((n, 2))
+            zmp[:] = phase.zmp_q1
         else:
-            s_ds = np.clip(tau / phase.ds_s, 0.0, 1.0)[:, None]
-            zmp = phase.zmp_q1 + s_ds * (phase.zmp_q2 - phase.zmp_q1)
-            adjust[:, 0] = s_ds[:, 0]
-            adjust[:, 1] = 4.0 * s_ds[:, 0] * (1.0 - s_ds[:, 0])
-        if phase.kind == "walk":
-            in_ss = tau >= phase.ds_s - 1e-12
+            s_ds = np.minimum(tau / phase.ds_s, 1.0)
+            zmp = phase.zmp_q1 + s_ds[:, None] * (phase.zmp_q2 - phase.zmp_q1)
             # group 0, the single-support shift, fades in over the double support so that the
             # ZMP stays continuous; group 1 bulges the double support's path (zero at its ends)
-            adjust[:, 0] = np.where(in_ss, 1.0, s_ds[:, 0])
-            adjust[:, 1] = np.where(in_ss, 0.0, 4.0 * s_ds[:, 0] * (1.0 - s_ds[:, 0]))
-            s_ss = np.clip((tau - phase.ds_s) / phase.ss_s, 0.0, 1.0)[:, None]
-            zmp = np.where(in_ss[:, None], phase.zmp_heel + s_ss * (phase.zmp_toe - phase.zmp_heel), zmp)
+            adjust[:, 0] = s_ds
+            adjust[:, 1] = 4.0 * s_ds * (1.0 - s_ds)
+        if phase.kind == "walk":
+            ss = tau >= phase.ds_s - 1e-12
+            s_ss = (tau[ss] - phase.ds_s) / phase.ss_s
+            zmp[ss] = phase.zmp_heel + s_ss[:, None] * (phase.zmp_toe - phase.zmp_heel)
             sw, plan = 1 - phase.support, phase.swing
-            contact[in_ss, sw] = False
-            phase_name[in_ss] = "single"
+            contact[ss, sw] = False
+            code[ss] = PHASES.index("single")
             moving = tau >= plan.t0_s - 1e-12
-            t_rel = tau[moving] - plan.t0_s
-            pos, vel, acc = eval_quintic(plan.coeffs_xyyaw, t_rel)
-            zp, zv, za = eval_quintic(plan.coeffs_z, t_rel)
-            bp, bv, ba = lift_bump(plan.height_m, plan.duration_s, t_rel)
-            feet_pos[moving, sw, :2], feet_vel[moving, sw, :2], feet_acc[moving, sw, :2] = (
-                pos[:, :2], vel[:, :2], acc[:, :2])
-            feet_pos[moving, sw, 2] = zp[:, 0] + bp
-            feet_vel[moving, sw, 2] = zv[:, 0] + bv
-            feet_acc[moving, sw, 2] = za[:, 0] + ba
-            yaw[moving, sw], yaw_rate[moving, sw], yaw_acc[moving, sw] = pos[:, 2], vel[:, 2], acc[:, 2]
+            pos, vel, acc = _swing_motion(plan, tau[moving] - plan.t0_s)  # (m, 4): x y z yaw
+            feet_pos[moving, sw], feet_vel[moving, sw], feet_acc[moving, sw] = (
+                pos[:, :3], vel[:, :3], acc[:, :3])
+            yaw[moving, sw], yaw_rate[moving, sw], yaw_acc[moving, sw] = pos[:, 3], vel[:, 3], acc[:, 3]
         mass_pos = feet_pos.copy()
         mass_pos[..., 2] += self.p.foot_com_height_m
         p_pend = pendulum_zmp(zmp, self.m_p, self.m_f, mass_pos, feet_acc)
         feet_share = self.m_f / self.m  # the feet's part of the model's CoM
-        com_feet = feet_share * mass_pos.sum(axis=1)
+        com_feet = feet_share * (mass_pos[:, 0] + mass_pos[:, 1])
         # d p_pend / d shift of the desired ZMP: F_z / (m_p g) on the adjustable samples
-        fz = self.m_p * GRAVITY_M_S2 + self.m_f * (feet_acc[..., 2] + GRAVITY_M_S2).sum(axis=1)
-        sens = adjust * (fz / (self.m_p * GRAVITY_M_S2))[:, None]
-        return {"zmp": zmp, "p_pend": p_pend, "sens": sens, "adjust": adjust,
-                "com_feet": com_feet, "com_feet_vel": feet_share * feet_vel.sum(axis=1),
-                "com_feet_acc": feet_share * feet_acc.sum(axis=1), "zmp_feet": com_feet[:, :2],
-                "feet_pos": feet_pos, "feet_vel": feet_vel, "feet_acc": feet_acc, "yaw": yaw,
-                "yaw_rate": yaw_rate, "yaw_acc": yaw_acc, "contact": contact, "phase": phase_name}
+        fz_ratio = 1.0 + self.m_f * (feet_acc[:, 0, 2] + feet_acc[:, 1, 2] + 2 * GRAVITY_M_S2) / (
+            self.m_p * GRAVITY_M_S2)
+        return {"zmp": zmp, "p_pend": p_pend, "sens": adjust * fz_ratio[:, None],
+                "adjust": adjust, "com_feet": com_feet,
+                "com_feet_vel": feet_share * (feet_vel[:, 0] + feet_vel[:, 1]),
+                "com_feet_acc": feet_share * (feet_acc[:, 0] + feet_acc[:, 1]),
+                "zmp_feet": com_feet[:, :2], "feet_pos": feet_pos, "feet_vel": feet_vel,
+                "feet_acc": feet_acc, "yaw": yaw, "yaw_rate": yaw_rate, "yaw_acc": yaw_acc,
+                "contact": contact, "phase": code}
 
     def _enter(self, phase: _Phase) -> None:
         phase.n_ticks = self._phase_ticks(phase)
@@ -604,16 +621,19 @@ class WalkingPatternGenerator:
         every step after the first few reuses it."""
         origin, rot = feet[landed], _rotation(float(feet[landed, 2]))
         other = feet[1 - landed]
-        rel = np.r_[rot.T @ (other[:2] - origin[:2]), math.remainder(other[2] - origin[2], math.tau)]
-        key = (landed, *np.round(rel, 9), command)
-        local = self._cyclic_cache.get(key)
+        dx, dy = rot.T @ (other[:2] - origin[:2])
+        rel = np.array([dx, dy, math.remainder(other[2] - origin[2], math.tau)])
+        key = (landed, round(float(dx), 9), round(float(dy), 9), round(float(rel[2]), 9), command)
+        cache = self._cyclic_cache
+        local = None if cache is None else cache.get(key)
         if local is None:
             local_feet = np.zeros((2, 3))
             local_feet[1 - landed] = rel
             local = self._cyclic_target_local(local_feet, landed, command)
-            if len(self._cyclic_cache) > 256:
-                self._cyclic_cache.clear()
-            self._cyclic_cache[key] = local
+            if cache is not None:
+                if len(cache) > 256:
+                    cache.clear()
+                cache[key] = local
         return origin[:2] + rot @ local
 
     def _cyclic_target_local(self, feet: np.ndarray, landed: int, command: MoveCommand
@@ -639,7 +659,6 @@ class WalkingPatternGenerator:
         """Shift the ZMP of the rest of the step so that its end meets the boundary condition
         (the CasADi program, in the support sole's frame): the single-support ZMP within the
         sole, and, if that is not enough, the double support's path within the feet."""
-        t_start = time.perf_counter()
         ph = self.phase
         target = self._boundary_target()
         base, sens_w = self._base_pend[i0:], self._cache["sens"][i0:]
@@ -659,4 +678,3 @@ class WalkingPatternGenerator:
         self._m_virtual_acted = False
         self._last_replan_tick = self.tick
         self.replans += 1
-        self.replan_times_s.append(time.perf_counter() - t_start)

@@ -70,7 +70,7 @@ def quintic_coefficients(p0: np.ndarray, v0: np.ndarray, a0: np.ndarray, p1: np.
     """
     if duration_s <= 0:
         raise ValueError(f"quintic duration must be > 0, got {duration_s!r}")
-    p0, v0, a0, p1 = (np.atleast_1d(np.asarray(a, float)) for a in (p0, v0, a0, p1))
+    p0, v0, a0, p1 = (np.atleast_1d(np.asarray(a, dtype=float)) for a in (p0, v0, a0, p1))
     t = duration_s
     d = p1 - p0 - v0 * t - 0.5 * a0 * t * t  # what the cubic..quintic part must add at t
     # the end conditions p(t) = p1, p'(t) = 0, p''(t) = 0 solved for c3, c4, c5
@@ -85,14 +85,21 @@ def quintic_coefficients(p0: np.ndarray, v0: np.ndarray, a0: np.ndarray, p1: np.
 def eval_quintic(coefficients: np.ndarray, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray,
                                                                         np.ndarray]:
     """Position, velocity and acceleration (n, d) of :func:`quintic_coefficients` at times
-    ``t_s`` (n,) since its start; clamped to the end state after its duration is not handled
-    here (callers evaluate within it)."""
-    t = np.asarray(t_s, float)[:, None]
+    ``t_s`` (n,) since its start (within its duration)."""
+    t = np.asarray(t_s, float)
+    powers = np.empty((t.shape[0], 6))
+    powers[:, 0] = 1.0
+    for k in range(1, 6):
+        powers[:, k] = powers[:, k - 1] * t
     c = coefficients
-    pos = c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * (c[4] + t * c[5]))))
-    vel = c[1] + t * (2 * c[2] + t * (3 * c[3] + t * (4 * c[4] + t * 5 * c[5])))
-    acc = 2 * c[2] + t * (6 * c[3] + t * (12 * c[4] + t * 20 * c[5]))
+    pos = powers @ c
+    vel = powers[:, :5] @ (c[1:] * _VEL_FACTORS)
+    acc = powers[:, :4] @ (c[2:] * _ACC_FACTORS)
     return pos, vel, acc
+
+
+_VEL_FACTORS = np.arange(1.0, 6.0)[:, None]
+_ACC_FACTORS = np.array([2.0, 6.0, 12.0, 20.0])[:, None]
 
 
 def lift_bump(height_m: float, duration_s: float, t_s: np.ndarray

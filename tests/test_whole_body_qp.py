@@ -186,3 +186,34 @@ def test_a_reused_assembler_follows_a_new_friction_coefficient(recorded):
     x = make_solver("daqp" if "daqp" in SOLVERS else "proxqp").solve(qp.build(low)).x
     f = x[qp.layout.f].reshape(-1, 3)
     assert np.all(np.abs(f[:, :2]) <= 0.05 * f[:, 2:3] + 1e-6)
+
+
+def test_flywheel_without_a_swinging_leg_is_exact(robot):
+    """The angular momentum of the body less one leg, about the whole CoM: its map against
+    a per-body sum, its drift against a finite difference along the motion."""
+    controller = BalanceController(robot, BalanceParams(), None, 0.001)
+    model, data = robot.model, robot.model.createData()
+    rng = np.random.default_rng(3)
+    q = robot.nominal_configuration()
+    v = rng.normal(size=model.nv) * 0.5
+    leg = set(controller._leg_joints(model, robot.feet[0].ankle))
+
+    def rest_momentum(q_):
+        pin.forwardKinematics(model, data, q_, v)
+        com = pin.centerOfMass(model, data, q_, v).copy()
+        total = np.zeros(3)
+        for joint in range(1, model.njoints):
+            if joint not in leg:
+                h = data.oMi[joint].act(model.inertias[joint] * data.v[joint])
+                total += h.angular - np.cross(com, h.linear)
+        return total
+
+    ag = pin.ccrba(model, data, q, v).copy()
+    com, com_vel = data.com[0].copy(), data.hg.linear / robot.mass_kg
+    pin.computeCentroidalMomentumTimeVariation(model, data, q, v, np.zeros(model.nv))
+    fly_map, fly_drift = controller._flywheel_without_legs(
+        q, v, ag[3:6], data.dhg.angular.copy(), com, com_vel, [0])
+    np.testing.assert_allclose(fly_map @ v, rest_momentum(q), atol=1e-10)
+    h = 1e-6
+    rate = (rest_momentum(pin.integrate(model, q, v * h)) - rest_momentum(q)) / h
+    np.testing.assert_allclose(fly_drift, rate, atol=1e-4)

@@ -128,6 +128,29 @@ def _cmd_bench_qp(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench_gait(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from gait.bench import benchmark_generator
+
+    def row(name: str, samples: np.ndarray, goal_us: float) -> str:
+        median, p99 = np.median(samples) * 1e6, np.percentile(samples, 99) * 1e6
+        return (f"| {name} | {samples.size} | {median:.0f} | {p99:.0f} | {goal_us:.0f} | "
+                f"{median / goal_us:.2f}x |")
+
+    print(f"gait generator alone: {args.walk_s:g} s of walking at 1.55 km/h with a command "
+          "change every fourth step, then a stop (us)")
+    print("| what | samples | median | p99 | goal | median / goal |")
+    print("|---|---|---|---|---|---|")
+    for memo, label in ((True, "cyclic gait memoized"), (False, "cold")):
+        result = benchmark_generator(args.walk_s, memoize_cyclic=memo)
+        print(row(f"replan at a step change ({label})", result["replan_step"], 1000.0))
+        print(row(f"replan on a command change ({label})", result["replan_command"], 1000.0))
+        if memo:
+            print(row("reference + step, per tick", result["tick"], 30.0))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="wbc", description="Integrated balance control of a biped.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -155,6 +178,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ticks", type=int, default=1500, help="recorded ticks (default 1500)")
     p.add_argument("--solvers", help="comma-separated names (default: all installed)")
     p.set_defaults(func=_cmd_bench_qp)
+
+    p = sub.add_parser("bench-gait", help="time the gait generator's replans and per-tick work")
+    p.add_argument("--walk-s", type=float, default=20.0, help="seconds of walking (default 20)")
+    p.set_defaults(func=_cmd_bench_gait)
     return parser
 
 

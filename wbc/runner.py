@@ -14,17 +14,16 @@ from typing import Any
 
 import numpy as np
 
-from gait.step_plan import MoveCommand, StepLimits
 from models import get_robot_spec
 from wbc.errors import ConfigError
 from wbc.joint_pd import JointPdController
 from wbc.log import TickLog
 from wbc.robot_model import RobotModel
-from wbc.scenario import Scenario, flat_keys
+from wbc.scenario import SCHEDULE_KEYS, Scenario, flat_keys
 from wbc.sim import Simulator, SoleBush
 from wbc.summary import summarize
 
-__all__ = ["GaitSchedule", "RunResult", "check_criteria", "run_scenario"]
+__all__ = ["RunResult", "check_criteria", "run_scenario"]
 
 FALL_INCLINATION_DEG = 45.0
 FALL_COM_HEIGHT_RATIO = 0.6
@@ -36,50 +35,6 @@ _UNITS = {
     "ft_left": "N, Nm (sensor frame)", "ft_right": "N, Nm (sensor frame)",
     "gyro_rad_s": "rad/s", "accel_m_s2": "m/s^2", "controller_s": "s",
 }
-
-
-SCHEDULE_KEYS = ("speed_kmh", "lateral_kmh", "turn_deg_s", "step_s", "double_support_s",
-                 "start_s", "stop_s", "first_swing")
-"""Keys of a scenario's ``gait`` table that say when and how to walk; the table's other keys
-are settings of the pattern generator (:class:`gait.generator.PatternParams`)."""
-
-
-@dataclass(frozen=True)
-class GaitSchedule:
-    """When the robot walks in a scenario: start at ``start_s`` with ``command``, stop at
-    ``stop_s`` (never if 0)."""
-
-    command: MoveCommand
-    start_s: float
-    stop_s: float
-    first_swing: str
-
-    @classmethod
-    def from_table(cls, table: dict[str, Any], source: str) -> GaitSchedule:
-        get = lambda key, default: float(table.get(key, default))
-        command = MoveCommand(forward_speed_m_s=get("speed_kmh", 0.0) / 3.6,
-                              lateral_speed_m_s=get("lateral_kmh", 0.0) / 3.6,
-                              turn_rate_rad_s=math.radians(get("turn_deg_s", 0.0)),
-                              step_s=get("step_s", 0.5),
-                              double_support_s=get("double_support_s", 0.1))
-        try:
-            command.validate(_step_limits(table))
-        except ValueError as exc:
-            raise ConfigError(f"{source}: gait: {exc}") from None
-        first_swing = str(table.get("first_swing", "right"))
-        if first_swing not in ("left", "right"):
-            raise ConfigError(f"{source}: gait.first_swing must be 'left' or 'right', "
-                              f"got {first_swing!r}")
-        start_s, stop_s = get("start_s", 0.5), get("stop_s", 0.0)
-        if start_s < 0 or stop_s < 0 or (stop_s and stop_s <= start_s):
-            raise ConfigError(f"{source}: gait.stop_s={stop_s} must be 0 (never) or after "
-                              f"gait.start_s={start_s} >= 0")
-        return cls(command, start_s, stop_s, first_swing)
-
-
-def _step_limits(table: dict[str, Any]) -> StepLimits:
-    keys = set(StepLimits.__dataclass_fields__)
-    return StepLimits(**{k: float(v) for k, v in table.items() if k in keys})
 
 
 @dataclass
@@ -137,8 +92,7 @@ def run_scenario(
         bush=_bush(sim_params),
         pushes=scenario.pushes(),
     )
-    schedule = (GaitSchedule.from_table(scenario.gait, f"scenario {scenario.name!r}")
-                if scenario.gait else None)
+    schedule = scenario.gait_schedule
     controller = _make_controller(scenario, robot, sim, solver)
     if schedule is not None and not hasattr(controller, "start_walking"):
         raise ConfigError(f"scenario {scenario.name!r}: controller {scenario.controller!r} "

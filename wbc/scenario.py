@@ -10,18 +10,71 @@ scenarios through :func:`load_scenario` and override values with dotted keys
 from __future__ import annotations
 
 import copy
+import math
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from typing import Any
 
+from gait.generator import PatternParams
+from gait.step_plan import MoveCommand, StepLimits
 from wbc.errors import ConfigError, UnknownScenarioError
 from wbc.push import Push
 
-__all__ = ["Scenario", "apply_overrides", "available_scenarios", "flat_keys", "load_scenario"]
+__all__ = ["SCHEDULE_KEYS", "GaitSchedule", "Scenario", "apply_overrides", "available_scenarios",
+           "flat_keys", "load_scenario"]
 
 _TOP_KEYS = {"name", "description", "robot", "controller", "duration_s"}
 _TABLES = {"sim", "push", "criteria", "controller_params", "gait"}
+
+
+_PATTERN_KEYS = (set(PatternParams.__dataclass_fields__) - {
+    "total_mass_kg", "foot_mass_kg", "com_height_m", "width_m", "limits"}) | set(
+    StepLimits.__dataclass_fields__)
+
+SCHEDULE_KEYS = ("speed_kmh", "lateral_kmh", "turn_deg_s", "step_s", "double_support_s",
+                 "start_s", "stop_s", "first_swing")
+"""Keys of a scenario's ``gait`` table that say when and how to walk; the table's other keys
+are settings of the pattern generator (:class:`gait.generator.PatternParams`)."""
+
+
+@dataclass(frozen=True)
+class GaitSchedule:
+    """When the robot walks in a scenario: start at ``start_s`` with ``command``, stop at
+    ``stop_s`` (never if 0)."""
+
+    command: MoveCommand
+    start_s: float
+    stop_s: float
+    first_swing: str
+
+    @classmethod
+    def from_table(cls, table: dict[str, Any], source: str) -> GaitSchedule:
+        get = lambda key, default: float(table.get(key, default))
+        command = MoveCommand(forward_speed_m_s=get("speed_kmh", 0.0) / 3.6,
+                              lateral_speed_m_s=get("lateral_kmh", 0.0) / 3.6,
+                              turn_rate_rad_s=math.radians(get("turn_deg_s", 0.0)),
+                              step_s=get("step_s", 0.5),
+                              double_support_s=get("double_support_s", 0.1))
+        try:
+            command.validate(_step_limits(table))
+        except ValueError as exc:
+            given = ", ".join(f"{k}={table[k]}" for k in SCHEDULE_KEYS[:5] if k in table)
+            raise ConfigError(f"{source}: gait ({given}): {exc}") from None
+        first_swing = str(table.get("first_swing", "right"))
+        if first_swing not in ("left", "right"):
+            raise ConfigError(f"{source}: gait.first_swing must be 'left' or 'right', "
+                              f"got {first_swing!r}")
+        start_s, stop_s = get("start_s", 0.5), get("stop_s", 0.0)
+        if start_s < 0 or stop_s < 0 or (stop_s and stop_s <= start_s):
+            raise ConfigError(f"{source}: gait.stop_s={stop_s} must be 0 (never) or after "
+                              f"gait.start_s={start_s} >= 0")
+        return cls(command, start_s, stop_s, first_swing)
+
+
+def _step_limits(table: dict[str, Any]) -> StepLimits:
+    keys = set(StepLimits.__dataclass_fields__)
+    return StepLimits(**{k: float(v) for k, v in table.items() if k in keys})
 
 
 @dataclass
@@ -62,6 +115,11 @@ class Scenario:
     def gait(self) -> dict[str, Any]:
         """The ``gait`` table: when and how to walk, and pattern-generator settings."""
         return self.tree.get("gait", {})
+
+    @property
+    def gait_schedule(self) -> GaitSchedule | None:
+        """When and how the robot walks, or ``None`` if the scenario has no gait."""
+        return GaitSchedule.from_table(self.gait, f"scenario {self.name!r}") if self.gait else None
 
     @property
     def criteria(self) -> dict[str, Any]:
@@ -105,6 +163,8 @@ def _validate(tree: dict[str, Any], source: str) -> None:
             raise ConfigError(f"{source}: missing key {key!r}")
     if "push" in tree:
         _push_from_table(tree["push"], source)
+    if "gait" in tree:
+        GaitSchedule.from_table(tree["gait"], source)
 
 
 def _push_from_table(table: dict[str, Any], source: str) -> Push:

@@ -1,0 +1,192 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The walking pattern generator: its motion satisfies the three-mass model's ZMP equation,
+its pendulum is the exact LIPM, it lands on the cyclic gait from rest, its replans keep
+every trajectory continuous, and M_virtual accelerates its pendulum (Eq. 3)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from gait.generator import PatternParams, WalkingPatternGenerator
+from gait.reduced_models import zmp_three_mass
+from gait.step_plan import MoveCommand
+
+DT = 0.001
+PARAMS = PatternParams(total_mass_kg=49.9, foot_mass_kg=1.6, com_height_m=0.743)
+FEET = np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]])
+FORWARD = MoveCommand(forward_speed_m_s=1.55 / 3.6, step_s=0.5, double_support_s=0.1)
+
+
+def _generator():
+    return WalkingPatternGenerator(PARAMS, DT, FEET, np.zeros(2))
+
+
+def _run(gen, n_ticks, events=None):
+    """References of ``n_ticks`` ticks; ``events`` maps a tick to a call on the generator."""
+    refs = []
+    for tick in range(n_ticks):
+        if events and tick in events:
+            events[tick](gen)
+        refs.append(gen.reference())
+        gen.step()
+    return refs
+
+
+def _pendulum_acc(ref):
+    """The pendulum's acceleration from the model's CoM and feet accelerations."""
+    m, m_f, m_p = PARAMS.total_mass_kg, PARAMS.foot_mass_kg, PARAMS.pendulum_mass_kg
+    return (m * ref.com_acc_m_s2[:2] - m_f * ref.feet_acc_m_s2[:, :2].sum(axis=0)) / m_p
+
+
+def test_motion_satisfies_the_three_mass_zmp_equation():
+    gen = _generator()
+    refs = _run(gen, 7000, {300: lambda g: g.start(FORWARD), 3200: lambda g: g.stop()})
+    assert {r.phase for r in refs} >= {"stand", "double", "single", "terminal"}
+    worst = 0.0
+    for r in refs:
+        pend_pos = np.r_[r.pendulum_m, PARAMS.pendulum_height_m]
+        pend_acc = np.r_[_pendulum_acc(r), 0.0]
+        feet_pos = r.feet_pos_m + np.array([0.0, 0.0, PARAMS.foot_com_height_m])
+        zmp = zmp_three_mass(PARAMS.pendulum_mass_kg, pend_pos, pend_acc, PARAMS.foot_mass_kg,
+                             feet_pos, r.feet_acc_m_s2)
+        worst = max(worst, float(np.abs(zmp - r.zmp_m).max()))
+    assert worst < 1e-6
+
+
+def test_pendulum_is_integrated_exactly_tick_to_tick():
+    """Each tick against a brute-force RK4 of x'' = w^2 (x - p) with the tick's ZMP."""
+    gen = _generator()
+    refs = _run(gen, 2000, {100: lambda g: g.start(FORWARD)})
+    w2 = 9.81 / PARAMS.pendulum_height_m
+    worst = 0.0
+    for a, b in zip(refs[:-1], refs[1:]):
+        p = a.pendulum_m - _pendulum_acc(a) / w2  # the pendulum's ZMP held over the tick
+        x, v = a.pendulum_m.copy(), a.pendulum_vel_m_s.copy()
+        h = DT / 50
+        for _ in range(50):
+            k1v, k1x = w2 * (x - p), v
+            k2v, k2x = w2 * (x + 0.5 * h * k1x - p), v + 0.5 * h * k1v
+            k3v, k3x = w2 * (x + 0.5 * h * k2x - p), v + 0.5 * h * k2v
+            k4v, k4x = w2 * (x + h * k3x - p), v + h * k3v
+            x = x + h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x)
+            v = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        worst = max(worst, float(np.abs(x - b.pendulum_m).max()),
+                    float(np.abs(v - b.pendulum_vel_m_s).max()) * DT)
+    assert worst < 1e-10
+
+
+@pytest.mark.parametrize("command", [
+    MoveCommand(step_s=0.5, double_support_s=0.1),
+    FORWARD,
+    MoveCommand(forward_speed_m_s=0.2, turn_rate_rad_s=math.radians(15), step_s=0.5,
+                double_support_s=0.1),
+], ids=["in-place", "forward", "turn"])
+def test_from_rest_the_gait_lands_on_the_cyclic_gait(command):
+    """No disturbance: every step ends with the divergent component its replan aimed for,
+    the cyclic gait's (Eq. 6); and in place the motion repeats every two steps."""
+    gen = _generator()
+    gen.start(command)
+    errors, starts = [], []
+    for _ in range(14):
+        target, index = gen.dcm_target.copy(), gen.phase.index
+        while gen.phase.index == index:
+            gen.step()
+        ref = gen.reference()
+        errors.append(float(np.linalg.norm(ref.dcm_m - target)))
+        starts.append((ref.pendulum_m.copy(), ref.pendulum_vel_m_s.copy()))
+    assert max(errors) < 1e-4, errors
+    assert gen.boundary_failures == 0
+    if command.forward_speed_m_s == 0:
+        (x4, v4), (x6, v6) = starts[-4], starts[-2]
+        np.testing.assert_allclose(x6, x4, atol=1e-5)
+        np.testing.assert_allclose(v6, v4, atol=1e-5)
+
+
+def test_the_zmp_stays_on_the_support_and_the_walk_ends_standing():
+    gen = _generator()
+    refs = _run(gen, 9000, {200: lambda g: g.start(FORWARD), 3000: lambda g: g.stop()})
+    for r in refs:
+        if r.phase == "single":
+            support = int(np.flatnonzero(r.contact)[0])
+            offset = r.zmp_m - r.feet_pos_m[support, :2]
+            assert abs(offset[0]) < 0.11 and abs(offset[1]) < 0.06  # within the sole
+    last = refs[-1]
+    assert last.phase == "stand" and last.contact.all()
+    assert np.linalg.norm(last.feet_pos_m[0, :2] - last.feet_pos_m[1, :2]) == pytest.approx(0.16)
+    np.testing.assert_allclose(last.com_vel_m_s, 0.0, atol=1e-3)
+    np.testing.assert_allclose(last.com_m[:2], last.feet_pos_m[:, :2].mean(axis=0), atol=2e-3)
+
+
+def _largest_jumps(refs, key_pos, key_vel, key_acc):
+    """Largest tick-to-tick change of a position and of its velocity, and the bounds the
+    velocity and acceleration put on them over one tick."""
+    pos = np.array([getattr(r, key_pos) for r in refs])
+    vel = np.array([getattr(r, key_vel) for r in refs])
+    acc = np.array([getattr(r, key_acc) for r in refs])
+    dpos = np.abs(np.diff(pos, axis=0)).max()
+    dvel = np.abs(np.diff(vel, axis=0)).max()
+    return dpos, dvel, np.abs(vel).max() * DT, np.abs(acc).max() * DT
+
+
+@pytest.mark.parametrize("change_at_s", [0.75, 1.35], ids=["double-support", "mid-swing"])
+def test_trajectories_stay_continuous_through_a_command_change(change_at_s):
+    """Walking forward, then a new command (faster, turning) in mid-step: positions move by
+    no more than their velocity allows in a tick, velocities by no more than their
+    acceleration allows, for the CoM and both feet, and the landing point does change."""
+    gen = _generator()
+    turn = MoveCommand(forward_speed_m_s=0.3, turn_rate_rad_s=math.radians(20), step_s=0.5,
+                       double_support_s=0.1)
+    change_tick = int(change_at_s / DT)
+    landing = {}
+
+    def change(g):
+        landing["before"] = g.phase.landing.copy()
+        g.set_command(turn)
+        landing["after"] = g.phase.landing.copy()
+
+    refs = _run(gen, 3000, {10: lambda g: g.start(FORWARD), change_tick: change})
+    assert np.abs(landing["after"] - landing["before"]).max() > 0.01
+    for keys in (("com_m", "com_vel_m_s", "com_acc_m_s2"),
+                 ("feet_pos_m", "feet_vel_m_s", "feet_acc_m_s2"),
+                 ("feet_yaw_rad", "feet_yaw_rate_rad_s", "feet_yaw_acc_rad_s2")):
+        dpos, dvel, pos_bound, vel_bound = _largest_jumps(refs, *keys)
+        assert dpos <= 1.05 * pos_bound + 1e-9, keys
+        assert dvel <= 1.05 * vel_bound + 1e-9, keys
+
+
+def test_virtual_moment_accelerates_the_pendulum_and_flows_into_the_plan():
+    """Eq. 3: M_virtual adds M / (m h) to the pendulum's acceleration; the replans that
+    follow start from the pendulum so moved and still end the step on the cyclic gait."""
+    a, b = _generator(), _generator()
+    for g in (a, b):
+        g.start(FORWARD)
+        for _ in range(700):
+            g.step()
+    moment = np.array([20.0, -10.0])
+    a.step()
+    b.step(moment)
+    m_p, h_p = PARAMS.pendulum_mass_kg, PARAMS.pendulum_height_m
+    expected_dv = moment / (m_p * h_p) * DT  # to first order in the tick
+    np.testing.assert_allclose(b.xdot - a.xdot, expected_dv, rtol=1e-2)
+    replans = b.replans
+    for _ in range(100):  # a push-like virtual moment over 0.1 s
+        b.step(moment)
+    assert b.replans > replans + 3  # replanned while it acted
+    target, index = b.dcm_target.copy(), b.phase.index
+    while b.phase.index == index:
+        b.step()
+    assert np.linalg.norm(b.reference().dcm_m - target) < 1e-3
+
+
+def test_bad_commands_raise_errors_naming_the_value():
+    gen = _generator()
+    with pytest.raises(ValueError, match="double_support_s=0.5"):
+        gen.start(MoveCommand(step_s=0.5, double_support_s=0.5))
+    with pytest.raises(ValueError, match="forward_speed_m_s=1.2"):
+        gen.start(MoveCommand(forward_speed_m_s=1.2, step_s=0.5))
+    with pytest.raises(ValueError, match="'middle'"):
+        gen.start(FORWARD, first_swing="middle")
+    with pytest.raises(ValueError, match="foot_mass_kg=30"):
+        WalkingPatternGenerator(PatternParams(total_mass_kg=49.9, foot_mass_kg=30,
+                                              com_height_m=0.74), DT, FEET, np.zeros(2))

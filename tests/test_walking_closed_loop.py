@@ -1,0 +1,42 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The full humanoid walks in MuJoCo through the whole-body QP, following the CasADi gait
+generator: short versions of the walking scenarios."""
+
+import numpy as np
+import pytest
+
+from wbc.runner import run_scenario
+from wbc.scenario import apply_overrides, load_scenario
+
+
+def _run(name, *overrides):
+    return run_scenario(apply_overrides(load_scenario(name), list(overrides)))
+
+
+def test_walk_in_place_short():
+    result = _run("walk-in-place", "duration_s=4.0", "criteria.min_steps=6")
+    s = result.summary
+    assert result.passed, s["criteria"]
+    assert not s["fell"] and s["qp_failures"] == 0
+    assert len(s["steps"]) >= 6
+    for step in s["steps"]:
+        assert step["width_m"] == pytest.approx(0.16, abs=0.01)
+        assert abs(step["length_m"]) < 0.01
+        assert step["landing_error_m"] < 0.02
+    assert s["walking"]["com_tracking_max_m"] < 0.02
+
+
+def test_walk_forward_at_the_papers_speed_then_stop():
+    """1.55 km/h: 0.215 m steps once the speed has ramped up; then it slows down and stands
+    with the feet side by side."""
+    result = _run("walk-forward", "duration_s=6.5", "gait.stop_s=3.2", "criteria.min_steps=8")
+    s, log = result.summary, result.log
+    assert result.passed, s["criteria"]
+    lengths = [step["length_m"] for step in s["steps"]]
+    assert max(lengths) == pytest.approx(1.55 / 3.6 * 0.5, abs=0.01)
+    assert log["gait_phase"][-1] == 0  # standing again
+    feet = log["sole_center_world"][-1]
+    assert abs(feet[0, 0] - feet[1, 0]) < 0.01
+    assert np.linalg.norm(log["com_vel_world"][-1, :2]) < 0.05
+    assert s["walking"]["max_landing_error_m"] < 0.02
+    assert s["walking"]["com_tracking_max_m"] < 0.02
