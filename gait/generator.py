@@ -386,12 +386,15 @@ class WalkingPatternGenerator:
         dv, dw = self.p.max_speed_change_m_s, self.p.max_turn_change_rad_s
 
         def toward(a: float, b: float, limit: float) -> float:
-            return a + float(np.clip(b - a, -limit, limit))
+            return a + min(max(b - a, -limit), limit)
 
-        return replace(target,
-                       forward_speed_m_s=toward(prev.forward_speed_m_s, target.forward_speed_m_s, dv),
-                       lateral_speed_m_s=toward(prev.lateral_speed_m_s, target.lateral_speed_m_s, dv),
-                       turn_rate_rad_s=toward(prev.turn_rate_rad_s, target.turn_rate_rad_s, dw))
+        ramped = (toward(prev.forward_speed_m_s, target.forward_speed_m_s, dv),
+                  toward(prev.lateral_speed_m_s, target.lateral_speed_m_s, dv),
+                  toward(prev.turn_rate_rad_s, target.turn_rate_rad_s, dw))
+        if ramped == (target.forward_speed_m_s, target.lateral_speed_m_s, target.turn_rate_rad_s):
+            return target
+        return replace(target, forward_speed_m_s=ramped[0], lateral_speed_m_s=ramped[1],
+                       turn_rate_rad_s=ramped[2])
 
     def _body_pose(self, foot: np.ndarray, side: int) -> tuple[float, float, float]:
         """The body pose (x, y, yaw) a foot at ``foot`` stands beside."""

@@ -70,7 +70,7 @@ def quintic_coefficients(p0: np.ndarray, v0: np.ndarray, a0: np.ndarray, p1: np.
     """
     if duration_s <= 0:
         raise ValueError(f"quintic duration must be > 0, got {duration_s!r}")
-    p0, v0, a0, p1 = (np.atleast_1d(np.asarray(a, dtype=float)) for a in (p0, v0, a0, p1))
+    p0, v0, a0, p1 = (np.asarray(a, dtype=float).reshape(-1) for a in (p0, v0, a0, p1))
     t = duration_s
     d = p1 - p0 - v0 * t - 0.5 * a0 * t * t  # what the cubic..quintic part must add at t
     # the end conditions p(t) = p1, p'(t) = 0, p''(t) = 0 solved for c3, c4, c5

@@ -11,16 +11,18 @@ compare the ratios within one run.
 from __future__ import annotations
 
 import copy
+from dataclasses import dataclass
 
 import numpy as np
 
 from models import get_robot_spec
 from wbc.controller import BalanceController, BalanceParams
 from wbc.robot_model import RobotModel
-from wbc.scenario import Scenario
+from wbc.runner import GaitDriver
+from wbc.scenario import SCHEDULE_KEYS, GaitSchedule, Scenario
 from wbc.sim import Simulator
 
-__all__ = ["record_measurements", "benchmark_solvers", "format_table"]
+__all__ = ["Recording", "benchmark_solvers", "format_table", "record_measurements"]
 
 PARTS = ("time_estimate_s", "time_model_s", "time_build_s", "time_solve_s")
 
@@ -34,25 +36,45 @@ def record_measurements(scenario: Scenario, n_ticks: int):
                     control_rate_hz=float(scenario.sim.get("control_rate_hz", 1000.0)))
     sim.reset(robot.nominal_configuration())
     params = BalanceParams.from_dict(scenario.controller_params)
-    ctrl = BalanceController(robot, params, None, sim.control_period_s)
+    gait_options = {k: v for k, v in scenario.gait.items() if k not in SCHEDULE_KEYS}
+    ctrl = BalanceController(robot, params, None, sim.control_period_s, gait_options=gait_options)
     ctrl.reset(sim.measure())
+    driver = GaitDriver(scenario.gait_schedule)
     out = []
     for _ in range(n_ticks):
         meas = sim.measure()
         out.append(copy.deepcopy(meas))
+        driver.update(ctrl, meas.time_s)
         sim.step(ctrl.compute(meas).torque_nm)
-    return robot, params, sim.control_period_s, out
+    return Recording(robot, params, sim.control_period_s, out, scenario.gait_schedule,
+                     gait_options)
 
 
-def benchmark_solvers(robot, params, period_s, measurements, solvers):
-    """Per solver: medians and p99 (us) of each tick part and of the whole tick."""
+@dataclass
+class Recording:
+    """What :func:`record_measurements` returns: the controller's setting and what it saw."""
+
+    robot: RobotModel
+    params: BalanceParams
+    period_s: float
+    measurements: list
+    schedule: GaitSchedule | None
+    gait_options: dict
+
+
+def benchmark_solvers(rec: Recording, solvers):
+    """Per solver: medians and p99 (us) of each tick part and of the whole tick, replaying
+    the recorded measurements (and the gait schedule at the same ticks)."""
     rows = []
     for name in solvers:
-        ctrl = BalanceController(robot, params, name, period_s)
-        ctrl.reset(measurements[0])
+        ctrl = BalanceController(rec.robot, rec.params, name, rec.period_s,
+                                 gait_options=rec.gait_options)
+        ctrl.reset(rec.measurements[0])
+        driver = GaitDriver(rec.schedule)
         parts = {k: [] for k in PARTS}
         failures = 0
-        for meas in measurements:
+        for meas in rec.measurements:
+            driver.update(ctrl, meas.time_s)
             ctrl.compute(copy.deepcopy(meas))
             row = ctrl.log_row()
             for k in PARTS:

@@ -89,6 +89,13 @@ def _print_summary(summary: dict[str, Any]) -> None:
                           if k.startswith("peak_m_")))
         print(f"M_cmpl          peak {split['peak_cmpl_saturation'] * 100:.0f} % of the support "
               f"polygon's bound; tracking error rms {max(split['cmpl_tracking_rms_nm']):.3f} Nm")
+    walking = summary.get("walking")
+    if walking:
+        print(f"walking         {walking['steps_planned']} planned steps; landing error max "
+              f"{walking['max_landing_error_m'] * 1000:.1f} mm, mean "
+              f"{walking['mean_landing_error_m'] * 1000:.1f} mm; CoM tracking error max "
+              f"{walking['com_tracking_max_m'] * 1000:.1f} mm, rms "
+              f"{walking['com_tracking_rms_m'] * 1000:.1f} mm")
     for name, c in summary["criteria"].items():
         print(f"  {'ok  ' if c['passed'] else 'FAIL'} {name}: {c['value']:.4g} (limit {c['limit']})")
 
@@ -122,9 +129,9 @@ def _cmd_bench_qp(args: argparse.Namespace) -> int:
     solvers = sorted(solvers, key=lambda s: s != "proxqp")  # the default first: ratios to it
     for name in solvers:
         check_solver_name(name)
-    robot, params, period, meas = record_measurements(scenario, args.ticks)
+    recording = record_measurements(scenario, args.ticks)
     print(f"{args.ticks} ticks of {scenario.name!r} replayed per solver; median / p99 in us")
-    print(format_table(benchmark_solvers(robot, params, period, meas, solvers)))
+    print(format_table(benchmark_solvers(recording, solvers)))
     return 0
 
 

@@ -19,11 +19,11 @@ from wbc.errors import ConfigError
 from wbc.joint_pd import JointPdController
 from wbc.log import TickLog
 from wbc.robot_model import RobotModel
-from wbc.scenario import SCHEDULE_KEYS, Scenario, flat_keys
+from wbc.scenario import SCHEDULE_KEYS, GaitSchedule, Scenario, flat_keys
 from wbc.sim import Simulator, SoleBush
 from wbc.summary import summarize
 
-__all__ = ["RunResult", "check_criteria", "run_scenario"]
+__all__ = ["GaitDriver", "RunResult", "check_criteria", "run_scenario"]
 
 FALL_INCLINATION_DEG = 45.0
 FALL_COM_HEIGHT_RATIO = 0.6
@@ -35,6 +35,26 @@ _UNITS = {
     "ft_left": "N, Nm (sensor frame)", "ft_right": "N, Nm (sensor frame)",
     "gyro_rad_s": "rad/s", "accel_m_s2": "m/s^2", "controller_s": "s",
 }
+
+
+class GaitDriver:
+    """Gives a controller the walking commands of a scenario's gait schedule as time passes:
+    start at ``start_s``, stop at ``stop_s`` (if set)."""
+
+    def __init__(self, schedule: GaitSchedule | None):
+        self.schedule = schedule
+        self.started = self.stopped = False
+
+    def update(self, controller, time_s: float) -> None:
+        s = self.schedule
+        if s is None:
+            return
+        if not self.started and time_s >= s.start_s - 1e-9:
+            controller.start_walking(s.command, s.first_swing)
+            self.started = True
+        if self.started and not self.stopped and s.stop_s and time_s >= s.stop_s - 1e-9:
+            controller.stop_walking()
+            self.stopped = True
 
 
 @dataclass
@@ -107,16 +127,10 @@ def run_scenario(
     n_ticks = int(round(scenario.duration_s / sim.control_period_s))
     report_every = max(1, int(round(0.1 / sim.control_period_s)))
     fell = False
-    walking = stopped = False
+    driver = GaitDriver(schedule)
     for tick in range(n_ticks):
         meas = sim.measure()
-        if schedule is not None:
-            if not walking and meas.time_s >= schedule.start_s - 1e-9:
-                controller.start_walking(schedule.command, schedule.first_swing)
-                walking = True
-            if walking and not stopped and schedule.stop_s and meas.time_s >= schedule.stop_s - 1e-9:
-                controller.stop_walking()
-                stopped = True
+        driver.update(controller, meas.time_s)
         t0 = time.perf_counter()
         command = controller.compute(meas)
         elapsed = time.perf_counter() - t0
