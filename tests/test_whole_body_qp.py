@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from gait.step_plan import MoveCommand
 from wbc.controller import BalanceController, BalanceParams
 from wbc.push import Push
 from wbc.qp.formulation import (
@@ -26,7 +27,8 @@ SOLVERS = available_solvers()
 
 @pytest.fixture(scope="module")
 def recorded(spec, robot):
-    """Ticks of a standing run with a push: (q, v, quantities, problem, solution)."""
+    """Ticks of a standing run with a push, then of single supports while walking in place:
+    (q, v, quantities, problem, layout)."""
     sim = Simulator(spec, robot.joint_names,
                     pushes=(Push(force_n=60.0, start_s=0.05, duration_s=0.1),))
     sim.reset(robot.nominal_configuration())
@@ -37,6 +39,21 @@ def recorded(spec, robot):
         cmd = ctrl.compute(sim.measure())
         if i % 25 == 0:
             t = ctrl.last_quantities.copy()
+            problem, layout = build_whole_body_qp(t, ctrl.weights)
+            ticks.append((ctrl.log_row()["est_q"].copy(), ctrl.log_row()["est_v"].copy(), t,
+                          problem, layout))
+        sim.step(cmd.torque_nm)
+    # and ticks of single support while walking in place: one foot's forces fixed at zero
+    sim = Simulator(spec, robot.joint_names)
+    sim.reset(robot.nominal_configuration())
+    ctrl = BalanceController(robot, BalanceParams(), None, sim.control_period_s)
+    ctrl.reset(sim.measure())
+    ctrl.start_walking(MoveCommand(step_s=0.5, double_support_s=0.1))
+    for i in range(1100):
+        cmd = ctrl.compute(sim.measure())
+        if i >= 850 and i % 50 == 0:
+            t = ctrl.last_quantities.copy()
+            assert not t.contact_active.all()
             problem, layout = build_whole_body_qp(t, ctrl.weights)
             ticks.append((ctrl.log_row()["est_q"].copy(), ctrl.log_row()["est_v"].copy(), t,
                           problem, layout))
@@ -77,7 +94,8 @@ def test_solutions_satisfy_friction_unilateral_polygon_and_torque_bounds(recorde
     for _, _, t, problem, layout in recorded:
         x = s.solve(problem).x
         f = x[layout.f].reshape(-1, 3)
-        assert np.all(f[:, 2] >= t.f_min_n - 1e-6)
+        assert np.all(f[t.contact_active, 2] >= t.f_min_n - 1e-6)
+        np.testing.assert_allclose(f[~t.contact_active], 0.0, atol=1e-8)  # a foot in the air
         assert np.all(np.abs(f[:, :2]) <= t.mu * f[:, 2:3] + 1e-6)
         tau = recover_torques(t, layout, x)
         assert np.all(np.abs(tau) <= t.torque_max + 1e-6)

@@ -180,6 +180,13 @@ class QpsolversSolver:
         self.name = name
 
     def solve(self, p: QpProblem) -> QpResult:
+        reduced, expand = _without_fixed_variables(p)
+        result = self._solve(reduced)
+        if result.ok:
+            result.x = expand(result.x)
+        return result
+
+    def _solve(self, p: QpProblem) -> QpResult:
         qps = self._qpsolvers
         finite_l, finite_u = np.isfinite(p.l), np.isfinite(p.u)
         g_rows = np.vstack([p.C[finite_u], -p.C[finite_l]])
@@ -204,6 +211,37 @@ class QpsolversSolver:
                 return QpResult(np.asarray(x, dtype=float), True, "solved",
                                 time.perf_counter() - t0)
         return QpResult(None, False, "not found", time.perf_counter() - t0)
+
+
+def _without_fixed_variables(p: QpProblem):
+    """The problem with the variables its bounds fix (``lb == ub``: the forces of a foot in the
+    air) substituted out, and the map back to the full solution. Rows left with no variable
+    are dropped (they hold for the fixed values): active-set solvers such as quadprog report
+    such degenerate rows as inconsistent constraints."""
+    fixed = p.lb == p.ub
+    if not fixed.any():
+        return p, lambda x: x
+    free = ~fixed
+    x_fixed = p.lb[fixed]
+    a_free, c_free = p.A[:, free], p.C[:, free]
+    shift_eq, shift_in = p.A[:, fixed] @ x_fixed, p.C[:, fixed] @ x_fixed
+    empty_eq, empty_in = ~np.any(a_free != 0.0, axis=1), ~np.any(c_free != 0.0, axis=1)
+    tol = 1e-9
+    if (np.any(np.abs(p.b - shift_eq)[empty_eq] > tol)
+            or np.any((p.l - shift_in)[empty_in] > tol) or np.any((shift_in - p.u)[empty_in] > tol)):
+        return p, lambda x: x  # infeasible as posed: let the solver say so
+    keep_eq, keep_in = ~empty_eq, ~empty_in
+    reduced = QpProblem(
+        H=p.H[np.ix_(free, free)], g=p.g[free] + p.H[np.ix_(free, fixed)] @ x_fixed,
+        A=a_free[keep_eq], b=(p.b - shift_eq)[keep_eq], C=c_free[keep_in],
+        l=(p.l - shift_in)[keep_in], u=(p.u - shift_in)[keep_in], lb=p.lb[free], ub=p.ub[free])
+
+    def expand(x_reduced: np.ndarray) -> np.ndarray:
+        x = np.empty(p.n)
+        x[free], x[fixed] = x_reduced, x_fixed
+        return x
+
+    return reduced, expand
 
 
 def available_solvers() -> list[str]:
