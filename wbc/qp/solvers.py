@@ -102,7 +102,8 @@ class QpResult:
 class ProxQpSolver:
     """ProxSuite's dense QP with a persistent, warm-started workspace.
 
-    The workspace is rebuilt only when the problem's dimensions change.
+    The workspace is rebuilt only when the problem's dimensions change; one is kept per
+    pattern of variables fixed by their bounds (these are substituted out first).
     """
 
     name = "proxqp"
@@ -113,6 +114,7 @@ class ProxQpSolver:
         self._proxqp = proxqp
         self._qp = None
         self._dims: tuple[int, int, int] | None = None
+        self._workspaces: dict[bytes, tuple] = {}
         self.eps_abs = eps_abs
         self.max_iter = max_iter
         self.retry_max_iter = retry_max_iter
@@ -121,8 +123,13 @@ class ProxQpSolver:
         return np.clip(v, -_PROXQP_INF, _PROXQP_INF)
 
     def solve(self, p: QpProblem) -> QpResult:
-        dims = (p.n, p.A.shape[0], p.C.shape[0])
         t0 = time.perf_counter()
+        # the variables fixed by their bounds (a foot in the air) are substituted out, with
+        # one workspace per pattern of fixed variables (fixed bounds slow ProxQP down)
+        key = np.flatnonzero(p.lb == p.ub).tobytes()
+        p, expand = _without_fixed_variables(p)
+        self._qp, self._dims = self._workspaces.get(key, (None, None))
+        dims = (p.n, p.A.shape[0], p.C.shape[0])
         args = (p.H, p.g, p.A, p.b, p.C, self._clip(p.l), self._clip(p.u),
                 self._clip(p.lb), self._clip(p.ub))
         try:
@@ -130,10 +137,13 @@ class ProxQpSolver:
             if result.status == "PROXQP_MAX_ITER_REACHED":
                 # a hard tick: one cold retry with a larger (still bounded) budget
                 result = self._solve(dims, args, t0, self.retry_max_iter)
-            return result
         except (RuntimeError, ValueError) as exc:  # a bad problem must not end the loop
             self._qp = None
-            return QpResult(None, False, f"exception: {exc}", time.perf_counter() - t0)
+            result = QpResult(None, False, f"exception: {exc}", time.perf_counter() - t0)
+        self._workspaces[key] = (self._qp, self._dims)
+        if result.ok:
+            result.x = expand(result.x)
+        return result
 
     def _solve(self, dims, args, t0: float, max_iter: int) -> QpResult:
         proxqp = self._proxqp
