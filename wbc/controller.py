@@ -251,7 +251,10 @@ class BalanceController:
         self._slices = [slice(4 * k, 4 * k + 4) for k in range(len(robot.feet))]
         self._frames_used = sorted({robot.upper_body_frame, *(
             fid for f in robot.feet for fid in (f.sole_center, f.ft_sensor, *f.corners))})
-        legs = np.array([any(part in j for part in ("hip", "knee", "ankle")) for j in robot.joint_names])
+        # leg joints the feet and the base decide: hardly any pull to the standing posture
+        # (the hip yaws keep theirs: it holds the pelvis's yaw, which nothing else does)
+        legs = np.array([any(part in j for part in ("hip_roll", "hip_pitch", "knee", "ankle"))
+                         for j in robot.joint_names])
         self.qp = WholeBodyQp(robot.nv, n_corners, len(robot.feet), params.mu, self.weights,
                               leg_joints=legs)
         self.last_problem: QpProblem | None = None  # views of reused buffers: copy to keep

@@ -60,7 +60,7 @@ class QpWeights:
     pend_ref: float = 10.0
     wheel_ref: float = 10.0
     com_height: float = 1.0
-    yaw_momentum: float = 1.0e-3
+    yaw_momentum: float = 1.0e-1
     upper_body: float = 10.0
     posture: float = 1.0e-1
     posture_legs: float = 1.0e-3
@@ -165,10 +165,9 @@ class WholeBodyQp:
         nv: velocity dimension; n_contacts: contact corners; n_feet: stance feet (with
             ``n_contacts // n_feet`` corners each); mu: friction; weights: cost weights;
         hard_contacts: stance-foot accelerations as equalities rather than a heavy task.
-        leg_joints: (nv - 6,) bool, the joints between the base and the feet; their posture
+        leg_joints: (nv - 6,) bool, joints between the base and the feet whose posture
             weight is ``weights.posture_legs`` (small: the feet and the base already decide
-            them, and a stronger pull to the standing posture would tilt the base when the
-            legs step). Default: no joint is a leg joint.
+            them). Default: none.
     """
 
     def __init__(self, nv: int, n_contacts: int, n_feet: int, mu: float, weights: QpWeights,
