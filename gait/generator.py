@@ -34,34 +34,15 @@ import numpy as np
 
 from gait.cyclic import BoundaryConditionSolver, cyclic_dcm, dcm_end_of_samples
 from gait.lipm import natural_frequency
+from gait.phases import PHASES, Phase, SwingPlan, ThreeMassModel, sample_phase
+from gait.reduced_models import pendulum_zmp
 from gait.step_plan import MoveCommand, StepLimits, plan_steps
-from gait.trajectories import eval_quintic, lift_bump, quintic_coefficients
+from gait.trajectories import quintic_coefficients
 
-__all__ = ["PHASES", "GaitReference", "PatternParams", "WalkingPatternGenerator", "pendulum_zmp"]
+__all__ = ["GaitReference", "PatternParams", "WalkingPatternGenerator"]
 
 GRAVITY_M_S2 = 9.81
 SIDES = ("left", "right")
-PHASES = ("stand", "double", "single", "terminal")
-"""Names of the phase codes a :class:`GaitReference` reports."""
-
-
-def pendulum_zmp(zmp_des: np.ndarray, pendulum_mass_kg: float, foot_mass_kg: float,
-                 feet_pos_m: np.ndarray, feet_acc_m_s2: np.ndarray,
-                 gravity_m_s2: float = GRAVITY_M_S2) -> np.ndarray:
-    """The ZMP the three-mass model's pendulum must have so that the whole model's ZMP is
-    ``zmp_des`` (n, 2), given the feet masses' positions and accelerations (n, 2, 3).
-
-    Inverts :func:`gait.reduced_models.zmp_three_mass` for a pendulum at constant height:
-    ``m_p g p_pend = p_des F_z - sum_f m_f (r_f (z_f'' + g) - z_f r_f'')`` with
-    ``F_z = m_p g + sum_f m_f (z_f'' + g)``.
-    """
-    lift = feet_acc_m_s2[..., 2] + gravity_m_s2                                   # (n, 2)
-    feet_moment = (feet_pos_m[..., 0, :2] * lift[..., 0:1] + feet_pos_m[..., 1, :2] * lift[..., 1:2]
-                   - feet_pos_m[..., 0, 2:3] * feet_acc_m_s2[..., 0, :2]
-                   - feet_pos_m[..., 1, 2:3] * feet_acc_m_s2[..., 1, :2])
-    weight = pendulum_mass_kg * gravity_m_s2
-    fz = weight + foot_mass_kg * (lift[..., 0] + lift[..., 1])
-    return (zmp_des * fz[..., None] - foot_mass_kg * feet_moment) / weight
 
 
 @dataclass(frozen=True)
@@ -171,53 +152,6 @@ class GaitReference:
     body_yaw_rate_rad_s: float
 
 
-@dataclass
-class _Swing:
-    """A swing foot's plan: quintics in (x, y, z, yaw) from ``t0_s`` (phase time) to
-    touchdown at the phase's end, plus the lift bump of ``height_m`` on z."""
-
-    t0_s: float
-    duration_s: float
-    coeffs: np.ndarray  # (6, 4)
-    height_m: float
-
-
-@dataclass
-class _Phase:
-    """One phase of the gait: ``walk`` (double then single support on ``support``),
-    ``terminal`` (a double support to the middle of the feet) or ``stand``."""
-
-    kind: str
-    index: int
-    start_tick: int
-    ds_s: float
-    ss_s: float
-    zmp_q1: np.ndarray
-    zmp_q2: np.ndarray
-    zmp_heel: np.ndarray
-    zmp_toe: np.ndarray
-    feet: np.ndarray          # (2, 3) x, y, yaw at the phase start
-    support: int              # single-support foot, -1 if none
-    landing: np.ndarray       # (2, 3) where each foot stands or lands
-    swing: _Swing | None = None
-    ends_walk: bool = False   # the boundary condition was the terminal one: stop after it
-    n_ticks: int = 0          # control ticks of the phase
-
-    @property
-    def duration_s(self) -> float:
-        return self.ds_s + self.ss_s
-
-
-def _swing_motion(plan: _Swing, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Position, velocity and acceleration (m, 4: x, y, z, yaw) of a swing plan at times
-    ``t_s`` since its start: the quintics plus the lift bump on z."""
-    pos, vel, acc = eval_quintic(plan.coeffs, t_s)
-    bump = lift_bump(plan.height_m, plan.duration_s, t_s)
-    for out, b in zip((pos, vel, acc), bump):
-        out[:, 2] += b
-    return pos, vel, acc
-
-
 def _heading(yaw: float) -> np.ndarray:
     return np.array([math.cos(yaw), math.sin(yaw)])
 
@@ -248,6 +182,8 @@ class WalkingPatternGenerator:
             raise ValueError(f"dt_s must be > 0, got {dt_s!r}")
         self.p, self.dt = params, dt_s
         self.m_p, self.m_f, self.m = params.pendulum_mass_kg, params.foot_mass_kg, params.total_mass_kg
+        self.model = ThreeMassModel(params.total_mass_kg, params.foot_mass_kg,
+                                    params.foot_com_height_m)
         self.h_p = params.pendulum_height_m
         self.omega = natural_frequency(self.h_p)
         self._cosh, self._sinh = math.cosh(self.omega * dt_s), math.sinh(self.omega * dt_s)
@@ -374,7 +310,7 @@ class WalkingPatternGenerator:
     def _row(self) -> int:
         return min(self.tick - self.phase.start_tick, self._cache["zmp"].shape[0] - 1)
 
-    def _phase_ticks(self, phase: _Phase) -> int:
+    def _phase_ticks(self, phase: Phase) -> int:
         return 1 << 62 if phase.kind == "stand" else round(phase.duration_s / self.dt)
 
     def _current_zmp(self) -> np.ndarray:
@@ -418,7 +354,7 @@ class WalkingPatternGenerator:
 
     def _walk_phase(self, index: int, start_tick: int, support: int, feet: np.ndarray,
                     start_zmp: np.ndarray | None = None, first: bool = False,
-                    landing: np.ndarray | None = None, command: MoveCommand | None = None) -> _Phase:
+                    landing: np.ndarray | None = None, command: MoveCommand | None = None) -> Phase:
         """A step: double support from the previous foot's toe (or ``start_zmp``) to the
         support foot's heel, then single support on ``support`` while the other foot swings to
         ``landing`` (planned from the command if not given)."""
@@ -443,25 +379,25 @@ class WalkingPatternGenerator:
         ht = self._heel_toe(max(length_next, ht_sup))
         land = np.array(feet)
         land[swing] = landing
-        phase = _Phase("walk", index, start_tick, ds, ss, q1, sup[:2] - ht * d_sup,
+        phase = Phase("walk", index, start_tick, ds, ss, q1, sup[:2] - ht * d_sup,
                        sup[:2] - ht * d_sup, sup[:2] + ht * d_sup, feet, support, land)
         phase.swing = self._swing_plan(phase, feet[swing], np.zeros(3), np.zeros(3), 0.0, 0.0,
                                        0.0, ds)
         return phase
 
-    def _terminal_phase(self, index: int, start_tick: int, feet: np.ndarray, q1: np.ndarray) -> _Phase:
+    def _terminal_phase(self, index: int, start_tick: int, feet: np.ndarray, q1: np.ndarray) -> Phase:
         middle = feet[:, :2].mean(axis=0)
         ds = round(self.p.terminal_double_support_s / self.dt) * self.dt
-        return _Phase("terminal", index, start_tick, ds, 0.0, np.asarray(q1, float), middle,
+        return Phase("terminal", index, start_tick, ds, 0.0, np.asarray(q1, float), middle,
                       middle, middle, np.array(feet, float), -1, np.array(feet, float))
 
-    def _stand_phase(self, index: int, start_tick: int, feet: np.ndarray, zmp: np.ndarray) -> _Phase:
+    def _stand_phase(self, index: int, start_tick: int, feet: np.ndarray, zmp: np.ndarray) -> Phase:
         zmp = np.asarray(zmp, float)
-        return _Phase("stand", index, start_tick, self.dt, 0.0, zmp, zmp, zmp, zmp,
+        return Phase("stand", index, start_tick, self.dt, 0.0, zmp, zmp, zmp, zmp,
                       np.array(feet, float), -1, np.array(feet, float))
 
-    def _swing_plan(self, phase: _Phase, pose: np.ndarray, vel: np.ndarray, acc: np.ndarray,
-                    z: float, vz: float, az: float, t0_s: float) -> _Swing:
+    def _swing_plan(self, phase: Phase, pose: np.ndarray, vel: np.ndarray, acc: np.ndarray,
+                    z: float, vz: float, az: float, t0_s: float) -> SwingPlan:
         """A swing from (pose, vel, acc) at phase time ``t0_s`` to the landing at the phase end."""
         swing = 1 - phase.support
         target = phase.landing[swing].copy()
@@ -473,65 +409,15 @@ class WalkingPatternGenerator:
                                       np.array([target[0], target[1], 0.0, target[2]]), duration)
         fresh = duration >= 0.5 * phase.ss_s
         height = max(0.0, self.p.swing_height_m - z) if fresh else 0.0
-        return _Swing(t0_s, duration, coeffs, height)
+        return SwingPlan(t0_s, duration, coeffs, height)
 
     # -- sampling --------------------------------------------------------------------------
 
-    def _sample(self, phase: _Phase, tau: np.ndarray) -> dict[str, np.ndarray]:
-        """Everything of ``phase`` at phase times ``tau`` (n,) before the boundary shift."""
-        n = tau.shape[0]
-        feet_pos = np.zeros((n, 2, 3))
-        feet_pos[:, :, :2] = phase.feet[:, :2]
-        feet_vel, feet_acc = np.zeros((n, 2, 3)), np.zeros((n, 2, 3))
-        yaw = np.empty((n, 2))
-        yaw[:] = phase.feet[:, 2]
-        yaw_rate, yaw_acc = np.zeros((n, 2)), np.zeros((n, 2))
-        contact = np.ones((n, 2), bool)
-        adjust = np.zeros((n, 2))  # how much of each boundary shift group each sample takes
-        code = np.full(n, PHASES.index("double" if phase.kind == "walk" else phase.kind), np.int8)
-        if phase.kind == "stand":
-            zmp = np.empty((n, 2))
-            zmp[:] = phase.zmp_q1
-        else:
-            s_ds = np.minimum(tau / phase.ds_s, 1.0)
-            zmp = phase.zmp_q1 + s_ds[:, None] * (phase.zmp_q2 - phase.zmp_q1)
-            # group 0, the single-support shift, fades in over the double support so that the
-            # ZMP stays continuous; group 1 bulges the double support's path (zero at its ends)
-            adjust[:, 0] = s_ds
-            adjust[:, 1] = 4.0 * s_ds * (1.0 - s_ds)
-        if phase.kind == "walk":
-            ss = tau >= phase.ds_s - 1e-12
-            s_ss = (tau[ss] - phase.ds_s) / phase.ss_s
-            zmp[ss] = phase.zmp_heel + s_ss[:, None] * (phase.zmp_toe - phase.zmp_heel)
-            sw, plan = 1 - phase.support, phase.swing
-            contact[ss, sw] = False
-            code[ss] = PHASES.index("single")
-            moving = tau >= plan.t0_s - 1e-12
-            pos, vel, acc = _swing_motion(plan, tau[moving] - plan.t0_s)  # (m, 4): x y z yaw
-            feet_pos[moving, sw], feet_vel[moving, sw], feet_acc[moving, sw] = (
-                pos[:, :3], vel[:, :3], acc[:, :3])
-            yaw[moving, sw], yaw_rate[moving, sw], yaw_acc[moving, sw] = pos[:, 3], vel[:, 3], acc[:, 3]
-        mass_pos = feet_pos.copy()
-        mass_pos[..., 2] += self.p.foot_com_height_m
-        p_pend = pendulum_zmp(zmp, self.m_p, self.m_f, mass_pos, feet_acc)
-        feet_share = self.m_f / self.m  # the feet's part of the model's CoM
-        com_feet = feet_share * (mass_pos[:, 0] + mass_pos[:, 1])
-        # d p_pend / d shift of the desired ZMP: F_z / (m_p g) on the adjustable samples
-        fz_ratio = 1.0 + self.m_f * (feet_acc[:, 0, 2] + feet_acc[:, 1, 2] + 2 * GRAVITY_M_S2) / (
-            self.m_p * GRAVITY_M_S2)
-        return {"zmp": zmp, "p_pend": p_pend, "sens": adjust * fz_ratio[:, None],
-                "adjust": adjust, "com_feet": com_feet,
-                "com_feet_vel": feet_share * (feet_vel[:, 0] + feet_vel[:, 1]),
-                "com_feet_acc": feet_share * (feet_acc[:, 0] + feet_acc[:, 1]),
-                "zmp_feet": com_feet[:, :2], "feet_pos": feet_pos, "feet_vel": feet_vel,
-                "feet_acc": feet_acc, "yaw": yaw, "yaw_rate": yaw_rate, "yaw_acc": yaw_acc,
-                "contact": contact, "phase": code}
-
-    def _enter(self, phase: _Phase) -> None:
+    def _enter(self, phase: Phase) -> None:
         phase.n_ticks = self._phase_ticks(phase)
         self.phase = phase
         n = 1 if phase.kind == "stand" else self._phase_ticks(phase)
-        self._cache = self._sample(phase, np.arange(n) * self.dt)
+        self._cache = sample_phase(phase, np.arange(n) * self.dt, self.model)
         self._base_zmp = self._cache["zmp"].copy()
         self._base_pend = self._cache["p_pend"].copy()
         self.shift = np.zeros((2, 2))
@@ -589,7 +475,7 @@ class WalkingPatternGenerator:
                 else:
                     ph.swing = self._swing_plan(ph, ph.feet[swing], np.zeros(3), np.zeros(3),
                                                 0.0, 0.0, 0.0, ph.ds_s)
-                rows = self._sample(ph, np.arange(i0, self._phase_ticks(ph)) * self.dt)
+                rows = sample_phase(ph, np.arange(i0, self._phase_ticks(ph)) * self.dt, self.model)
                 for key, value in rows.items():
                     self._cache[key][i0:] = value
                 self._base_zmp[i0:] = rows["zmp"]
@@ -609,7 +495,7 @@ class WalkingPatternGenerator:
         if ph.ends_walk:
             term = self._terminal_phase(0, 0, feet, ph.zmp_toe + self.shift[0])
             tau = np.arange(round(term.duration_s / dt)) * dt
-            samples = self._sample(term, tau)["p_pend"]
+            samples = sample_phase(term, tau, self.model)["p_pend"]
             rest = self._rest_point(feet)
             a = math.exp(self.omega * samples.shape[0] * dt)
             c = dcm_end_of_samples(np.zeros(2), samples, self.omega, dt)
@@ -646,7 +532,7 @@ class WalkingPatternGenerator:
         first = self._walk_phase(0, 0, landed, feet, command=command, landing=steps[0])
         second = self._walk_phase(0, 0, 1 - landed, first.landing, command=command,
                                   landing=steps[1])
-        cycle = np.vstack([self._sample(ph, np.arange(round(ph.duration_s / dt)) * dt)["p_pend"]
+        cycle = np.vstack([sample_phase(ph, np.arange(round(ph.duration_s / dt)) * dt, self.model)["p_pend"]
                            for ph in (first, second)])
         return cyclic_dcm(cycle, steps[1][:2] - feet[landed, :2], self.omega, dt)
 

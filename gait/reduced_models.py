@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["zmp_lipm", "zmp_pendulum_flywheel", "zmp_point_masses", "zmp_three_mass"]
+__all__ = ["pendulum_zmp", "zmp_lipm", "zmp_pendulum_flywheel", "zmp_point_masses", "zmp_three_mass"]
 
 GRAVITY_M_S2 = 9.81
 
@@ -56,3 +56,22 @@ def zmp_pendulum_flywheel(mass_kg: float, com_m, com_acc_m_s2, wheel_inertia_kgm
     base = zmp_point_masses([mass_kg], c[None], a[None], gravity_m_s2)
     # j = (J_x theta_x'', J_y theta_y''): L_y rate moves p_x back, L_x rate moves p_y forward
     return base + np.array([-j[1], j[0]]) / fz
+
+
+def pendulum_zmp(zmp_des: np.ndarray, pendulum_mass_kg: float, foot_mass_kg: float,
+                 feet_pos_m: np.ndarray, feet_acc_m_s2: np.ndarray,
+                 gravity_m_s2: float = GRAVITY_M_S2) -> np.ndarray:
+    """The ZMP the three-mass model's pendulum must have so that the whole model's ZMP is
+    ``zmp_des`` (n, 2), given the feet masses' positions and accelerations (n, 2, 3).
+
+    Inverts :func:`gait.reduced_models.zmp_three_mass` for a pendulum at constant height:
+    ``m_p g p_pend = p_des F_z - sum_f m_f (r_f (z_f'' + g) - z_f r_f'')`` with
+    ``F_z = m_p g + sum_f m_f (z_f'' + g)``.
+    """
+    lift = feet_acc_m_s2[..., 2] + gravity_m_s2                                   # (n, 2)
+    feet_moment = (feet_pos_m[..., 0, :2] * lift[..., 0:1] + feet_pos_m[..., 1, :2] * lift[..., 1:2]
+                   - feet_pos_m[..., 0, 2:3] * feet_acc_m_s2[..., 0, :2]
+                   - feet_pos_m[..., 1, 2:3] * feet_acc_m_s2[..., 1, :2])
+    weight = pendulum_mass_kg * gravity_m_s2
+    fz = weight + foot_mass_kg * (lift[..., 0] + lift[..., 1])
+    return (zmp_des * fz[..., None] - foot_mass_kg * feet_moment) / weight

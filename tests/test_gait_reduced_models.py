@@ -4,8 +4,13 @@
 import numpy as np
 import pytest
 
-from gait.reduced_models import (zmp_lipm, zmp_pendulum_flywheel, zmp_point_masses,
-                                 zmp_three_mass)
+from gait.reduced_models import (
+    pendulum_zmp,
+    zmp_lipm,
+    zmp_pendulum_flywheel,
+    zmp_point_masses,
+    zmp_three_mass,
+)
 
 G = 9.81
 
@@ -45,3 +50,19 @@ def test_flywheel_shifts_the_zmp_by_its_momentum_rate():
     p = zmp_pendulum_flywheel(m, c, a, j, alpha)
     ldot = np.array([j[0] * alpha[0], j[1] * alpha[1], 0.0])
     np.testing.assert_allclose(_ground_moment_about(p, [m], [c], [a], ldot), 0.0, atol=1e-9)
+
+
+def test_pendulum_zmp_inverts_the_three_mass_zmp():
+    """The pendulum's ZMP the generator plans makes the whole three-mass model's ZMP the
+    desired one, with the feet moving at random."""
+    rng = np.random.default_rng(7)
+    m_p, m_f, h = 46.7, 1.6, 0.78
+    for _ in range(20):
+        zmp_des = rng.normal(size=2) * 0.1
+        feet_pos = np.c_[rng.normal(size=(2, 2)) * 0.2, rng.uniform(0.0, 0.1, 2)]
+        feet_acc = rng.normal(size=(2, 3)) * 5.0
+        p_pend = pendulum_zmp(zmp_des[None], m_p, m_f, feet_pos[None], feet_acc[None])[0]
+        x = rng.normal(size=2) * 0.1
+        acc = 9.81 / h * (x - p_pend)  # the pendulum's LIPM acceleration under that ZMP
+        zmp = zmp_three_mass(m_p, np.r_[x, h], np.r_[acc, 0.0], m_f, feet_pos, feet_acc)
+        np.testing.assert_allclose(zmp, zmp_des, atol=1e-12)

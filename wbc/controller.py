@@ -23,6 +23,7 @@ import pinocchio as pin
 
 from gait.generator import GaitReference, PatternParams, WalkingPatternGenerator
 from gait.lipm import critical_damping_gains, natural_frequency
+from gait.phases import PHASES
 from gait.step_plan import MoveCommand, StepLimits
 from wbc.errors import ConfigError
 from wbc.estimator import KinematicInertialEstimator
@@ -33,12 +34,10 @@ from wbc.qp.solvers import QpProblem, make_solver
 from wbc.robot_model import RobotModel
 from wbc.stabilizer import ModelPendulum, moment_split_references, stabilizing_moment
 
-__all__ = ["GAIT_PHASES", "BalanceController", "BalanceParams"]
+__all__ = ["BalanceController", "BalanceParams"]
 
 log = logging.getLogger(__name__)
 GRAVITY_M_S2 = 9.81
-GAIT_PHASES = ("stand", "double", "single", "terminal")
-"""Codes of the logged ``gait_phase``."""
 
 
 @dataclass(frozen=True)
@@ -444,7 +443,7 @@ class BalanceController:
             "time_build_s": t_build - t_model, "time_solve_s": t_solve - t_build,
             "sensor_faults": float(self.sensor_faults),
             "com_ref": self.com_ref.copy(), "gait_com": self._ref.com_m,
-            "gait_dcm": self._ref.dcm_m, "gait_phase": float(GAIT_PHASES.index(self._ref.phase)),
+            "gait_dcm": self._ref.dcm_m, "gait_phase": float(PHASES.index(self._ref.phase)),
             "gait_step": float(self._ref.step_index), "contact_plan": self._ref.contact,
             "landing_plan": self._ref.landing_m, "feet_ref": self._ref.feet_pos_m,
         }
