@@ -1,0 +1,161 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Step position and duration search (paper Sec. VI-A/B, Fig. 7 and the appendix, Eq. 29-34).
+
+When the ZMP cannot stay in the sole and still satisfy the boundary condition, the landing
+point of the swinging foot (by ``dL``) and the remaining single-support time change instead.
+The model is the paper's Fig. 7, per horizontal axis, in the support foot's frame: the ZMP
+stays at ``p_ss`` for the remaining single support ``t_ss``; then, in the next double support
+of ``t_db``, it moves linearly from ``a`` to the new landing point ``L_nom + dL`` (plus
+``b_offset``, its heel); at the end of that double support the divergent component must be
+the landing point plus ``q_offset`` (0: stand on it, as in the paper; the cyclic gait's offset
+when walking on).
+
+* :func:`step_offset_closed_form` is the paper's Eq. 34 (discrete time, the duration held).
+* :class:`StepSearch` is a small CasADi NLP over ``dL`` and ``t_ss`` within the step limits,
+  in continuous time, with the same boundary as a soft equality; it reduces to Eq. 34 when the
+  duration is held. A failed solve falls back to the closed form at the nominal duration.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["StepSearch", "StepSearchResult", "dcm_after_step", "double_support_ramp",
+           "step_offset_closed_form"]
+
+GRAVITY_M_S2 = 9.81
+
+
+def step_offset_closed_form(q0, m_pend_nm, mass_kg: float, omega0: float, dt_s: float,
+                            k_remain: int, k_db: int):
+    """Eq. 34: the step position change ``dL`` (m) with which the divergent component reaches
+    ``dL`` at the end of the next double support, the duration held.
+
+    Discrete time as in Eq. 6: the ZMP is held over each ``dt_s``; it is at the support foot
+    (0) for ``k_remain`` ticks, shifted by ``M_pend / (m g)`` in the first one (Eq. 33), then
+    rises linearly to ``dL`` over the ``k_db`` ticks of the double support (Fig. 7). (Eq. 33
+    writes the moment with the sign of a ZMP shift, opposite to Eq. 3's, where a positive
+    ``M_pend`` accelerates the pendulum forward; here it is taken as written.)
+
+    Args:
+        q0: current divergent component ``x + xdot / w0`` relative to the support foot (m).
+        m_pend_nm: the pendulum moment of the current tick (Nm), ZMP convention of Eq. 3.
+    """
+    a = math.exp(-omega0 * dt_s) - 1.0
+    i = np.arange(k_db)
+    triangle = float(np.sum(np.exp(-omega0 * i * dt_s) * (1.0 - i / k_db)))
+    numerator = np.asarray(q0, float) + a * np.asarray(m_pend_nm, float) / (mass_kg * GRAVITY_M_S2)
+    return numerator / ((1.0 + a * triangle) * math.exp(-omega0 * k_remain * dt_s))
+
+
+def double_support_ramp(omega0: float, t_db: float, dt_s: float | None = None) -> float:
+    """How much of the double support's ZMP travel ``b - a`` reaches the divergent component
+    at its end, ``q_end = e^{w T} q - a (e^{w T} - 1) - (b - a) R``: in continuous time
+    ``R = (e^{w T} - 1 - w T) / (w T)``; with the ZMP held over each ``dt_s`` (Eq. 6, the ramp
+    a staircase ``a + (b - a) i / k``) the matching discrete sum."""
+    if dt_s is None:
+        e = math.exp(omega0 * t_db)
+        return (e - 1.0 - omega0 * t_db) / (omega0 * t_db)
+    k = round(t_db / dt_s)
+    i = np.arange(k)
+    return float((math.exp(omega0 * dt_s) - 1.0)
+                 * np.sum(np.exp(omega0 * dt_s * (k - 1 - i)) * i / k))
+
+
+def dcm_after_step(q0, p_ss, t_ss, a, b, t_db, omega0, dt_s: float | None = None):
+    """Divergent component at the end of the next double support: the ZMP at ``p_ss`` for
+    ``t_ss`` (any real duration: a constant ZMP is exact), then from ``a`` to ``b`` over
+    ``t_db`` (see :func:`double_support_ramp`). Works on numpy and CasADi values."""
+    exp = ca.exp if isinstance(t_ss, (ca.SX, ca.MX)) else np.exp
+    q_land = p_ss + (q0 - p_ss) * exp(omega0 * t_ss)
+    e = math.exp(omega0 * t_db)
+    return e * q_land - a * (e - 1.0) - (b - a) * double_support_ramp(omega0, t_db, dt_s)
+
+
+@dataclass
+class StepSearchResult:
+    """The landing change ``dL`` (m, support frame x and y), the remaining single-support time
+    ``t_ss`` (s), the boundary residual left (m), and whether the NLP solved it."""
+
+    dL: np.ndarray
+    t_ss: float
+    residual_m: float
+    solved: bool
+
+
+class StepSearch:
+    """The step position and duration search as a CasADi NLP (``sqpmethod`` + ``qrqp``).
+
+    ``min w_L |dL|^2 + w_t (t_ss - t_nom)^2 + W |residual|^2`` over ``dL`` (2) and ``t_ss``
+    with ``dL_min <= dL <= dL_max`` and ``t_min <= t_ss <= t_max``, the residual being the
+    boundary condition of :func:`dcm_after_step` with ``b = L_nom + dL + b_offset`` against
+    ``L_nom + dL + q_offset``.
+
+    Args:
+        omega0: the pendulum's natural frequency (rad/s).
+        t_db: the next double support (s).
+        dt_s: the generator's tick: the double support's ZMP is a staircase of it, as the
+            generator plays it (``None``: continuous).
+        weight_step, weight_time: w_L (1/m^2) and w_t (1/s^2).
+        weight_boundary: W (1/m^2).
+    """
+
+    def __init__(self, omega0: float, t_db: float, dt_s: float | None = 0.001,
+                 weight_step: float = 1.0, weight_time: float = 1.0,
+                 weight_boundary: float = 1e6):
+        self.omega0, self.t_db, self.dt_s = omega0, t_db, dt_s
+        x = ca.SX.sym("x", 3)  # dL (2), t_ss
+        # parameters: q0, p_ss, a, L_nom, b_offset, q_offset (2 each), t_nom
+        p = ca.SX.sym("p", 13)
+        q0, p_ss, a, l_nom, b_off, q_off = (p[2 * k : 2 * k + 2] for k in range(6))
+        t_nom = p[12]
+        landing = l_nom + x[0:2]
+        q_end = dcm_after_step(q0, p_ss, x[2], a, landing + b_off, t_db, omega0, dt_s)
+        residual = q_end - (landing + q_off)
+        cost = (weight_step * ca.dot(x[0:2], x[0:2]) + weight_time * (x[2] - t_nom) ** 2
+                + weight_boundary * ca.dot(residual, residual))
+        opts = {"qpsol": "qrqp", "print_header": False, "print_iteration": False,
+                "print_status": False, "print_time": False, "max_iter": 30,
+                "qpsol_options": {"print_iter": False, "print_header": False,
+                                  "error_on_fail": False},
+                "error_on_fail": True}
+        self._solver = ca.nlpsol("step_search", "sqpmethod", {"x": x, "p": p, "f": cost}, opts)
+        self._residual = ca.Function("residual", [x, p], [residual])
+        self.failures = 0
+
+    def solve(self, q0, p_ss, a, l_nom, b_offset, q_offset, t_nom: float, t_min: float,
+              t_max: float, dl_min, dl_max) -> StepSearchResult:
+        """All positions (m) in the support foot's frame, x and y."""
+        params = np.concatenate([np.asarray(v, float).reshape(2)
+                                 for v in (q0, p_ss, a, l_nom, b_offset, q_offset)] + [[t_nom]])
+        lbx = np.r_[np.asarray(dl_min, float).reshape(2), t_min]
+        ubx = np.r_[np.asarray(dl_max, float).reshape(2), t_max]
+        x0 = np.r_[0.0, 0.0, min(max(t_nom, t_min), t_max)]
+        try:
+            x = np.array(self._solver(x0=x0, p=params, lbx=lbx, ubx=ubx)["x"]).ravel()
+            solved = bool(np.all(np.isfinite(x)))
+        except RuntimeError:
+            solved = False
+        if not solved:  # the closed form at the nominal duration, within the limits
+            self.failures += 1
+            x = np.r_[self.landing_for_duration(q0, p_ss, a, l_nom, b_offset, q_offset, x0[2]), x0[2]]
+            x[:2] = np.clip(x[:2], lbx[:2], ubx[:2])
+        residual = np.array(self._residual(x, params)).ravel()
+        return StepSearchResult(x[:2], float(x[2]), float(np.linalg.norm(residual)), solved)
+
+    def landing_for_duration(self, q0, p_ss, a, l_nom, b_offset, q_offset, t_ss: float
+                             ) -> np.ndarray:
+        """The ``dL`` that meets the boundary exactly for a held ``t_ss`` (no limits): the
+        boundary is linear in the landing point."""
+        w, e = self.omega0, math.exp(self.omega0 * self.t_db)
+        ramp = double_support_ramp(w, self.t_db, self.dt_s)
+        q0, p_ss, a, l_nom, b_offset, q_offset = (np.asarray(v, float)
+                                                  for v in (q0, p_ss, a, l_nom, b_offset, q_offset))
+        q_land = p_ss + (q0 - p_ss) * math.exp(w * t_ss)
+        # e q_land - a (e - 1) - (L + b_off - a) ramp = L + q_off, solved for L
+        landing = (e * q_land - a * (e - 1.0) + a * ramp - b_offset * ramp - q_offset) / (1.0 + ramp)
+        return landing - l_nom
