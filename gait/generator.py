@@ -37,6 +37,7 @@ from gait.lipm import natural_frequency
 from gait.phases import PHASES, Phase, SwingPlan, ThreeMassModel, sample_phase
 from gait.reduced_models import pendulum_zmp
 from gait.step_plan import MoveCommand, StepLimits, plan_steps
+from gait.step_search import StepSearch
 from gait.trajectories import quintic_coefficients
 
 __all__ = ["GaitReference", "PatternParams", "WalkingPatternGenerator"]
@@ -71,7 +72,12 @@ class PatternParams:
         stand_dcm_rate_rad_s: when standing, the model's divergent component returns to the
             rest point at this rate.
         min_replan_swing_s: a command change later than this before touchdown keeps the
-            current landing point (s).
+            current landing point (s); no step change either.
+        step_changes: change the landing point and the touchdown time when the ZMP alone
+            cannot meet the boundary condition (Sec. VI-A/B); off = ZMP modulation only.
+        step_change_threshold_m: boundary residual above which the step changes (m).
+        min_single_support_s, max_single_support_s: range of a changed single support (s).
+        min_width_m: the landing foot keeps at least this lateral distance (m).
         limits: kinematic step limits.
     """
 
@@ -93,6 +99,11 @@ class PatternParams:
     cycle_dt_s: float = 0.005
     stand_dcm_rate_rad_s: float = 3.0
     min_replan_swing_s: float = 0.1
+    step_changes: bool = True
+    step_change_threshold_m: float = 0.005
+    min_single_support_s: float = 0.25
+    max_single_support_s: float = 0.7
+    min_width_m: float = 0.12
     limits: StepLimits = field(default_factory=StepLimits)
 
     @property
@@ -205,6 +216,8 @@ class WalkingPatternGenerator:
         self.dcm_target = self.x.copy()
         self.replan_log: list[tuple[str, float]] = []  # (reason, seconds) of each replan
         self._cyclic_cache: dict | None = {} if memoize_cyclic else None
+        self._step_searches: dict[int, StepSearch] = {}
+        self.step_changes: list[dict] = []  # each change of a landing point and duration
         self.replans = 0
         self.boundary_failures = 0
         self._enter(self._stand_phase(0, 0, feet, np.asarray(com_xy_m, float)[:2]))
@@ -464,23 +477,35 @@ class WalkingPatternGenerator:
                 swing = 1 - ph.support
                 ph.landing[swing] = self._footsteps(ph.feet[ph.support], ph.support,
                                                     self._planned, 1)[0]
-                c = self._cache
-                if tau0 >= ph.ds_s:  # mid-swing: from the foot's current motion
-                    pose = np.r_[c["feet_pos"][i0, swing, :2], c["yaw"][i0, swing]]
-                    vel = np.r_[c["feet_vel"][i0, swing, :2], c["yaw_rate"][i0, swing]]
-                    acc = np.r_[c["feet_acc"][i0, swing, :2], c["yaw_acc"][i0, swing]]
-                    ph.swing = self._swing_plan(ph, pose, vel, acc, c["feet_pos"][i0, swing, 2],
-                                                c["feet_vel"][i0, swing, 2],
-                                                c["feet_acc"][i0, swing, 2], tau0)
-                else:
-                    ph.swing = self._swing_plan(ph, ph.feet[swing], np.zeros(3), np.zeros(3),
-                                                0.0, 0.0, 0.0, ph.ds_s)
-                rows = sample_phase(ph, np.arange(i0, self._phase_ticks(ph)) * self.dt, self.model)
-                for key, value in rows.items():
-                    self._cache[key][i0:] = value
-                self._base_zmp[i0:] = rows["zmp"]
-                self._base_pend[i0:] = rows["p_pend"]
+                self._redirect_swing(i0)
+                self._resample_from(i0)
         self._solve_boundary(i0)
+
+    def _redirect_swing(self, i0: int) -> None:
+        """Replan the swing of the current phase from the foot's motion at row ``i0`` to its
+        (possibly moved) landing at the (possibly moved) phase end."""
+        ph, c, tau0 = self.phase, self._cache, i0 * self.dt
+        swing = 1 - ph.support
+        if tau0 >= ph.ds_s:  # mid-swing: from the foot's current motion
+            pose = np.r_[c["feet_pos"][i0, swing, :2], c["yaw"][i0, swing]]
+            vel = np.r_[c["feet_vel"][i0, swing, :2], c["yaw_rate"][i0, swing]]
+            acc = np.r_[c["feet_acc"][i0, swing, :2], c["yaw_acc"][i0, swing]]
+            ph.swing = self._swing_plan(ph, pose, vel, acc, c["feet_pos"][i0, swing, 2],
+                                        c["feet_vel"][i0, swing, 2], c["feet_acc"][i0, swing, 2],
+                                        tau0)
+        else:
+            ph.swing = self._swing_plan(ph, ph.feet[swing], np.zeros(3), np.zeros(3), 0.0, 0.0,
+                                        0.0, ph.ds_s)
+
+    def _resample_from(self, i0: int) -> None:
+        """Sample the current phase anew from row ``i0`` to its (possibly changed) end."""
+        ph = self.phase
+        ph.n_ticks = self._phase_ticks(ph)
+        rows = sample_phase(ph, np.arange(i0, ph.n_ticks) * self.dt, self.model)
+        for key, value in rows.items():
+            self._cache[key] = np.concatenate([self._cache[key][:i0], value])
+        self._base_zmp = np.concatenate([self._base_zmp[:i0], rows["zmp"]])
+        self._base_pend = np.concatenate([self._base_pend[:i0], rows["p_pend"]])
 
     def _boundary_target(self) -> np.ndarray:
         """The divergent component the current step must end with: the cyclic gait's of the
@@ -544,7 +569,7 @@ class WalkingPatternGenerator:
         return pendulum_zmp(feet[:, :2].mean(axis=0)[None], self.m_p, self.m_f, pos,
                             np.zeros((1, 2, 3)))[0]
 
-    def _solve_boundary(self, i0: int) -> None:
+    def _solve_boundary(self, i0: int, allow_step_change: bool = True) -> None:
         """Shift the ZMP of the rest of the step so that its end meets the boundary condition
         (the CasADi program, in the support sole's frame): the single-support ZMP within the
         sole, and, if that is not enough, the double support's path within the feet."""
@@ -567,3 +592,65 @@ class WalkingPatternGenerator:
         self._m_virtual_acted = False
         self._last_replan_tick = self.tick
         self.replans += 1
+        residual = q_end + sens @ shift - target
+        if (allow_step_change and self.p.step_changes and ph.kind == "walk"
+                and float(np.linalg.norm(residual)) > self.p.step_change_threshold_m
+                and ph.duration_s - i0 * self.dt > self.p.min_replan_swing_s
+                and self._change_step(i0, rot, q_now)):
+            self._solve_boundary(i0, allow_step_change=False)
+
+    def _change_step(self, i0: int, rot: np.ndarray, q_now: np.ndarray) -> bool:
+        """The ZMP cannot meet the boundary within the sole: move the landing point and the
+        touchdown time (:class:`gait.step_search.StepSearch`, Sec. VI-A/B), redirect the swing
+        and resample the rest of the step. Returns whether anything changed."""
+        ph, p = self.phase, self.p
+        support, swing = ph.support, 1 - ph.support
+        origin = ph.feet[support, :2]
+
+        def local(v):
+            return rot.T @ (np.asarray(v, float) - origin)
+
+        remaining = ph.duration_s - i0 * self.dt          # time to the touchdown
+        elapsed_ss = max(0.0, i0 * self.dt - ph.ds_s)
+        ss_zmp = self._cache["zmp"][max(i0, round(ph.ds_s / self.dt)):].mean(axis=0)
+        heading = _heading(float(ph.landing[swing, 2]))
+        landing_nom = local(ph.landing[swing, :2])
+        command = self.command or self._planned
+        limits = p.limits
+        side = 1.0 if swing == 0 else -1.0  # the swing foot lands to this side (support y)
+        lo = np.array([-limits.max_length_m, side * p.width_m - limits.max_lateral_m])
+        hi = np.array([limits.max_length_m, side * p.width_m + limits.max_lateral_m])
+        if side > 0:
+            lo[1] = max(lo[1], p.min_width_m)
+        else:
+            hi[1] = min(hi[1], -p.min_width_m)
+        search = self._step_search(command.double_support_s)
+        result = search.solve(
+            q0=local(q_now), p_ss=local(ss_zmp), a=local(ph.zmp_toe + self.shift[0]),
+            l_nom=landing_nom,
+            b_offset=-self._heel_toe(float(landing_nom[0])) * (rot.T @ heading),  # its heel
+            q_offset=local(self.dcm_target) - landing_nom, t_nom=remaining,
+            t_min=max(p.min_replan_swing_s, p.min_single_support_s - elapsed_ss),
+            t_max=max(p.min_replan_swing_s, p.max_single_support_s - elapsed_ss)
+            + (ph.ds_s - min(i0 * self.dt, ph.ds_s)),
+            dl_min=lo - landing_nom, dl_max=hi - landing_nom)
+        if not np.all(np.isfinite(result.dL)) or (
+                np.abs(result.dL).max() < 1e-3 and abs(result.t_ss - remaining) < self.dt):
+            return False
+        ph.landing[swing, :2] = origin + rot @ (landing_nom + result.dL)
+        ph.ss_s = max(ph.ss_s + (result.t_ss - remaining), self.dt)
+        ph.ss_s = round(ph.ss_s / self.dt) * self.dt
+        self._redirect_swing(i0)
+        self._resample_from(i0)
+        self.step_changes.append({
+            "time_s": self.time_s, "step_index": ph.index, "foot": SIDES[swing],
+            "landing_change_m": (rot @ result.dL).tolist(), "single_support_s": ph.ss_s,
+            "solved": result.solved, "residual_m": result.residual_m})
+        return True
+
+    def _step_search(self, t_db: float) -> StepSearch:
+        key = round(t_db / self.dt)
+        search = self._step_searches.get(key)
+        if search is None:
+            search = self._step_searches[key] = StepSearch(self.omega, key * self.dt, self.dt)
+        return search

@@ -190,3 +190,39 @@ def test_bad_commands_raise_errors_naming_the_value():
     with pytest.raises(ValueError, match="foot_mass_kg=30"):
         WalkingPatternGenerator(PatternParams(total_mass_kg=49.9, foot_mass_kg=30,
                                               com_height_m=0.74), DT, FEET, np.zeros(2))
+
+
+def _virtual_push(step_changes, force_n=100.0):
+    """Walking in place; a virtual push (the moment of a force at the pendulum) for 0.1 s at
+    the start of a double support."""
+    params = PatternParams(total_mass_kg=49.9, foot_mass_kg=1.6, com_height_m=0.743,
+                           step_changes=step_changes)
+    gen = WalkingPatternGenerator(params, DT, FEET, np.zeros(2))
+    gen.start(MoveCommand(step_s=0.5, double_support_s=0.1))
+    moment = np.array([force_n * params.pendulum_height_m, 0.0])
+    ends = []
+    for _ in range(7000):
+        gen.step(moment if 3.2 <= gen.time_s < 3.3 else None)
+        if gen.tick == gen.phase.start_tick and gen.time_s > 3.3:
+            ends.append(float(np.linalg.norm(gen.reference().dcm_m - ends_target[0])))
+        ends_target = [gen.dcm_target.copy()]
+    return gen, ends
+
+
+def test_a_virtual_push_changes_the_step_and_the_gait_returns_to_the_cyclic_one():
+    gen, ends = _virtual_push(step_changes=True, force_n=200.0)
+    assert gen.step_changes, "the ZMP alone cannot absorb this push"
+    change = gen.step_changes[0]
+    assert change["landing_change_m"][0] > 0.05  # a step forward, with the push
+    assert PARAMS.min_single_support_s <= change["single_support_s"] < 0.4  # shortened
+    assert gen.boundary_failures == 0 and gen.phase.kind == "walk"
+    assert max(ends[2:]) < 0.01  # from two steps on, every step ends on its cyclic target
+
+
+def test_without_step_changes_the_same_virtual_push_leaves_the_pendulum_off_its_gait():
+    _, with_steps = _virtual_push(step_changes=True, force_n=200.0)
+    gen, without = _virtual_push(step_changes=False, force_n=200.0)
+    assert not gen.step_changes
+    # the ZMP stays in the sole: every later step ends further from the cyclic gait
+    assert without[-1] > without[2] > 0.05
+    assert without[-1] > 100 * max(with_steps[-1], 1e-4)
