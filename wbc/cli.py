@@ -96,6 +96,15 @@ def _print_summary(summary: dict[str, Any]) -> None:
               f"{walking['mean_landing_error_m'] * 1000:.1f} mm; CoM tracking error max "
               f"{walking['com_tracking_max_m'] * 1000:.1f} mm, rms "
               f"{walking['com_tracking_rms_m'] * 1000:.1f} mm")
+        for change in walking.get("step_changes", []):
+            dx, dy = change["landing_change_m"]
+            print(f"step change     step {change['step_index']} ({change['foot']}) at "
+                  f"{change['time_s']:.3f} s: landing moved {dx * 1000:+.0f}, {dy * 1000:+.0f} mm, "
+                  f"single support {change['single_support_s'] * 1000:.0f} ms")
+        if walking.get("response_order_s"):
+            print("responded       " + ", then ".join(
+                f"{name} {t * 1000:.0f} ms" for name, t in walking["response_order_s"])
+                  + " after the push")
     for name, c in summary["criteria"].items():
         print(f"  {'ok  ' if c['passed'] else 'FAIL'} {name}: {c['value']:.4g} (limit {c['limit']})")
 

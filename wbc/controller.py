@@ -160,8 +160,12 @@ def _pattern_options(options: dict) -> dict:
     if unknown:
         raise ConfigError(f"unknown gait generator settings {unknown}; valid: "
                           f"{sorted(_GAIT_KEYS | _LIMIT_KEYS)}")
-    out = {k: (tuple(float(x) for x in v) if isinstance(v, (list, tuple)) else float(v))
-           for k, v in options.items() if k in _GAIT_KEYS}
+    def typed(value):
+        if isinstance(value, bool):
+            return value
+        return tuple(float(x) for x in value) if isinstance(value, (list, tuple)) else float(value)
+
+    out = {k: typed(v) for k, v in options.items() if k in _GAIT_KEYS}
     limits = {k: float(v) for k, v in options.items() if k in _LIMIT_KEYS}
     if limits:
         out["limits"] = StepLimits(**limits)
@@ -418,12 +422,18 @@ class BalanceController:
             self._good_tau = tau.copy()
             x = result.x
             m_cmpl, m_pend, m_wheel = x[layout.m_cmpl], x[layout.m_pend], x[layout.m_wheel]
-            self.pendulum.step(m_pend if self.p.model_zmp else np.zeros(2), self.dt)
+            m_virtual = None
+            if self.p.model_zmp and self._ref.phase == "stand":
+                self.pendulum.step(m_pend, self.dt)
+            elif self.p.model_zmp:
+                # walking: the pendulum part enters the gait generator as the virtual external
+                # moment (Sec. VI-B); its boundary condition and step changes bring it back
+                m_virtual = m_pend
             self._m_cmpl_cmd = m_cmpl.copy()
             forces = x[layout.f].reshape(-1, 3)
             self._store_foot_wrench_des(forces, quantities)
             active = self._active_limits(problem, layout, x, quantities)
-        self.gait.step()
+        self.gait.step(m_virtual if not failed else None)
         self._tau = tau
         m_stab = extras["m_stab"]
         self._row = {

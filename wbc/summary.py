@@ -8,7 +8,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["detect_steps", "split_statistics", "summarize", "walking_statistics"]
+__all__ = ["detect_steps", "response_order", "split_statistics", "step_changes", "summarize",
+           "walking_statistics"]
 
 CONTACT_FZ_N = 20.0
 """A foot is in contact while its vertical contact force exceeds this (N)."""
@@ -85,6 +86,9 @@ def summarize(log: dict[str, np.ndarray], fell: bool, params: dict[str, Any]) ->
         summary["split"] = split_statistics(log)
     if "landing_plan" in log and np.any(log["gait_phase"] > 0):
         summary["walking"] = walking_statistics(log, summary["steps"])
+        push_s = float(params.get("push.start_s", math.nan))
+        if params.get("push.force_n") and math.isfinite(push_s):
+            summary["walking"]["response_order_s"] = response_order(log, push_s)
     return summary
 
 
@@ -104,6 +108,7 @@ def walking_statistics(log: dict[str, np.ndarray], steps: list[dict[str, Any]]) 
         error = float(np.linalg.norm(log["sole_center_world"][touchdown, k, :2] - planned))
         step["landing_error_m"] = error
         errors.append(error)
+    changes = step_changes(log)
     moving = log["gait_phase"] > 0
     com_err = np.linalg.norm(log["com_world"][:, :2] - log["com_ref"][:, :2], axis=1)[moving]
     return {
@@ -112,7 +117,52 @@ def walking_statistics(log: dict[str, np.ndarray], steps: list[dict[str, Any]]) 
         "mean_landing_error_m": float(np.mean(errors)) if errors else math.nan,
         "com_tracking_max_m": float(np.max(com_err)) if com_err.size else math.nan,
         "com_tracking_rms_m": float(np.sqrt(np.mean(com_err**2))) if com_err.size else math.nan,
+        "step_changes": changes,
     }
+
+
+SINGLE_SUPPORT_CODE = 2.0  # gait.phases.PHASES.index("single")
+
+
+def step_changes(log: dict[str, np.ndarray], tolerance_m: float = 1e-3) -> list[dict[str, Any]]:
+    """The steps whose landing point the generator moved while they were under way (Sec.
+    VI-A/B): step index, foot, when it first moved, the change (m, world x and y) and the
+    single-support duration the step then had (s)."""
+    time_s, index, plan = log["time_s"], log["gait_step"], log["landing_plan"]
+    dt = float(time_s[1] - time_s[0]) if time_s.size > 1 else 0.0
+    out = []
+    for k in np.unique(index):
+        rows = np.flatnonzero(index == k)
+        moved = np.linalg.norm(plan[rows, :, :2] - plan[rows[0], :, :2], axis=2)  # (n, 2)
+        if moved.max() <= tolerance_m:
+            continue
+        first, foot = np.unravel_index(int(np.argmax(moved > tolerance_m)), moved.shape)
+        single = int(np.sum(log["gait_phase"][rows] == SINGLE_SUPPORT_CODE))
+        out.append({
+            "step_index": int(k), "foot": ("left", "right")[foot],
+            "time_s": float(time_s[rows[first]]),
+            "landing_change_m": [float(v) for v in plan[rows[-1], foot, :2] - plan[rows[0], foot, :2]],
+            "single_support_s": single * dt,
+        })
+    return out
+
+
+def response_order(log: dict[str, np.ndarray], after_s: float, moment_nm: float = 5.0
+                   ) -> list[tuple[str, float]]:
+    """When each part of the integrated control first responded after ``after_s`` (s):
+    the flywheel and the pendulum (their moment above ``moment_nm``) and the first step change,
+    in that order of time."""
+    time_s = log["time_s"]
+    late = time_s >= after_s
+    out = []
+    for name, key in (("flywheel", "m_wheel"), ("pendulum", "m_pend")):
+        hits = np.flatnonzero(late & (np.nan_to_num(np.abs(log[key])).max(axis=1) > moment_nm))
+        if hits.size:
+            out.append((name, float(time_s[hits[0]] - after_s)))
+    changes = [c for c in step_changes(log) if c["time_s"] >= after_s]
+    if changes:
+        out.append(("step change", changes[0]["time_s"] - after_s))
+    return sorted(out, key=lambda item: item[1])
 
 
 def split_statistics(log: dict[str, np.ndarray]) -> dict[str, Any]:

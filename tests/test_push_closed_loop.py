@@ -1,0 +1,39 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Pushes while walking in place on the full humanoid in MuJoCo (paper Sec. VIII, Fig. 10):
+the ground, then the flywheel and the pendulum, then a changed step take the push."""
+
+import pytest
+
+from wbc.runner import run_scenario
+from wbc.scenario import apply_overrides, load_scenario
+
+
+def _run(*overrides):
+    return run_scenario(apply_overrides(load_scenario("push-in-place"),
+                                        ["criteria.min_steps=6", *overrides]))
+
+
+def test_the_papers_100_n_push_is_absorbed_while_walking_on():
+    result = _run("duration_s=5.0")
+    assert result.passed, result.summary["criteria"]
+
+
+@pytest.fixture(scope="module")
+def pushed_200_n():
+    return _run("duration_s=5.0", "push.force_n=200")
+
+
+def test_a_200_n_push_is_caught_by_a_shorter_step_forward(pushed_200_n):
+    s = pushed_200_n.summary
+    assert pushed_200_n.passed, s["criteria"]
+    change = s["walking"]["step_changes"][0]
+    assert change["landing_change_m"][0] > 0.1
+    assert change["single_support_s"] < 0.4  # the planned single support is 0.4 s
+    order = [name for name, _ in s["walking"]["response_order_s"]]
+    assert order == ["flywheel", "pendulum", "step change"]
+
+
+def test_without_step_changes_the_same_push_fells_the_robot(pushed_200_n):
+    without = _run("duration_s=5.0", "push.force_n=200", "gait.step_changes=false")
+    assert without.summary["fell"]
+    assert not without.summary["walking"]["step_changes"]
