@@ -100,3 +100,10 @@ def test_cli_unknown_solver_lists_the_available_ones(capsys):
     assert main(["run", "stand", "--solver", "nosuch"]) == 2
     err = capsys.readouterr().err
     assert "'nosuch'" in err and "proxqp" in err
+
+
+def test_list_values_parse_and_a_wrong_length_names_the_key():
+    scenario = apply_overrides(load_scenario("push-walking"), ["gait.zmp_shift_max_m=[0.03,0.02]"])
+    assert scenario.tree["gait"]["zmp_shift_max_m"] == [0.03, 0.02]
+    with pytest.raises(ConfigError, match=r"'\[0.03\]'.*gait.zmp_shift_max_m"):
+        apply_overrides(load_scenario("push-walking"), ["gait.zmp_shift_max_m=[0.03]"])

@@ -192,6 +192,25 @@ def test_closed_form_rigid_box(solver):
     np.testing.assert_allclose(x[layout.qdd], 0.0, atol=1e-6)
 
 
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_a_ground_reaction_moment_limit_bounds_m_cmpl(solver):
+    """The paper's Fig. 14 limit: with M_cmpl bounded tighter than statics needs, the QP puts
+    M_cmpl on the bound (the box then accelerates) and the dynamics still hold."""
+    m_stab, zmp, delta = np.array([3.0, -2.0]), np.array([0.02, -0.01]), np.array([0.5, 0.2])
+    t, mass, corners, com = _rigid_box_tick(m_stab, zmp, delta)
+    free = mass * 9.81 * (com[:2] - zmp) - delta            # (-2.46, 0.78) Nm unbounded
+    t = dataclasses.replace(t, m_cmpl_lower=np.array([-1.0, -1.0]),
+                            m_cmpl_upper=np.array([1.0, 1.0]))
+    # the box is its own stance foot: a soft contact task lets it accelerate
+    problem, layout = build_whole_body_qp(t, QpWeights(), hard_contacts=False)
+    x = make_solver(solver).solve(problem).x
+    assert free[0] < -1.0
+    assert x[layout.m_cmpl][0] == pytest.approx(-1.0, abs=1e-4)  # on its bound
+    assert abs(x[layout.m_cmpl][1]) <= 1.0 + 1e-6
+    np.testing.assert_allclose(problem.A @ x, problem.b, atol=1e-6)
+    assert abs(x[layout.qdd][4]) > 1e-3  # the box pitches: the moment is not made by the ground
+
+
 def test_a_reused_assembler_follows_a_new_friction_coefficient(recorded):
     """The controller keeps one WholeBodyQp; its friction rows must follow TickQuantities.mu."""
     from wbc.qp.formulation import WholeBodyQp

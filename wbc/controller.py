@@ -453,7 +453,8 @@ class BalanceController:
             "time_build_s": t_build - t_model, "time_solve_s": t_solve - t_build,
             "sensor_faults": float(self.sensor_faults),
             "com_ref": self.com_ref.copy(), "gait_com": self._ref.com_m,
-            "gait_dcm": self._ref.dcm_m, "gait_phase": float(PHASES.index(self._ref.phase)),
+            "gait_dcm": self._ref.dcm_m, "gait_dcm_target": self.gait.dcm_target.copy(),
+            "gait_phase": float(PHASES.index(self._ref.phase)),
             "gait_step": float(self._ref.step_index), "contact_plan": self._ref.contact,
             "landing_plan": self._ref.landing_m, "feet_ref": self._ref.feet_pos_m,
         }
@@ -648,6 +649,8 @@ class BalanceController:
             com_height_force_des=self.mass * com_z_acc,
             yaw_momentum_rate_des=-2.0 * (ag[5] @ v), mu=p.mu, f_min_n=p.f_min_n,
             yaw_gamma_m=p.yaw_gamma_m,
+            m_cmpl_lower=cmpl_lower - 1e-6 if p.cmpl_limit_m > 0 else None,
+            m_cmpl_upper=cmpl_upper + 1e-6 if p.cmpl_limit_m > 0 else None,
         )
         extras = {"m_stab": m_stab, "m_model_zmp_predicted": predicted, "m_pend_stab": m_pend_stab,
                   "m_act": m_act, "zmp_meas": zmp_meas, "cmpl_lower": cmpl_lower,

@@ -188,6 +188,18 @@ def _recovery_time_s(log: dict[str, np.ndarray], threshold_deg: float, after_s: 
     return float(t[above[-1] + 1] - after_s)
 
 
+def _dcm_error_after_push(summary: dict[str, Any], log: dict[str, np.ndarray],
+                          settle_steps: int) -> float:
+    """Largest distance from the cyclic gait at the step ends from ``settle_steps`` steps
+    after the one the push began in (m); infinite if the run ended before."""
+    push_s = float(summary["params"].get("push.start_s", 0.0))
+    pushed = int(log["gait_step"][min(np.searchsorted(log["time_s"], push_s),
+                                      log["time_s"].size - 1)])
+    errors = [e["dcm_error_m"] for e in summary.get("walking", {}).get("dcm_errors", [])
+              if e["step_index"] >= pushed + settle_steps]
+    return max(errors) if errors else math.inf
+
+
 def check_criteria(criteria: dict[str, Any], summary: dict[str, Any],
                    log: dict[str, np.ndarray]) -> dict[str, dict[str, Any]]:
     """Evaluate the scenario's success criteria; each entry has value, limit and passed."""
@@ -204,14 +216,18 @@ def check_criteria(criteria: dict[str, Any], summary: dict[str, Any],
             after = float(summary["params"].get("push.start_s", 0.0)) + float(
                 summary["params"].get("push.duration_s", 0.0))
             value = _recovery_time_s(log, threshold, after)
-        elif name == "recover_below_deg":
+        elif name == "recover_below_deg" or name == "dcm_settle_steps":
             continue
+        elif name == "max_dcm_error_after_m":
+            value = _dcm_error_after_push(summary, log, int(criteria.get("dcm_settle_steps", 2)))
         elif name == "max_steps":
             value = len(summary["steps"])
         elif name == "min_cmpl_saturation":
             value = summary["split"]["peak_cmpl_saturation"]
         elif name == "min_model_zmp_peak_nm":
             value = float(np.nanmax(np.linalg.norm(log["m_pend"] + log["m_wheel"], axis=1)))
+        elif name == "min_step_changes":
+            value = len(summary.get("walking", {}).get("step_changes", []))
         elif name == "min_steps":
             value = len(summary["steps"])
         elif name == "max_landing_error_m":

@@ -118,6 +118,7 @@ def walking_statistics(log: dict[str, np.ndarray], steps: list[dict[str, Any]]) 
         "com_tracking_max_m": float(np.max(com_err)) if com_err.size else math.nan,
         "com_tracking_rms_m": float(np.sqrt(np.mean(com_err**2))) if com_err.size else math.nan,
         "step_changes": changes,
+        "dcm_errors": dcm_errors_at_step_ends(log),
     }
 
 
@@ -163,6 +164,27 @@ def response_order(log: dict[str, np.ndarray], after_s: float, moment_nm: float 
     if changes:
         out.append(("step change", changes[0]["time_s"] - after_s))
     return sorted(out, key=lambda item: item[1])
+
+
+def dcm_errors_at_step_ends(log: dict[str, np.ndarray], gravity_m_s2: float = 9.81
+                            ) -> list[dict[str, Any]]:
+    """How far the robot is from the cyclic gait at the end of each step (m).
+
+    At each step's end the reference meets the boundary condition, so its divergent component
+    is the cyclic gait's there; the error is the distance of the robot's divergent component
+    ``c + c'/w`` (true centre of mass, ``w = sqrt(g / c_z)`` at the start) from the
+    reference's (``com_ref`` and its finite-difference velocity), horizontal."""
+    time_s, index = log["time_s"], log["gait_step"]
+    if time_s.size < 3:
+        return []
+    omega = math.sqrt(gravity_m_s2 / float(log["com_world"][0, 2]))
+    dt = float(time_s[1] - time_s[0])
+    ref = log["com_ref"][:, :2]
+    q_ref = ref + np.gradient(ref, dt, axis=0) / omega
+    q_robot = log["com_world"][:, :2] + log["com_vel_world"][:, :2] / omega
+    ends = np.flatnonzero(np.diff(index) != 0) + 1  # first row of the next step
+    return [{"step_index": int(index[e - 1]), "time_s": float(time_s[e]),
+             "dcm_error_m": float(np.linalg.norm(q_robot[e] - q_ref[e]))} for e in ends]
 
 
 def split_statistics(log: dict[str, np.ndarray]) -> dict[str, Any]:

@@ -111,6 +111,8 @@ class TickQuantities:
     mu: float
     f_min_n: float
     yaw_gamma_m: float
+    m_cmpl_lower: np.ndarray | None = None  # (2,) optional bounds of M_cmpl (Nm), e.g. the
+    m_cmpl_upper: np.ndarray | None = None  # paper's reduced ground-reaction moment limit
 
     def copy(self) -> TickQuantities:
         """An independent copy (the controller reuses some of these arrays every tick)."""
@@ -258,6 +260,8 @@ class WholeBodyQp:
         self.lb[6:nv], self.ub[6:nv] = t.joint_acc_lower, t.joint_acc_upper
         self.lb[lay.f], self.ub[lay.f] = blocks.normal_force_bounds(t.f_min_n, k, t.contact_active)
         self.lb[lay.m_pend], self.ub[lay.m_pend] = -t.m_pend_limit, t.m_pend_limit
+        if t.m_cmpl_lower is not None:
+            self.lb[lay.m_cmpl], self.ub[lay.m_cmpl] = t.m_cmpl_lower, t.m_cmpl_upper
         # costs: constant Hessian blocks plus the tasks on qdd stacked into one product
         H, g = self.H, self.g
         H[:] = self._h_const

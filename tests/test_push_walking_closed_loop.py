@@ -1,0 +1,27 @@
+# SPDX-License-Identifier: Apache-2.0
+"""A push from the front while walking forward on the full humanoid in MuJoCo (paper Sec.
+VIII, Fig. 12): the robot keeps walking and is back on its cyclic gait two steps later."""
+
+from wbc.runner import run_scenario
+from wbc.scenario import apply_overrides, load_scenario
+
+
+def _run(*overrides):
+    return run_scenario(apply_overrides(load_scenario("push-walking"),
+                                        ["duration_s=6.5", "criteria.min_steps=8", *overrides]))
+
+
+def test_the_papers_50_n_push_leaves_the_cyclic_gait_for_at_most_two_steps():
+    result = _run()
+    assert result.passed, result.summary["criteria"]
+
+
+def test_a_150_n_push_moves_the_landing_point_and_the_gait_returns_to_the_cyclic_one():
+    result = _run("push.force_n=150")
+    s = result.summary
+    assert not s["fell"]
+    changes = s["walking"]["step_changes"]
+    assert changes and changes[0]["step_index"] >= 8
+    backwards = sum(c["landing_change_m"][0] for c in changes)
+    assert backwards < -0.05, changes  # pushed from the front: the steps shorten
+    assert s["criteria"]["max_dcm_error_after_m"]["passed"], s["criteria"]
