@@ -9,7 +9,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-
 from models import ModelError
 from wbc.errors import WbcError
 
@@ -71,7 +70,26 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
+def _print_jumping_summary(summary: dict[str, Any]) -> None:
+    f = summary["jumping_pendulum"]
+    print(f"scenario        {summary['scenario']} (reduced model, {summary['duration_s']:.1f} s)")
+    print(f"result          {'PASSED' if summary['passed'] else 'FAILED'}")
+    print("                        variable (Eq. 27)  fixed (Eq. 28)")
+    rows = (("final |x_pend|  mm", "final_abs_x_m", 1e3), ("peak |M_pend|   Nm", "peak_abs_m_pend_nm", 1),
+            ("corr(-K_x, g+z'')", "k_x_force_corr", 1),
+            ("|K_v| flight/stance", "k_v_flight_over_stance", 1),
+            ("M_pend in flight min Nm", "m_pend_flight_min_nm", 1),
+            ("M_pend in flight max Nm", "m_pend_flight_max_nm", 1))
+    for label, key, scale in rows:
+        print(f"{label:<24}{f[key + '_variable'] * scale:>12.3f}{f[key + '_fixed'] * scale:>16.3f}")
+    for name, c in summary["criteria"].items():
+        print(f"  {'ok  ' if c['passed'] else 'FAIL'} {name}: {c['value']:.4g} (limit {c['limit']})")
+
+
 def _print_summary(summary: dict[str, Any]) -> None:
+    if "jumping_pendulum" in summary:
+        _print_jumping_summary(summary)
+        return
     print(f"scenario        {summary['scenario']}")
     print(f"result          {'PASSED' if summary['passed'] else 'FAILED'}"
           f"{' (fell)' if summary['fell'] else ''}")

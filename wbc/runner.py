@@ -102,6 +102,10 @@ def run_scenario(
         solver: QP solver name for controllers that solve QPs (``None``: proxqp).
         progress: called as ``progress(time_s, duration_s)`` once per simulated 0.1 s.
     """
+    if scenario.controller == "jumping-pendulum":  # a reduced model: no robot, no MuJoCo
+        from wbc.jumping import run_jumping_pendulum
+
+        return run_jumping_pendulum(scenario, out_dir)
     spec = get_robot_spec(scenario.robot)
     robot = RobotModel(spec)
     sim_params = scenario.sim
