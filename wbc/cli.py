@@ -185,6 +185,69 @@ def _cmd_bench_gait(args: argparse.Namespace) -> int:
     return 0
 
 
+def _capture_bound_for(scenario) -> Any:
+    """The N-step capture bound of the scenario's robot (feet, step limits, step times)."""
+    from gait.generator import PatternParams
+    from gait.step_plan import StepLimits
+    from models import get_robot_spec
+    from wbc.ablation import capture_bound
+    from wbc.robot_model import RobotModel
+
+    robot = RobotModel(get_robot_spec(scenario.robot))
+    gait = scenario.gait
+    default_ss = PatternParams.__dataclass_fields__["min_single_support_s"].default
+    limits = StepLimits(**{k: float(v) for k, v in gait.items()
+                           if k in StepLimits.__dataclass_fields__})
+    t_min = float(gait.get("min_single_support_s", default_ss)) + float(
+        gait.get("double_support_s", 0.1))
+    return capture_bound(robot.mass_kg, float(robot.com_world(robot.nominal_configuration())[2]),
+                         0.5 * float(robot.sole_size_m()[0]), limits.max_length_m, t_min,
+                         float(scenario.tree["push"]["duration_s"])), limits.max_length_m, t_min
+
+
+def _cmd_ablation(args: argparse.Namespace) -> int:
+    from wbc.ablation import VARIANTS, run_variant, search_variant
+    from wbc.scenario import apply_overrides, load_scenario
+
+    scenario = apply_overrides(load_scenario(args.name), args.set or [])
+    if "push" not in scenario.tree:
+        raise WbcError(f"scenario {scenario.name!r} has no push to vary")
+    variants = args.variants.split(",") if args.variants else list(VARIANTS)
+    force = float(scenario.tree["push"]["force_n"])
+    duration = float(scenario.tree["push"]["duration_s"])
+    rows = []
+    for variant in variants:
+        at = run_variant(scenario, variant)
+        row = {"variant": variant, "force_n": force, "passed": at["passed"], "fell": at["fell"]}
+        if not args.no_search:
+            found = search_variant(scenario, variant, step_n=args.step, max_n=args.max,
+                                   tolerance_n=args.tol)
+            row |= {"largest_recovered_n": found.largest_recovered_n,
+                    "first_failed_n": found.first_failed_n, "runs": found.runs}
+        rows.append(row)
+        if not args.json:
+            print(f"{variant:<16} at {force:g} N: {'recovers' if at['passed'] else 'fails'}"
+                  f"{' (falls)' if at['fell'] else ''}"
+                  + (f"; largest force recovered {row['largest_recovered_n']:.0f} N "
+                     f"({row['largest_recovered_n'] * duration:.1f} Ns), fails at "
+                     f"{row['first_failed_n']:.0f} N after {len(row['runs'])} runs"
+                     if "runs" in row else ""), flush=True)
+    bound, l_max, t_min = _capture_bound_for(scenario)
+    if args.json:
+        print(json.dumps({"scenario": scenario.name, "variants": rows,
+                          "capture_bound": {"steps": bound.steps, "d_m": bound.d_m,
+                                            "impulse_ns": bound.impulse_ns,
+                                            "force_n": bound.force_n}}))
+        return 0
+    print(f"N-step capture bound (LIPM, w = {bound.omega_rad_s:.2f} rad/s, r_max = sole "
+          f"half-length, l_max = {l_max:g} m, t_min = {t_min:g} s), a robot at rest:")
+    print("| N | d_N (m) | impulse m w d_N (Ns) | force over the push's duration (N) |")
+    print("|---|---|---|---|")
+    for n, d, j, f in zip(bound.steps, bound.d_m, bound.impulse_ns, bound.force_n):
+        print(f"| {n} | {d:.3f} | {j:.1f} | {f:.0f} |")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="wbc", description="Integrated balance control of a biped.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -216,6 +279,18 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench-gait", help="time the gait generator's replans and per-tick work")
     p.add_argument("--walk-s", type=float, default=20.0, help="seconds of walking (default 20)")
     p.set_defaults(func=_cmd_bench_gait)
+
+    p = sub.add_parser("ablation", help="which variant of the balance control catches which push")
+    p.add_argument("name", help="a push scenario, e.g. push-in-place")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE")
+    p.add_argument("--variants", help="comma-separated (default: all): integrated, model-zmp, "
+                   "ground-reaction")
+    p.add_argument("--step", type=float, default=25.0, help="force scan step (N, default 25)")
+    p.add_argument("--max", type=float, default=400.0, help="largest force tried (N)")
+    p.add_argument("--tol", type=float, default=5.0, help="bisection tolerance (N, default 5)")
+    p.add_argument("--no-search", action="store_true", help="only the scenario's own force")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    p.set_defaults(func=_cmd_ablation)
     return parser
 
 

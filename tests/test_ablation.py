@@ -1,0 +1,58 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The ablation's force search and the N-step capture bound."""
+
+import math
+
+import pytest
+
+from wbc.ablation import VARIANTS, capture_bound, largest_recovered_force, run_variant
+from wbc.errors import ConfigError
+from wbc.scenario import load_scenario
+
+
+def test_capture_bound_matches_the_recursion_of_koolen_et_al():
+    """d_0 = r_max, d_N = (l_max + d_{N-1} - r_max) e^{-w t_min} + r_max (IJRR 2012, Eq. 26),
+    and the closed-form limit."""
+    r, l, t, h = 0.11, 0.3, 0.35, 0.74
+    bound = capture_bound(50.0, h, r, l, t, 0.1, n_max=6)
+    w = math.sqrt(9.81 / h)
+    d = r
+    for n in range(7):
+        assert bound.d_m[n] == pytest.approx(d, rel=1e-12)
+        d = (l + d - r) * math.exp(-w * t) + r
+    d_inf = d
+    for _ in range(200):
+        d_inf = (l + d_inf - r) * math.exp(-w * t) + r
+    assert bound.d_m[-1] == pytest.approx(d_inf, rel=1e-12)
+    assert bound.impulse_ns[1] == pytest.approx(50.0 * w * bound.d_m[1])
+    assert bound.force_n[1] == pytest.approx(bound.impulse_ns[1] / 0.1)
+
+
+def test_capture_bound_rejects_a_zero_step_time():
+    with pytest.raises(ConfigError, match="0.0"):
+        capture_bound(50.0, 0.74, 0.11, 0.3, 0.0, 0.1)
+
+
+def test_force_search_brackets_a_threshold():
+    search = largest_recovered_force(lambda f: f <= 137.0, step_n=25.0, tolerance_n=2.0)
+    assert 135.0 <= search.largest_recovered_n <= 137.0 < search.first_failed_n
+    assert search.first_failed_n - search.largest_recovered_n <= 2.0
+
+
+def test_force_search_stops_at_the_first_failure_of_a_non_monotonic_outcome():
+    """Passing again above a failure (say, once a step change sets in) is not counted."""
+    search = largest_recovered_force(lambda f: f < 60.0 or f > 120.0, step_n=25.0,
+                                     tolerance_n=1.0)
+    assert search.largest_recovered_n < 60.0 <= search.first_failed_n
+    assert all(f < 100.0 for f, _ in search.runs)
+
+
+def test_force_search_never_failing_reports_no_failure():
+    search = largest_recovered_force(lambda f: True, step_n=100.0, max_n=300.0)
+    assert search.largest_recovered_n == 300.0 and math.isinf(search.first_failed_n)
+
+
+def test_unknown_variant_is_named():
+    with pytest.raises(ConfigError, match="no-feet"):
+        run_variant(load_scenario("push-in-place"), "no-feet")
+    assert set(VARIANTS) == {"integrated", "model-zmp", "ground-reaction"}
