@@ -7,14 +7,17 @@ shared cores are noisy, so nothing asserts on them).
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
 
 from gait.generator import PatternParams, WalkingPatternGenerator
+from gait.lipm import natural_frequency
 from gait.step_plan import MoveCommand
+from gait.step_search import StepSearch, double_support_ramp, step_offset_closed_form
 
-__all__ = ["benchmark_generator"]
+__all__ = ["benchmark_generator", "benchmark_step_search"]
 
 
 def benchmark_generator(walk_s: float = 20.0, dt_s: float = 0.001, memoize_cyclic: bool = True
@@ -51,3 +54,32 @@ def benchmark_generator(walk_s: float = 20.0, dt_s: float = 0.001, memoize_cycli
     out = {f"replan_{k}": np.array(v) for k, v in by_reason.items()}
     out["tick"] = np.array(tick_s)
     return out
+
+
+def benchmark_step_search(n_states: int = 200, seed: int = 0, t_db_s: float = 0.1,
+                          dt_s: float = 0.001) -> dict[str, np.ndarray]:
+    """Solve times (s) of the step position and duration search on ``n_states`` random
+    reachable states (each built from a landing change and a single-support time inside the
+    limits, pendulum height 0.74 m): ``nlp`` the CasADi program with the duration free,
+    ``closed_form`` Eq. 34 for the same states with the duration held."""
+    w0 = natural_frequency(0.74)
+    rng = np.random.default_rng(seed)
+    search = StepSearch(w0, t_db_s, dt_s)
+    t_min, t_max = 0.2, 0.6
+    dl_min, dl_max = np.array([-0.25, -0.1]), np.array([0.25, 0.1])
+    ramp = double_support_ramp(w0, t_db_s, dt_s)
+    grow = math.exp(w0 * t_db_s)
+    nlp, closed = [], []
+    for _ in range(n_states):
+        l_nom, p_ss = np.array([0.0, -0.16]), rng.normal(size=2) * 0.01
+        a, b_off, q_off = p_ss + np.array([0.04, 0.0]), np.array([-0.04, 0.0]), rng.normal(size=2) * 0.03
+        landing = l_nom + rng.uniform(dl_min * 0.8, dl_max * 0.8)
+        q_land = (landing + q_off + a * (grow - 1) + (landing + b_off - a) * ramp) / grow
+        q0 = p_ss + (q_land - p_ss) * math.exp(-w0 * rng.uniform(t_min, t_max))
+        start = time.perf_counter()
+        search.solve(q0, p_ss, a, l_nom, b_off, q_off, 0.4, t_min, t_max, dl_min, dl_max)
+        nlp.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        step_offset_closed_form(q0, np.zeros(2), 50.0, w0, dt_s, 300, round(t_db_s / dt_s))
+        closed.append(time.perf_counter() - start)
+    return {"nlp": np.array(nlp), "closed_form": np.array(closed)}

@@ -165,7 +165,7 @@ def _cmd_bench_qp(args: argparse.Namespace) -> int:
 def _cmd_bench_gait(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from gait.bench import benchmark_generator
+    from gait.bench import benchmark_generator, benchmark_step_search
 
     def row(name: str, samples: np.ndarray, goal_us: float) -> str:
         median, p99 = np.median(samples) * 1e6, np.percentile(samples, 99) * 1e6
@@ -182,6 +182,9 @@ def _cmd_bench_gait(args: argparse.Namespace) -> int:
         print(row(f"replan on a command change ({label})", result["replan_command"], 1000.0))
         if memo:
             print(row("reference + step, per tick", result["tick"], 30.0))
+    search = benchmark_step_search()
+    print(row("step position and duration search (CasADi NLP)", search["nlp"], 200.0))
+    print(row("step position change, closed form (Eq. 34)", search["closed_form"], 200.0))
     return 0
 
 
