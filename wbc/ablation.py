@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """Which part of the integrated balance control catches which push (paper Sec. VIII).
 
-Three variants of the same controller take the same push:
+Three variants of the same controller take the same push; a push is recovered when the robot
+does not fall and its upper body is back upright in time (:data:`RECOVERY_CRITERIA`):
 
 * ``integrated``: ground reaction force control, model ZMP control (pendulum and flywheel)
   and the step position and duration search;
@@ -9,7 +10,7 @@ Three variants of the same controller take the same push:
 * ``ground-reaction``: ground reaction force control only (no model ZMP, no step change).
 
 For each variant, :func:`largest_recovered_force` scans the push force upwards and then bisects
-between the last force the scenario's criteria pass and the first they fail. The result sits
+between the last force recovered and the first not. The result sits
 beside the N-step capture bound of the linear inverted pendulum (:func:`capture_bound`), the
 physical limit of a robot with these feet, step lengths and step times.
 """
@@ -24,7 +25,7 @@ from wbc.errors import ConfigError
 from wbc.runner import run_scenario
 from wbc.scenario import Scenario, apply_overrides
 
-__all__ = ["VARIANTS", "CaptureBound", "ForceSearch", "capture_bound", "largest_recovered_force",
+__all__ = ["RECOVERY_CRITERIA", "VARIANTS", "CaptureBound", "ForceSearch", "capture_bound", "largest_recovered_force",
            "run_variant", "search_variant"]
 
 VARIANTS: dict[str, tuple[str, ...]] = {
@@ -41,14 +42,24 @@ def _variant_overrides(name: str) -> tuple[str, ...]:
         raise ConfigError(f"unknown variant {name!r}; valid: {sorted(VARIANTS)}") from None
 
 
+RECOVERY_CRITERIA = ("recover_within_s",)
+"""The criteria that say the push was recovered: no fall and the upper body back upright in
+time. The others (landing accuracy, QP failures, step counts) say how well the walk went."""
+
+
 def run_variant(scenario: Scenario, variant: str, force_n: float | None = None) -> dict:
     """Run ``scenario`` as ``variant`` (optionally with another push force, N); returns
-    ``passed``, ``fell`` and the summary."""
+    ``recovered`` (no fall, :data:`RECOVERY_CRITERIA` met), ``passed`` (every criterion met),
+    ``fell`` and the summary."""
     overrides = list(_variant_overrides(variant))
     if force_n is not None:
         overrides.append(f"push.force_n={force_n}")
     result = run_scenario(apply_overrides(scenario, overrides))
-    return {"passed": result.passed, "fell": result.summary["fell"], "summary": result.summary}
+    criteria = result.summary["criteria"]
+    recovered = not result.summary["fell"] and all(
+        criteria[name]["passed"] for name in RECOVERY_CRITERIA if name in criteria)
+    return {"recovered": recovered, "passed": result.passed, "fell": result.summary["fell"],
+            "summary": result.summary}
 
 
 @dataclass
@@ -64,7 +75,7 @@ class ForceSearch:
 def largest_recovered_force(passes: Callable[[float], bool], *, step_n: float = 25.0,
                             max_n: float = 400.0, tolerance_n: float = 5.0) -> ForceSearch:
     """Scan the push force from ``step_n`` upwards in steps of ``step_n`` until ``passes``
-    (a run at that force, N, meets the scenario's criteria) is false, then bisect to
+    (a run at that force, N, recovers) is false, then bisect to
     ``tolerance_n``. The scan, not a bisection from the start, keeps the search honest where
     recovery is not monotonic in the force: it stops at the first failure."""
     search = ForceSearch("", 0.0, math.inf)
@@ -97,7 +108,7 @@ def largest_recovered_force(passes: Callable[[float], bool], *, step_n: float = 
 def search_variant(scenario: Scenario, variant: str, **kwargs) -> ForceSearch:
     """:func:`largest_recovered_force` of ``scenario`` run as ``variant``."""
     _variant_overrides(variant)
-    search = largest_recovered_force(lambda f: run_variant(scenario, variant, f)["passed"],
+    search = largest_recovered_force(lambda f: run_variant(scenario, variant, f)["recovered"],
                                      **kwargs)
     search.variant = variant
     return search

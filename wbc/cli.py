@@ -221,7 +221,8 @@ def _cmd_ablation(args: argparse.Namespace) -> int:
     rows = []
     for variant in variants:
         at = run_variant(scenario, variant)
-        row = {"variant": variant, "force_n": force, "passed": at["passed"], "fell": at["fell"]}
+        row = {"variant": variant, "force_n": force, "recovered": at["recovered"],
+               "passed": at["passed"], "fell": at["fell"]}
         if not args.no_search:
             found = search_variant(scenario, variant, step_n=args.step, max_n=args.max,
                                    tolerance_n=args.tol)
@@ -229,8 +230,10 @@ def _cmd_ablation(args: argparse.Namespace) -> int:
                     "first_failed_n": found.first_failed_n, "runs": found.runs}
         rows.append(row)
         if not args.json:
-            print(f"{variant:<16} at {force:g} N: {'recovers' if at['passed'] else 'fails'}"
-                  f"{' (falls)' if at['fell'] else ''}"
+            verdict = ("falls" if at["fell"] else "recovers" if at["recovered"]
+                       else "does not recover in time")
+            print(f"{variant:<16} at {force:g} N: {verdict}, "
+                  f"{'all criteria met' if at['passed'] else 'criteria not all met'}"
                   + (f"; largest force recovered {row['largest_recovered_n']:.0f} N "
                      f"({row['largest_recovered_n'] * duration:.1f} Ns), fails at "
                      f"{row['first_failed_n']:.0f} N after {len(row['runs'])} runs"
