@@ -20,7 +20,7 @@ from wbc.joint_pd import JointPdController
 from wbc.log import TickLog
 from wbc.robot_model import RobotModel
 from wbc.scenario import SCHEDULE_KEYS, GaitSchedule, Scenario, flat_keys
-from wbc.sim import Simulator, SoleBush
+from wbc.sim import ImuNoise, Simulator, SoleBush
 from wbc.summary import summarize
 
 __all__ = ["GaitDriver", "RunResult", "check_criteria", "run_scenario"]
@@ -90,6 +90,48 @@ def _bush(sim_params: dict[str, Any]) -> SoleBush | None:
     return SoleBush(**fields)
 
 
+_IMU_KEYS = {  # scenario key in [sim] -> ImuNoise field
+    "imu_gyro_noise_rad_s": "gyro_noise_rad_s", "imu_gyro_bias_rad_s": "gyro_bias_rad_s",
+    "imu_accel_noise_m_s2": "accel_noise_m_s2", "imu_accel_bias_m_s2": "accel_bias_m_s2",
+    "imu_seed": "seed",
+}
+
+
+def _imu_value(key: str, value: Any) -> Any:
+    """One ``[sim]`` IMU value, checked; the error names the key and the value."""
+    if key == "imu_seed":
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise ConfigError(f"sim.{key}={value!r}: expected an integer >= 0")
+        return value
+    if key.endswith(("_bias_rad_s", "_bias_m_s2")):
+        ok = isinstance(value, (list, tuple)) and len(value) == 3 and all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+            for x in value)
+        if not ok:
+            raise ConfigError(f"sim.{key}={value!r}: expected a list of 3 finite numbers")
+        return tuple(float(x) for x in value)
+    ok = (isinstance(value, (int, float)) and not isinstance(value, bool)
+          and math.isfinite(value) and value >= 0)
+    if not ok:
+        raise ConfigError(f"sim.{key}={value!r}: expected a finite number >= 0")
+    return float(value)
+
+
+def _imu_noise(sim_params: dict[str, Any]) -> ImuNoise | None:
+    """The IMU error model from the ``[sim]`` table's ``imu_*`` keys (``None`` without any:
+    exact sensors). Keys: ``imu_gyro_noise_rad_s`` and ``imu_accel_noise_m_s2`` (standard
+    deviation per sample and axis), ``imu_gyro_bias_rad_s`` and ``imu_accel_bias_m_s2``
+    (3 numbers, IMU frame), ``imu_seed``; see :class:`wbc.sim.ImuNoise`."""
+    given = {k: v for k, v in sim_params.items() if k.startswith("imu_")}
+    if not given:
+        return None
+    unknown = sorted(set(given) - set(_IMU_KEYS))
+    if unknown:
+        raise ConfigError(f"unknown sim keys {['sim.' + k for k in unknown]}; valid IMU keys: "
+                          f"{['sim.' + k for k in _IMU_KEYS]}")
+    return ImuNoise(**{_IMU_KEYS[k]: _imu_value(k, v) for k, v in given.items()})
+
+
 def run_scenario(
     scenario: Scenario,
     out_dir: Path | None = None,
@@ -115,6 +157,7 @@ def run_scenario(
         control_rate_hz=float(sim_params.get("control_rate_hz", 1000.0)),
         bush=_bush(sim_params),
         pushes=scenario.pushes(),
+        imu_noise=_imu_noise(sim_params),
     )
     schedule = scenario.gait_schedule
     controller = _make_controller(scenario, robot, sim, solver)

@@ -24,8 +24,8 @@ from wbc.robot_model import RobotModel
 from wbc.state_map import StateMap
 
 __all__ = [
-    "Controller", "LoadedRobot", "Simulator", "SoleBush", "load_mujoco_model", "load_robot",
-    "state_map_for",
+    "Controller", "ImuNoise", "LoadedRobot", "Simulator", "SoleBush", "load_mujoco_model",
+    "load_robot", "state_map_for",
 ]
 
 
@@ -49,6 +49,56 @@ class SoleBush:
     tilt_damping_nms_rad: float = 100.0
     vertical_armature_kg: float = 0.5
     tilt_armature_kgm2: float = 0.005
+
+
+def _vector3(name: str, value) -> tuple[float, float, float]:
+    try:
+        out = tuple(float(x) for x in value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"ImuNoise.{name}={value!r}: expected 3 numbers") from None
+    if len(out) != 3 or not all(math.isfinite(x) for x in out):
+        raise ConfigError(f"ImuNoise.{name}={value!r}: expected 3 finite numbers")
+    return out
+
+
+@dataclass(frozen=True)
+class ImuNoise:
+    """Errors of the IMU's two sensors, added to MuJoCo's exact readings in the IMU frame.
+
+    Each reading is ``exact + bias + std * n`` with ``n`` a fresh standard normal draw per
+    axis and per :meth:`Simulator.measure` call (one sample per control tick).
+
+    Attributes:
+        gyro_noise_rad_s: standard deviation of each gyro sample, per axis (rad/s). From a
+            datasheet's rate noise density N (rad/s/sqrt(Hz)) at sample period dt (s):
+            ``N / sqrt(dt)``.
+        gyro_bias_rad_s: constant gyro offset, x, y, z (rad/s).
+        accel_noise_m_s2: standard deviation of each accelerometer sample, per axis (m/s^2);
+            from a noise density N (m/s^2/sqrt(Hz)): ``N / sqrt(dt)``.
+        accel_bias_m_s2: constant accelerometer offset, x, y, z (m/s^2).
+        seed: seed of the noise generator (re-seeded at every :meth:`Simulator.reset`).
+    """
+
+    gyro_noise_rad_s: float = 0.0
+    gyro_bias_rad_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    accel_noise_m_s2: float = 0.0
+    accel_bias_m_s2: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    seed: int = 0
+
+    def __post_init__(self):
+        for name in ("gyro_noise_rad_s", "accel_noise_m_s2"):
+            value = getattr(self, name)
+            try:
+                ok = math.isfinite(float(value)) and float(value) >= 0.0
+            except (TypeError, ValueError):
+                ok = False
+            if not ok:
+                raise ConfigError(f"ImuNoise.{name}={value!r}: expected a finite number >= 0")
+            object.__setattr__(self, name, float(value))
+        for name in ("gyro_bias_rad_s", "accel_bias_m_s2"):
+            object.__setattr__(self, name, _vector3(name, getattr(self, name)))
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"ImuNoise.seed={self.seed!r}: expected an integer >= 0")
 
 
 def load_mujoco_model(
@@ -139,6 +189,8 @@ class Simulator:
         bush: compliant sole layer, or ``None`` for rigid soles.
         pushes: external pushes.
         gravity: set to ``False`` for zero-gravity tests.
+        imu_noise: errors added to the gyro and accelerometer readings, or ``None`` for the
+            exact readings MuJoCo computes.
     """
 
     def __init__(
@@ -151,8 +203,11 @@ class Simulator:
         bush: SoleBush | None = None,
         pushes: tuple[Push, ...] = (),
         gravity: bool = True,
+        imu_noise: ImuNoise | None = None,
     ):
         self.spec = spec
+        self.imu_noise = imu_noise
+        self._imu_rng = None if imu_noise is None else np.random.default_rng(imu_noise.seed)
         self.model = load_mujoco_model(spec, bush=bush, timestep_s=timestep_s)
         if not gravity:
             self.model.opt.gravity[:] = 0.0
@@ -164,7 +219,7 @@ class Simulator:
             raise ConfigError(
                 f"control_rate_hz={control_rate_hz} must divide the physics rate {1 / timestep_s} Hz"
             )
-        self.steps_per_tick = int(round(steps))
+        self.steps_per_tick = round(steps)
         self.control_period_s = self.steps_per_tick * timestep_s
         self._actuator_dof = self._actuator_order(joint_names)
         self._id = self._resolve_ids()
@@ -210,15 +265,24 @@ class Simulator:
     def reset(self, q: np.ndarray, v: np.ndarray | None = None) -> None:
         """Put the robot in Pinocchio configuration ``q`` (velocity ``v``, default zero)."""
         mujoco.mj_resetData(self.model, self.data)
+        if self.imu_noise is not None:
+            self._imu_rng = np.random.default_rng(self.imu_noise.seed)
         self.data.qpos[:] = self.state_map.qpos_from_q(q, self.data.qpos)
         if v is not None:
             self.data.qvel[:] = self.state_map.qvel_from_v(q, v, self.data.qvel)
         mujoco.mj_forward(self.model, self.data)
 
     def measure(self) -> Measurement:
-        """Sensor readings at the current state (after ``mj_forward`` or a step)."""
+        """Sensor readings at the current state (after ``mj_forward`` or a step), with the
+        IMU errors of ``imu_noise`` if set (a new noise sample at every call)."""
         d, ids, sm = self.data, self._id, self.state_map
         s = d.sensordata
+        gyro = s[ids["gyro"] : ids["gyro"] + 3].copy()
+        accel = s[ids["accel"] : ids["accel"] + 3].copy()
+        if self.imu_noise is not None:
+            noise, draw = self.imu_noise, self._imu_rng.standard_normal(6)
+            gyro += np.asarray(noise.gyro_bias_rad_s) + noise.gyro_noise_rad_s * draw[:3]
+            accel += np.asarray(noise.accel_bias_m_s2) + noise.accel_noise_m_s2 * draw[3:]
 
         def ft(side: str) -> ForceTorque:
             # MuJoCo reports the force the sole exerts on its parent; the ground reaction
@@ -230,8 +294,8 @@ class Simulator:
             time_s=float(d.time),
             joint_pos_rad=d.qpos[sm.mj_qpos_index].copy(),
             joint_vel_rad_s=d.qvel[sm.mj_dof_index].copy(),
-            gyro_rad_s=s[ids["gyro"] : ids["gyro"] + 3].copy(),
-            accel_m_s2=s[ids["accel"] : ids["accel"] + 3].copy(),
+            gyro_rad_s=gyro,
+            accel_m_s2=accel,
             ft_left=ft("left"),
             ft_right=ft("right"),
         )
