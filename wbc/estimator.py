@@ -2,10 +2,16 @@
 """Floating-base state estimation from what a real robot measures: IMU and joint encoders,
 with the six-axis sensors telling which feet are on the ground.
 
-* Orientation: the IMU's gyro integrated, its tilt corrected towards the accelerometer's
-  gravity direction (a complementary filter, time constant ``tilt_time_constant_s``), after
-  taking out the IMU's own acceleration as the leg kinematics see it - walking and pushes
-  would otherwise tilt the sensed gravity by a degree or more.
+* Orientation (:class:`ImuTiltFilter`): the IMU's gyro integrated, its tilt corrected towards
+  the accelerometer's gravity direction (a complementary filter, time constant
+  ``tilt_time_constant_s``), after taking out the IMU's own acceleration as the leg kinematics
+  see it - walking and pushes would otherwise tilt the sensed gravity by a degree or more.
+  An integral term on the same correction estimates the gyro's bias (Mahony et al., "Nonlinear
+  complementary filters on the special orthogonal group", IEEE TAC 2008): without it a bias b
+  leaves a steady tilt error of b x ``tilt_time_constant_s`` and a false angular velocity b.
+* Upper-body inclination (paper Sec. III): the estimated tilt of the upper body,
+  :attr:`BaseEstimate.upper_body_tilt_rad`, and the horizontal displacement x_err = h theta of
+  an inverted pendulum of height h tilted by it, :meth:`BaseEstimate.pendulum_displacement_m`.
 * Position and linear velocity: leg kinematics from each foot in contact, whose sole is
   assumed not to slip, weighted by the feet's vertical forces. A foot's anchor is taken where
   it touches down. With compliant soles (rubber bushes of known vertical stiffness) the foot
@@ -15,7 +21,7 @@ with the six-axis sensors telling which feet are on the ground.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -24,19 +30,48 @@ from wbc.measurement import Measurement
 from wbc.robot_model import RobotModel
 from wbc.state_map import quat_wxyz_to_matrix
 
-__all__ = ["BaseEstimate", "KinematicInertialEstimator"]
+__all__ = ["BaseEstimate", "ImuTiltFilter", "KinematicInertialEstimator", "tilt_of"]
 
 GRAVITY_M_S2 = 9.81
+DEFAULT_GYRO_BIAS_GAIN_PER_S2 = 0.25
+"""Default integral gain k_i of the gyro-bias estimate (1/s^2): with the default tilt time
+constant of 1 s critically damped, a bias error decaying as (1 + t / 2 s) exp(-t / 2 s);
+see :class:`ImuTiltFilter`."""
+DEFAULT_GYRO_CALIBRATION_S = 0.5
+"""Default duration of the gyro's power-on calibration (s), see :class:`ImuTiltFilter`."""
+
+
+def tilt_of(rot_world: np.ndarray) -> np.ndarray:
+    """Tilt (rad) of a frame from upright, world frame: (x, y) of e_z x z_axis, the axis of the
+    tilt scaled by the sine of its angle - for small tilts (roll about world x, pitch about
+    world y). The same convention as the controller's upper-body tilt."""
+    return np.array([-rot_world[1, 2], rot_world[0, 2]])
 
 
 @dataclass
 class BaseEstimate:
-    """Estimated Pinocchio configuration ``q`` and velocity ``v``, and feet in contact."""
+    """Estimated Pinocchio configuration ``q`` and velocity ``v``, and feet in contact.
+
+    Attributes:
+        imu_rotation_world: IMU frame to world.
+        upper_body_tilt_rad: the upper body's tilt from upright (rad), :func:`tilt_of`
+            convention: (roll, pitch) about the world's x and y axes for small angles.
+        gyro_bias_rad_s: the gyro bias the filter has estimated (rad/s, IMU frame).
+    """
 
     q: np.ndarray
     v: np.ndarray
     contact: np.ndarray
     imu_rotation_world: np.ndarray
+    upper_body_tilt_rad: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    gyro_bias_rad_s: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    def pendulum_displacement_m(self, height_m: float) -> np.ndarray:
+        """Sec. III: the inclination error treated as the horizontal displacement (m, world
+        x and y) of an inverted pendulum of height ``height_m`` (m) leaning with the upper body:
+        h sin(pitch) forward, -h sin(roll) sideways (a positive roll leans towards -y)."""
+        roll, pitch = self.upper_body_tilt_rad
+        return height_m * np.array([pitch, -roll])
 
 
 def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -60,6 +95,135 @@ def _quat_from_rotvec(x: float, y: float, z: float) -> tuple:
     return (math.cos(0.5 * angle), s * x, s * y, s * z)
 
 
+class ImuTiltFilter:
+    """IMU orientation from gyro and accelerometer, with gyro-bias estimation.
+
+    Per update of period dt (s), with b the bias estimate and R the IMU-to-world rotation:
+
+    1. integrate the corrected rate: R <- R exp((gyro - b) dt);
+    2. the sensed up direction in the world, u = R accel - a_imu (a_imu: the IMU's own
+       acceleration if known), is used only while |u| is within 20 % of g. Its error
+       e = (u_y, -u_x, 0) / |u| (rad for small angles) is the world rotation taking u onto e_z;
+    3. proportional correction R <- exp(e dt / tau) R, tau = ``tilt_time_constant_s``;
+    4. integral correction b <- b - k_i R^T e dt, clipped to +-``gyro_bias_max_rad_s`` per axis,
+       k_i = ``gyro_bias_gain_per_s2``, only while the IMU is nearly unaccelerated and slowly
+       turning (| |u| - g | < ``bias_gate_accel_m_s2`` and |gyro - b| <
+       ``bias_gate_rate_rad_s``): during pushes and impacts the residual acceleration in u
+       would otherwise be integrated as bias.
+
+    Per horizontal axis, for small angles and a constant gyro bias beta, the tilt error d obeys
+    d'' + d' / tau + k_i d = 0 (damping ratio 1 / (2 tau sqrt(k_i))): with k_i = 0 it settles
+    at d = beta tau; with k_i > 0 it decays (at the rate 1 / (2 tau) once k_i >= 1 / (4 tau^2))
+    and b converges to beta. Only the bias about the axes that are horizontal is observable
+    from gravity: an upright IMU's yaw-rate bias stays unestimated (it turns the heading, not
+    the tilt).
+
+    Power-on calibration: for the first ``calibration_s`` after :meth:`reset` the robot is
+    taken to stand, and the bias estimate is the running mean of the gyro readings less the
+    rate the leg kinematics give for feet that do not turn (``rate_reference`` of
+    :meth:`update`; all three axes, yaw included); the integral term takes over from there.
+    The integral term alone would need several tilt time constants to find the bias, the tilt
+    off by up to beta tau meanwhile. With k_i = 0 and ``calibration_s`` = 0 this is the plain
+    complementary filter.
+
+    Args:
+        tilt_time_constant_s: how fast the tilt follows the accelerometer (s).
+        gyro_bias_gain_per_s2: k_i, the integral gain (1/s^2: rad/s of bias correction per
+            rad of tilt error and per second); 0 turns bias estimation off.
+        gyro_bias_max_rad_s: bound of the bias estimate per axis (rad/s).
+        calibration_s: how long after a reset the robot stands (feet flat, not turning) for
+            the gyro's power-on calibration (s); 0 = none.
+        bias_gate_accel_m_s2: the integral term runs while the sensed up vector's norm is
+            within this of g (m/s^2).
+        bias_gate_rate_rad_s: ... and while the corrected rate is below this (rad/s).
+    """
+
+    def __init__(self, tilt_time_constant_s: float = 1.0,
+                 gyro_bias_gain_per_s2: float = DEFAULT_GYRO_BIAS_GAIN_PER_S2,
+                 gyro_bias_max_rad_s: float = 0.1,
+                 calibration_s: float = DEFAULT_GYRO_CALIBRATION_S,
+                 bias_gate_accel_m_s2: float = 0.3,
+                 bias_gate_rate_rad_s: float = 0.5):
+        self.tilt_time_constant_s = tilt_time_constant_s
+        self.gyro_bias_gain_per_s2 = gyro_bias_gain_per_s2
+        self.gyro_bias_max_rad_s = gyro_bias_max_rad_s
+        self.calibration_s = calibration_s
+        self.bias_gate_accel_m_s2 = bias_gate_accel_m_s2
+        self.bias_gate_rate_rad_s = bias_gate_rate_rad_s
+        self.quat_wxyz = (1.0, 0.0, 0.0, 0.0)
+        self.rotation = np.eye(3)
+        self.gyro_bias_rad_s = np.zeros(3)
+        self.elapsed_s = 0.0
+        self._gyro_sum, self._gyro_count = np.zeros(3), 0
+
+    def reset(self, rotation: np.ndarray, gyro_bias_rad_s: np.ndarray | None = None) -> None:
+        """Start at the IMU-to-world ``rotation`` with a bias estimate (default zero, rad/s);
+        the power-on calibration starts again."""
+        self.rotation = np.array(rotation, float)
+        xyzw = pin.Quaternion(self.rotation).coeffs()
+        self.quat_wxyz = (float(xyzw[3]), float(xyzw[0]), float(xyzw[1]), float(xyzw[2]))
+        self.gyro_bias_rad_s = (np.zeros(3) if gyro_bias_rad_s is None
+                                else np.array(gyro_bias_rad_s, float))
+        self.elapsed_s = 0.0
+        self._gyro_sum, self._gyro_count = np.zeros(3), 0
+
+    @property
+    def calibrating(self) -> bool:
+        """Whether the power-on calibration is still running."""
+        return self.elapsed_s < self.calibration_s
+
+    @property
+    def tilt_rad(self) -> np.ndarray:
+        """The IMU frame's tilt (rad), :func:`tilt_of` convention."""
+        return tilt_of(self.rotation)
+
+    def corrected_rate(self, gyro: np.ndarray) -> np.ndarray:
+        """The gyro reading less the estimated bias (rad/s, IMU frame)."""
+        return np.asarray(gyro, float) - self.gyro_bias_rad_s
+
+    def update(self, gyro: np.ndarray, accel: np.ndarray, dt: float,
+               acc_imu_world: np.ndarray | None = None,
+               rate_reference: np.ndarray | None = None, estimate_bias: bool = True) -> None:
+        """One step: gyro (rad/s) and accelerometer (m/s^2) in the IMU frame, period dt (s),
+        the IMU's own acceleration ``acc_imu_world`` (m/s^2, world) or ``None`` for zero.
+
+        ``rate_reference`` (rad/s, IMU frame): the true rate as known otherwise (the leg
+        kinematics of a standing robot), used by the power-on calibration: it averages
+        ``gyro - rate_reference`` (``gyro`` alone without one). ``estimate_bias=False``
+        holds the bias estimate (the integral term) for this step."""
+        calibrating = self.calibrating
+        if calibrating:
+            self._gyro_sum += gyro if rate_reference is None else gyro - rate_reference
+            self._gyro_count += 1
+            self.gyro_bias_rad_s = np.clip(self._gyro_sum / self._gyro_count,
+                                           -self.gyro_bias_max_rad_s, self.gyro_bias_max_rad_s)
+        rate = self.corrected_rate(gyro)
+        quat = _quat_mul(self.quat_wxyz, _quat_from_rotvec(*(float(g) * dt for g in rate)))
+        # specific force in the world, less the IMU's own acceleration: what remains is
+        # gravity's direction
+        rot = quat_wxyz_to_matrix(np.array(quat))
+        up = rot @ np.asarray(accel, float)
+        if acc_imu_world is not None:
+            up = up - acc_imu_world
+        norm = math.sqrt(float(up @ up))
+        if 0.8 * GRAVITY_M_S2 < norm < 1.2 * GRAVITY_M_S2 and dt > 0:
+            # the world direction the accelerometer calls up, pulled towards e_z
+            up = up / norm
+            gain = dt / self.tilt_time_constant_s
+            quat = _quat_mul(_quat_from_rotvec(up[1] * gain, -up[0] * gain, 0.0), quat)
+            k_i = self.gyro_bias_gain_per_s2
+            if (k_i > 0.0 and estimate_bias and not calibrating
+                    and abs(norm - GRAVITY_M_S2) < self.bias_gate_accel_m_s2
+                    and float(rate @ rate) < self.bias_gate_rate_rad_s ** 2):
+                err_imu = rot.T @ np.array([up[1], -up[0], 0.0])
+                self.gyro_bias_rad_s = np.clip(self.gyro_bias_rad_s - k_i * dt * err_imu,
+                                               -self.gyro_bias_max_rad_s, self.gyro_bias_max_rad_s)
+        self.elapsed_s += max(dt, 0.0)
+        n = math.sqrt(sum(c * c for c in quat))
+        self.quat_wxyz = tuple(c / n for c in quat)
+        self.rotation = quat_wxyz_to_matrix(np.array(self.quat_wxyz))
+
+
 class KinematicInertialEstimator:
     """See the module docstring.
 
@@ -70,24 +234,47 @@ class KinematicInertialEstimator:
         bush_stiffness_n_m: vertical stiffness of the sole bush, or ``None`` for rigid soles.
         acceleration_time_constant_s: low-pass of the IMU acceleration that is taken out of
             the accelerometer's reading before it corrects the tilt (s).
+        gyro_bias_gain_per_s2: integral gain of the gyro-bias estimate (1/s^2: rad/s of bias
+            per rad of tilt error and second; 0 = no bias estimation), see
+            :class:`ImuTiltFilter`.
+        gyro_bias_max_rad_s: bound of the gyro-bias estimate per axis (rad/s).
+        gyro_bias_stand_s: the bias integral runs once both feet have been in contact this
+            long (s): while standing, not in the double supports of walking, where the
+            acceleration taken out of the accelerometer leaves systematic tilt errors
+            (walking forward: about 2 mrad) that it would take for bias.
+        gyro_calibration_s: how long after :meth:`reset` the robot stands for the gyro's
+            power-on calibration (s; 0 = none), see :class:`ImuTiltFilter`; its reference is
+            the IMU rate of the leg kinematics with the feet in contact held still. Not used
+            with compliant soles (``bush_stiffness_n_m``): the bushes tilt under the settling
+            load unseen by the kinematics, and the calibration would take that for bias.
     """
 
     def __init__(self, robot: RobotModel, contact_force_n: float = 30.0,
                  tilt_time_constant_s: float = 1.0, bush_stiffness_n_m: float | None = None,
-                 acceleration_time_constant_s: float = 0.02):
+                 acceleration_time_constant_s: float = 0.02,
+                 gyro_bias_gain_per_s2: float = DEFAULT_GYRO_BIAS_GAIN_PER_S2,
+                 gyro_bias_max_rad_s: float = 0.1,
+                 gyro_calibration_s: float = DEFAULT_GYRO_CALIBRATION_S,
+                 gyro_bias_stand_s: float = 0.5):
         self.robot = robot
         self.acceleration_time_constant_s = acceleration_time_constant_s
         self.bush_stiffness_n_m = bush_stiffness_n_m
         self.data = robot.model.createData()
         self.contact_force_n = contact_force_n
         self.tilt_time_constant_s = tilt_time_constant_s
-        self._rot_imu = np.eye(3)
-        self._quat_imu = (1.0, 0.0, 0.0, 0.0)  # (w, x, y, z), IMU frame to world
+        # the calibration's reference assumes feet that do not turn: on rubber bushes they do
+        # (the bush tilts as it takes the load), which the rigid model does not see
+        self.tilt_filter = ImuTiltFilter(tilt_time_constant_s, gyro_bias_gain_per_s2,
+                                         gyro_bias_max_rad_s,
+                                         0.0 if bush_stiffness_n_m else gyro_calibration_s)
+        self.gyro_bias_stand_s = gyro_bias_stand_s
+        self._stand_s = 0.0
         self._anchor_pos = np.zeros((2, 3))
         self._contact = np.ones(2, bool)
         self._last_time = None
         self._q = pin.neutral(robot.model)
-        self._frames = [robot.imu_frame] + [f.sole_center for f in robot.feet]
+        self._frames = ([robot.imu_frame, robot.upper_body_frame]
+                        + [f.sole_center for f in robot.feet])
         self._v = np.zeros(robot.nv)
         self._vel_imu_world = None
         self._acc_imu_world = np.zeros(3)
@@ -96,12 +283,11 @@ class KinematicInertialEstimator:
         """Start from a known initial configuration (the robot's pose at power-on)."""
         model = self.robot.model
         pin.framesForwardKinematics(model, self.data, q_initial)
-        self._rot_imu = self.data.oMf[self.robot.imu_frame].rotation.copy()
-        xyzw = pin.Quaternion(self._rot_imu).coeffs()
-        self._quat_imu = (float(xyzw[3]), float(xyzw[0]), float(xyzw[1]), float(xyzw[2]))
+        self.tilt_filter.reset(self.data.oMf[self.robot.imu_frame].rotation)
         for k, foot in enumerate(self.robot.feet):
             self._anchor_pos[k] = self.data.oMf[foot.sole_center].translation
         self._contact[:] = True
+        self._stand_s = 0.0
         self._last_time = measurement.time_s
         self._q = q_initial.copy()
         self._v = np.zeros(self.robot.nv)
@@ -109,27 +295,10 @@ class KinematicInertialEstimator:
         self._acc_imu_world = np.zeros(3)
         return self.update(measurement)
 
-    def _update_orientation(self, gyro: np.ndarray, accel: np.ndarray, dt: float) -> None:
-        quat = _quat_mul(self._quat_imu, _quat_from_rotvec(*(float(g) * dt for g in gyro)))
-        # specific force in the world, less the IMU's own acceleration (from the kinematic
-        # velocity of the previous ticks): what remains is gravity's direction
-        up = quat_wxyz_to_matrix(np.array(quat)) @ np.asarray(accel, float) - self._acc_imu_world
-        norm = math.sqrt(float(up @ up))
-        if 0.8 * GRAVITY_M_S2 < norm < 1.2 * GRAVITY_M_S2 and dt > 0:
-            # the world direction the accelerometer calls up, pulled towards e_z
-            up = up / norm
-            gain = dt / self.tilt_time_constant_s
-            quat = _quat_mul(_quat_from_rotvec(up[1] * gain, -up[0] * gain, 0.0), quat)
-        n = math.sqrt(sum(c * c for c in quat))
-        self._quat_imu = tuple(c / n for c in quat)
-        self._rot_imu = quat_wxyz_to_matrix(np.array(self._quat_imu))
-
     def update(self, measurement: Measurement) -> BaseEstimate:
         robot, model, data = self.robot, self.robot.model, self.data
         dt = 0.0 if self._last_time is None else measurement.time_s - self._last_time
         self._last_time = measurement.time_s
-        self._update_orientation(measurement.gyro_rad_s, measurement.accel_m_s2, dt)
-
         # leg kinematics with the base at the origin: everything below is in the base frame
         q_rel = pin.neutral(model)
         q_rel[7:] = measurement.joint_pos_rad
@@ -139,13 +308,23 @@ class KinematicInertialEstimator:
         for frame in self._frames:
             pin.updateFramePlacement(model, data, frame)
         base_imu = data.oMf[robot.imu_frame]
-        rot_base = self._rot_imu @ base_imu.rotation.T
         omega_imu_rel = pin.getFrameVelocity(model, data, robot.imu_frame,
                                              pin.LOCAL_WORLD_ALIGNED).angular
-        omega_world = self._rot_imu @ measurement.gyro_rad_s - rot_base @ omega_imu_rel
-
         fz = np.array([measurement.ft_left.force_n[2], measurement.ft_right.force_n[2]])
         contact = fz > self.contact_force_n
+
+        filt = self.tilt_filter
+        rate_ref = (self._stance_imu_rate(base_imu.rotation, omega_imu_rel, fz, contact)
+                    if filt.calibrating else None)
+        # the bias integral only while standing: walking leaves systematic errors in the
+        # acceleration taken out of the accelerometer, which it would take for bias
+        self._stand_s = self._stand_s + dt if contact.all() else 0.0
+        filt.update(measurement.gyro_rad_s, measurement.accel_m_s2, dt, self._acc_imu_world,
+                    rate_reference=rate_ref, estimate_bias=self._stand_s >= self.gyro_bias_stand_s)
+        rot_imu, gyro = filt.rotation, filt.corrected_rate(measurement.gyro_rad_s)
+        rot_base = rot_imu @ base_imu.rotation.T
+        omega_world = rot_imu @ gyro - rot_base @ omega_imu_rel
+
         positions, velocities, weights = [], [], []
         for k, foot in enumerate(robot.feet):
             sole = data.oMf[foot.sole_center]
@@ -183,7 +362,26 @@ class KinematicInertialEstimator:
         self._q, self._v = q, v
         self._track_imu_acceleration(base_imu.translation, rot_base, lin_world, omega_world,
                                      omega_imu_rel, dt)
-        return BaseEstimate(q=q, v=v, contact=contact.copy(), imu_rotation_world=self._rot_imu)
+        return BaseEstimate(
+            q=q, v=v, contact=contact.copy(), imu_rotation_world=rot_imu,
+            upper_body_tilt_rad=tilt_of(rot_base @ data.oMf[robot.upper_body_frame].rotation),
+            gyro_bias_rad_s=filt.gyro_bias_rad_s.copy())
+
+    def _stance_imu_rate(self, rot_imu_rel: np.ndarray, omega_imu_rel: np.ndarray,
+                         fz: np.ndarray, contact: np.ndarray) -> np.ndarray | None:
+        """The IMU's angular velocity (rad/s, IMU frame) the joint encoders give if the feet
+        in contact do not turn (force-weighted over them), or ``None`` with no foot down: what
+        an exact gyro would read while the robot stands."""
+        rates, weights = [], []
+        for k, foot in enumerate(self.robot.feet):
+            if contact[k]:
+                w_foot = pin.getFrameVelocity(self.robot.model, self.data, foot.sole_center,
+                                              pin.LOCAL_WORLD_ALIGNED).angular
+                rates.append(rot_imu_rel.T @ (omega_imu_rel - w_foot))
+                weights.append(fz[k])
+        if not weights:
+            return None
+        return sum(w * r for w, r in zip(weights, rates)) / sum(weights)
 
     def _track_imu_acceleration(self, imu_rel: np.ndarray, rot_base: np.ndarray,
                                 base_vel_world: np.ndarray, omega_world: np.ndarray,
