@@ -5,8 +5,12 @@
 import numpy as np
 import pytest
 
-from gait.cyclic import (BoundaryConditionSolver, cyclic_dcm, dcm_end_of_samples,
-                         step_zmp_samples)
+from gait.cyclic import (
+    BoundaryConditionSolver,
+    cyclic_dcm,
+    dcm_end_of_samples,
+    step_zmp_samples,
+)
 from gait.divergent import dcm_step
 from gait.lipm import natural_frequency
 from gait.step_plan import MoveCommand, plan_steps

@@ -3,6 +3,7 @@
 its pendulum is the exact LIPM, it lands on the cyclic gait from rest, its replans keep
 every trajectory continuous, and M_virtual accelerates its pendulum (Eq. 3)."""
 
+import itertools
 import math
 
 import numpy as np
@@ -60,7 +61,7 @@ def test_pendulum_is_integrated_exactly_tick_to_tick():
     refs = _run(gen, 2000, {100: lambda g: g.start(FORWARD)})
     w2 = 9.81 / PARAMS.pendulum_height_m
     worst = 0.0
-    for a, b in zip(refs[:-1], refs[1:]):
+    for a, b in itertools.pairwise(refs):
         p = a.pendulum_m - _pendulum_acc(a) / w2  # the pendulum's ZMP held over the tick
         x, v = a.pendulum_m.copy(), a.pendulum_vel_m_s.copy()
         h = DT / 50
@@ -200,12 +201,12 @@ def _virtual_push(step_changes, force_n=100.0):
     gen = WalkingPatternGenerator(params, DT, FEET, np.zeros(2))
     gen.start(MoveCommand(step_s=0.5, double_support_s=0.1))
     moment = np.array([force_n * params.pendulum_height_m, 0.0])
-    ends = []
+    ends, target = [], gen.dcm_target.copy()  # the target of the step under way
     for _ in range(7000):
         gen.step(moment if 3.2 <= gen.time_s < 3.3 else None)
         if gen.tick == gen.phase.start_tick and gen.time_s > 3.3:
-            ends.append(float(np.linalg.norm(gen.reference().dcm_m - ends_target[0])))
-        ends_target = [gen.dcm_target.copy()]
+            ends.append(float(np.linalg.norm(gen.reference().dcm_m - target)))
+        target = gen.dcm_target.copy()
     return gen, ends
 
 

@@ -15,11 +15,11 @@ from gait.reduced_models import (
 G = 9.81
 
 
-def _ground_moment_about(p, masses, pos, acc, ldot=np.zeros(3)):
+def _ground_moment_about(p, masses, pos, acc, ldot=(0.0, 0.0, 0.0)):
     """Horizontal moment about ground point p of the ground reaction that makes the masses
     move as given (Newton-Euler): sum (r_i - p) x m_i (a_i + g e_z) + L_dot."""
     p3 = np.array([p[0], p[1], 0.0])
-    total = ldot.copy()
+    total = np.array(ldot, float)
     for m, r, a in zip(masses, pos, acc):
         total += np.cross(r - p3, m * (a + np.array([0, 0, G])))
     return total[:2]

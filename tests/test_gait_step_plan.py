@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """Footstep plans from move commands, and bad commands named."""
 
+import itertools
 import math
 
 import pytest
@@ -20,7 +21,7 @@ def test_walking_in_place_alternates_on_the_spot():
 def test_forward_walking_step_length_is_speed_times_duration():
     speed = 1.55 / 3.6  # 1.55 km/h, the paper's walking speed
     steps = plan_steps(MoveCommand(forward_speed_m_s=speed, step_s=0.5), 8)
-    lengths = [b.x_m - a.x_m for a, b in zip(steps, steps[1:])]
+    lengths = [b.x_m - a.x_m for a, b in itertools.pairwise(steps)]
     assert lengths == pytest.approx([speed * 0.5] * 7)
 
 
@@ -28,8 +29,8 @@ def test_turning_rotates_each_step_and_keeps_the_width():
     rate = math.radians(20.0)
     steps = plan_steps(MoveCommand(turn_rate_rad_s=rate, step_s=0.5), 6, width_m=0.16)
     yaws = [s.yaw_rad for s in steps]
-    assert [b - a for a, b in zip(yaws, yaws[1:])] == pytest.approx([rate * 0.5] * 5)
-    for a, b in zip(steps, steps[1:]):  # consecutive feet stay a width apart (in place)
+    assert [b - a for a, b in itertools.pairwise(yaws)] == pytest.approx([rate * 0.5] * 5)
+    for a, b in itertools.pairwise(steps):  # consecutive feet stay a width apart (in place)
         assert math.hypot(b.x_m - a.x_m, b.y_m - a.y_m) == pytest.approx(0.16, abs=0.01)
 
 

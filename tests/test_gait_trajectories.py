@@ -5,13 +5,18 @@ differences."""
 import numpy as np
 import pytest
 
-from gait.trajectories import quintic, swing_foot, zmp_double_support, zmp_single_support
+from gait.trajectories import (
+    quintic,
+    swing_foot,
+    zmp_double_support,
+    zmp_single_support,
+)
 
 
 def test_quintic_derivatives_match_finite_differences():
     s = np.linspace(0.01, 0.99, 50)
     h = 1e-6
-    b, db, ddb = quintic(s)
+    _b, db, ddb = quintic(s)
     np.testing.assert_allclose((quintic(s + h)[0] - quintic(s - h)[0]) / (2 * h), db, atol=1e-6)
     np.testing.assert_allclose((quintic(s + h)[1] - quintic(s - h)[1]) / (2 * h), ddb, atol=1e-5)
     assert quintic(0.0)[0] == 0 and quintic(1.0)[0] == 1

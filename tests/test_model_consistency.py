@@ -5,8 +5,8 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
-
 from conftest import random_configuration
+
 from wbc.sim import Simulator, load_robot
 
 N_CONFIGS = 20

@@ -24,7 +24,7 @@ def _cone_ok(f, n, mu):
 def test_friction_pyramid_is_inside_the_cone(mu, normal, force):
     n = np.array(normal) + np.array([0.0, 0.0, 1.5])  # keep it roughly upward and non-zero
     n /= np.linalg.norm(n)
-    c, lo, up = blocks.friction_pyramid(mu, n[None])
+    c, _lo, up = blocks.friction_pyramid(mu, n[None])
     f = np.array(force)
     inside_pyramid = np.all(c @ f <= up + 1e-12)
     if inside_pyramid:

@@ -8,9 +8,9 @@ import pytest
 
 from wbc.cli import main
 from wbc.log import load_log
+from wbc.runner import run_scenario
 from wbc.scenario import apply_overrides, load_scenario
 from wbc.summary import detect_steps
-from wbc.runner import run_scenario
 
 
 def test_pd_stand_run_writes_log_and_summary(tmp_path, capsys):

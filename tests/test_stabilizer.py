@@ -7,8 +7,12 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
 from gait.lipm import critical_damping_gains, dcm, dcm_gain, natural_frequency
-from wbc.stabilizer import (ModelPendulum, moment_split_references, stabilizing_moment,
-                            wheel_moment_from_angular_momentum_rate)
+from wbc.stabilizer import (
+    ModelPendulum,
+    moment_split_references,
+    stabilizing_moment,
+    wheel_moment_from_angular_momentum_rate,
+)
 
 M, H, G = 50.0, 0.74, 9.81
 

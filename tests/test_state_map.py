@@ -5,8 +5,8 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
-
 from conftest import random_configuration
+
 from wbc.sim import Simulator, SoleBush
 from wbc.state_map import StateMap, quat_wxyz_to_matrix
 

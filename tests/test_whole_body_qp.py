@@ -135,7 +135,7 @@ def test_qp_at_random_states_respects_its_bounds(robot, recorded, seed, scale):
     assert np.all(cop <= t.contact_points[:, :2].max(axis=0) + 1e-9)
 
 
-def _rigid_box_tick(m_stab, zmp_des, feedback=np.zeros(2)):
+def _rigid_box_tick(m_stab, zmp_des, feedback=(0.0, 0.0)):
     """A floating rigid box (no joints) on four corners, its state and Jacobians by hand."""
     mass, inertia, height = 10.0, np.diag([0.2, 0.3, 0.4]), 0.5
     com = np.array([0.0, 0.0, height])
@@ -197,7 +197,7 @@ def test_a_ground_reaction_moment_limit_bounds_m_cmpl(solver):
     """The paper's Fig. 14 limit: with M_cmpl bounded tighter than statics needs, the QP puts
     M_cmpl on the bound (the box then accelerates) and the dynamics still hold."""
     m_stab, zmp, delta = np.array([3.0, -2.0]), np.array([0.02, -0.01]), np.array([0.5, 0.2])
-    t, mass, corners, com = _rigid_box_tick(m_stab, zmp, delta)
+    t, mass, _corners, com = _rigid_box_tick(m_stab, zmp, delta)
     free = mass * 9.81 * (com[:2] - zmp) - delta            # (-2.46, 0.78) Nm unbounded
     t = dataclasses.replace(t, m_cmpl_lower=np.array([-1.0, -1.0]),
                             m_cmpl_upper=np.array([1.0, 1.0]))

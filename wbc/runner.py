@@ -171,8 +171,8 @@ def run_scenario(
 
     log = TickLog()
     log.units.update(_UNITS)
-    n_ticks = int(round(scenario.duration_s / sim.control_period_s))
-    report_every = max(1, int(round(0.1 / sim.control_period_s)))
+    n_ticks = round(scenario.duration_s / sim.control_period_s)
+    report_every = max(1, round(0.1 / sim.control_period_s))
     fell = False
     driver = GaitDriver(schedule)
     for tick in range(n_ticks):

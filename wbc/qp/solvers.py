@@ -213,7 +213,7 @@ class QpsolversSolver:
         for i, opts in enumerate(tries):
             try:
                 solution = qps.solve_problem(problem, solver=self.name, **opts)
-            except Exception as exc:  # a backend may raise on a hard problem: report, not crash
+            except Exception as exc:  # noqa: BLE001 - a backend may raise on a hard problem: report, not crash
                 return QpResult(None, False, f"exception: {exc}", time.perf_counter() - t0)
             x = solution.x
             polished = i == 0 or getattr(solution.extras.get("info"), "status_polish", 0) == 1
