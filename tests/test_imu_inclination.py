@@ -339,3 +339,19 @@ def test_bad_imu_settings_in_the_scenario_table_raise_config_error():
         ImuNoise(accel_noise_m_s2=-0.5)
     with pytest.raises(ConfigError, match="gyro_bias_rad_s"):
         ImuNoise(gyro_bias_rad_s=(0.01, 0.0))
+
+
+def test_with_exact_sensors_the_power_on_calibration_finds_no_bias(spec, robot):
+    """The robot settling on its soles in the first ticks rotates it in a way the leg
+    kinematics do not see; the calibration must not take that for a gyro bias."""
+    from wbc.controller import BalanceController, BalanceParams
+    from wbc.sim import Simulator
+
+    sim = Simulator(spec, robot.joint_names)
+    sim.reset(robot.nominal_configuration())
+    ctrl = BalanceController(robot, BalanceParams(), None, sim.control_period_s)
+    ctrl.reset(sim.measure())
+    for _ in range(700):  # past the 0.5 s calibration
+        sim.step(ctrl.compute(sim.measure()).torque_nm)
+    assert not ctrl.estimator.tilt_filter.calibrating
+    assert np.abs(ctrl.estimator.tilt_filter.gyro_bias_rad_s).max() < 5e-5  # rad/s

@@ -119,8 +119,8 @@ class ImuTiltFilter:
     the tilt).
 
     Power-on calibration: for the first ``calibration_s`` after :meth:`reset` the robot is
-    taken to stand, and the bias estimate is the running mean of the gyro readings less the
-    rate the leg kinematics give for feet that do not turn (``rate_reference`` of
+    taken to stand, and the bias estimate is the running median of the gyro readings
+    less the rate the leg kinematics give for feet that do not turn (``rate_reference`` of
     :meth:`update`; all three axes, yaw included); the integral term takes over from there.
     The integral term alone would need several tilt time constants to find the bias, the tilt
     off by up to beta tau meanwhile. With k_i = 0 and ``calibration_s`` = 0 this is the plain
@@ -133,6 +133,8 @@ class ImuTiltFilter:
         gyro_bias_max_rad_s: bound of the bias estimate per axis (rad/s).
         calibration_s: how long after a reset the robot stands (feet flat, not turning) for
             the gyro's power-on calibration (s); 0 = none.
+        calibration_settle_s: the calibration ignores its first part (s): the robot settling
+            on its soles, a rotation the kinematics do not see.
         bias_gate_accel_m_s2: the integral term runs while the sensed up vector's norm is
             within this of g (m/s^2).
         bias_gate_rate_rad_s: ... and while the corrected rate is below this (rad/s).
@@ -142,19 +144,21 @@ class ImuTiltFilter:
                  gyro_bias_gain_per_s2: float = DEFAULT_GYRO_BIAS_GAIN_PER_S2,
                  gyro_bias_max_rad_s: float = 0.1,
                  calibration_s: float = DEFAULT_GYRO_CALIBRATION_S,
+                 calibration_settle_s: float = 0.05,
                  bias_gate_accel_m_s2: float = 0.3,
                  bias_gate_rate_rad_s: float = 0.5):
         self.tilt_time_constant_s = tilt_time_constant_s
         self.gyro_bias_gain_per_s2 = gyro_bias_gain_per_s2
         self.gyro_bias_max_rad_s = gyro_bias_max_rad_s
         self.calibration_s = calibration_s
+        self.calibration_settle_s = calibration_settle_s
         self.bias_gate_accel_m_s2 = bias_gate_accel_m_s2
         self.bias_gate_rate_rad_s = bias_gate_rate_rad_s
         self.quat_wxyz = (1.0, 0.0, 0.0, 0.0)
         self.rotation = np.eye(3)
         self.gyro_bias_rad_s = np.zeros(3)
         self.elapsed_s = 0.0
-        self._gyro_sum, self._gyro_count = np.zeros(3), 0
+        self._gyro_samples: list[np.ndarray] = []
 
     def reset(self, rotation: np.ndarray, gyro_bias_rad_s: np.ndarray | None = None) -> None:
         """Start at the IMU-to-world ``rotation`` with a bias estimate (default zero, rad/s);
@@ -165,7 +169,7 @@ class ImuTiltFilter:
         self.gyro_bias_rad_s = (np.zeros(3) if gyro_bias_rad_s is None
                                 else np.array(gyro_bias_rad_s, float))
         self.elapsed_s = 0.0
-        self._gyro_sum, self._gyro_count = np.zeros(3), 0
+        self._gyro_samples: list[np.ndarray] = []
 
     @property
     def calibrating(self) -> bool:
@@ -192,10 +196,12 @@ class ImuTiltFilter:
         ``gyro - rate_reference`` (``gyro`` alone without one). ``estimate_bias=False``
         holds the bias estimate (the integral term) for this step."""
         calibrating = self.calibrating
-        if calibrating:
-            self._gyro_sum += gyro if rate_reference is None else gyro - rate_reference
-            self._gyro_count += 1
-            self.gyro_bias_rad_s = np.clip(self._gyro_sum / self._gyro_count,
+        if calibrating and self.elapsed_s >= self.calibration_settle_s:
+            self._gyro_samples.append(np.asarray(gyro if rate_reference is None
+                                                 else gyro - rate_reference, float))
+            # the running median, not the mean: the first ticks on the ground (the contact
+            # settling, which the kinematics do not see) read as large outliers
+            self.gyro_bias_rad_s = np.clip(np.median(self._gyro_samples, axis=0),
                                            -self.gyro_bias_max_rad_s, self.gyro_bias_max_rad_s)
         rate = self.corrected_rate(gyro)
         quat = _quat_mul(self.quat_wxyz, _quat_from_rotvec(*(float(g) * dt for g in rate)))

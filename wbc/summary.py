@@ -195,8 +195,11 @@ def split_statistics(log: dict[str, np.ndarray]) -> dict[str, Any]:
     stats: dict[str, Any] = {f"peak_{k}_nm": peak(k) for k in
                              ("m_stab", "m_cmpl", "m_pend", "m_wheel", "m_model_zmp")}
     upper, lower = log["cmpl_upper"], log["cmpl_lower"]
+    bound = np.where(log["m_cmpl"] >= 0, upper, lower)
     with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(log["m_cmpl"] >= 0, log["m_cmpl"] / upper, log["m_cmpl"] / lower)
+        # where the desired ZMP sits on the polygon's edge the bound is ~0 and the ratio
+        # says nothing: only bounds of at least 1 Nm count
+        ratio = np.where(np.abs(bound) >= 1.0, log["m_cmpl"] / bound, np.nan)
     stats["peak_cmpl_saturation"] = float(np.nanmax(ratio))
     stats["active_ticks"] = {k[len("active_"):]: int(np.sum(log[k])) for k in log
                              if k.startswith("active_")}
