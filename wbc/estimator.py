@@ -146,7 +146,7 @@ class ImuTiltFilter:
                  calibration_s: float = DEFAULT_GYRO_CALIBRATION_S,
                  calibration_settle_s: float = 0.05,
                  bias_gate_accel_m_s2: float = 0.3,
-                 bias_gate_rate_rad_s: float = 0.5):
+                 bias_gate_rate_rad_s: float = 0.15):
         self.tilt_time_constant_s = tilt_time_constant_s
         self.gyro_bias_gain_per_s2 = gyro_bias_gain_per_s2
         self.gyro_bias_max_rad_s = gyro_bias_max_rad_s
