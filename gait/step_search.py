@@ -124,19 +124,22 @@ class StepSearch:
                                   "error_on_fail": False},
                 "error_on_fail": True}
         self._solver = ca.nlpsol("step_search", "sqpmethod", {"x": x, "p": p, "f": cost}, opts)
-        self._residual = ca.Function("residual", [x, p], [residual])
+        # the boundary residual of an answer, in numpy (a CasADi call costs tens of us)
+        self._growth = math.exp(omega0 * t_db)
+        self._ramp = double_support_ramp(omega0, t_db, dt_s)
         self.failures = 0
 
     def solve(self, q0, p_ss, a, l_nom, b_offset, q_offset, t_nom: float, t_min: float,
               t_max: float, dl_min, dl_max) -> StepSearchResult:
         """All positions (m) in the support foot's frame, x and y."""
-        params = np.concatenate([np.asarray(v, float).reshape(2)
-                                 for v in (q0, p_ss, a, l_nom, b_offset, q_offset)] + [[t_nom]])
-        lbx = np.r_[np.asarray(dl_min, float).reshape(2), t_min]
-        ubx = np.r_[np.asarray(dl_max, float).reshape(2), t_max]
-        x0 = np.r_[0.0, 0.0, min(max(t_nom, t_min), t_max)]
+        q0, p_ss, a, l_nom, b_offset, q_offset = (np.asarray(v, float).reshape(2) for v in
+                                                  (q0, p_ss, a, l_nom, b_offset, q_offset))
+        params = np.concatenate((q0, p_ss, a, l_nom, b_offset, q_offset, (t_nom,)))
+        lbx = np.append(np.asarray(dl_min, float), t_min)
+        ubx = np.append(np.asarray(dl_max, float), t_max)
+        x0 = np.array([0.0, 0.0, min(max(t_nom, t_min), t_max)])
         try:
-            x = np.array(self._solver(x0=x0, p=params, lbx=lbx, ubx=ubx)["x"]).ravel()
+            x = self._solver(x0=x0, p=params, lbx=lbx, ubx=ubx)["x"].full().ravel()
             solved = bool(np.all(np.isfinite(x)))
         except RuntimeError:
             solved = False
@@ -144,7 +147,10 @@ class StepSearch:
             self.failures += 1
             x = np.r_[self.landing_for_duration(q0, p_ss, a, l_nom, b_offset, q_offset, x0[2]), x0[2]]
             x[:2] = np.clip(x[:2], lbx[:2], ubx[:2])
-        residual = np.array(self._residual(x, params)).ravel()
+        landing = l_nom + x[:2]
+        q_land = p_ss + (q0 - p_ss) * math.exp(self.omega0 * x[2])
+        q_end = self._growth * q_land - a * (self._growth - 1.0) - (landing + b_offset - a) * self._ramp
+        residual = q_end - (landing + q_offset)  # as in the program (dcm_after_step)
         return StepSearchResult(x[:2], float(x[2]), float(np.linalg.norm(residual)), solved)
 
     def landing_for_duration(self, q0, p_ss, a, l_nom, b_offset, q_offset, t_ss: float

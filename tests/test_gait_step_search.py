@@ -123,3 +123,17 @@ def test_a_failed_solve_falls_back_to_the_closed_form():
                                        np.zeros(2), np.zeros(2), np.zeros(2), 0.3)
     np.testing.assert_allclose(result.dL, held)
     assert result.residual_m < 1e-9
+
+
+def test_the_reported_residual_is_the_boundary_error_of_the_answer():
+    """residual_m against dcm_after_step evaluated on the returned landing and duration."""
+    search = StepSearch(W0, 0.1)
+    q0, p_ss, a = np.array([0.06, -0.02]), np.array([0.005, 0.0]), np.array([0.045, 0.0])
+    l_nom, b_off, q_off = np.array([0.0, -0.16]), np.array([-0.04, 0.0]), np.array([0.01, 0.03])
+    result = search.solve(q0, p_ss, a, l_nom, b_off, q_off, 0.4, 0.2, 0.6,
+                          np.array([-0.05, -0.05]), np.array([0.05, 0.05]))  # too tight to meet
+    landing = l_nom + result.dL
+    q_end = dcm_after_step(q0, p_ss, result.t_ss, a, landing + b_off, 0.1, W0, 0.001)
+    assert result.residual_m == pytest.approx(float(np.linalg.norm(q_end - landing - q_off)),
+                                              abs=1e-12)
+    assert result.residual_m > 1e-3  # the limits bind: the boundary is not met
