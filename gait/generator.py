@@ -612,6 +612,7 @@ class WalkingPatternGenerator:
 
         remaining = ph.duration_s - i0 * self.dt          # time to the touchdown
         elapsed_ss = max(0.0, i0 * self.dt - ph.ds_s)
+        rest_ds = ph.ds_s - min(i0 * self.dt, ph.ds_s)  # the search's time runs to touchdown
         ss_zmp = self._cache["zmp"][max(i0, round(ph.ds_s / self.dt)):].mean(axis=0)
         heading = _heading(float(ph.landing[swing, 2]))
         landing_nom = local(ph.landing[swing, :2])
@@ -630,9 +631,8 @@ class WalkingPatternGenerator:
             l_nom=landing_nom,
             b_offset=-self._heel_toe(float(landing_nom[0])) * (rot.T @ heading),  # its heel
             q_offset=local(self.dcm_target) - landing_nom, t_nom=remaining,
-            t_min=max(p.min_replan_swing_s, p.min_single_support_s - elapsed_ss),
-            t_max=max(p.min_replan_swing_s, p.max_single_support_s - elapsed_ss)
-            + (ph.ds_s - min(i0 * self.dt, ph.ds_s)),
+            t_min=max(p.min_replan_swing_s, p.min_single_support_s - elapsed_ss) + rest_ds,
+            t_max=max(p.min_replan_swing_s, p.max_single_support_s - elapsed_ss) + rest_ds,
             dl_min=lo - landing_nom, dl_max=hi - landing_nom)
         if not np.all(np.isfinite(result.dL)) or (
                 np.abs(result.dL).max() < 1e-3 and abs(result.t_ss - remaining) < self.dt):

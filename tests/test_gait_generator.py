@@ -227,3 +227,13 @@ def test_without_step_changes_the_same_virtual_push_leaves_the_pendulum_off_its_
     # the ZMP stays in the sole: every later step ends further from the cyclic gait
     assert without[-1] > without[2] > 0.05
     assert without[-1] > 100 * max(with_steps[-1], 1e-4)
+
+
+def test_a_step_changed_in_double_support_keeps_the_shortest_single_support():
+    """The search's time runs to the touchdown, so in double support its lower bound holds the
+    rest of the double support too: a push that wants the quickest step gets no single support
+    shorter than ``min_single_support_s``."""
+    gen, _ = _virtual_push(step_changes=True, force_n=400.0)
+    changes = [c for c in gen.step_changes if c["step_index"] == gen.step_changes[0]["step_index"]]
+    assert changes, "a 400 N virtual push must change the step"
+    assert min(c["single_support_s"] for c in changes) >= PARAMS.min_single_support_s - DT / 2
