@@ -60,8 +60,9 @@ def benchmark_step_search(n_states: int = 200, seed: int = 0, t_db_s: float = 0.
                           dt_s: float = 0.001) -> dict[str, np.ndarray]:
     """Solve times (s) of the step position and duration search on ``n_states`` random
     reachable states (each built from a landing change and a single-support time inside the
-    limits, pendulum height 0.74 m): ``nlp`` the CasADi program with the duration free,
-    ``closed_form`` Eq. 34 for the same states with the duration held."""
+    limits, pendulum height 0.74 m): ``nlp`` the CasADi program with the duration free;
+    ``closed_form`` Eq. 34 (the LIPM's step change for the same initial divergent component,
+    no pendulum moment, 0.3 s to the double support), for the cost of the closed form."""
     w0 = natural_frequency(0.74)
     rng = np.random.default_rng(seed)
     search = StepSearch(w0, t_db_s, dt_s)

@@ -235,6 +235,7 @@ class WalkingPatternGenerator:
         self._planned = replace(command, forward_speed_m_s=0.0, lateral_speed_m_s=0.0,
                                 turn_rate_rad_s=0.0)
         self._planned = self._ramped(command)
+        self._step_search(command.double_support_s)  # built now, not on the tick of a push
         swing = SIDES.index(first_swing)
         self._enter(self._walk_phase(self.phase.index + 1, self.tick, 1 - swing, self.phase.feet,
                                      start_zmp=self._current_zmp(), first=True))
@@ -245,6 +246,7 @@ class WalkingPatternGenerator:
         if self.phase.kind != "walk":
             raise RuntimeError(f"set_command() in phase {self.phase.kind!r}: call start() first")
         self.command = command
+        self._step_search(command.double_support_s)
         self._planned = self._ramped(command, from_planned=self._planned)
         self._timed("command", self._replan_current, True)
 

@@ -66,14 +66,18 @@ def double_support_ramp(omega0: float, t_db: float, dt_s: float | None = None) -
                  * np.sum(np.exp(omega0 * dt_s * (k - 1 - i)) * i / k))
 
 
-def dcm_after_step(q0, p_ss, t_ss, a, b, t_db, omega0, dt_s: float | None = None):
+def dcm_after_step(q0, p_ss, t_ss, a, b, t_db, omega0, dt_s: float | None = None,
+                   ramp: float | None = None):
     """Divergent component at the end of the next double support: the ZMP at ``p_ss`` for
     ``t_ss`` (any real duration: a constant ZMP is exact), then from ``a`` to ``b`` over
-    ``t_db`` (see :func:`double_support_ramp`). Works on numpy and CasADi values."""
+    ``t_db`` (see :func:`double_support_ramp`; ``ramp``: its value, if already known). Works
+    on numpy and CasADi values."""
     exp = ca.exp if isinstance(t_ss, (ca.SX, ca.MX)) else np.exp
     q_land = p_ss + (q0 - p_ss) * exp(omega0 * t_ss)
     e = math.exp(omega0 * t_db)
-    return e * q_land - a * (e - 1.0) - (b - a) * double_support_ramp(omega0, t_db, dt_s)
+    if ramp is None:
+        ramp = double_support_ramp(omega0, t_db, dt_s)
+    return e * q_land - a * (e - 1.0) - (b - a) * ramp
 
 
 @dataclass
@@ -124,8 +128,7 @@ class StepSearch:
                                   "error_on_fail": False},
                 "error_on_fail": True}
         self._solver = ca.nlpsol("step_search", "sqpmethod", {"x": x, "p": p, "f": cost}, opts)
-        # the boundary residual of an answer, in numpy (a CasADi call costs tens of us)
-        self._growth = math.exp(omega0 * t_db)
+        # for the boundary residual of an answer, in numpy (a CasADi call costs tens of us)
         self._ramp = double_support_ramp(omega0, t_db, dt_s)
         self.failures = 0
 
@@ -148,17 +151,16 @@ class StepSearch:
             x = np.r_[self.landing_for_duration(q0, p_ss, a, l_nom, b_offset, q_offset, x0[2]), x0[2]]
             x[:2] = np.clip(x[:2], lbx[:2], ubx[:2])
         landing = l_nom + x[:2]
-        q_land = p_ss + (q0 - p_ss) * math.exp(self.omega0 * x[2])
-        q_end = self._growth * q_land - a * (self._growth - 1.0) - (landing + b_offset - a) * self._ramp
-        residual = q_end - (landing + q_offset)  # as in the program (dcm_after_step)
+        q_end = dcm_after_step(q0, p_ss, float(x[2]), a, landing + b_offset, self.t_db,
+                               self.omega0, ramp=self._ramp)
+        residual = q_end - (landing + q_offset)
         return StepSearchResult(x[:2], float(x[2]), float(np.linalg.norm(residual)), solved)
 
     def landing_for_duration(self, q0, p_ss, a, l_nom, b_offset, q_offset, t_ss: float
                              ) -> np.ndarray:
         """The ``dL`` that meets the boundary exactly for a held ``t_ss`` (no limits): the
         boundary is linear in the landing point."""
-        w, e = self.omega0, math.exp(self.omega0 * self.t_db)
-        ramp = double_support_ramp(w, self.t_db, self.dt_s)
+        w, e, ramp = self.omega0, math.exp(self.omega0 * self.t_db), self._ramp
         q0, p_ss, a, l_nom, b_offset, q_offset = (np.asarray(v, float)
                                                   for v in (q0, p_ss, a, l_nom, b_offset, q_offset))
         q_land = p_ss + (q0 - p_ss) * math.exp(w * t_ss)

@@ -56,3 +56,15 @@ def test_unknown_variant_is_named():
     with pytest.raises(ConfigError, match="no-feet"):
         run_variant(load_scenario("push-in-place"), "no-feet")
     assert set(VARIANTS) == {"integrated", "model-zmp", "ground-reaction"}
+
+
+def test_force_search_reuses_forces_already_run():
+    calls = []
+
+    def passes(force):
+        calls.append(force)
+        return force <= 60.0
+
+    search = largest_recovered_force(passes, step_n=25.0, tolerance_n=5.0, known={25.0: True})
+    assert 25.0 not in calls and 50.0 in calls
+    assert 55.0 <= search.largest_recovered_n <= 60.0 < search.first_failed_n

@@ -115,8 +115,9 @@ def test_without_bias_estimation_the_tilt_stays_off_by_bias_times_tau():
 
 def test_power_on_calibration_removes_the_start_transient_and_finds_the_yaw_bias():
     """With the true rate as the calibration's reference (what the leg kinematics give a
-    standing robot), the bias is known after 0.5 s on all three axes (the mean of 500 noisy
-    samples: 0.35 mrad/s standard error), and the error stays within the bounds from t = 0."""
+    standing robot), the bias is known after 0.5 s on all three axes (the median of 450 noisy
+    samples: about 0.45 mrad/s standard error), and the error stays within the bounds from
+    t = 0."""
     filt = ImuTiltFilter(1.0, gyro_bias_gain_per_s2=0.25, calibration_s=0.5)
     t, err, bias = _synthetic_run(filt, duration_s=10.0, with_rate_reference=True)
     np.testing.assert_allclose(bias[t.searchsorted(0.5)], GYRO_BIAS, atol=1.5e-3)
@@ -207,7 +208,7 @@ def test_estimator_reports_the_upper_body_inclination_and_calibrates_the_gyro(sp
         pin.framesForwardKinematics(robot.model, data, sim.truth().q)
         errors.append(_inclination_error_rad(rot_est, data.oMf[robot.upper_body_frame].rotation))
         sim.step(pd.compute(meas).torque_nm)
-    # the power-on calibration found the bias, yaw included (the mean of 500 noisy samples,
+    # the power-on calibration found the bias, yaw included (the median of 450 noisy samples,
     # less what the feet turn in the soft contact: well under 1 mrad/s)
     np.testing.assert_allclose(e.gyro_bias_rad_s, GYRO_BIAS, atol=1.0e-3)
     errors = np.array(errors)

@@ -57,3 +57,25 @@ def test_detect_steps_from_contact_forces():
     assert steps[0]["single_support_s"] == pytest.approx(0.4)
     assert steps[0]["length_m"] == pytest.approx(0.2)
     assert steps[0]["width_m"] == pytest.approx(0.16)
+
+
+def test_dcm_errors_at_step_ends_ignore_the_odometry_drift():
+    """A robot exactly on its reference, with the controller's world drifting from the true
+    one, is 0 from the cyclic gait at every step end; a true 5 mm offset shows as 5 mm."""
+    import numpy as np
+
+    from wbc.summary import dcm_errors_at_step_ends
+
+    t = np.arange(0.0, 2.0, 0.001)
+    com = np.c_[0.2 * t, 0.01 * np.sin(3 * t), np.full_like(t, 0.74)]
+    vel = np.c_[np.full_like(t, 0.2), 0.03 * np.cos(3 * t), np.zeros_like(t)]
+    drift = np.c_[0.0005 * t, -0.0002 * t]  # the estimate's base error
+    q = np.zeros((t.size, 7))
+    est_q = q.copy()
+    est_q[:, :2] = -drift
+    log = {"time_s": t, "gait_step": np.floor(t / 0.5), "com_world": com, "com_vel_world": vel,
+           "com_ref": com - np.c_[drift, np.zeros_like(t)], "q": q, "est_q": est_q}
+    assert max(e["dcm_error_m"] for e in dcm_errors_at_step_ends(log)) < 2e-4
+    log["com_world"] = com + np.array([0.005, 0.0, 0.0])
+    errors = [e["dcm_error_m"] for e in dcm_errors_at_step_ends(log)]
+    assert len(errors) == 3 and all(abs(e - 0.005) < 2e-4 for e in errors)

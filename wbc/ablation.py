@@ -42,9 +42,10 @@ def _variant_overrides(name: str) -> tuple[str, ...]:
         raise ConfigError(f"unknown variant {name!r}; valid: {sorted(VARIANTS)}") from None
 
 
-RECOVERY_CRITERIA = ("recover_within_s",)
-"""The criteria that say the push was recovered: no fall and the upper body back upright in
-time. The others (landing accuracy, QP failures, step counts) say how well the walk went."""
+RECOVERY_CRITERIA = ("recover_within_s", "max_dcm_error_after_m")
+"""The criteria that say the push was recovered (besides not falling): the upper body back
+upright in time, or, walking, the divergent component back on the cyclic gait. The others
+(landing accuracy, QP failures, step counts) say how well the walk went."""
 
 
 def run_variant(scenario: Scenario, variant: str, force_n: float | None = None) -> dict:
@@ -56,8 +57,11 @@ def run_variant(scenario: Scenario, variant: str, force_n: float | None = None) 
         overrides.append(f"push.force_n={force_n}")
     result = run_scenario(apply_overrides(scenario, overrides))
     criteria = result.summary["criteria"]
-    recovered = not result.summary["fell"] and all(
-        criteria[name]["passed"] for name in RECOVERY_CRITERIA if name in criteria)
+    used = [name for name in RECOVERY_CRITERIA if name in criteria]
+    if not used:
+        raise ConfigError(f"scenario {scenario.name!r} has none of the recovery criteria "
+                          f"{list(RECOVERY_CRITERIA)}")
+    recovered = not result.summary["fell"] and all(criteria[name]["passed"] for name in used)
     return {"recovered": recovered, "passed": result.passed, "fell": result.summary["fell"],
             "summary": result.summary}
 
@@ -73,15 +77,18 @@ class ForceSearch:
 
 
 def largest_recovered_force(passes: Callable[[float], bool], *, step_n: float = 25.0,
-                            max_n: float = 400.0, tolerance_n: float = 5.0) -> ForceSearch:
+                            max_n: float = 400.0, tolerance_n: float = 5.0,
+                            known: dict[float, bool] | None = None) -> ForceSearch:
     """Scan the push force from ``step_n`` upwards in steps of ``step_n`` until ``passes``
     (a run at that force, N, recovers) is false, then bisect to
     ``tolerance_n``. The scan, not a bisection from the start, keeps the search honest where
-    recovery is not monotonic in the force: it stops at the first failure."""
+    recovery is not monotonic in the force: it stops at the first failure. ``known``: forces
+    already run (N) and whether they recovered, not run again."""
     search = ForceSearch("", 0.0, math.inf)
+    known = dict(known or {})
 
     def run(force: float) -> bool:
-        ok = bool(passes(force))
+        ok = known[force] if force in known else bool(passes(force))
         search.runs.append((force, ok))
         return ok
 

@@ -225,7 +225,7 @@ def _cmd_ablation(args: argparse.Namespace) -> int:
                "passed": at["passed"], "fell": at["fell"]}
         if not args.no_search:
             found = search_variant(scenario, variant, step_n=args.step, max_n=args.max,
-                                   tolerance_n=args.tol)
+                                   tolerance_n=args.tol, known={force: at["recovered"]})
             row |= {"largest_recovered_n": found.largest_recovered_n,
                     "first_failed_n": found.first_failed_n, "runs": found.runs}
         rows.append(row)

@@ -26,7 +26,7 @@ from gait.lipm import critical_damping_gains, natural_frequency
 from gait.phases import PHASES
 from gait.step_plan import MoveCommand, StepLimits
 from wbc.errors import ConfigError
-from wbc.estimator import KinematicInertialEstimator
+from wbc.estimator import KinematicInertialEstimator, tilt_of
 from wbc.measurement import Command, ForceTorque, Measurement
 from wbc.qp import blocks
 from wbc.qp.formulation import QpWeights, TickQuantities, WholeBodyQp, recover_torques
@@ -170,12 +170,6 @@ def _pattern_options(options: dict) -> dict:
     if limits:
         out["limits"] = StepLimits(**limits)
     return out
-
-
-def _tilt(rot_world: np.ndarray) -> np.ndarray:
-    """Tilt of a frame from upright: (x, y) of e_z x z_axis, the axis of the tilt scaled by
-    the sine of its angle (rad for small tilts), world frame."""
-    return np.array([-rot_world[1, 2], rot_world[0, 2]])
 
 
 _ZERO6 = np.zeros(6)
@@ -565,7 +559,7 @@ class BalanceController:
 
         # upper body orientation and the flywheel's return to upright
         ub = data.oMf[robot.upper_body_frame]
-        tilt = _tilt(ub.rotation)
+        tilt = tilt_of(ub.rotation)
         self.upper_body_yaw = ref.body_yaw_rad
         yaw_err = math.remainder(
             math.atan2(ub.rotation[1, 0], ub.rotation[0, 0]) - self.upper_body_yaw, math.tau)

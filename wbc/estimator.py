@@ -192,8 +192,8 @@ class ImuTiltFilter:
         the IMU's own acceleration ``acc_imu_world`` (m/s^2, world) or ``None`` for zero.
 
         ``rate_reference`` (rad/s, IMU frame): the true rate as known otherwise (the leg
-        kinematics of a standing robot), used by the power-on calibration: it averages
-        ``gyro - rate_reference`` (``gyro`` alone without one). ``estimate_bias=False``
+        kinematics of a standing robot), used by the power-on calibration: the running
+        median of ``gyro - rate_reference`` (``gyro`` alone without one). ``estimate_bias=False``
         holds the bias estimate (the integral term) for this step."""
         calibrating = self.calibrating
         if calibrating and self.elapsed_s >= self.calibration_settle_s:

@@ -173,13 +173,15 @@ def dcm_errors_at_step_ends(log: dict[str, np.ndarray], gravity_m_s2: float = 9.
     At each step's end the reference meets the boundary condition, so its divergent component
     is the cyclic gait's there; the error is the distance of the robot's divergent component
     ``c + c'/w`` (true centre of mass, ``w = sqrt(g / c_z)`` at the start) from the
-    reference's (``com_ref`` and its finite-difference velocity), horizontal."""
+    reference's (``com_ref`` and its finite-difference velocity), horizontal. The reference
+    lives in the controller's world, which its leg odometry lets drift from the true one; it is
+    moved by the estimator's base position error (``q - est_q``) before the comparison."""
     time_s, index = log["time_s"], log["gait_step"]
     if time_s.size < 3:
         return []
     omega = math.sqrt(gravity_m_s2 / float(log["com_world"][0, 2]))
     dt = float(time_s[1] - time_s[0])
-    ref = log["com_ref"][:, :2]
+    ref = log["com_ref"][:, :2] + (log["q"][:, :2] - log["est_q"][:, :2])
     q_ref = ref + np.gradient(ref, dt, axis=0) / omega
     q_robot = log["com_world"][:, :2] + log["com_vel_world"][:, :2] / omega
     ends = np.flatnonzero(np.diff(index) != 0) + 1  # first row of the next step
