@@ -181,8 +181,9 @@ def dcm_errors_at_step_ends(log: dict[str, np.ndarray], gravity_m_s2: float = 9.
         return []
     omega = math.sqrt(gravity_m_s2 / float(log["com_world"][0, 2]))
     dt = float(time_s[1] - time_s[0])
-    ref = log["com_ref"][:, :2] + (log["q"][:, :2] - log["est_q"][:, :2])
-    q_ref = ref + np.gradient(ref, dt, axis=0) / omega
+    ref = log["com_ref"][:, :2]
+    # the offset is added, not differentiated: the base estimate jumps at touchdowns
+    q_ref = ref + np.gradient(ref, dt, axis=0) / omega + (log["q"][:, :2] - log["est_q"][:, :2])
     q_robot = log["com_world"][:, :2] + log["com_vel_world"][:, :2] / omega
     ends = np.flatnonzero(np.diff(index) != 0) + 1  # first row of the next step
     return [{"step_index": int(index[e - 1]), "time_s": float(time_s[e]),
