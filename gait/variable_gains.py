@@ -32,7 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from gait.lipm import GRAVITY_M_S2, PdGains, natural_frequency
+from gait.lipm import GRAVITY_M_S2, PdGains, critical_damping_gains, natural_frequency
 
 __all__ = [
     "CyclicBasis",
@@ -116,10 +116,8 @@ def critical_damping_pend_gains(mass_kg: float, height_m: float,
     :func:`gait.lipm.critical_damping_gains`)."""
     _check_positive(mass_kg=mass_kg, height_m=height_m,
                     closed_loop_omega_rad_s=closed_loop_omega_rad_s)
-    omega0 = natural_frequency(height_m, gravity_m_s2)
-    mh = mass_kg * height_m
-    return PdGains(k_x=-mh * (omega0**2 + closed_loop_omega_rad_s**2),
-                   k_v=-2.0 * mh * closed_loop_omega_rad_s)
+    ground = critical_damping_gains(mass_kg, height_m, closed_loop_omega_rad_s, gravity_m_s2)
+    return PdGains(k_x=-ground.k_x, k_v=-ground.k_v)
 
 
 # --- Eq. 16: discrete time -------------------------------------------------------------------

@@ -33,7 +33,7 @@ def test_a_200_n_push_is_caught_by_a_shorter_step_forward(pushed_200_n):
     assert order == ["flywheel", "pendulum", "step change"]
 
 
-def test_without_step_changes_the_same_push_fells_the_robot(pushed_200_n):
+def test_without_step_changes_the_same_push_fells_the_robot():
     without = _run("duration_s=5.0", "push.force_n=200", "gait.step_changes=false")
     assert without.summary["fell"]
     assert not without.summary["walking"]["step_changes"]

@@ -199,7 +199,7 @@ def _parse_value(key: str, text: str, default: Any) -> Any:
         if isinstance(default, float):
             return float(text)
         if isinstance(default, list):
-            items = [x for x in text.strip("[]()").replace(",", " ").split()]
+            items = text.strip("[]()").replace(",", " ").split()
             if len(items) != len(default):
                 raise ValueError(text)
             return [_parse_value(key, x, d) for x, d in zip(items, default)]
