@@ -107,3 +107,20 @@ def test_list_values_parse_and_a_wrong_length_names_the_key():
     assert scenario.tree["gait"]["zmp_shift_max_m"] == [0.03, 0.02]
     with pytest.raises(ConfigError, match=r"'\[0.03\]'.*gait.zmp_shift_max_m"):
         apply_overrides(load_scenario("push-walking"), ["gait.zmp_shift_max_m=[0.03]"])
+
+
+def test_settings_a_scenario_leaves_out_can_be_set_with_their_types():
+    scenario = apply_overrides(load_scenario("push-in-place"), [
+        "controller_params.stab_omega_rad_s=6", "controller_params.model_zmp=off",
+        "gait.min_single_support_s=0.3", "gait.zmp_shift_max_m=[0.05,0.03]"])
+    assert scenario.controller_params["stab_omega_rad_s"] == 6.0
+    assert scenario.controller_params["model_zmp"] is False
+    assert scenario.gait["min_single_support_s"] == 0.3
+    assert scenario.gait["zmp_shift_max_m"] == [0.05, 0.03]
+    with pytest.raises(ConfigError, match="stab_omga.*controller_params.stab_omega_rad_s"):
+        apply_overrides(load_scenario("push-in-place"), ["controller_params.stab_omga=6"])
+    with pytest.raises(ConfigError, match="malformed value 'fast'"):
+        apply_overrides(load_scenario("push-in-place"), ["controller_params.stab_omega_rad_s=fast"])
+    # a scenario that does not walk has no pattern-generator settings
+    with pytest.raises(ConfigError, match="'gait.min_single_support_s' for scenario 'stand'"):
+        apply_overrides(load_scenario("stand"), ["gait.min_single_support_s=0.3"])

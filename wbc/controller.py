@@ -16,7 +16,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass, fields
+from dataclasses import fields
 
 import numpy as np
 import pinocchio as pin
@@ -25,6 +25,7 @@ from gait.generator import GaitReference, PatternParams, WalkingPatternGenerator
 from gait.lipm import critical_damping_gains, natural_frequency
 from gait.phases import PHASES
 from gait.step_plan import MoveCommand, StepLimits
+from wbc.balance_params import BalanceParams
 from wbc.errors import ConfigError
 from wbc.estimator import KinematicInertialEstimator, tilt_of
 from wbc.measurement import Command, ForceTorque, Measurement
@@ -38,113 +39,6 @@ __all__ = ["BalanceController", "BalanceParams"]
 
 log = logging.getLogger(__name__)
 GRAVITY_M_S2 = 9.81
-
-
-@dataclass(frozen=True)
-class BalanceParams:
-    """Settings of the balance controller (scenario table ``controller_params``).
-
-    Attributes:
-        mu: friction coefficient of the pyramids.
-        f_min_n: smallest vertical force per sole corner (N).
-        yaw_gamma_m: yaw moment bound per unit vertical force (m).
-        stab_omega_rad_s: closed-loop frequency of the critical-damping design of Eq. 1.
-        pend_omega_rad_s: closed-loop frequency of the model pendulum's own stabilization (Eq. 5).
-        zmp_margin_m: margin from the sole edge the split prediction keeps (m).
-        cmpl_limit_m: if > 0, the split treats the ground-reaction moment as limited to this
-            equivalent ZMP offset from the desired ZMP (m), as in the paper's Fig. 14
-            experiment: the rest is routed to model ZMP control. (The QP's own bound on
-            M_cmpl is the support polygon, through ``f_z >= f_min`` per corner.)
-        split_lowpass_s: time constant of the pendulum/flywheel frequency split (s).
-        model_zmp: route what the feet cannot take to the pendulum and flywheel; off = ground
-            reaction force control only.
-        wheel_angle_max_rad, wheel_rate_max_rad_s, wheel_moment_max_nm: upper-body range.
-        wheel_kp, wheel_kd: return of the upper body to upright (1/s^2, 1/s).
-        com_height_kp, com_height_kd: CoM height PD (1/s^2, 1/s).
-        foot_kp, foot_kd: stance-foot pose PD (1/s^2, 1/s).
-        posture_kp, posture_kd: joint posture PD (1/s^2, 1/s).
-        cmpl_feedback_gain: ground-reaction moment feedback rate (1/s): 0 disables Sec. V.
-        cmpl_feedback_max_nm: clamp of the feedback correction (Nm).
-        bush: the robot has compliant sole bushes (of the stiffnesses below).
-        bush_compensation: with a bush, offset the stance-foot targets by the deformation the
-            desired wrench causes (Sec. V, last paragraph).
-        bush_vertical_stiffness_n_m, bush_tilt_stiffness_nm_rad: the bush the controller assumes.
-        joint_limit_horizon_s: horizon of the joint-limit acceleration bounds (s).
-        fallback_hold_ticks: failed ticks that reuse the last good torques before damping.
-        touchdown_force_n, touchdown_height_m: a descending swing foot planned lower than
-            this height whose sensor reads more than this vertical force has landed early.
-        tilt_time_constant_s: how slowly the estimated tilt follows the accelerometer (s).
-    """
-
-    mu: float = 0.7
-    f_min_n: float = 3.0
-    yaw_gamma_m: float = 0.02
-    stab_omega_rad_s: float = 4.0
-    pend_omega_rad_s: float = 1.5
-    zmp_margin_m: float = 0.01
-    cmpl_limit_m: float = 0.0
-    split_lowpass_s: float = 0.3
-    model_zmp: bool = True
-    wheel_angle_max_rad: float = 0.35
-    wheel_rate_max_rad_s: float = 2.0
-    wheel_moment_max_nm: float = 60.0
-    wheel_kp: float = 25.0
-    wheel_kd: float = 10.0
-    com_height_kp: float = 100.0
-    com_height_kd: float = 20.0
-    foot_kp: float = 400.0
-    foot_kd: float = 40.0
-    posture_kp: float = 50.0
-    posture_kd: float = 14.0
-    cmpl_feedback_gain: float = 20.0
-    cmpl_feedback_max_nm: float = 20.0
-    bush: bool = False
-    bush_compensation: bool = True
-    bush_vertical_stiffness_n_m: float = 2.0e5
-    bush_tilt_stiffness_nm_rad: float = 3.0e3
-    joint_limit_horizon_s: float = 0.05
-    fallback_hold_ticks: int = 20
-    touchdown_force_n: float = 20.0
-    tilt_time_constant_s: float = 1.0
-    touchdown_height_m: float = 0.01
-
-    @classmethod
-    def from_dict(cls, values: dict) -> BalanceParams:
-        known = {f.name: f for f in fields(cls)}
-        unknown = sorted(set(values) - set(known))
-        if unknown:
-            raise ConfigError(f"unknown controller parameters {unknown}; valid: {sorted(known)}")
-        typed = {}
-        for key, value in values.items():
-            default = getattr(cls, key)
-            if isinstance(default, bool):
-                if not isinstance(value, bool):
-                    raise ConfigError(f"controller parameter {key!r} must be true or false, "
-                                      f"got {value!r}")
-                typed[key] = value
-            elif isinstance(default, int) and (isinstance(value, bool) or value != int(value)):
-                raise ConfigError(f"controller parameter {key!r} must be an integer, got {value!r}")
-            else:
-                typed[key] = type(default)(value)
-        params = cls(**typed)
-        params.validate()
-        return params
-
-    def validate(self) -> None:
-        """Raise :class:`ConfigError` naming a value that would break the loop."""
-        positive = ("mu", "stab_omega_rad_s", "pend_omega_rad_s", "split_lowpass_s",
-                    "wheel_angle_max_rad", "wheel_rate_max_rad_s", "wheel_moment_max_nm",
-                    "bush_vertical_stiffness_n_m", "bush_tilt_stiffness_nm_rad",
-                    "joint_limit_horizon_s", "touchdown_force_n", "tilt_time_constant_s")
-        for name in positive:
-            if not getattr(self, name) > 0:
-                raise ConfigError(f"controller parameter {name} must be > 0, got "
-                                  f"{getattr(self, name)!r}")
-        for name in ("f_min_n", "yaw_gamma_m", "zmp_margin_m", "cmpl_limit_m",
-                     "cmpl_feedback_gain", "cmpl_feedback_max_nm", "fallback_hold_ticks"):
-            if getattr(self, name) < 0:
-                raise ConfigError(f"controller parameter {name} must be >= 0, got "
-                                  f"{getattr(self, name)!r}")
 
 
 _GAIT_KEYS = {f.name for f in fields(PatternParams)} - {

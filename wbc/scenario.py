@@ -12,12 +12,13 @@ from __future__ import annotations
 import copy
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import MISSING, dataclass, fields
 from importlib import resources
 from typing import Any
 
 from gait.generator import PatternParams
 from gait.step_plan import MoveCommand, StepLimits
+from wbc.balance_params import BalanceParams
 from wbc.errors import ConfigError, UnknownScenarioError
 from wbc.push import Push
 
@@ -210,14 +211,32 @@ def _parse_value(key: str, text: str, default: Any) -> Any:
         ) from None
 
 
+def _settable_defaults(scenario: Scenario) -> dict[str, Any]:
+    """Dotted keys a scenario may leave out but ``--set`` can still set, with their defaults."""
+    out: dict[str, Any] = {}
+    if scenario.controller == "balance":
+        for f in fields(BalanceParams):
+            out[f"controller_params.{f.name}"] = f.default
+    if scenario.gait:
+        for cls in (PatternParams, StepLimits):
+            for f in fields(cls):
+                if f.name in _PATTERN_KEYS and f.default is not MISSING:
+                    default = f.default
+                    out[f"gait.{f.name}"] = list(default) if isinstance(default, tuple) else default
+    return out
+
+
 def apply_overrides(scenario: Scenario, assignments: list[str]) -> Scenario:
     """A copy of ``scenario`` with ``key=value`` assignments applied.
 
-    Only keys the scenario already has can be set (``name`` and ``controller`` excepted), so a
-    typo is an error that lists the valid keys.
+    The keys that can be set are the scenario's own (``name`` and ``controller`` excepted) and,
+    with their defaults, every balance-controller setting (``controller_params.*``) and, for a
+    walking scenario, every pattern-generator setting (``gait.*``); a typo is an error that
+    lists the valid keys.
     """
     tree = copy.deepcopy(scenario.tree)
-    valid = {k: v for k, v in flat_keys(tree).items() if k not in ("name", "controller")}
+    valid = {**_settable_defaults(scenario),
+             **{k: v for k, v in flat_keys(tree).items() if k not in ("name", "controller")}}
     for assignment in assignments:
         key, sep, text = assignment.partition("=")
         key = key.strip()
