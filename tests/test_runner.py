@@ -79,3 +79,11 @@ def test_dcm_errors_at_step_ends_ignore_the_odometry_drift():
     log["com_world"] = com + np.array([0.005, 0.0, 0.0])
     errors = [e["dcm_error_m"] for e in dcm_errors_at_step_ends(log)]
     assert len(errors) == 3 and all(abs(e - 0.005) < 2e-4 for e in errors)
+
+
+def test_a_walking_run_ending_before_the_first_landing_fails_its_walking_criteria():
+    result = run_scenario(apply_overrides(load_scenario("walk-in-place"), ["duration_s=0.3"]))
+    criteria = result.summary["criteria"]
+    assert criteria["max_landing_error_m"]["value"] == float("inf")
+    assert not criteria["max_landing_error_m"]["passed"]
+    assert not result.passed

@@ -277,10 +277,10 @@ def check_criteria(criteria: dict[str, Any], summary: dict[str, Any],
             value = len(summary.get("walking", {}).get("step_changes", []))
         elif name == "min_steps":
             value = len(summary["steps"])
-        elif name == "max_landing_error_m":
-            value = summary["walking"]["max_landing_error_m"]
+        elif name == "max_landing_error_m":  # not judged (inf) before the first landing
+            value = summary.get("walking", {}).get("max_landing_error_m", math.inf)
         elif name == "max_com_tracking_error_m":
-            value = summary["walking"]["com_tracking_max_m"]
+            value = summary.get("walking", {}).get("com_tracking_max_m", math.inf)
         elif name == "max_cmpl_tracking_rms_nm":
             value = max(summary["split"]["cmpl_tracking_rms_nm"])
         else:
