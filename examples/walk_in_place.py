@@ -1,0 +1,43 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Walking in place for 30 s, 500 ms steps (100 ms double and 400 ms single support) (no paper
+figure: the gait generator of Fig. 2(a)-(b), Sec. II, tracked by the whole-body QP). Prints
+the steps taken and how closely the feet and the CoM followed the plan.
+
+Run:  python examples/walk_in_place.py [--duration S] [--out DIR] [--no-plots]
+"""
+
+import argparse
+from pathlib import Path
+
+from wbc.plots import write_plots
+from wbc.runner import run_scenario
+from wbc.scenario import apply_overrides, load_scenario
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description="walk-in-place: 500 ms steps")
+    parser.add_argument("--duration", type=float, help="simulated s (default: the scenario's 30)")
+    parser.add_argument("--out", type=Path, default=Path("runs/walk-in-place"))
+    parser.add_argument("--no-plots", action="store_true", help="do not write PNGs")
+    args = parser.parse_args()
+    overrides = [] if args.duration is None else [f"duration_s={args.duration}"]
+    scenario = apply_overrides(load_scenario("walk-in-place"), overrides)
+    result = run_scenario(scenario, out_dir=args.out)  # writes log.npz and summary.json
+
+    s, walking = result.summary, result.summary.get("walking", {})  # none before the 1st step
+    print(f"{s['duration_s']:.2f} s, {'fell' if s['fell'] else 'upright'}, {len(s['steps'])} steps")
+    if walking:
+        print(f"landing error max {walking['max_landing_error_m'] * 1e3:.1f} mm, mean "
+              f"{walking['mean_landing_error_m'] * 1e3:.1f} mm; CoM tracking error max "
+              f"{walking['com_tracking_max_m'] * 1e3:.1f} mm, rms "
+              f"{walking['com_tracking_rms_m'] * 1e3:.1f} mm")
+    for name, c in s["criteria"].items():
+        print(f"{'ok  ' if c['passed'] else 'FAIL'} {name}: {c['value']:.4g} (limit {c['limit']})")
+    print(f"criteria {'met' if result.passed else 'not all met'}; wrote {args.out}")
+    if not args.no_plots:
+        for png in write_plots(args.out):  # the paper-style figures of the run
+            print(f"plot  {png}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,54 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Every scenario has an example script under ``examples/``, and every script runs: shortened,
+as a user would start it, it exits 0 and writes its summary. A shortened run may miss its
+scenario's criteria; the scripts report that and still exit 0."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from wbc.scenario import available_scenarios
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+# Simulated seconds per example, chosen so that all of them together take well under a minute
+# on two cores: the standing pushes (at 1.0-1.1 s) and push-in-place's (at 3.2-3.3 s) are in
+# the run; push-walking's (4.2 s) and push-slow-steps' (3.94 s) would cost too much, those
+# two only walk a step. Scenarios not listed run for 1 s.
+DURATIONS_S = {
+    "stand-push": 1.3, "stand-push-saturate": 1.3, "stand-push-bush": 1.3,
+    "walk-in-place": 1.3, "walk-forward": 1.3, "walk-turn": 1.3,
+    "push-in-place": 3.5, "push-walking": 1.3, "push-slow-steps": 1.3,
+    "jumping-pendulum": 3.0,  # the full run: a reduced model, well under a second
+}
+WITH_PLOTS = {"pd-stand", "jumping-pendulum"}  # the others skip the PNGs (about 1 s each)
+
+
+def script_for(scenario: str) -> Path:
+    return EXAMPLES / f"{scenario.replace('-', '_')}.py"
+
+
+@pytest.mark.parametrize("scenario", sorted(available_scenarios()))
+def test_example_runs_and_writes_its_summary(scenario, tmp_path):
+    script = script_for(scenario)
+    assert script.is_file(), f"scenario {scenario!r} has no example: add {script.name} to examples/"
+    out = tmp_path / "run"
+    args = [sys.executable, str(script), "--duration", str(DURATIONS_S.get(scenario, 1.0)),
+            "--out", str(out)] + ([] if scenario in WITH_PLOTS else ["--no-plots"])
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    proc = subprocess.run(args, cwd=tmp_path, env=env, capture_output=True, text=True,
+                          timeout=120, check=False)
+    assert proc.returncode == 0, f"{script.name} exited {proc.returncode}:\n{proc.stderr}"
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["scenario"] == scenario
+    assert (out / "log.npz").is_file()
+    assert "criteria" in proc.stdout and str(out) in proc.stdout
+
+
+def test_every_example_belongs_to_a_scenario():
+    scripts = {p.stem for p in EXAMPLES.glob("*.py")}
+    assert scripts == {script_for(s).stem for s in available_scenarios()}
