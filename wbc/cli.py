@@ -1,11 +1,13 @@
 # SPDX-License-Identifier: Apache-2.0
-"""The ``wbc`` command line: inspect the model, list and run scenarios."""
+"""The ``wbc`` command line: inspect the model, list, run, watch and plot scenarios."""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -136,14 +138,111 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from wbc.qp.solvers import check_solver_name
 
         check_solver_name(args.solver)
+    _check_output_paths(args, scenario)
     out_dir = Path(args.out) if args.out else Path("runs") / scenario.name
-    result = run_scenario(scenario, out_dir=out_dir, solver=args.solver)
-    if args.json:
-        print(json.dumps(result.summary))
-    else:
-        _print_summary(result.summary)
-        print(f"wrote {out_dir / 'log.npz'} and {out_dir / 'summary.json'}")
+    server = viewer = None
+    try:
+        if args.viewer == "meshcat" or args.record:
+            server, viewer = _start_viewer(args, scenario, out_dir)
+        with _progress_bar(args, scenario) as progress:
+            result = run_scenario(scenario, out_dir=out_dir, solver=args.solver,
+                                  progress=progress, observers=[viewer] if viewer else [],
+                                  video=Path(args.video) if args.video else None)
+        if viewer is not None:
+            viewer.close()
+            if args.record:
+                size = viewer.save_html(Path(args.record))
+                print(f"wrote {args.record} ({size / 1e6:.1f} MB, {len(viewer.frames)} frames "
+                      f"at {viewer.rate_hz:g} Hz)", file=sys.stderr if args.json else sys.stdout)
+        if args.json:
+            print(json.dumps(result.summary))
+        else:
+            _print_summary(result.summary)
+            print(f"wrote {out_dir / 'log.npz'} and {out_dir / 'summary.json'}")
+            if args.video:
+                print(f"wrote {args.video}")
+        if viewer is not None and viewer.live and args.viewer_hold:
+            _hold(server.web_url)
+    finally:
+        if viewer is not None:
+            viewer.close()
+        if server is not None:
+            server.close()
     return 0 if result.passed else 1
+
+
+def _check_output_paths(args: argparse.Namespace, scenario) -> None:
+    """Refuse viewer and video options that cannot work, before the run starts."""
+    from wbc.errors import ConfigError
+
+    if args.record and Path(args.record).suffix.lower() not in (".html", ".htm"):
+        raise ConfigError(f"--record writes an HTML file: {args.record!r} does not end in .html")
+    if args.video and Path(args.video).suffix.lower() != ".mp4":
+        raise ConfigError(f"--video writes an mp4 file: {args.video!r} does not end in .mp4")
+    if args.viewer_hold and args.viewer != "meshcat":
+        raise ConfigError("--viewer-hold keeps the live viewer open: add --viewer meshcat")
+    if scenario.controller == "jumping-pendulum" and (args.viewer == "meshcat" or args.record
+                                                       or args.video):
+        raise ConfigError(f"scenario {scenario.name!r} is a reduced model without a robot to "
+                          "draw: use `wbc plot` on its run directory")
+
+
+def _start_viewer(args: argparse.Namespace, scenario, out_dir: Path):
+    """A Meshcat server (a child process, its output in ``out_dir``) and a viewer on it."""
+    from models import get_robot_spec
+    from wbc.robot_model import RobotModel
+    from wbc.viewer import MeshcatServer, RunViewer
+
+    server = MeshcatServer(out_dir / "meshcat-server.log")
+    try:
+        live = args.viewer == "meshcat"
+        if live:
+            print(f"Meshcat viewer: {server.web_url}  (server output: {server.log_path})",
+                  file=sys.stderr if args.json else sys.stdout, flush=True)
+        pushes = scenario.pushes()
+        viewer = RunViewer(RobotModel(get_robot_spec(scenario.robot)), server.zmq_url,
+                           live=live, record=bool(args.record), rate_hz=args.viewer_rate,
+                           push_height_m=pushes[0].height_m if pushes else 1.14)
+    except BaseException:
+        server.close()
+        raise
+    return server, viewer
+
+
+@contextlib.contextmanager
+def _progress_bar(args: argparse.Namespace, scenario):
+    """A progress callback for runs longer than a few seconds on a terminal (else ``None``)."""
+    if args.json or not sys.stdout.isatty() or scenario.duration_s < 3.0:
+        yield None
+        return
+    from tqdm import tqdm
+
+    with tqdm(total=scenario.duration_s, unit="s", desc=scenario.name, leave=False,
+              bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s simulated "
+                         "[{elapsed}<{remaining}]") as bar:
+        def update(time_s: float, duration_s: float) -> None:
+            bar.update(min(time_s, duration_s) - bar.n)
+        yield update
+
+
+def _hold(url: str) -> None:
+    """Keep the live viewer up until the user is done."""
+    print(f"the viewer stays at {url}; press Enter (or Ctrl-C) to exit", flush=True)
+    try:
+        if sys.stdin is not None and sys.stdin.isatty():
+            input()
+        else:
+            threading.Event().wait()
+    except (EOFError, KeyboardInterrupt):
+        pass
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from wbc.plots import write_plots
+
+    for path in write_plots(Path(args.dir), Path(args.out) if args.out else None):
+        print(f"wrote {path}")
+    return 0
 
 
 def _cmd_bench_qp(args: argparse.Namespace) -> int:
@@ -273,7 +372,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output directory (default runs/NAME)")
     p.add_argument("--solver", help="QP solver name (default: proxqp)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON only")
+    p.add_argument("--viewer", choices=("none", "meshcat"), default="none",
+                   help="watch the run live in Meshcat (prints the URL to open)")
+    p.add_argument("--viewer-hold", action="store_true",
+                   help="keep the live viewer open after the run until Enter or Ctrl-C")
+    p.add_argument("--viewer-rate", type=float, default=30.0, metavar="HZ",
+                   help="viewer frames per simulated second (default 30)")
+    p.add_argument("--record", metavar="FILE.html",
+                   help="save the run as one self-contained Meshcat HTML animation")
+    p.add_argument("--video", metavar="FILE.mp4",
+                   help="render the run offscreen with MuJoCo into an mp4 (needs ffmpeg)")
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("plot", help="write the paper-style figures (PNG) of a run")
+    p.add_argument("dir", help="a run directory (log.npz and summary.json), e.g. runs/push-in-place")
+    p.add_argument("--out", help="where to write the PNGs (default: the run directory)")
+    p.set_defaults(func=_cmd_plot)
 
     p = sub.add_parser("bench-qp", help="time the controller tick for each QP solver")
     p.add_argument("--scenario", default="stand-push")

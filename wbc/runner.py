@@ -7,10 +7,10 @@ from __future__ import annotations
 import json
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -20,10 +20,10 @@ from wbc.joint_pd import JointPdController
 from wbc.log import TickLog
 from wbc.robot_model import RobotModel
 from wbc.scenario import SCHEDULE_KEYS, GaitSchedule, Scenario, flat_keys
-from wbc.sim import ImuNoise, Simulator, SoleBush
+from wbc.sim import ImuNoise, Simulator, SoleBush, VideoRecorder
 from wbc.summary import summarize
 
-__all__ = ["GaitDriver", "RunResult", "check_criteria", "run_scenario"]
+__all__ = ["GaitDriver", "RunResult", "TickObserver", "check_criteria", "run_scenario"]
 
 FALL_INCLINATION_DEG = 45.0
 FALL_COM_HEIGHT_RATIO = 0.6
@@ -35,6 +35,12 @@ _UNITS = {
     "ft_left": "N, Nm (sensor frame)", "ft_right": "N, Nm (sensor frame)",
     "gyro_rad_s": "rad/s", "accel_m_s2": "m/s^2", "controller_s": "s",
 }
+
+
+class TickObserver(Protocol):
+    """Something that watches a run (a viewer): it gets every tick's log row."""
+
+    def on_tick(self, row: dict[str, Any]) -> None: ...
 
 
 class GaitDriver:
@@ -137,12 +143,16 @@ def run_scenario(
     out_dir: Path | None = None,
     solver: str | None = None,
     progress: Callable[[float, float], None] | None = None,
+    observers: Sequence[TickObserver] = (),
+    video: Path | None = None,
 ) -> RunResult:
     """Simulate ``scenario`` closed loop; write ``log.npz`` and ``summary.json`` to ``out_dir``.
 
     Args:
         solver: QP solver name for controllers that solve QPs (``None``: proxqp).
         progress: called as ``progress(time_s, duration_s)`` once per simulated 0.1 s.
+        observers: each gets every tick's log row (a viewer draws from them).
+        video: an ``.mp4`` file to render the run into (offscreen, MuJoCo's renderer).
     """
     if scenario.controller == "jumping-pendulum":  # a reduced model: no robot, no MuJoCo
         from wbc.jumping import run_jumping_pendulum
@@ -172,9 +182,35 @@ def run_scenario(
     log = TickLog()
     log.units.update(_UNITS)
     n_ticks = round(scenario.duration_s / sim.control_period_s)
-    report_every = max(1, round(0.1 / sim.control_period_s))
-    fell = False
     driver = GaitDriver(schedule)
+    recorder = VideoRecorder(sim, video) if video is not None else None
+    try:
+        fell = _loop(scenario, sim, controller, driver, log, n_ticks, com_height0, progress,
+                     observers, recorder)
+    finally:
+        if recorder is not None:
+            recorder.close()
+
+    arrays = log.arrays()
+    summary = summarize(arrays, fell, flat_keys(scenario.tree))
+    summary["scenario"] = scenario.name
+    if solver is not None:
+        summary["solver"] = solver
+    summary["criteria"] = check_criteria(scenario.criteria, summary, arrays)
+    passed = (not fell) and all(c["passed"] for c in summary["criteria"].values())
+    summary["passed"] = passed
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        log.save(out_dir / "log.npz")
+        (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return RunResult(summary=summary, log=arrays, passed=passed)
+
+
+def _loop(scenario: Scenario, sim: Simulator, controller, driver: GaitDriver, log: TickLog,
+          n_ticks: int, com_height0: float, progress, observers: Sequence[TickObserver],
+          recorder: VideoRecorder | None) -> bool:
+    """The closed loop, tick by tick; returns whether the robot fell."""
+    report_every = max(1, round(0.1 / sim.control_period_s))
     for tick in range(n_ticks):
         meas = sim.measure()
         driver.update(controller, meas.time_s)
@@ -201,27 +237,17 @@ def run_scenario(
         }
         row.update(controller.log_row())
         log.append(row)
+        for observer in observers:
+            observer.on_tick(row)
+        if recorder is not None:
+            recorder.capture()
         if (math.degrees(truth.upper_body_inclination_rad) > FALL_INCLINATION_DEG
                 or truth.com_world[2] < FALL_COM_HEIGHT_RATIO * com_height0):
-            fell = True
-            break
+            return True
         sim.step(command.torque_nm)
         if progress is not None and tick % report_every == 0:
             progress(sim.time_s, scenario.duration_s)
-
-    arrays = log.arrays()
-    summary = summarize(arrays, fell, flat_keys(scenario.tree))
-    summary["scenario"] = scenario.name
-    if solver is not None:
-        summary["solver"] = solver
-    summary["criteria"] = check_criteria(scenario.criteria, summary, arrays)
-    passed = (not fell) and all(c["passed"] for c in summary["criteria"].values())
-    summary["passed"] = passed
-    if out_dir is not None:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        log.save(out_dir / "log.npz")
-        (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    return RunResult(summary=summary, log=arrays, passed=passed)
+    return False
 
 
 def _recovery_time_s(log: dict[str, np.ndarray], threshold_deg: float, after_s: float) -> float:

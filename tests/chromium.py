@@ -1,0 +1,85 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Screenshots of a page in headless Chromium, for the viewer's browser tests.
+
+Chromium is driven over its DevTools protocol rather than with ``--screenshot``: a Meshcat page
+receives its scene over a websocket after the page has loaded, which ``--screenshot`` does not
+wait for, so the capture is taken after a real-time wait.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import re
+import shutil
+import subprocess
+import tempfile
+import time
+import urllib.request
+from pathlib import Path
+
+from websockets.sync.client import connect
+
+INSTALL_HINT = "install it with: apt-get install chromium (Debian) - .ci/run does"
+
+
+def chromium_path() -> str | None:
+    return shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def screenshot(url: str, out_png: Path, wait_s: float = 3.0, size=(1024, 768)) -> Path:
+    """Load ``url``, wait ``wait_s`` seconds of real time, save a PNG of the viewport."""
+    exe = chromium_path()
+    if exe is None:
+        raise FileNotFoundError(f"chromium not found; {INSTALL_HINT}")
+    with tempfile.TemporaryDirectory() as profile:
+        proc = subprocess.Popen(
+            [exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+             "--no-first-run", "--disable-background-networking", "--disable-component-update",
+             "--disable-sync", f"--user-data-dir={profile}", f"--window-size={size[0]},{size[1]}",
+             "--remote-debugging-port=0", "about:blank"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        try:
+            port = _devtools_port(proc)
+            page = next(t for t in _json(f"http://127.0.0.1:{port}/json/list")
+                        if t["type"] == "page")
+            with connect(page["webSocketDebuggerUrl"], max_size=None) as ws:
+                _call(ws, 1, "Page.navigate", {"url": url})
+                time.sleep(wait_s)
+                shot = _call(ws, 2, "Page.captureScreenshot", {"format": "png"})
+            out_png = Path(out_png)
+            out_png.write_bytes(base64.b64decode(shot["data"]))
+            return out_png
+        finally:
+            proc.terminate()
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+
+
+def _devtools_port(proc: subprocess.Popen, timeout_s: float = 30.0) -> int:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        line = proc.stderr.readline()
+        match = re.search(r"DevTools listening on ws://[^:]+:(\d+)/", line)
+        if match:
+            return int(match.group(1))
+        if not line and proc.poll() is not None:
+            break
+    raise RuntimeError("chromium did not open its DevTools port")
+
+
+def _json(url: str):
+    with urllib.request.urlopen(url, timeout=10) as response:
+        return json.load(response)
+
+
+def _call(ws, call_id: int, method: str, params: dict) -> dict:
+    ws.send(json.dumps({"id": call_id, "method": method, "params": params}))
+    while True:
+        message = json.loads(ws.recv(timeout=30))
+        if message.get("id") == call_id:
+            if "error" in message:
+                raise RuntimeError(f"{method}: {message['error']}")
+            return message["result"]
