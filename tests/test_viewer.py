@@ -99,6 +99,10 @@ def test_recording_is_self_contained_and_holds_every_frame(recorded):
     assert "<script src" not in html and "<link" not in html
     n_frames = round(RUN_S * RATE_HZ)
     assert len(viewer.frames) == n_frames
+    # frame k shows the tick at k / rate (the first tick after it: within one 1 ms tick)
+    times = np.array([f.time_s for f in viewer.frames])
+    assert np.all((times - np.arange(n_frames) / RATE_HZ >= -1e-9)
+                  & (times - np.arange(n_frames) / RATE_HZ < 1e-3 + 1e-9))
     animations = [m for m in _messages(html) if m.get("type") == "set_animation"]
     assert len(animations) == 1
     clips = animations[0]["animations"]

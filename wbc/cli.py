@@ -150,6 +150,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
                                   video=Path(args.video) if args.video else None)
         if viewer is not None:
             viewer.close()
+            if viewer.live:
+                print(f"viewer: {viewer.frames_drawn} frames at {viewer.rate_hz:g} Hz of "
+                      f"simulated time, {viewer.frames_dropped} skipped while the drawing lagged",
+                      file=sys.stderr if args.json else sys.stdout)
             if args.record:
                 size = viewer.save_html(Path(args.record))
                 print(f"wrote {args.record} ({size / 1e6:.1f} MB, {len(viewer.frames)} frames "

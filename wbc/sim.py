@@ -454,14 +454,15 @@ class VideoRecorder:
             [ffmpeg, "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24",
              "-s", f"{width}x{height}", "-r", f"{fps:g}", "-i", "-", "-c:v", "libx264",
              "-pix_fmt", "yuv420p", str(path)], stdin=subprocess.PIPE)
-        self._next_s = -math.inf
+        self._start_s: float | None = None
         self.frames = 0
 
     def capture(self) -> None:
         t = self.sim.time_s
-        if t + 1e-9 < self._next_s:
+        if self._start_s is None:
+            self._start_s = t
+        if t + 1e-9 < self._start_s + self.frames * self.period_s:  # frame k at k periods
             return
-        self._next_s = t + self.period_s
         self._renderer.update_scene(self.sim.data, camera=self._camera)
         self._ffmpeg.stdin.write(self._renderer.render().tobytes())
         self.frames += 1

@@ -316,7 +316,7 @@ class RunViewer:
         self.frames: list[_Frame] = []
         self.footprints: list[np.ndarray] = []  # (x, y, yaw) of each touchdown
         self._in_contact: np.ndarray | None = None
-        self._next_draw_s = -np.inf
+        self._start_s: float | None = None
         self.frames_drawn = 0
         self.frames_dropped = 0  # live frames skipped because the drawing lagged behind
         self._process = None
@@ -343,9 +343,12 @@ class RunViewer:
                 self._touchdown(row, k)
         self._in_contact = contact
         t = float(row["time_s"])
-        if t + 1e-9 < self._next_draw_s:
+        if self._start_s is None:
+            self._start_s = t
+        # frame k is due at k periods from the start (not a period after the last tick drawn):
+        # the frames keep the rate exactly, as the animation's frame rate assumes
+        if t + 1e-9 < self._start_s + self.frames_drawn * self.period_s:
             return
-        self._next_draw_s = t + self.period_s
         frame = self._frame(row, contact)
         if self._process is not None:
             try:
