@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import meshcat
+import meshcat.transformations as tf
 import numpy as np
 import pytest
 import umsgpack
@@ -24,6 +25,7 @@ from wbc.runner import run_scenario
 from wbc.scenario import apply_overrides, load_scenario
 from wbc.viewer import (
     CAMERA_POSITION_M,
+    LOOK_AT_HEIGHT_M,
     MeshcatServer,
     RunViewer,
     ViewerError,
@@ -73,7 +75,10 @@ def empty_scene(server, tmp_path_factory) -> Path:
     _browser_or_skip()
     folder = tmp_path_factory.mktemp("empty")
     with MeshcatServer(folder / "server.log") as empty:
-        place_camera(meshcat.Visualizer(zmq_url=empty.zmq_url), CAMERA_POSITION_M)
+        vis = meshcat.Visualizer(zmq_url=empty.zmq_url)
+        place_camera(vis, CAMERA_POSITION_M)
+        for node in ("/Grid", "/Axes"):  # where the viewer puts them under a standing robot
+            vis[node].set_transform(tf.translation_matrix([0.0, 0.0, -LOOK_AT_HEIGHT_M]))
         return screenshot(empty.web_url, folder / "empty.png")
 
 
@@ -120,13 +125,17 @@ def test_recording_is_self_contained_and_holds_every_frame(recorded):
 
 def test_live_viewer_draws_the_robot_in_a_browser(recorded, server, empty_scene, tmp_path):
     shot = screenshot(server.web_url, tmp_path / "live.png")
-    assert 0.01 < _drawn_fraction(shot, empty_scene) < 0.3  # the robot, on the same page
+    drawn = _drawn_fraction(shot, empty_scene)
+    print(f"live: {drawn:.3%} of the pixels differ from the empty scene")
+    assert 0.01 < drawn < 0.3  # the robot, on the same page
 
 
 def test_recorded_html_draws_the_robot_offline(recorded, empty_scene, tmp_path):
     _, html = recorded
     shot = screenshot(html.as_uri(), tmp_path / "recorded.png")
-    assert 0.01 < _drawn_fraction(shot, empty_scene) < 0.3
+    drawn = _drawn_fraction(shot, empty_scene)
+    print(f"recorded: {drawn:.3%} of the pixels differ from the empty scene")
+    assert 0.01 < drawn < 0.3
 
 
 def test_viewer_options_are_checked_before_the_run(capsys):

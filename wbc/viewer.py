@@ -49,7 +49,8 @@ CONTACT_FORCE_N = 5.0  # a foot whose contact force exceeds this is in the suppo
 PUSH_ARROW_M_PER_N = 0.004  # arrow length per newton of push
 POLYGON_EDGES = 8  # the hull of two rectangular soles has at most 8 edges
 OVERLAY = "overlays"
-CAMERA_POSITION_M = np.array([1.3, -1.9, 1.1])  # from the point looked at (world, m)
+CAMERA_POSITION_M = np.array([1.3, -1.9, 0.6])  # from the point looked at (world, m)
+LOOK_AT_HEIGHT_M = 0.55  # the camera looks at this height above the ground under the CoM
 
 
 class ViewerError(ConfigError):
@@ -219,8 +220,8 @@ class SceneDrawer:
         finally:
             self.viz.viewer = self.vis
         # the view follows the robot: the world (robot, overlays, grid) moves under the camera,
-        # which keeps looking at the origin (Meshcat's orbit target cannot be moved)
-        follow = _translation(np.r_[-f.com[:2], 0.0])
+        # which keeps looking at Meshcat's origin (its orbit target cannot be moved)
+        follow = _translation(np.r_[-f.com[:2], -LOOK_AT_HEIGHT_M])
         for node in (vis, vis["/Grid"], vis["/Axes"]):
             node.set_transform(follow)
         o = vis[OVERLAY]
