@@ -40,9 +40,7 @@ def screenshot(url: str, out_png: Path, wait_s: float = 3.0, size=(1024, 768)) -
              "--remote-debugging-port=0", "about:blank"],
             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         try:
-            port = _devtools_port(proc)
-            page = next(t for t in _json(f"http://127.0.0.1:{port}/json/list")
-                        if t["type"] == "page")
+            page = _page_target(_devtools_port(proc))
             with connect(page["webSocketDebuggerUrl"], max_size=None) as ws:
                 _call(ws, 1, "Page.navigate", {"url": url})
                 time.sleep(wait_s)
@@ -70,9 +68,23 @@ def _devtools_port(proc: subprocess.Popen, timeout_s: float = 30.0) -> int:
     raise RuntimeError("chromium did not open its DevTools port")
 
 
-def _json(url: str):
-    with urllib.request.urlopen(url, timeout=10) as response:
-        return json.load(response)
+def _page_target(port: int, timeout_s: float = 30.0) -> dict:
+    """The DevTools target of the open tab; the endpoint may answer only a moment after the
+    port is announced, so it is polled (directly: no proxy applies to localhost)."""
+    opener = urllib.request.build_opener(urllib.request.ProxyHandler({}))
+    deadline = time.monotonic() + timeout_s
+    while True:
+        try:
+            with opener.open(f"http://127.0.0.1:{port}/json/list", timeout=10) as response:
+                pages = [t for t in json.load(response) if t["type"] == "page"]
+            if pages:
+                return pages[0]
+        except OSError:
+            if time.monotonic() > deadline:
+                raise
+        if time.monotonic() > deadline:
+            raise RuntimeError("chromium lists no page to load the URL in")
+        time.sleep(0.2)
 
 
 def _call(ws, call_id: int, method: str, params: dict) -> dict:
