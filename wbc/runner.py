@@ -103,26 +103,6 @@ _IMU_KEYS = {  # scenario key in [sim] -> ImuNoise field
 }
 
 
-def _imu_value(key: str, value: Any) -> Any:
-    """One ``[sim]`` IMU value, checked; the error names the key and the value."""
-    if key == "imu_seed":
-        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-            raise ConfigError(f"sim.{key}={value!r}: expected an integer >= 0")
-        return value
-    if key.endswith(("_bias_rad_s", "_bias_m_s2")):
-        ok = isinstance(value, (list, tuple)) and len(value) == 3 and all(
-            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-            for x in value)
-        if not ok:
-            raise ConfigError(f"sim.{key}={value!r}: expected a list of 3 finite numbers")
-        return tuple(float(x) for x in value)
-    ok = (isinstance(value, (int, float)) and not isinstance(value, bool)
-          and math.isfinite(value) and value >= 0)
-    if not ok:
-        raise ConfigError(f"sim.{key}={value!r}: expected a finite number >= 0")
-    return float(value)
-
-
 def _imu_noise(sim_params: dict[str, Any]) -> ImuNoise | None:
     """The IMU error model from the ``[sim]`` table's ``imu_*`` keys (``None`` without any:
     exact sensors). Keys: ``imu_gyro_noise_rad_s`` and ``imu_accel_noise_m_s2`` (standard
@@ -135,7 +115,13 @@ def _imu_noise(sim_params: dict[str, Any]) -> ImuNoise | None:
     if unknown:
         raise ConfigError(f"unknown sim keys {['sim.' + k for k in unknown]}; valid IMU keys: "
                           f"{['sim.' + k for k in _IMU_KEYS]}")
-    return ImuNoise(**{_IMU_KEYS[k]: _imu_value(k, v) for k, v in given.items()})
+    for key, value in given.items():  # one at a time, so that the error names the key
+        try:
+            ImuNoise(**{_IMU_KEYS[key]: value})
+        except ConfigError as exc:
+            expected = str(exc).partition(": ")[2]
+            raise ConfigError(f"sim.{key}={value!r}: {expected}") from None
+    return ImuNoise(**{_IMU_KEYS[k]: v for k, v in given.items()})
 
 
 def run_scenario(

@@ -61,14 +61,14 @@ class SoleBush:
     tilt_armature_kgm2: float = 0.005
 
 
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
 def _vector3(name: str, value) -> tuple[float, float, float]:
-    try:
-        out = tuple(float(x) for x in value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"ImuNoise.{name}={value!r}: expected 3 numbers") from None
-    if len(out) != 3 or not all(math.isfinite(x) for x in out):
-        raise ConfigError(f"ImuNoise.{name}={value!r}: expected 3 finite numbers")
-    return out
+    if not (isinstance(value, (list, tuple)) and len(value) == 3 and all(map(_is_number, value))):
+        raise ConfigError(f"ImuNoise.{name}={value!r}: expected a list of 3 finite numbers")
+    return tuple(float(x) for x in value)
 
 
 @dataclass(frozen=True)
@@ -98,11 +98,7 @@ class ImuNoise:
     def __post_init__(self):
         for name in ("gyro_noise_rad_s", "accel_noise_m_s2"):
             value = getattr(self, name)
-            try:
-                ok = math.isfinite(float(value)) and float(value) >= 0.0
-            except (TypeError, ValueError):
-                ok = False
-            if not ok:
+            if not (_is_number(value) and value >= 0.0):
                 raise ConfigError(f"ImuNoise.{name}={value!r}: expected a finite number >= 0")
             object.__setattr__(self, name, float(value))
         for name in ("gyro_bias_rad_s", "accel_bias_m_s2"):
