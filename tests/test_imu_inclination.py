@@ -340,6 +340,10 @@ def test_bad_imu_settings_in_the_scenario_table_raise_config_error():
         ImuNoise(accel_noise_m_s2=-0.5)
     with pytest.raises(ConfigError, match="gyro_bias_rad_s"):
         ImuNoise(gyro_bias_rad_s=(0.01, 0.0))
+    with pytest.raises(ConfigError, match="gyro_noise_rad_s=True"):  # not a number here
+        ImuNoise(gyro_noise_rad_s=True)
+    with pytest.raises(ConfigError, match="accel_bias_m_s2='0.1,0,0'"):
+        ImuNoise(accel_bias_m_s2="0.1,0,0")
 
 
 def test_with_exact_sensors_the_power_on_calibration_finds_no_bias(spec, robot):

@@ -10,6 +10,7 @@ truth kept apart.
 from __future__ import annotations
 
 import math
+import numbers
 import os
 import shutil
 import subprocess
@@ -62,11 +63,14 @@ class SoleBush:
 
 
 def _is_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    """A finite real number (numpy's included), not a boolean."""
+    return (isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+            and math.isfinite(value))
 
 
 def _vector3(name: str, value) -> tuple[float, float, float]:
-    if not (isinstance(value, (list, tuple)) and len(value) == 3 and all(map(_is_number, value))):
+    if not (isinstance(value, (list, tuple, np.ndarray)) and len(value) == 3
+            and all(map(_is_number, value))):
         raise ConfigError(f"ImuNoise.{name}={value!r}: expected a list of 3 finite numbers")
     return tuple(float(x) for x in value)
 
