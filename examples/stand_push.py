@@ -9,8 +9,6 @@ Run:  python examples/stand_push.py [--duration S] [--out DIR] [--no-plots]
 """
 
 import argparse
-import json
-import math
 import time
 from pathlib import Path
 
@@ -19,10 +17,9 @@ from wbc.controller import BalanceController
 from wbc.log import TickLog
 from wbc.plots import write_plots
 from wbc.robot_model import RobotModel
-from wbc.runner import FALL_INCLINATION_DEG, check_criteria
-from wbc.scenario import apply_overrides, flat_keys, load_scenario
+from wbc.runner import finish_run, has_fallen, tick_row
+from wbc.scenario import apply_overrides, load_scenario
 from wbc.sim import Simulator
-from wbc.summary import summarize
 
 
 def main() -> None:
@@ -42,37 +39,25 @@ def main() -> None:
     sim.reset(robot.nominal_configuration())
     controller.reset(sim.measure())
 
-    log, fell = TickLog(), False
+    log, fell, com_height0 = TickLog(), False, sim.truth().com_world[2]
     for _ in range(round(scenario.duration_s / sim.control_period_s)):
         meas = sim.measure()  # encoders, IMU, six-axis force sensors: what a real robot gives
         t0 = time.perf_counter()
         command = controller.compute(meas)  # estimate, split M_stab, solve the whole-body QP
-        truth = sim.truth()  # ground truth: for the log only, the controller never sees it
-        incl_deg = math.degrees(truth.upper_body_inclination_rad)
-        log.append({"time_s": meas.time_s, "controller_s": time.perf_counter() - t0,
-                    "com_world": truth.com_world, "inclination_deg": incl_deg,
-                    "push_force_world": sim.push_force_world(),
-                    "contact_force_world": truth.contact_force_world,
-                    "sole_center_world": truth.sole_center_world, **controller.log_row()})
-        if fell := incl_deg > FALL_INCLINATION_DEG:
+        row = tick_row(sim, meas, command, controller, time.perf_counter() - t0)
+        log.append(row)  # with the ground truth, which the controller never sees
+        if fell := has_fallen(row, com_height0):
             break
-        sim.step(command.torque_nm)
+        sim.step(command.torque_nm)  # the QP's joint torques
+    result = finish_run(scenario, log, fell, args.out)  # summary, criteria, log.npz, summary.json
 
-    arrays = log.arrays()  # summarized and saved as the runner does
-    summary = {"scenario": scenario.name, **summarize(arrays, fell, flat_keys(scenario.tree))}
-    summary["criteria"] = check_criteria(scenario.criteria, summary, arrays)
-    summary["passed"] = not fell and all(c["passed"] for c in summary["criteria"].values())
-    log.save(args.out / "log.npz")
-    (args.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-
+    summary = result.summary
     print(f"{summary['duration_s']:.2f} s, {'fell' if fell else 'standing'}, peak inclination "
-          f"{summary['max_inclination_deg']:.2f} deg, {len(summary['steps'])} steps")
+          f"{summary['max_inclination_deg']:.2f} deg")
     for name in ("m_stab", "m_cmpl", "m_pend", "m_wheel"):
         x, y = summary["split"][f"peak_{name}_nm"]
         print(f"peak |{name}|  x {x:5.1f} Nm  y {y:5.1f} Nm")
-    for name, c in summary["criteria"].items():
-        print(f"{'ok  ' if c['passed'] else 'FAIL'} {name}: {c['value']:.4g} (limit {c['limit']})")
-    print(f"criteria {'met' if summary['passed'] else 'not all met'}; wrote {args.out}")
+    print(f"criteria {'met' if result.passed else 'not all met'}; wrote {args.out}")
     if not args.no_plots:
         for png in write_plots(args.out):  # the paper-style figures of the run
             print(f"plot  {png}")

@@ -8,8 +8,6 @@ Run:  python examples/walk_forward.py [--duration S] [--out DIR] [--no-plots]
 """
 
 import argparse
-import json
-import math
 import time
 from pathlib import Path
 
@@ -18,10 +16,9 @@ from wbc.controller import BalanceController
 from wbc.log import TickLog
 from wbc.plots import write_plots
 from wbc.robot_model import RobotModel
-from wbc.runner import FALL_INCLINATION_DEG, check_criteria
-from wbc.scenario import SCHEDULE_KEYS, apply_overrides, flat_keys, load_scenario
+from wbc.runner import finish_run, has_fallen, tick_row
+from wbc.scenario import SCHEDULE_KEYS, apply_overrides, load_scenario
 from wbc.sim import Simulator
-from wbc.summary import summarize
 
 
 def main() -> None:
@@ -44,7 +41,7 @@ def main() -> None:
     sim.reset(robot.nominal_configuration())
     controller.reset(sim.measure())
 
-    log, fell = TickLog(), False
+    log, fell, com_height0 = TickLog(), False, sim.truth().com_world[2]
     for tick in range(round(scenario.duration_s / dt)):
         meas = sim.measure()
         if tick == round(gait.start_s / dt):
@@ -53,32 +50,18 @@ def main() -> None:
             controller.stop_walking()  # slow to walking in place, then stand
         t0 = time.perf_counter()
         command = controller.compute(meas)  # the pattern generator and the QP, one tick
-        truth = sim.truth()  # ground truth, for the log only
-        incl_deg = math.degrees(truth.upper_body_inclination_rad)
-        log.append({"time_s": meas.time_s, "controller_s": time.perf_counter() - t0,
-                    "com_world": truth.com_world, "com_vel_world": truth.com_vel_world,
-                    "q": truth.q, "inclination_deg": incl_deg,
-                    "contact_force_world": truth.contact_force_world,
-                    "sole_center_world": truth.sole_center_world, **controller.log_row()})
-        if fell := incl_deg > FALL_INCLINATION_DEG:
+        row = tick_row(sim, meas, command, controller, time.perf_counter() - t0)
+        log.append(row)
+        if fell := has_fallen(row, com_height0):
             break
         sim.step(command.torque_nm)
+    result = finish_run(scenario, log, fell, args.out)  # summary, criteria, log.npz, summary.json
 
-    arrays = log.arrays()  # summarized and saved as the runner does
-    summary = {"scenario": scenario.name, **summarize(arrays, fell, flat_keys(scenario.tree))}
-    summary["criteria"] = check_criteria(scenario.criteria, summary, arrays)
-    summary["passed"] = not fell and all(c["passed"] for c in summary["criteria"].values())
-    log.save(args.out / "log.npz")
-    (args.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-
-    walking = summary.get("walking", {})  # absent if the run ended before the first step
-    print(f"{summary['duration_s']:.2f} s, {'fell' if fell else 'upright'}, "
-          f"{len(summary['steps'])} steps, CoM {arrays['com_world'][-1, 0]:.2f} m forward")
-    print(f"landing error max {walking.get('max_landing_error_m', math.nan) * 1e3:.1f} mm, "
-          f"CoM tracking error max {walking.get('com_tracking_max_m', math.nan) * 1e3:.1f} mm")
-    for name, c in summary["criteria"].items():
-        print(f"{'ok  ' if c['passed'] else 'FAIL'} {name}: {c['value']:.4g} (limit {c['limit']})")
-    print(f"criteria {'met' if summary['passed'] else 'not all met'}; wrote {args.out}")
+    walking = result.summary.get("walking", {})  # absent if the run ended before the first step
+    print(f"{len(result.summary['steps'])} steps, {'fell' if fell else 'upright'}, CoM "
+          f"{result.log['com_world'][-1, 0]:.2f} m forward; landing error max "
+          f"{walking.get('max_landing_error_m', float('nan')) * 1e3:.1f} mm")
+    print(f"criteria {'met' if result.passed else 'not all met'}; wrote {args.out}")
     if not args.no_plots:
         for png in write_plots(args.out):  # the paper-style figures of the run
             print(f"plot  {png}")

@@ -23,7 +23,8 @@ from wbc.scenario import SCHEDULE_KEYS, GaitSchedule, Scenario, flat_keys
 from wbc.sim import ImuNoise, Simulator, SoleBush, VideoRecorder
 from wbc.summary import summarize
 
-__all__ = ["GaitDriver", "RunResult", "TickObserver", "check_criteria", "run_scenario"]
+__all__ = ["GaitDriver", "RunResult", "TickObserver", "check_criteria", "finish_run",
+           "has_fallen", "run_scenario", "tick_row"]
 
 FALL_INCLINATION_DEG = 45.0
 FALL_COM_HEIGHT_RATIO = 0.6
@@ -177,6 +178,13 @@ def run_scenario(
         if recorder is not None:
             recorder.close()
 
+    return finish_run(scenario, log, fell, out_dir, solver)
+
+
+def finish_run(scenario: Scenario, log: TickLog, fell: bool, out_dir: Path | None = None,
+               solver: str | None = None) -> RunResult:
+    """Summarize a run's log, check the scenario's criteria and, with ``out_dir``, write
+    ``log.npz`` and ``summary.json`` there."""
     arrays = log.arrays()
     summary = summarize(arrays, fell, flat_keys(scenario.tree))
     summary["scenario"] = scenario.name
@@ -186,10 +194,42 @@ def run_scenario(
     passed = (not fell) and all(c["passed"] for c in summary["criteria"].values())
     summary["passed"] = passed
     if out_dir is not None:
+        out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
         log.save(out_dir / "log.npz")
         (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return RunResult(summary=summary, log=arrays, passed=passed)
+
+
+def tick_row(sim: Simulator, meas, command, controller, controller_s: float) -> dict[str, Any]:
+    """The log row of one tick: the simulator's ground truth and sensors, the command, the
+    controller's time (s) and its own row (references, the moment split, QP status)."""
+    truth = sim.truth()
+    row = {
+        "time_s": meas.time_s,
+        "com_world": truth.com_world,
+        "com_vel_world": truth.com_vel_world,
+        "inclination_deg": math.degrees(truth.upper_body_inclination_rad),
+        "contact_force_world": truth.contact_force_world,
+        "sole_center_world": truth.sole_center_world,
+        "push_force_world": sim.push_force_world(),
+        "q": truth.q,
+        "v": truth.v,
+        "torque_nm": command.torque_nm,
+        "ft_left": np.r_[meas.ft_left.force_n, meas.ft_left.torque_nm],
+        "ft_right": np.r_[meas.ft_right.force_n, meas.ft_right.torque_nm],
+        "gyro_rad_s": meas.gyro_rad_s,
+        "accel_m_s2": meas.accel_m_s2,
+        "controller_s": controller_s,
+    }
+    row.update(controller.log_row())
+    return row
+
+
+def has_fallen(row: dict[str, Any], com_height0_m: float) -> bool:
+    """The upper body tilted past 45 deg, or the CoM sank below 60 % of its standing height."""
+    return (row["inclination_deg"] > FALL_INCLINATION_DEG
+            or row["com_world"][2] < FALL_COM_HEIGHT_RATIO * com_height0_m)
 
 
 def _loop(scenario: Scenario, sim: Simulator, controller, driver: GaitDriver, log: TickLog,
@@ -202,33 +242,13 @@ def _loop(scenario: Scenario, sim: Simulator, controller, driver: GaitDriver, lo
         driver.update(controller, meas.time_s)
         t0 = time.perf_counter()
         command = controller.compute(meas)
-        elapsed = time.perf_counter() - t0
-        truth = sim.truth()
-        row = {
-            "time_s": meas.time_s,
-            "com_world": truth.com_world,
-            "com_vel_world": truth.com_vel_world,
-            "inclination_deg": math.degrees(truth.upper_body_inclination_rad),
-            "contact_force_world": truth.contact_force_world,
-            "sole_center_world": truth.sole_center_world,
-            "push_force_world": sim.push_force_world(),
-            "q": truth.q,
-            "v": truth.v,
-            "torque_nm": command.torque_nm,
-            "ft_left": np.r_[meas.ft_left.force_n, meas.ft_left.torque_nm],
-            "ft_right": np.r_[meas.ft_right.force_n, meas.ft_right.torque_nm],
-            "gyro_rad_s": meas.gyro_rad_s,
-            "accel_m_s2": meas.accel_m_s2,
-            "controller_s": elapsed,
-        }
-        row.update(controller.log_row())
+        row = tick_row(sim, meas, command, controller, time.perf_counter() - t0)
         log.append(row)
         for observer in observers:
             observer.on_tick(row)
         if recorder is not None:
             recorder.capture()
-        if (math.degrees(truth.upper_body_inclination_rad) > FALL_INCLINATION_DEG
-                or truth.com_world[2] < FALL_COM_HEIGHT_RATIO * com_height0):
+        if has_fallen(row, com_height0):
             return True
         sim.step(command.torque_nm)
         if progress is not None and tick % report_every == 0:
