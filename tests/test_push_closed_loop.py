@@ -37,3 +37,17 @@ def test_without_step_changes_the_same_push_fells_the_robot():
     without = _run("duration_s=5.0", "push.force_n=200", "gait.step_changes=false")
     assert without.summary["fell"]
     assert not without.summary["walking"]["step_changes"]
+
+
+def test_with_the_feet_limited_as_in_fig_14_the_papers_100_n_push_changes_the_step():
+    """The paper's force, with the ground-reaction moment cut to 20 mm of equivalent ZMP (the
+    paper's Fig. 14 setting): model ZMP control takes the rest, the model's pendulum diverges
+    and the step moves forward, in the paper's order."""
+    limited = _run("duration_s=5.0", "controller_params.cmpl_limit_m=0.02")
+    s = limited.summary
+    assert limited.passed, s["criteria"]
+    change = s["walking"]["step_changes"][0]
+    assert change["landing_change_m"][0] > 0.05
+    assert change["single_support_s"] < 0.4
+    order = [name for name, _ in s["walking"]["response_order_s"]]
+    assert order == ["flywheel", "pendulum", "step change"]
