@@ -1,11 +1,12 @@
 # SPDX-License-Identifier: Apache-2.0
 """Meshcat view of a run, live in a browser or recorded as one self-contained HTML file.
 
-The robot is drawn from its model's own visual geometry (Pinocchio's
-:class:`~pinocchio.visualize.MeshcatVisualizer`, so any MJCF or URDF model works), with the
-run's overlays: the CoM and its ground projection, the desired and measured ZMP, the support
-polygon, the push as an arrow while it acts, the planned landing points and the footprints
-where the feet actually landed.
+The robot is drawn from its model file's own visual geometry (Pinocchio's
+:class:`~pinocchio.visualize.MeshcatVisualizer` on the MJCF: another robot's model file is
+drawn the same way, nothing here is specific to ``biped130``), with the run's overlays: the
+CoM and its ground projection, the desired and measured ZMP, the support polygon, the push as
+an arrow while it acts, the planned landing points and the footprints where the feet actually
+landed.
 
 The viewer reads the rows the runner logs (one per tick) and draws one in every
 ``1 / rate_hz`` s of simulated time, so drawing never runs every tick. The Meshcat server runs
@@ -331,8 +332,6 @@ class RunViewer:
             if not ready.wait(timeout=60.0) or not self._process.is_alive():
                 self.close()
                 raise ViewerError("the live viewer's drawing process did not start")
-        else:  # the scene is drawn once, for the recording
-            SceneDrawer(robot.spec, zmq_url)
 
     # -- per tick --------------------------------------------------------------------------
 
