@@ -18,11 +18,13 @@ import pytest
 import umsgpack
 from PIL import Image
 
+import wbc.sim as sim_module
 from models import get_robot_spec
 from wbc.cli import main
 from wbc.robot_model import RobotModel
 from wbc.runner import run_scenario
 from wbc.scenario import apply_overrides, load_scenario
+from wbc.sim import Simulator, VideoError, VideoRecorder
 from wbc.viewer import (
     CAMERA_POSITION_M,
     LOOK_AT_HEIGHT_M,
@@ -172,3 +174,20 @@ def test_cli_plot_writes_the_figures_of_a_run(tmp_path, capsys):
     assert written == ["balance.png", "footprints.png", "moment_split.png"]
     assert main(["plot", str(tmp_path / "nothing-here")]) == 2
     assert "nothing-here" in capsys.readouterr().err
+
+
+def test_video_errors_name_what_is_missing(tmp_path, monkeypatch):
+    spec = get_robot_spec("biped130")
+    sim = Simulator(spec, RobotModel(spec).joint_names)
+    monkeypatch.setattr(sim_module.shutil, "which", lambda name: None)
+    with pytest.raises(VideoError, match="ffmpeg"):
+        VideoRecorder(sim, tmp_path / "a.mp4")
+    monkeypatch.undo()
+
+    def no_gl(*args, **kwargs):
+        raise RuntimeError("no OpenGL context")
+
+    monkeypatch.setattr(sim_module.mujoco, "Renderer", no_gl)
+    with pytest.raises(VideoError, match="offscreen rendering is unavailable.*MUJOCO_GL"):
+        VideoRecorder(sim, tmp_path / "b.mp4")
+    assert not (tmp_path / "b.mp4").exists()
