@@ -13,6 +13,7 @@ from pathlib import Path
 from wbc.plots import write_plots
 from wbc.runner import run_scenario
 from wbc.scenario import apply_overrides, load_scenario
+from wbc.summary import criteria_lines
 
 
 def main() -> None:
@@ -33,8 +34,7 @@ def main() -> None:
                               ("M_pend in flight min Nm", "m_pend_flight_min_nm", 1.0),
                               ("M_pend in flight max Nm", "m_pend_flight_max_nm", 1.0)):
         print(f"{label:<24}{f[key + '_variable'] * scale:>12.3f}{f[key + '_fixed'] * scale:>17.3f}")
-    for name, c in s["criteria"].items():
-        print(f"{'ok  ' if c['passed'] else 'FAIL'} {name}: {c['value']:.4g} (limit {c['limit']})")
+    print(*criteria_lines(s), sep="\n")
     print(f"criteria {'met' if result.passed else 'not all met'}; wrote {args.out}")
     if not args.no_plots:
         for png in write_plots(args.out):  # the paper-style figures of the run

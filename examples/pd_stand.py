@@ -11,6 +11,7 @@ from pathlib import Path
 from wbc.plots import write_plots
 from wbc.runner import run_scenario
 from wbc.scenario import apply_overrides, load_scenario
+from wbc.summary import criteria_lines
 
 
 def main() -> None:
@@ -28,8 +29,7 @@ def main() -> None:
     s = result.summary
     print(f"{s['duration_s']:.2f} s, {'fell' if s['fell'] else 'standing'}, peak inclination "
           f"{s['max_inclination_deg']:.3f} deg, CoM drift {s['com_drift_m'] * 1e3:.2f} mm")
-    for name, c in s["criteria"].items():
-        print(f"{'ok  ' if c['passed'] else 'FAIL'} {name}: {c['value']:.4g} (limit {c['limit']})")
+    print(*criteria_lines(s), sep="\n")
     print(f"criteria {'met' if result.passed else 'not all met'}; wrote {args.out}")
     if not args.no_plots:
         for png in write_plots(args.out):  # the paper-style figures of the run

@@ -13,6 +13,7 @@ from pathlib import Path
 from wbc.plots import write_plots
 from wbc.runner import run_scenario
 from wbc.scenario import apply_overrides, load_scenario
+from wbc.summary import criteria_lines
 
 
 def main() -> None:
@@ -40,8 +41,7 @@ def main() -> None:
         print(f"step {c['step_index']} ({c['foot']}) changed at {c['time_s']:.3f} s: landing "
               f"{dx * 1e3:+.0f}, {dy * 1e3:+.0f} mm, single support "
               f"{c['single_support_s'] * 1e3:.0f} ms")
-    for name, c in s["criteria"].items():  # recover_within_s: time back below 3 deg
-        print(f"{'ok  ' if c['passed'] else 'FAIL'} {name}: {c['value']:.4g} (limit {c['limit']})")
+    print(*criteria_lines(s), sep="\n")
     print(f"criteria {'met' if result.passed else 'not all met'}; wrote {args.out}")
     if not args.no_plots:
         for png in write_plots(args.out):  # the paper-style figures of the run

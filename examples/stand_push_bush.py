@@ -12,6 +12,7 @@ from pathlib import Path
 from wbc.plots import write_plots
 from wbc.runner import run_scenario
 from wbc.scenario import apply_overrides, load_scenario
+from wbc.summary import criteria_lines
 
 
 def main() -> None:
@@ -31,8 +32,7 @@ def main() -> None:
           f"{s['max_inclination_deg']:.2f} deg, final {s['final_inclination_deg']:.2f} deg")
     print("ground-reaction moment tracking error (measured - desired), rms x, y: "
           + ", ".join(f"{v:.3f}" for v in s["split"]["cmpl_tracking_rms_nm"]) + " Nm")
-    for name, c in s["criteria"].items():
-        print(f"{'ok  ' if c['passed'] else 'FAIL'} {name}: {c['value']:.4g} (limit {c['limit']})")
+    print(*criteria_lines(s), sep="\n")
     print(f"criteria {'met' if result.passed else 'not all met'}; wrote {args.out}")
     if not args.no_plots:
         for png in write_plots(args.out):  # the paper-style figures of the run

@@ -12,6 +12,7 @@ from pathlib import Path
 from wbc.plots import write_plots
 from wbc.runner import run_scenario
 from wbc.scenario import apply_overrides, load_scenario
+from wbc.summary import criteria_lines
 
 
 def main() -> None:
@@ -33,8 +34,7 @@ def main() -> None:
     for name in ("m_stab", "m_cmpl", "m_pend", "m_wheel"):
         x, y = split[f"peak_{name}_nm"]
         print(f"peak |{name}|  x {x:5.1f} Nm  y {y:5.1f} Nm")
-    for name, c in s["criteria"].items():
-        print(f"{'ok  ' if c['passed'] else 'FAIL'} {name}: {c['value']:.4g} (limit {c['limit']})")
+    print(*criteria_lines(s), sep="\n")
     print(f"criteria {'met' if result.passed else 'not all met'}; wrote {args.out}")
     if not args.no_plots:
         for png in write_plots(args.out):  # the paper-style figures of the run

@@ -15,6 +15,7 @@ import numpy as np
 from wbc.plots import write_plots
 from wbc.runner import run_scenario
 from wbc.scenario import apply_overrides, load_scenario
+from wbc.summary import criteria_lines
 
 
 def main() -> None:
@@ -37,8 +38,7 @@ def main() -> None:
     if walking:
         print(f"landing error max {walking['max_landing_error_m'] * 1e3:.1f} mm; CoM tracking "
               f"error max {walking['com_tracking_max_m'] * 1e3:.1f} mm")
-    for name, c in s["criteria"].items():
-        print(f"{'ok  ' if c['passed'] else 'FAIL'} {name}: {c['value']:.4g} (limit {c['limit']})")
+    print(*criteria_lines(s), sep="\n")
     print(f"criteria {'met' if result.passed else 'not all met'}; wrote {args.out}")
     if not args.no_plots:
         for png in write_plots(args.out):  # the paper-style figures of the run

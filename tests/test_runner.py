@@ -87,3 +87,12 @@ def test_a_walking_run_ending_before_the_first_landing_fails_its_walking_criteri
     assert criteria["max_landing_error_m"]["value"] == float("inf")
     assert not criteria["max_landing_error_m"]["passed"]
     assert not result.passed
+
+
+def test_criteria_lines_say_which_criterion_failed_with_value_and_limit():
+    from wbc.summary import criteria_lines
+
+    summary = {"criteria": {"max_steps": {"value": 3, "limit": 0, "passed": False},
+                            "max_qp_failures": {"value": 0, "limit": 0, "passed": True}}}
+    assert criteria_lines(summary) == ["FAIL max_steps: 3 (limit 0)",
+                                       "ok   max_qp_failures: 0 (limit 0)"]

@@ -13,6 +13,7 @@ from typing import Any
 
 from models import ModelError
 from wbc.errors import WbcError
+from wbc.summary import criteria_lines
 
 __all__ = ["main"]
 
@@ -84,8 +85,8 @@ def _print_jumping_summary(summary: dict[str, Any]) -> None:
             ("M_pend in flight max Nm", "m_pend_flight_max_nm", 1))
     for label, key, scale in rows:
         print(f"{label:<24}{f[key + '_variable'] * scale:>12.3f}{f[key + '_fixed'] * scale:>16.3f}")
-    for name, c in summary["criteria"].items():
-        print(f"  {'ok  ' if c['passed'] else 'FAIL'} {name}: {c['value']:.4g} (limit {c['limit']})")
+    for line in criteria_lines(summary):
+        print(f"  {line}")
 
 
 def _print_summary(summary: dict[str, Any]) -> None:
@@ -125,8 +126,8 @@ def _print_summary(summary: dict[str, Any]) -> None:
             print("responded       " + ", then ".join(
                 f"{name} {t * 1000:.0f} ms" for name, t in walking["response_order_s"])
                   + " after the push")
-    for name, c in summary["criteria"].items():
-        print(f"  {'ok  ' if c['passed'] else 'FAIL'} {name}: {c['value']:.4g} (limit {c['limit']})")
+    for line in criteria_lines(summary):
+        print(f"  {line}")
 
 
 def _cmd_run(args: argparse.Namespace) -> int:

@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["detect_steps", "response_order", "split_statistics", "step_changes", "summarize",
-           "walking_statistics"]
+__all__ = ["criteria_lines", "detect_steps", "response_order", "split_statistics", "step_changes",
+           "summarize", "walking_statistics"]
 
 CONTACT_FZ_N = 20.0
 """A foot is in contact while its vertical contact force exceeds this (N)."""
@@ -210,3 +210,9 @@ def split_statistics(log: dict[str, np.ndarray]) -> dict[str, Any]:
         err = log["m_act"] - log["m_cmpl"]
         stats["cmpl_tracking_rms_nm"] = [float(v) for v in np.sqrt(np.nanmean(err**2, axis=0))]
     return stats
+
+
+def criteria_lines(summary: dict) -> list[str]:
+    """One line per success criterion of a run's summary: ``ok``/``FAIL``, value and limit."""
+    return [f"{'ok  ' if c['passed'] else 'FAIL'} {name}: {c['value']:.4g} (limit {c['limit']})"
+            for name, c in summary["criteria"].items()]
