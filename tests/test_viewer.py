@@ -5,7 +5,6 @@ real browser (headless Chromium) draws the robot, live and from the recording.""
 from __future__ import annotations
 
 import base64
-import os
 import re
 import subprocess
 import sys
@@ -36,6 +35,7 @@ from wbc.viewer import (
 
 sys.path.insert(0, str(Path(__file__).parent))
 from chromium import INSTALL_HINT, chromium_path, screenshot
+from system_packages import missing_ffmpeg, missing_offscreen_gl, require_or_skip
 
 RUN_S = 0.6
 RATE_HZ = 30.0
@@ -44,10 +44,13 @@ RATE_HZ = 30.0
 def _browser_or_skip() -> None:
     """Skip where Chromium is missing, except in CI (``WBC_REQUIRE_BROWSER=1``): there the
     browser tests must run."""
-    if chromium_path() is None:
-        if os.environ.get("WBC_REQUIRE_BROWSER") == "1":
-            pytest.fail(f"chromium is required here (WBC_REQUIRE_BROWSER=1); {INSTALL_HINT}")
-        pytest.skip(f"chromium not found; {INSTALL_HINT}")
+    require_or_skip(None if chromium_path() else f"chromium not found; {INSTALL_HINT}",
+                    "WBC_REQUIRE_BROWSER")
+
+
+def _video_tools_or_skip() -> None:
+    """Skip where ffmpeg or offscreen GL is missing, except in CI (``WBC_REQUIRE_VIDEO=1``)."""
+    require_or_skip(missing_ffmpeg() or missing_offscreen_gl(), "WBC_REQUIRE_VIDEO")
 
 
 def _drawn_fraction(image: Path, empty: Path) -> float:
@@ -152,6 +155,7 @@ def test_viewer_options_are_checked_before_the_run(capsys):
 
 
 def test_video_is_rendered_offscreen_into_an_mp4(tmp_path, capsys):
+    _video_tools_or_skip()
     video = tmp_path / "stand.mp4"
     rc = main(["run", "stand", "--set", "duration_s=0.5", "--out", str(tmp_path / "run"),
                "--video", str(video)])
@@ -176,18 +180,41 @@ def test_cli_plot_writes_the_figures_of_a_run(tmp_path, capsys):
     assert "nothing-here" in capsys.readouterr().err
 
 
-def test_video_errors_name_what_is_missing(tmp_path, monkeypatch):
+class _FakeRenderer:
+    """Stands in for ``mujoco.Renderer`` where a test needs GL to be there."""
+
+    def __init__(self, *args, **kwargs):
+        pass
+
+    def close(self):
+        pass
+
+
+def _no_gl(*args, **kwargs):
+    raise RuntimeError("no OpenGL context")
+
+
+def test_video_error_names_offscreen_gl_when_only_gl_is_missing(tmp_path, monkeypatch):
     spec = get_robot_spec("biped130")
     sim = Simulator(spec, RobotModel(spec).joint_names)
-    monkeypatch.setattr(sim_module.shutil, "which", lambda name: None)
-    with pytest.raises(VideoError, match="ffmpeg"):
-        VideoRecorder(sim, tmp_path / "a.mp4")
-    monkeypatch.undo()
-
-    def no_gl(*args, **kwargs):
-        raise RuntimeError("no OpenGL context")
-
-    monkeypatch.setattr(sim_module.mujoco, "Renderer", no_gl)
+    monkeypatch.setattr(sim_module.shutil, "which", lambda name: f"/usr/bin/{name}")
+    monkeypatch.setattr(sim_module.mujoco, "Renderer", _no_gl)
+    monkeypatch.setattr(sim_module.subprocess, "Popen", _never_started)
     with pytest.raises(VideoError, match="offscreen rendering is unavailable.*MUJOCO_GL"):
         VideoRecorder(sim, tmp_path / "b.mp4")
     assert not (tmp_path / "b.mp4").exists()
+
+
+def test_video_error_names_ffmpeg_when_only_ffmpeg_is_missing(tmp_path, monkeypatch):
+    spec = get_robot_spec("biped130")
+    sim = Simulator(spec, RobotModel(spec).joint_names)
+    monkeypatch.setattr(sim_module.shutil, "which", lambda name: None)
+    monkeypatch.setattr(sim_module.mujoco, "Renderer", _FakeRenderer)
+    monkeypatch.setattr(sim_module.subprocess, "Popen", _never_started)
+    with pytest.raises(VideoError, match="needs ffmpeg on the PATH.*apt-get install ffmpeg"):
+        VideoRecorder(sim, tmp_path / "a.mp4")
+    assert not (tmp_path / "a.mp4").exists()
+
+
+def _never_started(*args, **kwargs):
+    raise AssertionError("no encoder is started when a piece is missing")
