@@ -12,12 +12,12 @@ import time
 from pathlib import Path
 
 from models import get_robot_spec
-from wbc.controller import BalanceController
-from wbc.log import TickLog
-from wbc.plots import write_plots
-from wbc.robot_model import RobotModel
-from wbc.runner import finish_run, has_fallen, tick_row
-from wbc.scenario import SCHEDULE_KEYS, apply_overrides, load_scenario
+from wbc.app.log import TickLog
+from wbc.app.plots import write_plots
+from wbc.app.runner import finish_run, has_fallen, tick_row
+from wbc.app.scenario import SCHEDULE_KEYS, apply_overrides, load_scenario
+from wbc.control.controller import BalanceController
+from wbc.control.robot_model import RobotModel
 from wbc.sim import Simulator
 
 

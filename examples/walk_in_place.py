@@ -9,10 +9,10 @@ Run:  python examples/walk_in_place.py [--duration S] [--out DIR] [--no-plots]
 import argparse
 from pathlib import Path
 
-from wbc.plots import write_plots
-from wbc.runner import run_scenario
-from wbc.scenario import apply_overrides, load_scenario
-from wbc.summary import criteria_lines
+from wbc.app.plots import write_plots
+from wbc.app.runner import run_scenario
+from wbc.app.scenario import apply_overrides, load_scenario
+from wbc.app.summary import criteria_lines
 
 
 def main() -> None:

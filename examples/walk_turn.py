@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from wbc.plots import write_plots
-from wbc.runner import run_scenario
-from wbc.scenario import apply_overrides, load_scenario
-from wbc.summary import criteria_lines
+from wbc.app.plots import write_plots
+from wbc.app.runner import run_scenario
+from wbc.app.scenario import apply_overrides, load_scenario
+from wbc.app.summary import criteria_lines
 
 
 def main() -> None:

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from models import get_robot_spec
-from wbc.robot_model import RobotModel
+from wbc.control.robot_model import RobotModel
 
 
 @pytest.fixture(scope="session")

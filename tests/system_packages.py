@@ -43,7 +43,7 @@ def missing_offscreen_gl() -> str | None:
         model = mujoco.MjModel.from_xml_string(
             "<mujoco><worldbody><geom size='0.1'/></worldbody></mujoco>")
         mujoco.Renderer(model, height=8, width=8).close()
-    except Exception as exc:  # the GL backends raise different types
+    except Exception as exc:  # noqa: BLE001 - the GL backends raise different types
         return (f"MuJoCo cannot render offscreen (MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}:"
                 f" {exc}); install it with: apt-get install libegl-mesa0 libgl1-mesa-dri (Debian)")
     return None

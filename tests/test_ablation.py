@@ -5,9 +5,14 @@ import math
 
 import pytest
 
-from wbc.ablation import VARIANTS, capture_bound, largest_recovered_force, run_variant
+from wbc.app.ablation import (
+    VARIANTS,
+    capture_bound,
+    largest_recovered_force,
+    run_variant,
+)
+from wbc.app.scenario import load_scenario
 from wbc.errors import ConfigError
-from wbc.scenario import load_scenario
 
 
 def test_capture_bound_matches_the_recursion_of_koolen_et_al():

@@ -8,12 +8,12 @@ from pathlib import Path
 import pytest
 
 from models import ModelFileNotFoundError, UnknownRobotError, get_robot_spec
-from wbc.cli import main
+from wbc.app.cli import main
+from wbc.app.scenario import apply_overrides, load_scenario
+from wbc.control.robot_model import RobotModel
 from wbc.errors import ConfigError, UnknownScenarioError
-from wbc.push import Push
-from wbc.robot_model import RobotModel
-from wbc.scenario import apply_overrides, load_scenario
 from wbc.sim import load_mujoco_model
+from wbc.sim.push import Push
 
 
 def test_missing_model_file(spec):
@@ -79,7 +79,7 @@ def test_check_model_json(capsys):
 
 
 def test_bad_controller_parameters_are_named():
-    from wbc.controller import BalanceParams
+    from wbc.control.controller import BalanceParams
 
     with pytest.raises(ConfigError, match="split_lowpass_s"):
         BalanceParams.from_dict({"split_lowpass_s": 0.0})

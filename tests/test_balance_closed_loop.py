@@ -7,14 +7,14 @@ import copy
 import numpy as np
 import pytest
 
-from wbc.controller import BalanceController, BalanceParams
-from wbc.estimator import KinematicInertialEstimator
-from wbc.joint_pd import JointPdController
-from wbc.push import Push
-from wbc.qp.solvers import QpResult
-from wbc.runner import run_scenario
-from wbc.scenario import apply_overrides, load_scenario
+from wbc.app.runner import run_scenario
+from wbc.app.scenario import apply_overrides, load_scenario
+from wbc.control.controller import BalanceController, BalanceParams
+from wbc.control.estimator import KinematicInertialEstimator
+from wbc.control.joint_pd import JointPdController
+from wbc.control.qp.solvers import QpResult
 from wbc.sim import Simulator
+from wbc.sim.push import Push
 
 
 def _run(name, *overrides, solver=None):

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from wbc.scenario import available_scenarios
+from wbc.app.scenario import available_scenarios
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 

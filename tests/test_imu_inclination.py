@@ -23,18 +23,18 @@ import pinocchio as pin
 import pytest
 from scipy.spatial.transform import Rotation
 
-from wbc.errors import ConfigError
-from wbc.estimator import (
+from wbc.app.runner import run_scenario
+from wbc.app.scenario import Scenario, apply_overrides, load_scenario
+from wbc.control.estimator import (
     BaseEstimate,
     ImuTiltFilter,
     KinematicInertialEstimator,
     tilt_of,
 )
-from wbc.joint_pd import JointPdController
-from wbc.push import Push
-from wbc.runner import run_scenario
-from wbc.scenario import Scenario, apply_overrides, load_scenario
+from wbc.control.joint_pd import JointPdController
+from wbc.errors import ConfigError
 from wbc.sim import ImuNoise, Simulator
+from wbc.sim.push import Push
 
 G = 9.81
 DT = 0.001  # IMU sample = control period (s)
@@ -296,7 +296,7 @@ def test_without_bias_estimation_the_same_push_is_not_recovered(robot, monkeypat
     more than that."""
     plain = functools.partial(KinematicInertialEstimator, gyro_bias_gain_per_s2=0.0,
                               gyro_calibration_s=0.0)
-    monkeypatch.setattr("wbc.controller.KinematicInertialEstimator", plain)
+    monkeypatch.setattr("wbc.control.controller.KinematicInertialEstimator", plain)
     result = run_scenario(apply_overrides(_with_imu_keys("stand-push"), _NOISY_PUSH))
     assert not result.summary["criteria"]["recover_within_s"]["passed"]
     err = _closed_loop_errors(robot, result.log)
@@ -349,7 +349,7 @@ def test_bad_imu_settings_in_the_scenario_table_raise_config_error():
 def test_with_exact_sensors_the_power_on_calibration_finds_no_bias(spec, robot):
     """The robot settling on its soles in the first ticks rotates it in a way the leg
     kinematics do not see; the calibration must not take that for a gyro bias."""
-    from wbc.controller import BalanceController, BalanceParams
+    from wbc.control.controller import BalanceController, BalanceParams
     from wbc.sim import Simulator
 
     sim = Simulator(spec, robot.joint_names)

@@ -3,10 +3,10 @@
 
 import pytest
 
-from wbc.cli import main
+from wbc.app.cli import main
+from wbc.app.runner import run_scenario
+from wbc.app.scenario import load_scenario
 from wbc.errors import ConfigError
-from wbc.runner import run_scenario
-from wbc.scenario import load_scenario
 
 
 def test_the_scenario_reproduces_the_papers_findings(tmp_path):

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
-"""``wbc.plots`` turns a run directory into PNG figures, as far as the run's log supports."""
+"""``wbc.app.plots`` turns a run directory into PNG figures, as far as the run's log supports."""
 
 import json
 
@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from wbc.app.plots import write_plots
+from wbc.app.runner import run_scenario
+from wbc.app.scenario import apply_overrides, load_scenario
 from wbc.errors import ConfigError
-from wbc.plots import write_plots
-from wbc.runner import run_scenario
-from wbc.scenario import apply_overrides, load_scenario
 
 ROBOT_FIGURES = {"balance.png", "moment_split.png", "footprints.png"}
 
@@ -46,8 +46,8 @@ def test_balance_run_writes_its_three_figures_into_the_run_directory(pushed_walk
 
 
 def test_titles_name_the_scenario_and_its_parameters(pushed_walk):
-    from wbc.log import load_log
-    from wbc.plots import balance_figure
+    from wbc.app.log import load_log
+    from wbc.app.plots import balance_figure
 
     log, _ = load_log(pushed_walk / "log.npz")
     summary = json.loads((pushed_walk / "summary.json").read_text())

@@ -4,8 +4,8 @@ the ground, then the flywheel and the pendulum, then a changed step take the pus
 
 import pytest
 
-from wbc.runner import run_scenario
-from wbc.scenario import apply_overrides, load_scenario
+from wbc.app.runner import run_scenario
+from wbc.app.scenario import apply_overrides, load_scenario
 
 
 def _run(*overrides):

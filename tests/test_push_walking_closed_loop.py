@@ -2,8 +2,8 @@
 """A push from the front while walking forward on the full humanoid in MuJoCo (paper Sec.
 VIII, Fig. 12): the robot keeps walking and is back on its cyclic gait two steps later."""
 
-from wbc.runner import run_scenario
-from wbc.scenario import apply_overrides, load_scenario
+from wbc.app.runner import run_scenario
+from wbc.app.scenario import apply_overrides, load_scenario
 
 
 def _run(*overrides):

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from wbc.qp import blocks
-from wbc.qp.solvers import QpProblem, available_solvers, make_solver
+from wbc.control.qp import blocks
+from wbc.control.qp.solvers import QpProblem, available_solvers, make_solver
 
 TOL = 1e-6
 

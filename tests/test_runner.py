@@ -6,11 +6,11 @@ import json
 import numpy as np
 import pytest
 
-from wbc.cli import main
-from wbc.log import load_log
-from wbc.runner import run_scenario
-from wbc.scenario import apply_overrides, load_scenario
-from wbc.summary import detect_steps
+from wbc.app.cli import main
+from wbc.app.log import load_log
+from wbc.app.runner import run_scenario
+from wbc.app.scenario import apply_overrides, load_scenario
+from wbc.app.summary import detect_steps
 
 
 def test_pd_stand_run_writes_log_and_summary(tmp_path, capsys):
@@ -64,7 +64,7 @@ def test_dcm_errors_at_step_ends_ignore_the_odometry_drift():
     one, is 0 from the cyclic gait at every step end; a true 5 mm offset shows as 5 mm."""
     import numpy as np
 
-    from wbc.summary import dcm_errors_at_step_ends
+    from wbc.app.summary import dcm_errors_at_step_ends
 
     t = np.arange(0.0, 2.0, 0.001)
     com = np.c_[0.2 * t, 0.01 * np.sin(3 * t), np.full_like(t, 0.74)]
@@ -90,7 +90,7 @@ def test_a_walking_run_ending_before_the_first_landing_fails_its_walking_criteri
 
 
 def test_criteria_lines_say_which_criterion_failed_with_value_and_limit():
-    from wbc.summary import criteria_lines
+    from wbc.app.summary import criteria_lines
 
     summary = {"criteria": {"max_steps": {"value": 3, "limit": 0, "passed": False},
                             "max_qp_failures": {"value": 0, "limit": 0, "passed": True}}}

@@ -5,9 +5,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from wbc.joint_pd import JointPdController
-from wbc.push import Push
+from wbc.control.joint_pd import JointPdController
 from wbc.sim import Simulator, SoleBush
+from wbc.sim.push import Push
 
 G = 9.81
 

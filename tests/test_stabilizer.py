@@ -7,7 +7,7 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
 from gait.lipm import critical_damping_gains, dcm, dcm_gain, natural_frequency
-from wbc.stabilizer import (
+from wbc.control.stabilizer import (
     ModelPendulum,
     moment_split_references,
     stabilizing_moment,

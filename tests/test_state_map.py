@@ -7,8 +7,9 @@ import pinocchio as pin
 import pytest
 from conftest import random_configuration
 
+from wbc.control.rotations import quat_wxyz_to_matrix
 from wbc.sim import Simulator, SoleBush
-from wbc.state_map import StateMap, quat_wxyz_to_matrix
+from wbc.sim.state_map import StateMap
 
 
 @pytest.fixture(scope="module")

@@ -17,14 +17,12 @@ import pytest
 import umsgpack
 from PIL import Image
 
-import wbc.sim as sim_module
+import wbc.sim.video as video_module
 from models import get_robot_spec
-from wbc.cli import main
-from wbc.robot_model import RobotModel
-from wbc.runner import run_scenario
-from wbc.scenario import apply_overrides, load_scenario
-from wbc.sim import Simulator, VideoError, VideoRecorder
-from wbc.viewer import (
+from wbc.app.cli import main
+from wbc.app.runner import run_scenario
+from wbc.app.scenario import apply_overrides, load_scenario
+from wbc.app.viewer import (
     CAMERA_POSITION_M,
     LOOK_AT_HEIGHT_M,
     MeshcatServer,
@@ -32,6 +30,8 @@ from wbc.viewer import (
     ViewerError,
     place_camera,
 )
+from wbc.control.robot_model import RobotModel
+from wbc.sim import Simulator, VideoError, VideoRecorder
 
 sys.path.insert(0, str(Path(__file__).parent))
 from chromium import INSTALL_HINT, chromium_path, screenshot
@@ -197,9 +197,9 @@ def _no_gl(*args, **kwargs):
 def test_video_error_names_offscreen_gl_when_only_gl_is_missing(tmp_path, monkeypatch):
     spec = get_robot_spec("biped130")
     sim = Simulator(spec, RobotModel(spec).joint_names)
-    monkeypatch.setattr(sim_module.shutil, "which", lambda name: f"/usr/bin/{name}")
-    monkeypatch.setattr(sim_module.mujoco, "Renderer", _no_gl)
-    monkeypatch.setattr(sim_module.subprocess, "Popen", _never_started)
+    monkeypatch.setattr(video_module.shutil, "which", lambda name: f"/usr/bin/{name}")
+    monkeypatch.setattr(video_module.mujoco, "Renderer", _no_gl)
+    monkeypatch.setattr(video_module.subprocess, "Popen", _never_started)
     with pytest.raises(VideoError, match="offscreen rendering is unavailable.*MUJOCO_GL"):
         VideoRecorder(sim, tmp_path / "b.mp4")
     assert not (tmp_path / "b.mp4").exists()
@@ -208,9 +208,9 @@ def test_video_error_names_offscreen_gl_when_only_gl_is_missing(tmp_path, monkey
 def test_video_error_names_ffmpeg_when_only_ffmpeg_is_missing(tmp_path, monkeypatch):
     spec = get_robot_spec("biped130")
     sim = Simulator(spec, RobotModel(spec).joint_names)
-    monkeypatch.setattr(sim_module.shutil, "which", lambda name: None)
-    monkeypatch.setattr(sim_module.mujoco, "Renderer", _FakeRenderer)
-    monkeypatch.setattr(sim_module.subprocess, "Popen", _never_started)
+    monkeypatch.setattr(video_module.shutil, "which", lambda name: None)
+    monkeypatch.setattr(video_module.mujoco, "Renderer", _FakeRenderer)
+    monkeypatch.setattr(video_module.subprocess, "Popen", _never_started)
     with pytest.raises(VideoError, match="needs ffmpeg on the PATH.*apt-get install ffmpeg"):
         VideoRecorder(sim, tmp_path / "a.mp4")
     assert not (tmp_path / "a.mp4").exists()

@@ -5,8 +5,8 @@ generator: short versions of the walking scenarios."""
 import numpy as np
 import pytest
 
-from wbc.runner import run_scenario
-from wbc.scenario import apply_overrides, load_scenario
+from wbc.app.runner import run_scenario
+from wbc.app.scenario import apply_overrides, load_scenario
 
 
 def _run(name, *overrides):

@@ -11,16 +11,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gait.step_plan import MoveCommand
-from wbc.controller import BalanceController, BalanceParams
-from wbc.push import Push
-from wbc.qp.formulation import (
+from wbc.control.controller import BalanceController, BalanceParams
+from wbc.control.qp.formulation import (
     QpWeights,
     TickQuantities,
     build_whole_body_qp,
     recover_torques,
 )
-from wbc.qp.solvers import available_solvers, make_solver
+from wbc.control.qp.solvers import available_solvers, make_solver
 from wbc.sim import Simulator
+from wbc.sim.push import Push
 
 SOLVERS = available_solvers()
 
@@ -213,7 +213,7 @@ def test_a_ground_reaction_moment_limit_bounds_m_cmpl(solver):
 
 def test_a_reused_assembler_follows_a_new_friction_coefficient(recorded):
     """The controller keeps one WholeBodyQp; its friction rows must follow TickQuantities.mu."""
-    from wbc.qp.formulation import WholeBodyQp
+    from wbc.control.qp.formulation import WholeBodyQp
 
     _, _, t, _, _ = recorded[len(recorded) // 2]
     qp = WholeBodyQp(t.mass_matrix.shape[0], t.contact_points.shape[0],

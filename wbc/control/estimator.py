@@ -26,13 +26,13 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from wbc.measurement import Measurement
-from wbc.robot_model import RobotModel
-from wbc.state_map import quat_wxyz_to_matrix
+from gait.lipm import GRAVITY_M_S2
+from wbc.control.measurement import Measurement
+from wbc.control.robot_model import RobotModel
+from wbc.control.rotations import cross3, quat_wxyz_to_matrix
 
 __all__ = ["BaseEstimate", "ImuTiltFilter", "KinematicInertialEstimator", "tilt_of"]
 
-GRAVITY_M_S2 = 9.81
 DEFAULT_GYRO_BIAS_GAIN_PER_S2 = 0.25
 """Default integral gain k_i of the gyro-bias estimate (1/s^2): with the default tilt time
 constant of 1 s critically damped, a bias error decaying as (1 + t / 2 s) exp(-t / 2 s);
@@ -72,10 +72,6 @@ class BaseEstimate:
         h sin(pitch) forward, -h sin(roll) sideways (a positive roll leans towards -y)."""
         roll, pitch = self.upper_body_tilt_rad
         return height_m * np.array([pitch, -roll])
-
-
-def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def _quat_mul(a: tuple, b: tuple) -> tuple:
@@ -398,7 +394,7 @@ class KinematicInertialEstimator:
         v_rel = pin.getFrameVelocity(self.robot.model, data, self.robot.imu_frame,
                                      pin.LOCAL_WORLD_ALIGNED).linear
         r = rot_base @ imu_rel
-        vel = base_vel_world + _cross3(omega_world, r) + rot_base @ v_rel
+        vel = base_vel_world + cross3(omega_world, r) + rot_base @ v_rel
         if self._vel_imu_world is not None and dt > 0:
             alpha = dt / (dt + self.acceleration_time_constant_s)
             self._acc_imu_world += alpha * ((vel - self._vel_imu_world) / dt - self._acc_imu_world)

@@ -36,9 +36,9 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from wbc.qp import blocks
-from wbc.qp.solvers import QpProblem
-from wbc.stabilizer import WHEEL_FROM_LDOT
+from wbc.control.qp import blocks
+from wbc.control.qp.solvers import QpProblem
+from wbc.control.stabilizer import WHEEL_FROM_LDOT
 
 __all__ = [
     "QpLayout",
@@ -297,7 +297,7 @@ def build_whole_body_qp(t: TickQuantities, w: QpWeights, hard_contacts: bool = F
 def flywheel_rows(t: TickQuantities) -> tuple[np.ndarray, np.ndarray]:
     """The flywheel of Sec. VI-C as the body without a swinging leg: the rate of the
     centroidal angular momentum less that leg's part, ``M_wheel = F qdd + f`` in the ZMP convention of
-    :data:`wbc.stabilizer.WHEEL_FROM_LDOT`. Returns ``(F, f)``, (2, nv) and (2,)."""
+    :data:`wbc.control.stabilizer.WHEEL_FROM_LDOT`. Returns ``(F, f)``, (2, nv) and (2,)."""
     return WHEEL_FROM_LDOT @ t.flywheel_map, WHEEL_FROM_LDOT @ t.flywheel_drift
 
 

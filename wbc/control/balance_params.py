@@ -2,7 +2,7 @@
 """Settings of the balance controller (a scenario's ``controller_params`` table), typed and
 checked: a wrong key or value raises :class:`ConfigError` naming it.
 
-Kept apart from :mod:`wbc.controller` so that scenarios can be checked without Pinocchio.
+Kept apart from :mod:`wbc.control.controller` so that scenarios can be checked without Pinocchio.
 """
 
 from __future__ import annotations

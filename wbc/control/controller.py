@@ -25,15 +25,24 @@ from gait.generator import GaitReference, PatternParams, WalkingPatternGenerator
 from gait.lipm import critical_damping_gains, natural_frequency
 from gait.phases import PHASES
 from gait.step_plan import MoveCommand, StepLimits
-from wbc.balance_params import BalanceParams
+from wbc.control.balance_params import BalanceParams
+from wbc.control.estimator import KinematicInertialEstimator, tilt_of
+from wbc.control.measurement import Command, ForceTorque, Measurement
+from wbc.control.qp import blocks
+from wbc.control.qp.formulation import (
+    QpWeights,
+    TickQuantities,
+    WholeBodyQp,
+    recover_torques,
+)
+from wbc.control.qp.solvers import QpProblem, make_solver
+from wbc.control.robot_model import RobotModel
+from wbc.control.stabilizer import (
+    ModelPendulum,
+    moment_split_references,
+    stabilizing_moment,
+)
 from wbc.errors import ConfigError
-from wbc.estimator import KinematicInertialEstimator, tilt_of
-from wbc.measurement import Command, ForceTorque, Measurement
-from wbc.qp import blocks
-from wbc.qp.formulation import QpWeights, TickQuantities, WholeBodyQp, recover_torques
-from wbc.qp.solvers import QpProblem, make_solver
-from wbc.robot_model import RobotModel
-from wbc.stabilizer import ModelPendulum, moment_split_references, stabilizing_moment
 
 __all__ = ["BalanceController", "BalanceParams"]
 

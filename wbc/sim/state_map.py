@@ -26,19 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["StateMap", "quat_wxyz_to_matrix"]
+from wbc.control.rotations import quat_wxyz_to_matrix
 
-
-def quat_wxyz_to_matrix(quat_wxyz: np.ndarray) -> np.ndarray:
-    """Rotation matrix (3x3, body to world) of a unit quaternion in (w, x, y, z) order."""
-    w, x, y, z = np.asarray(quat_wxyz, dtype=float) / np.linalg.norm(quat_wxyz)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+__all__ = ["StateMap"]
 
 
 @dataclass(frozen=True)

@@ -21,9 +21,9 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from wbc.app.runner import run_scenario
+from wbc.app.scenario import Scenario, apply_overrides
 from wbc.errors import ConfigError
-from wbc.runner import run_scenario
-from wbc.scenario import Scenario, apply_overrides
 
 __all__ = ["RECOVERY_CRITERIA", "VARIANTS", "CaptureBound", "ForceSearch", "capture_bound", "largest_recovered_force",
            "run_variant", "search_variant"]

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
-"""Scenarios are data: a TOML file per scenario under ``wbc/scenarios/``.
+"""Scenarios are data: a TOML file per scenario under ``wbc/app/scenarios/``.
 
 A scenario names the robot, the controller and its settings, the simulation settings, the push
 and the success criteria. The command line, the examples, the tests and the benchmarks all load
@@ -18,9 +18,9 @@ from typing import Any
 
 from gait.generator import PatternParams
 from gait.step_plan import MoveCommand, StepLimits
-from wbc.balance_params import BalanceParams
+from wbc.control.balance_params import BalanceParams
 from wbc.errors import ConfigError, UnknownScenarioError
-from wbc.push import Push
+from wbc.sim.push import Push
 
 __all__ = ["SCHEDULE_KEYS", "GaitSchedule", "Scenario", "apply_overrides", "available_scenarios",
            "flat_keys", "load_scenario"]
@@ -136,7 +136,7 @@ class Scenario:
 def available_scenarios() -> dict[str, str]:
     """Scenario names and their one-line descriptions."""
     out = {}
-    for entry in sorted(resources.files("wbc.scenarios").iterdir(), key=lambda p: p.name):
+    for entry in sorted(resources.files("wbc.app.scenarios").iterdir(), key=lambda p: p.name):
         if entry.name.endswith(".toml"):
             tree = tomllib.loads(entry.read_text())
             out[tree["name"]] = tree.get("description", "")
@@ -145,7 +145,7 @@ def available_scenarios() -> dict[str, str]:
 
 def load_scenario(name: str) -> Scenario:
     """The named scenario; raises :class:`UnknownScenarioError` listing the valid names."""
-    entry = resources.files("wbc.scenarios").joinpath(f"{name}.toml")
+    entry = resources.files("wbc.app.scenarios").joinpath(f"{name}.toml")
     if not entry.is_file():
         raise UnknownScenarioError(
             f"unknown scenario {name!r}; available: {', '.join(available_scenarios())}"

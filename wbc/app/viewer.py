@@ -40,8 +40,8 @@ from pinocchio.visualize import MeshcatVisualizer
 from scipy.spatial import ConvexHull, QhullError
 
 from models import RobotSpec
+from wbc.control.robot_model import RobotModel
 from wbc.errors import ConfigError
-from wbc.robot_model import RobotModel
 
 __all__ = ["CAMERA_POSITION_M", "MeshcatServer", "RunViewer", "SceneDrawer", "ViewerError",
            "place_camera"]
@@ -288,7 +288,7 @@ def _draw_live(spec: RobotSpec, zmq_url: str, frames, ready) -> None:
 
 
 class RunViewer:
-    """Watches a run (:class:`wbc.runner.TickObserver`): live in Meshcat and/or recorded.
+    """Watches a run (:class:`wbc.app.runner.TickObserver`): live in Meshcat and/or recorded.
 
     Live drawing waits on the Meshcat server's replies for every object; a process of its
     own does it, so the control loop only hands over the newest frame (and drops it when the

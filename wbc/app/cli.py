@@ -12,8 +12,8 @@ from pathlib import Path
 from typing import Any
 
 from models import ModelError
+from wbc.app.summary import criteria_lines
 from wbc.errors import WbcError
-from wbc.summary import criteria_lines
 
 __all__ = ["main"]
 
@@ -21,7 +21,7 @@ __all__ = ["main"]
 def model_facts(robot_name: str = "biped130") -> dict[str, Any]:
     """Mass, height, CoM height, sole size and DoF of a robot in its nominal pose."""
     from models import get_robot_spec
-    from wbc.robot_model import RobotModel
+    from wbc.control.robot_model import RobotModel
     from wbc.sim import Simulator
 
     spec = get_robot_spec(robot_name)
@@ -64,7 +64,7 @@ def _cmd_check_model(args: argparse.Namespace) -> int:
 
 
 def _cmd_scenarios(args: argparse.Namespace) -> int:
-    from wbc.scenario import available_scenarios
+    from wbc.app.scenario import available_scenarios
 
     scenarios = available_scenarios()
     width = max(len(n) for n in scenarios)
@@ -131,12 +131,12 @@ def _print_summary(summary: dict[str, Any]) -> None:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from wbc.runner import run_scenario
-    from wbc.scenario import apply_overrides, load_scenario
+    from wbc.app.runner import run_scenario
+    from wbc.app.scenario import apply_overrides, load_scenario
 
     scenario = apply_overrides(load_scenario(args.name), args.set or [])
     if args.solver is not None:
-        from wbc.qp.solvers import check_solver_name
+        from wbc.control.qp.solvers import check_solver_name
 
         check_solver_name(args.solver)
     _check_output_paths(args, scenario)
@@ -195,8 +195,8 @@ def _check_output_paths(args: argparse.Namespace, scenario) -> None:
 def _start_viewer(args: argparse.Namespace, scenario, out_dir: Path):
     """A Meshcat server (a child process, its output in ``out_dir``) and a viewer on it."""
     from models import get_robot_spec
-    from wbc.robot_model import RobotModel
-    from wbc.viewer import MeshcatServer, RunViewer
+    from wbc.app.viewer import MeshcatServer, RunViewer
+    from wbc.control.robot_model import RobotModel
 
     server = MeshcatServer(out_dir / "meshcat-server.log")
     try:
@@ -243,7 +243,7 @@ def _hold(url: str) -> None:
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
-    from wbc.plots import write_plots
+    from wbc.app.plots import write_plots
 
     for path in write_plots(Path(args.dir), Path(args.out) if args.out else None):
         print(f"wrote {path}")
@@ -251,9 +251,9 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench_qp(args: argparse.Namespace) -> int:
-    from wbc.bench import benchmark_solvers, format_table, record_measurements
-    from wbc.qp.solvers import available_solvers, check_solver_name
-    from wbc.scenario import apply_overrides, load_scenario
+    from wbc.app.bench import benchmark_solvers, format_table, record_measurements
+    from wbc.app.scenario import apply_overrides, load_scenario
+    from wbc.control.qp.solvers import available_solvers, check_solver_name
 
     scenario = apply_overrides(load_scenario(args.scenario), args.set or [])
     solvers = args.solvers.split(",") if args.solvers else available_solvers()
@@ -297,8 +297,8 @@ def _capture_bound_for(scenario) -> Any:
     from gait.generator import PatternParams
     from gait.step_plan import StepLimits
     from models import get_robot_spec
-    from wbc.ablation import capture_bound
-    from wbc.robot_model import RobotModel
+    from wbc.app.ablation import capture_bound
+    from wbc.control.robot_model import RobotModel
 
     robot = RobotModel(get_robot_spec(scenario.robot))
     gait = scenario.gait
@@ -313,8 +313,8 @@ def _capture_bound_for(scenario) -> Any:
 
 
 def _cmd_ablation(args: argparse.Namespace) -> int:
-    from wbc.ablation import VARIANTS, run_variant, search_variant
-    from wbc.scenario import apply_overrides, load_scenario
+    from wbc.app.ablation import VARIANTS, run_variant, search_variant
+    from wbc.app.scenario import apply_overrides, load_scenario
 
     scenario = apply_overrides(load_scenario(args.name), args.set or [])
     if "push" not in scenario.tree:

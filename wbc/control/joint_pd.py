@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wbc.measurement import Command, Measurement
+from wbc.control.measurement import Command, Measurement
 
 __all__ = ["JointPdController"]
 

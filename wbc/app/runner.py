@@ -8,20 +8,21 @@ import json
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
 
 from models import get_robot_spec
+from wbc.app.jumping import run_jumping_pendulum
+from wbc.app.log import TickLog
+from wbc.app.result import RunResult
+from wbc.app.scenario import SCHEDULE_KEYS, GaitSchedule, Scenario, flat_keys
+from wbc.app.summary import summarize
+from wbc.control.joint_pd import JointPdController
+from wbc.control.robot_model import RobotModel
 from wbc.errors import ConfigError
-from wbc.joint_pd import JointPdController
-from wbc.log import TickLog
-from wbc.robot_model import RobotModel
-from wbc.scenario import SCHEDULE_KEYS, GaitSchedule, Scenario, flat_keys
 from wbc.sim import ImuNoise, Simulator, SoleBush, VideoRecorder
-from wbc.summary import summarize
 
 __all__ = ["GaitDriver", "RunResult", "TickObserver", "check_criteria", "finish_run",
            "has_fallen", "run_scenario", "tick_row"]
@@ -64,13 +65,6 @@ class GaitDriver:
             self.stopped = True
 
 
-@dataclass
-class RunResult:
-    summary: dict[str, Any]
-    log: dict[str, np.ndarray]
-    passed: bool
-
-
 def _make_controller(scenario: Scenario, robot: RobotModel, sim: Simulator, solver: str | None):
     params = scenario.controller_params
     if scenario.controller == "joint-pd":
@@ -79,7 +73,7 @@ def _make_controller(scenario: Scenario, robot: RobotModel, sim: Simulator, solv
             q0[7:], params["kp_nm_rad"], params["kd_nms_rad"], sim.actuator_torque_limits()
         )
     if scenario.controller == "balance":
-        from wbc.controller import BalanceController
+        from wbc.control.controller import BalanceController
 
         params = {"bush": bool(scenario.sim.get("bush", False)), **params}
         gait_options = {k: v for k, v in scenario.gait.items() if k not in SCHEDULE_KEYS}
@@ -142,7 +136,6 @@ def run_scenario(
         video: an ``.mp4`` file to render the run into (offscreen, MuJoCo's renderer).
     """
     if scenario.controller == "jumping-pendulum":  # a reduced model: no robot, no MuJoCo
-        from wbc.jumping import run_jumping_pendulum
 
         return run_jumping_pendulum(scenario, out_dir)
     spec = get_robot_spec(scenario.robot)

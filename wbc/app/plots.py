@@ -12,7 +12,7 @@ Runs of a robot (the balance controller, or the joint PD) give
 A ``jumping-pendulum`` run gives ``jumping_pendulum.png``: Fig. 16, variable gains (Eq. 27)
 beside fixed gains (Eq. 28).
 
-Moments are per horizontal axis in the ZMP convention of :mod:`wbc.stabilizer`: the "x"
+Moments are per horizontal axis in the ZMP convention of :mod:`wbc.control.stabilizer`: the "x"
 moment shifts the centre of pressure along x (a moment about the world's y axis).
 """
 
@@ -30,9 +30,9 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
+from wbc.app.log import load_log
+from wbc.app.summary import CONTACT_FZ_N, detect_steps
 from wbc.errors import ConfigError
-from wbc.log import load_log
-from wbc.summary import CONTACT_FZ_N, detect_steps
 
 __all__ = ["balance_figure", "footprints_figure", "jumping_pendulum_figure",
            "moment_split_figure", "write_plots"]
@@ -384,7 +384,7 @@ def moment_split_figure(log: dict[str, np.ndarray], summary: dict[str, Any]) -> 
 
 def _footholds(log: dict[str, np.ndarray], settle_s: float = 0.05) -> list[tuple[str, int, int]]:
     """(foot, step number, tick) of each footprint: where each foot first bears load (number
-    0), then each touchdown of :func:`wbc.summary.detect_steps` (1, 2, ...); sampled
+    0), then each touchdown of :func:`wbc.app.summary.detect_steps` (1, 2, ...); sampled
     ``settle_s`` after the touchdown."""
     t = log["time_s"]
     fz = log["contact_force_world"][:, :, 2]
@@ -409,7 +409,7 @@ class _SoleOutline:
         if robot_name and has_q:
             try:
                 from models import ModelError, get_robot_spec
-                from wbc.robot_model import RobotModel
+                from wbc.control.robot_model import RobotModel
 
                 self.robot = RobotModel(get_robot_spec(robot_name))
             except (ModelError, ImportError):

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
-"""Simulator harness: the only module that imports MuJoCo.
+"""Simulator harness: MuJoCo physics, sensors and pushes.
 
 It loads the same MJCF file as the controller's Pinocchio model, optionally adds the compliant
 sole bush, steps the physics at a fixed timestep, calls a controller at its own rate, applies
@@ -11,32 +11,21 @@ from __future__ import annotations
 
 import math
 import numbers
-import os
-import shutil
-import subprocess
-import sys
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Protocol
-
-# offscreen rendering (``--video``) on a Linux machine without a display needs EGL; MuJoCo
-# reads the choice when it is imported
-if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
-    os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco
 import numpy as np
 
 from models import ModelError, ModelFileNotFoundError, RobotSpec, get_robot_spec
+from wbc.control.measurement import ForceTorque, GroundTruth, Measurement
+from wbc.control.robot_model import RobotModel
 from wbc.errors import ConfigError
-from wbc.measurement import Command, ForceTorque, GroundTruth, Measurement
-from wbc.push import Push
-from wbc.robot_model import RobotModel
-from wbc.state_map import StateMap
+from wbc.sim.push import Push
+from wbc.sim.state_map import StateMap
 
 __all__ = [
-    "Controller", "ImuNoise", "LoadedRobot", "Simulator", "SoleBush", "VideoError",
-    "VideoRecorder", "load_mujoco_model", "load_robot", "state_map_for",
+    "ImuNoise", "LoadedRobot", "Simulator", "SoleBush", "load_mujoco_model", "load_robot",
+    "state_map_for",
 ]
 
 
@@ -175,16 +164,6 @@ def state_map_for(mj_model: mujoco.MjModel, joint_names: tuple[str, ...]) -> Sta
         qpos_adr[name] = int(mj_model.jnt_qposadr[j])
         dof_adr[name] = int(mj_model.jnt_dofadr[j])
     return StateMap.from_tables(list(joint_names), qpos_adr, dof_adr, mj_model.nq, mj_model.nv)
-
-
-class Controller(Protocol):
-    """What the harness calls at the control rate."""
-
-    def reset(self, measurement: Measurement) -> None: ...
-
-    def compute(self, measurement: Measurement) -> Command: ...
-
-    def log_row(self) -> dict[str, np.ndarray | float]: ...
 
 
 class Simulator:
@@ -409,68 +388,3 @@ class Simulator:
         """Torque limit (Nm) per controller joint, as the simulator enforces it."""
         joint_ids = self.model.actuator_trnid[self._actuator_dof, 0]
         return np.abs(self.model.jnt_actfrcrange[joint_ids, 1])
-
-
-class VideoError(ConfigError):
-    """A video cannot be written (no offscreen rendering, no ffmpeg, a bad path)."""
-
-
-class VideoRecorder:
-    """An mp4 of a simulation, rendered offscreen by MuJoCo and encoded by ffmpeg.
-
-    The camera follows the robot's root body. Call :meth:`capture` as often as you like: a
-    frame is rendered only once per ``1 / fps`` s of simulated time.
-
-    Args:
-        sim: the simulation to film.
-        path: the ``.mp4`` file to write.
-        fps: frames per second of simulated time.
-        width, height: frame size (pixels).
-    """
-
-    def __init__(self, sim: Simulator, path: Path, fps: float = 30.0, width: int = 640,
-                 height: int = 480):
-        path = Path(path)
-        if path.suffix.lower() != ".mp4":
-            raise VideoError(f"a video is an .mp4 file: {str(path)!r}")
-        ffmpeg = shutil.which("ffmpeg")
-        if ffmpeg is None:
-            raise VideoError("--video needs ffmpeg on the PATH (Debian: apt-get install ffmpeg)")
-        self.sim, self.path, self.period_s = sim, path, 1.0 / fps
-        try:
-            self._renderer = mujoco.Renderer(sim.model, height=height, width=width)
-        except Exception as exc:  # the GL backends raise different types
-            raise VideoError(
-                f"offscreen rendering is unavailable (MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}):"
-                f" {exc}. On Linux without a display use MUJOCO_GL=egl (Mesa) or osmesa "
-                "(Debian libosmesa6)") from exc
-        self._camera = mujoco.MjvCamera()
-        self._camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-        self._camera.trackbodyid = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_BODY,
-                                                     sim.spec.root_body)
-        self._camera.distance, self._camera.azimuth, self._camera.elevation = 3.0, 135.0, -15.0
-        path.parent.mkdir(parents=True, exist_ok=True)
-        self._ffmpeg = subprocess.Popen(
-            [ffmpeg, "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24",
-             "-s", f"{width}x{height}", "-r", f"{fps:g}", "-i", "-", "-c:v", "libx264",
-             "-pix_fmt", "yuv420p", str(path)], stdin=subprocess.PIPE)
-        self._start_s: float | None = None
-        self.frames = 0
-
-    def capture(self) -> None:
-        t = self.sim.time_s
-        if self._start_s is None:
-            self._start_s = t
-        if t + 1e-9 < self._start_s + self.frames * self.period_s:  # frame k at k periods
-            return
-        self._renderer.update_scene(self.sim.data, camera=self._camera)
-        self._ffmpeg.stdin.write(self._renderer.render().tobytes())
-        self.frames += 1
-
-    def close(self) -> None:
-        """Finish the file (waits for ffmpeg)."""
-        if self._ffmpeg.stdin and not self._ffmpeg.stdin.closed:
-            self._ffmpeg.stdin.close()
-        if self._ffmpeg.wait(timeout=120) != 0:
-            raise VideoError(f"ffmpeg failed writing {self.path}")
-        self._renderer.close()

@@ -14,8 +14,9 @@ from typing import Any
 import numpy as np
 
 from gait.variable_gains import jumping_pendulum_summary, simulate_jumping_pendulum
+from wbc.app.result import RunResult
+from wbc.app.scenario import Scenario, flat_keys
 from wbc.errors import ConfigError
-from wbc.scenario import Scenario, flat_keys
 
 __all__ = ["CRITERIA", "run_jumping_pendulum"]
 
@@ -47,8 +48,6 @@ def _value(name: str, findings: dict[str, float]) -> float:
 def run_jumping_pendulum(scenario: Scenario, out_dir: Path | None = None):
     """Run the scenario: ``controller_params`` are keyword arguments of
     :func:`simulate_jumping_pendulum`; ``duration_s`` sets the number of jump cycles."""
-    from wbc.runner import RunResult
-
     params = dict(scenario.controller_params)
     unknown = sorted(set(params) - _PARAMETERS)
     if unknown:

@@ -16,10 +16,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from models import get_robot_spec
-from wbc.controller import BalanceController, BalanceParams
-from wbc.robot_model import RobotModel
-from wbc.runner import GaitDriver
-from wbc.scenario import SCHEDULE_KEYS, GaitSchedule, Scenario
+from wbc.app.runner import GaitDriver
+from wbc.app.scenario import SCHEDULE_KEYS, GaitSchedule, Scenario
+from wbc.control.controller import BalanceController, BalanceParams
+from wbc.control.robot_model import RobotModel
 from wbc.sim import Simulator
 
 __all__ = ["Recording", "benchmark_solvers", "format_table", "record_measurements"]

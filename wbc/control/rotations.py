@@ -1,0 +1,40 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Small rotation helpers the controller calls every tick, in plain numpy (Pinocchio's and
+scipy's versions cost more than the arithmetic at this size)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["cross3", "quat_wxyz_to_matrix", "yaw_of", "yaw_rotation"]
+
+
+def quat_wxyz_to_matrix(quat_wxyz: np.ndarray) -> np.ndarray:
+    """Rotation matrix (3x3, body to world) of a unit quaternion in (w, x, y, z) order."""
+    w, x, y, z = np.asarray(quat_wxyz, dtype=float) / np.linalg.norm(quat_wxyz)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def yaw_of(rotation: np.ndarray) -> float:
+    """Heading (rad) of a rotation matrix: the angle of its x axis in the ground plane."""
+    return math.atan2(rotation[1, 0], rotation[0, 0])
+
+
+def yaw_rotation(yaw_rad: float) -> np.ndarray:
+    """The rotation (3x3) by ``yaw_rad`` about the world's z axis."""
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """3-D cross product ``a x b`` (``np.cross`` costs about 10x more on single vectors)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
