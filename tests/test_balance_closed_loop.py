@@ -48,7 +48,7 @@ def test_saturating_push_clips_m_cmpl_and_uses_pendulum_and_flywheel():
     assert s["split"]["peak_cmpl_saturation"] >= 0.95
     # while M_cmpl sits at the polygon's bound (corners at f_min), it stays clipped there and
     # the remainder of M_stab is carried by the pendulum and flywheel parts
-    at_bound = (log["m_cmpl"][:, 0] >= 0.95 * log["cmpl_upper"][:, 0]) & (log["active_polygon"] > 0)
+    at_bound = (log["m_cmpl"][:, 0] >= 0.95 * log["cmpl_upper"][:, 0]) & (log["active_unilateral"] > 0)
     assert at_bound.sum() > 50
     weight = 49.9 * 9.81
     edge = 0.13 - log["zmp_des"][at_bound, 0]  # toe edge ahead of the desired ZMP
@@ -120,7 +120,7 @@ def test_nan_sensor_is_counted_and_never_reaches_the_torque(spec, robot):
     tau = ctrl.compute(meas).torque_nm
     assert np.all(np.isfinite(tau))
     assert ctrl.sensor_faults == 1
-    assert ctrl.log_row()["sensor_faults"] == 1
+    assert ctrl.report.sensor_faults == 1
 
 
 class _FailingSolver:
@@ -141,7 +141,7 @@ def test_solver_failure_falls_back_safely(spec, robot):
         if i == 0:
             np.testing.assert_allclose(tau, good)  # the last good torques first
     assert ctrl.qp_failures == ctrl.p.fallback_hold_ticks + 5
-    assert ctrl.log_row()["qp_failed"] == 1.0
+    assert ctrl.report.qp_failed
 
 
 def test_estimator_tracks_ground_truth_under_a_push(spec, robot):

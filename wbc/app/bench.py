@@ -4,13 +4,12 @@
 A closed-loop run of a scenario records the measurements the controller saw; each solver then
 replays the same measurement sequence in a fresh controller, so every solver is timed on the
 same ticks in one process. Reports medians and p99 of the tick's parts (estimation, model
-update, QP build, solve) and the QP's size. Timings on shared cores move between runs:
+update, QP build, solve...) and the QP's size. Timings on shared cores move between runs:
 compare the ratios within one run.
 """
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,12 +18,13 @@ from models import get_robot_spec
 from wbc.app.runner import GaitDriver
 from wbc.app.scenario import SCHEDULE_KEYS, GaitSchedule, Scenario
 from wbc.control.controller import BalanceController, BalanceParams
+from wbc.control.report import TIMING_PARTS
 from wbc.control.robot_model import RobotModel
 from wbc.sim import Simulator
 
 __all__ = ["Recording", "benchmark_solvers", "format_table", "record_measurements"]
 
-PARTS = ("time_estimate_s", "time_model_s", "time_build_s", "time_solve_s")
+PARTS = TIMING_PARTS
 
 
 def record_measurements(scenario: Scenario, n_ticks: int):
@@ -42,8 +42,8 @@ def record_measurements(scenario: Scenario, n_ticks: int):
     driver = GaitDriver(scenario.gait_schedule)
     out = []
     for _ in range(n_ticks):
-        meas = sim.measure()
-        out.append(copy.deepcopy(meas))
+        meas = sim.measure()  # a fresh measurement per tick: nothing of it is reused
+        out.append(meas)
         driver.update(ctrl, meas.time_s)
         sim.step(ctrl.compute(meas).torque_nm)
     return Recording(robot, params, sim.control_period_s, out, scenario.gait_schedule,
@@ -62,8 +62,16 @@ class Recording:
     gait_options: dict
 
 
-def benchmark_solvers(rec: Recording, solvers):
-    """Per solver: medians and p99 (us) of each tick part and of the whole tick, replaying
+def _stats_us(seconds) -> dict[str, float]:
+    us = np.asarray(seconds) * 1e6
+    return {"median": float(np.median(us)), "p99": float(np.percentile(us, 99)),
+            "max": float(us.max())}
+
+
+def benchmark_solvers(rec: Recording, solvers) -> list[dict]:
+    """Per solver: median, p99 and max (us) of each part of the tick and of the whole tick
+    (the controller's ``compute``, measured by itself: estimate + gait reference and step +
+    model + build + solve + torque recovery), the ticks over the control period, replaying
     the recorded measurements (and the gait schedule at the same ticks)."""
     rows = []
     for name in solvers:
@@ -72,36 +80,45 @@ def benchmark_solvers(rec: Recording, solvers):
         ctrl.reset(rec.measurements[0])
         driver = GaitDriver(rec.schedule)
         parts = {k: [] for k in PARTS}
+        ticks, iterations = [], []
         failures = 0
         for meas in rec.measurements:
             driver.update(ctrl, meas.time_s)
-            ctrl.compute(copy.deepcopy(meas))
-            row = ctrl.log_row()
+            ctrl.compute(meas)
+            report = ctrl.report
             for k in PARTS:
-                parts[k].append(row[k])
-            failures += int(row["qp_failed"])
+                parts[k].append(getattr(report, f"time_{k}_s"))
+            ticks.append(report.time_tick_s)
+            iterations.append(report.qp_iterations)
+            failures += int(report.qp_failed)
         p = ctrl.last_problem
-        total = np.sum([parts[k] for k in PARTS], axis=0)
         rows.append({
             "solver": name, "n": p.n, "n_eq": p.A.shape[0], "n_in": p.C.shape[0],
-            "failures": failures,
-            **{k[5:-2]: (float(np.median(v)) * 1e6, float(np.percentile(v, 99)) * 1e6)
-               for k, v in parts.items()},
-            "tick": (float(np.median(total)) * 1e6, float(np.percentile(total, 99)) * 1e6),
+            "ticks": len(ticks), "failures": failures,
+            "parts_us": {k: _stats_us(v) for k, v in parts.items()},
+            "whole_tick_us": _stats_us(ticks),
+            "deadline_misses": int(np.sum(np.asarray(ticks) > rec.period_s)),
+            "control_period_us": rec.period_s * 1e6,
+            "qp_iterations_median": float(np.nanmedian(iterations)) if name == "proxqp"
+            else None,
         })
     return rows
 
 
 def format_table(rows) -> str:
-    """A Markdown table of :func:`benchmark_solvers` rows (median / p99, us)."""
-    head = ("| solver | QP size (n, eq, in) | estimate | model | build | solve | whole tick | "
-            "failures |\n|---|---|---|---|---|---|---|---|")
+    """A Markdown table of :func:`benchmark_solvers` rows (median / p99, us; the whole
+    tick's max and its ratio to the first row's median)."""
+    head = ("| solver | QP size (n, eq, in) | " + " | ".join(PARTS)
+            + " | whole tick | max | over period | failures |\n|"
+            + "---|" * (len(PARTS) + 6))
     lines = [head]
-    base = rows[0]["tick"][0]
+    base = rows[0]["whole_tick_us"]["median"]
     for r in rows:
-        cells = [f"{r[k][0]:.0f} / {r[k][1]:.0f}" for k in ("estimate", "model", "build", "solve")]
+        cells = [f"{r['parts_us'][k]['median']:.0f} / {r['parts_us'][k]['p99']:.0f}"
+                 for k in PARTS]
+        tick = r["whole_tick_us"]
         lines.append(
             f"| {r['solver']} | {r['n']}, {r['n_eq']}, {r['n_in']} | " + " | ".join(cells)
-            + f" | {r['tick'][0]:.0f} / {r['tick'][1]:.0f} ({r['tick'][0] / base:.2f}x) | "
-            f"{r['failures']} |")
+            + f" | {tick['median']:.0f} / {tick['p99']:.0f} ({tick['median'] / base:.2f}x)"
+            f" | {tick['max']:.0f} | {r['deadline_misses']} | {r['failures']} |")
     return "\n".join(lines)

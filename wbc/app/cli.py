@@ -261,8 +261,14 @@ def _cmd_bench_qp(args: argparse.Namespace) -> int:
     for name in solvers:
         check_solver_name(name)
     recording = record_measurements(scenario, args.ticks)
-    print(f"{args.ticks} ticks of {scenario.name!r} replayed per solver; median / p99 in us")
-    print(format_table(benchmark_solvers(recording, solvers)))
+    rows = benchmark_solvers(recording, solvers)
+    if args.json:
+        print(json.dumps({"scenario": scenario.name, "ticks": args.ticks, "solvers": rows},
+                         indent=2))
+        return 0
+    print(f"{args.ticks} ticks of {scenario.name!r} replayed per solver; median / p99 in us; "
+          f"'over period': ticks longer than the {recording.period_s * 1e6:.0f} us period")
+    print(format_table(rows))
     return 0
 
 
@@ -399,6 +405,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", action="append", metavar="KEY=VALUE")
     p.add_argument("--ticks", type=int, default=1500, help="recorded ticks (default 1500)")
     p.add_argument("--solvers", help="comma-separated names (default: all installed)")
+    p.add_argument("--json", action="store_true",
+                   help="print per solver whole_tick_us {median, p99, max}, parts_us, "
+                        "deadline_misses")
     p.set_defaults(func=_cmd_bench_qp)
 
     p = sub.add_parser("bench-gait", help="time the gait generator's replans and per-tick work")

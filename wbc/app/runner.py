@@ -20,6 +20,7 @@ from wbc.app.result import RunResult
 from wbc.app.scenario import SCHEDULE_KEYS, GaitSchedule, Scenario, flat_keys
 from wbc.app.summary import summarize
 from wbc.control.joint_pd import JointPdController
+from wbc.control.report import report_row
 from wbc.control.robot_model import RobotModel
 from wbc.errors import ConfigError
 from wbc.sim import ImuNoise, Simulator, SoleBush, VideoRecorder
@@ -215,7 +216,7 @@ def tick_row(sim: Simulator, meas, command, controller, controller_s: float) -> 
         "accel_m_s2": meas.accel_m_s2,
         "controller_s": controller_s,
     }
-    row.update(controller.log_row())
+    row.update(report_row(getattr(controller, "report", None)))
     return row
 
 

@@ -44,7 +44,11 @@ class BalanceParams:
             desired wrench causes (Sec. V, last paragraph).
         bush_vertical_stiffness_n_m, bush_tilt_stiffness_nm_rad: the bush the controller assumes.
         joint_limit_horizon_s: horizon of the joint-limit acceleration bounds (s).
+        joint_acc_max_rad_s2: largest joint acceleration those bounds allow (rad/s^2).
+        wheel_bound_horizon_s: horizon of the flywheel's angle and rate range as moment
+            bounds (s).
         fallback_hold_ticks: failed ticks that reuse the last good torques before damping.
+        fallback_kp_nm_rad, fallback_kd_nms_rad: the damped posture hold after that.
         touchdown_force_n, touchdown_height_m: a descending swing foot planned lower than
             this height whose sensor reads more than this vertical force has landed early.
         tilt_time_constant_s: how slowly the estimated tilt follows the accelerometer (s).
@@ -77,7 +81,11 @@ class BalanceParams:
     bush_vertical_stiffness_n_m: float = 2.0e5
     bush_tilt_stiffness_nm_rad: float = 3.0e3
     joint_limit_horizon_s: float = 0.05
+    joint_acc_max_rad_s2: float = 500.0
+    wheel_bound_horizon_s: float = 0.2
     fallback_hold_ticks: int = 20
+    fallback_kp_nm_rad: float = 300.0
+    fallback_kd_nms_rad: float = 20.0
     touchdown_force_n: float = 20.0
     tilt_time_constant_s: float = 1.0
     touchdown_height_m: float = 0.01
@@ -109,13 +117,15 @@ class BalanceParams:
         positive = ("mu", "stab_omega_rad_s", "pend_omega_rad_s", "split_lowpass_s",
                     "wheel_angle_max_rad", "wheel_rate_max_rad_s", "wheel_moment_max_nm",
                     "bush_vertical_stiffness_n_m", "bush_tilt_stiffness_nm_rad",
-                    "joint_limit_horizon_s", "touchdown_force_n", "tilt_time_constant_s")
+                    "joint_limit_horizon_s", "joint_acc_max_rad_s2", "wheel_bound_horizon_s",
+                    "touchdown_force_n", "tilt_time_constant_s")
         for name in positive:
             if not getattr(self, name) > 0:
                 raise ConfigError(f"controller parameter {name} must be > 0, got "
                                   f"{getattr(self, name)!r}")
         for name in ("f_min_n", "yaw_gamma_m", "zmp_margin_m", "cmpl_limit_m",
-                     "cmpl_feedback_gain", "cmpl_feedback_max_nm", "fallback_hold_ticks"):
+                     "cmpl_feedback_gain", "cmpl_feedback_max_nm", "fallback_hold_ticks",
+                     "fallback_kp_nm_rad", "fallback_kd_nms_rad"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"controller parameter {name} must be >= 0, got "
                                   f"{getattr(self, name)!r}")

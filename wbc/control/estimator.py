@@ -20,6 +20,7 @@ with the six-axis sensors telling which feet are on the ground.
 
 from __future__ import annotations
 
+import heapq
 import math
 from dataclasses import dataclass, field
 
@@ -29,7 +30,7 @@ import pinocchio as pin
 from gait.lipm import GRAVITY_M_S2
 from wbc.control.measurement import Measurement
 from wbc.control.robot_model import RobotModel
-from wbc.control.rotations import cross3, quat_wxyz_to_matrix
+from wbc.control.rotations import cross3
 
 __all__ = ["BaseEstimate", "ImuTiltFilter", "KinematicInertialEstimator", "tilt_of"]
 
@@ -72,6 +73,45 @@ class BaseEstimate:
         h sin(pitch) forward, -h sin(roll) sideways (a positive roll leans towards -y)."""
         roll, pitch = self.upper_body_tilt_rad
         return height_m * np.array([pitch, -roll])
+
+
+class RunningMedian:
+    """The median of every sample so far, per component, in O(log n) per sample (two heaps
+    per component): the same number as ``np.median(samples, axis=0)``, without keeping and
+    sorting the samples at every tick."""
+
+    def __init__(self, size: int):
+        self._low = [[] for _ in range(size)]   # max-heaps (negated) of the lower halves
+        self._high = [[] for _ in range(size)]  # min-heaps of the upper halves
+
+    def add(self, sample) -> None:
+        for low, high, value in zip(self._low, self._high, sample):
+            if low and value > -low[0]:
+                heapq.heappush(high, value)
+            else:
+                heapq.heappush(low, -value)
+            if len(low) > len(high) + 1:
+                heapq.heappush(high, -heapq.heappop(low))
+            elif len(high) > len(low):
+                heapq.heappush(low, -heapq.heappop(high))
+
+    @property
+    def count(self) -> int:
+        return len(self._low[0]) + len(self._high[0])
+
+    def median(self) -> np.ndarray:
+        return np.array([-low[0] if len(low) > len(high) else 0.5 * (high[0] - low[0])
+                         for low, high in zip(self._low, self._high)])
+
+
+def _matrix_of(quat_wxyz: tuple) -> np.ndarray:
+    """Rotation matrix of a unit quaternion (w, x, y, z) given as plain floats (the
+    array-based :func:`~wbc.control.rotations.quat_wxyz_to_matrix` costs 10x more here)."""
+    w, x, y, z = quat_wxyz
+    return np.array((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+                     2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                     2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
+                    ).reshape(3, 3)
 
 
 def _quat_mul(a: tuple, b: tuple) -> tuple:
@@ -154,7 +194,7 @@ class ImuTiltFilter:
         self.rotation = np.eye(3)
         self.gyro_bias_rad_s = np.zeros(3)
         self.elapsed_s = 0.0
-        self._gyro_samples: list[np.ndarray] = []
+        self._gyro_samples = RunningMedian(3)
 
     def reset(self, rotation: np.ndarray, gyro_bias_rad_s: np.ndarray | None = None) -> None:
         """Start at the IMU-to-world ``rotation`` with a bias estimate (default zero, rad/s);
@@ -165,7 +205,7 @@ class ImuTiltFilter:
         self.gyro_bias_rad_s = (np.zeros(3) if gyro_bias_rad_s is None
                                 else np.array(gyro_bias_rad_s, float))
         self.elapsed_s = 0.0
-        self._gyro_samples: list[np.ndarray] = []
+        self._gyro_samples = RunningMedian(3)
 
     @property
     def calibrating(self) -> bool:
@@ -193,17 +233,17 @@ class ImuTiltFilter:
         holds the bias estimate (the integral term) for this step."""
         calibrating = self.calibrating
         if calibrating and self.elapsed_s >= self.calibration_settle_s:
-            self._gyro_samples.append(np.asarray(gyro if rate_reference is None
-                                                 else gyro - rate_reference, float))
+            self._gyro_samples.add(np.subtract(gyro, 0.0 if rate_reference is None
+                                               else rate_reference).tolist())
             # the running median, not the mean: the first ticks on the ground (the contact
             # settling, which the kinematics do not see) read as large outliers
-            self.gyro_bias_rad_s = np.clip(np.median(self._gyro_samples, axis=0),
+            self.gyro_bias_rad_s = np.clip(self._gyro_samples.median(),
                                            -self.gyro_bias_max_rad_s, self.gyro_bias_max_rad_s)
         rate = self.corrected_rate(gyro)
-        quat = _quat_mul(self.quat_wxyz, _quat_from_rotvec(*(float(g) * dt for g in rate)))
+        quat = _quat_mul(self.quat_wxyz, _quat_from_rotvec(*(rate * dt).tolist()))
         # specific force in the world, less the IMU's own acceleration: what remains is
         # gravity's direction
-        rot = quat_wxyz_to_matrix(np.array(quat))
+        rot = _matrix_of(quat)
         up = rot @ np.asarray(accel, float)
         if acc_imu_world is not None:
             up = up - acc_imu_world
@@ -212,7 +252,8 @@ class ImuTiltFilter:
             # the world direction the accelerometer calls up, pulled towards e_z
             up = up / norm
             gain = dt / self.tilt_time_constant_s
-            quat = _quat_mul(_quat_from_rotvec(up[1] * gain, -up[0] * gain, 0.0), quat)
+            quat = _quat_mul(_quat_from_rotvec(float(up[1]) * gain, float(-up[0]) * gain, 0.0),
+                             quat)
             k_i = self.gyro_bias_gain_per_s2
             if (k_i > 0.0 and estimate_bias and not calibrating
                     and abs(norm - GRAVITY_M_S2) < self.bias_gate_accel_m_s2
@@ -221,9 +262,10 @@ class ImuTiltFilter:
                 self.gyro_bias_rad_s = np.clip(self.gyro_bias_rad_s - k_i * dt * err_imu,
                                                -self.gyro_bias_max_rad_s, self.gyro_bias_max_rad_s)
         self.elapsed_s += max(dt, 0.0)
-        n = math.sqrt(sum(c * c for c in quat))
-        self.quat_wxyz = tuple(c / n for c in quat)
-        self.rotation = quat_wxyz_to_matrix(np.array(self.quat_wxyz))
+        w, x, y, z = quat
+        n = math.sqrt(w * w + x * x + y * y + z * z)
+        self.quat_wxyz = (w / n, x / n, y / n, z / n)
+        self.rotation = _matrix_of(self.quat_wxyz)
 
 
 class KinematicInertialEstimator:
@@ -280,6 +322,8 @@ class KinematicInertialEstimator:
         self._v = np.zeros(robot.nv)
         self._vel_imu_world = None
         self._acc_imu_world = np.zeros(3)
+        self._q_rel = pin.neutral(robot.model)
+        self._v_rel = np.zeros(robot.nv)
 
     def reset(self, measurement: Measurement, q_initial: np.ndarray) -> BaseEstimate:
         """Start from a known initial configuration (the robot's pose at power-on)."""
@@ -302,9 +346,8 @@ class KinematicInertialEstimator:
         dt = 0.0 if self._last_time is None else measurement.time_s - self._last_time
         self._last_time = measurement.time_s
         # leg kinematics with the base at the origin: everything below is in the base frame
-        q_rel = pin.neutral(model)
+        q_rel, v_rel = self._q_rel, self._v_rel
         q_rel[7:] = measurement.joint_pos_rad
-        v_rel = np.zeros(robot.nv)
         v_rel[6:] = measurement.joint_vel_rad_s
         pin.forwardKinematics(model, data, q_rel, v_rel)
         for frame in self._frames:

@@ -34,5 +34,5 @@ class JointPdController:
         self._tau = np.clip(np.nan_to_num(tau), -self.torque_max, self.torque_max)
         return Command(torque_nm=self._tau)
 
-    def log_row(self) -> dict[str, np.ndarray | float]:
-        return {}
+    report = None
+    """No tick report: a joint PD has nothing to say beyond its torques."""

@@ -1,54 +1,53 @@
 # SPDX-License-Identifier: Apache-2.0
-"""Assembly of the per-tick whole-body QP that realizes the paper's moment split.
+"""The per-tick whole-body QP that realizes the paper's moment split, as tasks and
+constraints that own their rows (:mod:`wbc.control.qp.rows`).
 
-Variables ``x = [qdd (nv); f (3 per contact corner); m_cmpl (2); m_pend (2); m_wheel (2)]``.
+Variables ``x = [qdd (nv); f (3 per sole corner); m_cmpl (2); m_pend (2); m_wheel (2)]``.
 Joint torques are not variables: they are recovered after the solve from the actuated rows of
 the dynamics, ``tau = M_j qdd + h_j - J_j^T f`` (eliminating them makes the QP 2-5x cheaper).
 
-Equalities
-    * floating-base rows of ``M qdd + h = J_c^T f`` (6);
-    * each stance foot: ``J qdd + Jdot v = a_des`` (a PD on its pose error, 6 per foot), when
-      ``hard_contacts``; by default this is instead a task of weight ``QpWeights.contact``
-      (1e4, far above every other), which keeps the QP feasible when a hard push asks for a
-      wrench outside the contact cones - then the feet give way last instead of the solver
-      failing;
-    * ``m_cmpl`` is the contact forces' moment about the desired ZMP (Sec. IV-V), less the
-      ground-reaction feedback correction ``delta`` (Sec. V): ``R f - m_cmpl = delta``;
-    * ``m_wheel`` is the centroidal angular momentum rate, seen as the flywheel (Sec. VI-C).
+Equalities (:attr:`WholeBodyQp.equalities`)
+    ``dynamics``: the floating-base rows of ``M qdd + h = J_c^T f`` (6);
+    ``ground_moment``: ``m_cmpl`` is the corner forces' moment about the desired ZMP (Sec.
+    IV-V), less the ground-reaction feedback correction ``delta`` (Sec. V):
+    ``R f - m_cmpl = delta``;
+    ``flywheel``: ``m_wheel`` is the centroidal angular momentum rate (Sec. VI-C);
+    ``stance_feet`` (only with ``hard_contacts``): ``J qdd + Jdot v = a_des`` per foot. By
+    default this is the task ``feet`` of weight ``QpWeights.contact`` (1e4, far above every
+    other), which keeps the QP feasible when a hard push asks for a wrench outside the contact
+    cones - the feet then give way last instead of the solver failing.
 Inequalities
-    friction pyramids, ``f_z >= f_min`` at each contact corner (so the CoP stays inside the
-    support polygon), recovered torques within limits, joint position/speed limits as
-    acceleration bounds, bounded yaw moment per foot, the pendulum part within the friction
-    limit, and the flywheel moment of the body without its swinging leg
-    (:func:`flywheel_rows`) within the upper body's angle and rate range.
-Costs (weights in :class:`QpWeights`)
-    the split ``m_cmpl + m_pend + m_wheel = M_stab`` (Eq. 1-2, 5, 11), the pendulum
-    reference, the flywheel reference on the flywheel moment without the swinging leg (what
-    a swinging leg adds to ``m_wheel`` is left to the ground rather than cancelled by turning
-    the trunk), CoM height, yaw angular momentum, upper-body orientation, posture,
-    force regularization.
+    ``friction`` (pyramids per corner), ``yaw_moment`` (per foot), ``torque`` (recovered
+    torques within limits), ``flywheel_range`` (the flywheel moment of the body without its
+    swinging leg within the upper body's angle and rate range).
+Bounds
+    ``joint`` (position and speed limits as acceleration bounds), ``unilateral`` (``f_z >=
+    f_min`` per corner in contact, zero force in the air: the CoP stays in the polygon),
+    ``pendulum`` (the pendulum part within friction), ``ground_moment_limit`` (the paper's
+    reduced moment limit of Fig. 14, when set).
+Tasks (weights in :class:`QpWeights`)
+    ``split`` ``m_cmpl + m_pend + m_wheel = M_stab`` (Eq. 1-2, 5, 11), ``pendulum_ref``,
+    ``flywheel_ref`` (on the flywheel moment without the swinging leg: what a swinging leg
+    adds to ``m_wheel`` is left to the ground rather than cancelled by turning the trunk),
+    ``com_height``, ``yaw_momentum``, ``upper_body``, ``feet``, ``posture`` and the constant
+    ``regularization``.
+
+The controller writes each object's numbers with its ``update`` method and calls
+:meth:`WholeBodyQp.problem`; a test can do the same with numbers of its own.
 """
 
 from __future__ import annotations
 
-import copy
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
 from wbc.control.qp import blocks
+from wbc.control.qp.rows import Bound, Equality, Inequality, Task
 from wbc.control.qp.solvers import QpProblem
 from wbc.control.stabilizer import WHEEL_FROM_LDOT
 
-__all__ = [
-    "QpLayout",
-    "QpWeights",
-    "TickQuantities",
-    "WholeBodyQp",
-    "build_whole_body_qp",
-    "flywheel_rows",
-    "recover_torques",
-]
+__all__ = ["QpLayout", "QpWeights", "WholeBodyQp", "recover_torques"]
 
 
 @dataclass(frozen=True)
@@ -67,58 +66,6 @@ class QpWeights:
     force: float = 1.0e-3
     tangential_force: float = 1.0e-2
     acceleration: float = 1.0e-6
-
-
-@dataclass
-class TickQuantities:
-    """Numbers of one tick the QP is built from (world frame, SI units).
-
-    Shapes: ``nv`` velocity dimension, ``nj = nv - 6`` joints, ``k`` contact corners,
-    ``s`` stance feet.
-    """
-
-    mass_matrix: np.ndarray          # (nv, nv)
-    bias: np.ndarray                 # (nv,) h = C v + g (+ joint damping)
-    contact_points: np.ndarray       # (k, 3) corner positions
-    contact_jacobian: np.ndarray     # (3k, nv) corner linear Jacobians
-    foot_jacobian: np.ndarray        # (6s, nv)
-    foot_drift: np.ndarray           # (6s,) Jdot v
-    foot_acc_des: np.ndarray         # (6s,)
-    foot_corner_slices: list[slice]  # contact corners of each stance foot, into range(k)
-    foot_centers: np.ndarray         # (s, 3)
-    contact_active: np.ndarray       # (k,) bool: corners touching the ground (others carry 0)
-    centroidal_map: np.ndarray       # (6, nv) A_g: [linear; angular] momentum
-    centroidal_drift: np.ndarray     # (6,) Adot_g v
-    upper_body_jacobian: np.ndarray  # (3, nv) angular
-    upper_body_drift: np.ndarray     # (3,)
-    upper_body_acc_des: np.ndarray   # (3,)
-    posture_acc_des: np.ndarray      # (nj,)
-    joint_acc_lower: np.ndarray      # (nj,)
-    joint_acc_upper: np.ndarray      # (nj,)
-    torque_max: np.ndarray           # (nj,)
-    zmp_des: np.ndarray              # (2,) or (3,)
-    m_stab: np.ndarray               # (2,)
-    m_pend_ref: np.ndarray           # (2,)
-    m_wheel_ref: np.ndarray          # (2,)
-    m_pend_limit: np.ndarray         # (2,) |m_pend| <= limit
-    m_wheel_lower: np.ndarray        # (2,) bounds of the flywheel moment (see flywheel_map)
-    m_wheel_upper: np.ndarray        # (2,)
-    flywheel_map: np.ndarray         # (3, nv) centroidal angular momentum less a swinging leg's
-    flywheel_drift: np.ndarray       # (3,) its rate at qdd = 0
-    cmpl_feedback: np.ndarray        # (2,) delta of the ground-reaction feedback
-    com_height_force_des: float      # desired vertical momentum rate m zdd (N)
-    yaw_momentum_rate_des: float
-    mu: float
-    f_min_n: float
-    yaw_gamma_m: float
-    m_cmpl_lower: np.ndarray | None = None  # (2,) optional bounds of M_cmpl (Nm), e.g. the
-    m_cmpl_upper: np.ndarray | None = None  # paper's reduced ground-reaction moment limit
-
-    def copy(self) -> TickQuantities:
-        """An independent copy (the controller reuses some of these arrays every tick)."""
-        return TickQuantities(**{
-            f.name: (getattr(self, f.name).copy() if isinstance(getattr(self, f.name), np.ndarray)
-                     else copy.copy(getattr(self, f.name))) for f in fields(self)})
 
 
 @dataclass(frozen=True)
@@ -156,152 +103,376 @@ class QpLayout:
         return self.nv + self.n_forces + 6
 
 
-class WholeBodyQp:
-    """Assembles the QP of each tick into preallocated arrays.
+# -- equalities ---------------------------------------------------------------------------
 
-    Blocks that do not change between ticks (friction pyramids on flat ground, the split's
-    Hessian, the regularizations) are written once; the rest is written in place each tick.
-    The returned :class:`QpProblem` views these arrays: copy it to keep it past the next tick.
+class FloatingBaseDynamics(Equality):
+    """The unactuated rows of ``M qdd + h = J_c^T f`` (6 rows)."""
+
+    def __init__(self, lay: QpLayout):
+        super().__init__("dynamics", 6)
+        self.lay = lay
+
+    def update(self, mass_matrix: np.ndarray, bias: np.ndarray, contact_jacobian: np.ndarray
+               ) -> None:
+        self.A[:, self.lay.qdd] = mass_matrix[:6]
+        self.A[:, self.lay.f] = -contact_jacobian[:, :6].T
+        self.b[:] = -bias[:6]
+
+
+class GroundMomentDefinition(Equality):
+    """``M_cmpl`` is the corner forces' moment about the desired ZMP (ZMP convention, Sec.
+    IV-V) less the feedback correction ``delta`` of Sec. V: ``R f - m_cmpl = delta`` (2)."""
+
+    def __init__(self, lay: QpLayout):
+        super().__init__("ground_moment", 2)
+        self.lay = lay
+
+    def setup(self) -> None:
+        self.A[:, self.lay.m_cmpl] = -np.eye(2)
+
+    def update(self, contact_points: np.ndarray, zmp_des: np.ndarray, feedback_nm: np.ndarray
+               ) -> None:
+        """The rows of :func:`blocks.cop_moment_rows`, written in place."""
+        fz = slice(self.lay.nv + 2, self.lay.nv + self.lay.n_forces, 3)
+        self.A[0, fz] = contact_points[:, 0] - zmp_des[0]
+        self.A[1, fz] = contact_points[:, 1] - zmp_des[1]
+        self.b[:] = feedback_nm
+
+
+class FlywheelDefinition(Equality):
+    """``M_wheel`` is the centroidal angular momentum rate in the ZMP convention (Sec. VI-C),
+    ``W (A_g qdd + Adot_g v) = m_wheel`` (2 rows)."""
+
+    def __init__(self, lay: QpLayout):
+        super().__init__("flywheel", 2)
+        self.lay = lay
+
+    def setup(self) -> None:
+        self.A[:, self.lay.m_wheel] = -np.eye(2)
+
+    def update(self, angular_map: np.ndarray, angular_drift: np.ndarray) -> None:
+        self.A[:, self.lay.qdd] = WHEEL_FROM_LDOT @ angular_map
+        self.b[:] = -WHEEL_FROM_LDOT @ angular_drift
+
+
+class StanceFeet(Equality):
+    """Hard stance-foot accelerations ``J qdd = a_des - Jdot v`` (6 rows per foot)."""
+
+    def __init__(self, lay: QpLayout, n_feet: int):
+        super().__init__("stance_feet", 6 * n_feet)
+        self.lay = lay
+
+    def update(self, jacobian: np.ndarray, drift: np.ndarray, acc_des: np.ndarray) -> None:
+        self.A[:, self.lay.qdd] = jacobian
+        self.b[:] = acc_des - drift
+
+
+# -- inequalities -------------------------------------------------------------------------
+
+class FrictionPyramids(Inequality):
+    """Linearized friction cones of flat ground (normals +z), 4 rows per corner."""
+
+    def __init__(self, lay: QpLayout, n_corners: int, mu: float):
+        super().__init__("friction", 4 * n_corners)
+        self.lay, self.n_corners, self.mu = lay, n_corners, mu
+
+    def setup(self) -> None:
+        self.set_mu(self.mu)
+
+    def set_mu(self, mu: float) -> None:
+        c, lo, up = blocks.friction_pyramid(mu, np.tile([0.0, 0.0, 1.0], (self.n_corners, 1)))
+        self.C[:, self.lay.f], self.l[:], self.u[:] = c, lo, up
+        self.mu = mu
+
+
+class YawMoments(Inequality):
+    """``|yaw moment| <= gamma f_z`` per foot about its sole centre (2 rows per foot; the
+    rows of :func:`blocks.yaw_moment_rows`, written for all feet at once)."""
+
+    def __init__(self, lay: QpLayout, corner_rows: list[slice]):
+        super().__init__("yaw_moment", 2 * len(corner_rows))
+        self.lay, self.corner_rows = lay, corner_rows
+        self._gamma = None
+
+    def setup(self) -> None:
+        self.l[:], self.u[:] = -np.inf, 0.0
+        # (r x f)_z = r_x f_y - r_y f_x: per corner i of foot k, rows 2k (+) and 2k + 1 (-)
+        rows, corners = [], []
+        for k, sl in enumerate(self.corner_rows):
+            for i in range(sl.start, sl.stop):
+                rows.append(2 * k)
+                corners.append(i)
+        rows, corners = np.array(rows), np.array(corners)
+        fx = self.lay.nv + 3 * corners
+        shape = self.C.shape
+        self._fx = np.ravel_multi_index((np.r_[rows, rows + 1], np.r_[fx, fx]), shape)
+        self._fy = np.ravel_multi_index((np.r_[rows, rows + 1], np.r_[fx + 1, fx + 1]), shape)
+        self._fz = np.ravel_multi_index((np.r_[rows, rows + 1], np.r_[fx + 2, fx + 2]), shape)
+        self._corners = corners
+        self._foot_of_corner = rows // 2
+
+    def update(self, contact_points: np.ndarray, centers: np.ndarray, gamma_m: float) -> None:
+        arm = contact_points[self._corners] - np.asarray(centers)[self._foot_of_corner]
+        flat = self.C.reshape(-1)  # a view: the rows are contiguous
+        flat[self._fx] = np.r_[-arm[:, 1], arm[:, 1]]
+        flat[self._fy] = np.r_[arm[:, 0], -arm[:, 0]]
+        if gamma_m != self._gamma:
+            flat[self._fz] = -gamma_m
+            self._gamma = gamma_m
+
+
+class TorqueLimits(Inequality):
+    """Recovered joint torques within their limits, ``|M_j qdd + h_j - J_j^T f| <= tau_max``."""
+
+    def __init__(self, lay: QpLayout):
+        super().__init__("torque", lay.nv - 6)
+        self.lay = lay
+
+    def update(self, mass_matrix, bias, contact_jacobian, torque_max) -> None:
+        lay = self.lay
+        self.C[:, lay.qdd] = mass_matrix[6:]
+        self.C[:, lay.f] = -contact_jacobian[:, 6:].T
+        self.l[:] = -torque_max - bias[6:]
+        self.u[:] = torque_max - bias[6:]
+
+
+class FlywheelRange(Inequality):
+    """The flywheel moment of the body without its swinging leg (``F qdd + f``) within the
+    upper body's angle and rate range (2 rows)."""
+
+    def __init__(self, lay: QpLayout):
+        super().__init__("flywheel_range", 2)
+        self.lay = lay
+
+    def update(self, rows: np.ndarray, drift: np.ndarray, lower_nm: np.ndarray,
+               upper_nm: np.ndarray) -> None:
+        self.C[:, self.lay.qdd] = rows
+        self.l[:] = lower_nm - drift
+        self.u[:] = upper_nm - drift
+
+
+# -- bounds -------------------------------------------------------------------------------
+
+class JointAccelerationBounds(Bound):
+    """Joint position and speed limits as joint acceleration bounds."""
+
+    def __init__(self, lay: QpLayout):
+        super().__init__("joint", slice(6, lay.nv))
+
+    def update(self, lower: np.ndarray, upper: np.ndarray) -> None:
+        self.lb[:], self.ub[:] = lower, upper
+
+
+class UnilateralContacts(Bound):
+    """``f_z >= f_min`` at each corner in contact, no force at a corner in the air."""
+
+    def __init__(self, lay: QpLayout):
+        super().__init__("unilateral", lay.f)
+        self._f_min, self._lower_in_contact = None, None
+
+    def update(self, f_min_n: float, corner_in_contact: np.ndarray) -> None:
+        """The bounds of :func:`blocks.normal_force_bounds`, written in place."""
+        if f_min_n != self._f_min:
+            if f_min_n < 0:
+                raise ValueError(f"f_min must be >= 0, got {f_min_n!r}")
+            self._lower_in_contact = np.tile([-np.inf, -np.inf, f_min_n], self.n_rows // 3)
+            self._f_min = f_min_n
+        touching = np.repeat(corner_in_contact, 3)
+        np.copyto(self.lb, np.where(touching, self._lower_in_contact, 0.0))
+        np.copyto(self.ub, np.where(touching, np.inf, 0.0))
+
+
+class SymmetricBound(Bound):
+    """``lower <= x[cols] <= upper`` on a pair of moments (``pendulum``,
+    ``ground_moment_limit``)."""
+
+    def update(self, lower: np.ndarray | float, upper: np.ndarray | float) -> None:
+        self.lb[:], self.ub[:] = lower, upper
+
+
+# -- tasks --------------------------------------------------------------------------------
+
+class MomentSplit(Task):
+    """``m_cmpl + m_pend + m_wheel = M_stab`` (Eq. 1-2 and 11)."""
+
+    constant = True
+
+    def __init__(self, lay: QpLayout, weight: float):
+        super().__init__("split", 2, weight)
+        self.lay = lay
+
+    def setup(self) -> None:
+        for group in (self.lay.m_cmpl, self.lay.m_pend, self.lay.m_wheel):
+            self.set_rows(np.eye(2), np.zeros(2), group)
+
+    def update(self, m_stab: np.ndarray) -> None:
+        self.r[:] = self.sqrt_weight * m_stab
+
+
+class PendulumReference(Task):
+    """``m_pend = M_pend_ref``."""
+
+    constant = True
+
+    def __init__(self, lay: QpLayout, weight: float):
+        super().__init__("pendulum_ref", 2, weight)
+        self.lay = lay
+
+    def setup(self) -> None:
+        self.set_rows(np.eye(2), np.zeros(2), self.lay.m_pend)
+
+    def update(self, m_pend_ref: np.ndarray) -> None:
+        self.r[:] = self.sqrt_weight * m_pend_ref
+
+
+class AccelerationTask(Task):
+    """``J qdd = a_des - Jdot v``: a task on the joint accelerations (the flywheel reference,
+    the CoM height, the yaw momentum, the upper body, the feet)."""
+
+    def __init__(self, name: str, lay: QpLayout, n_rows: int, weight: float):
+        super().__init__(name, n_rows, weight)
+        self.lay = lay
+
+    def update(self, jacobian: np.ndarray, drift: np.ndarray, target: np.ndarray) -> None:
+        self.set_rows(jacobian, target - drift, self.lay.qdd)
+
+
+class Posture(Task):
+    """``qdd_j = qdd_posture`` per joint, with a weight per joint."""
+
+    constant = True
+
+    def __init__(self, lay: QpLayout, weights: np.ndarray):
+        super().__init__("posture", lay.nv - 6, weights)
+        self.lay = lay
+
+    def setup(self) -> None:
+        self.set_rows(np.eye(self.n_rows), np.zeros(self.n_rows), slice(6, self.lay.nv))
+
+    def update(self, acc_des: np.ndarray) -> None:
+        self.r[:] = self.sqrt_weight * acc_des
+
+
+class Regularization(Task):
+    """Small weights on every variable: forces (horizontal ones 10x more, which defines the
+    internal force squeezing the feet the same for every solver), accelerations, and the
+    moments fixed by equalities (keeps the Hessian positive definite for quadprog)."""
+
+    constant = True
+
+    def __init__(self, lay: QpLayout, w: QpWeights):
+        weights = np.full(lay.n, w.acceleration)
+        weights[lay.f] = np.tile([w.tangential_force, w.tangential_force, w.force],
+                                 lay.n_forces // 3)
+        weights[lay.m_pend] = 0.0
+        super().__init__("regularization", lay.n, weights)
+        self.lay = lay
+
+    def setup(self) -> None:
+        self.set_rows(np.eye(self.lay.n), np.zeros(self.lay.n), slice(0, self.lay.n))
+
+
+# -- the QP -------------------------------------------------------------------------------
+
+class WholeBodyQp:
+    """The tasks and constraints above, bound to one set of preallocated QP arrays.
+
+    Blocks that do not change between ticks (friction pyramids on flat ground, the constant
+    tasks' Hessian) are written once; the rest is written in place by the objects' ``update``
+    methods. :meth:`problem` returns a :class:`QpProblem` that views these arrays: copy it to
+    keep it past the next tick.
 
     Args:
-        nv: velocity dimension; n_contacts: contact corners; n_feet: stance feet (with
-            ``n_contacts // n_feet`` corners each); mu: friction; weights: cost weights;
+        nv: velocity dimension; corner_rows: each foot's corners (slices into the stacked
+            corners); mu: friction; weights: cost weights;
         hard_contacts: stance-foot accelerations as equalities rather than a heavy task.
         leg_joints: (nv - 6,) bool, joints between the base and the feet whose posture
             weight is ``weights.posture_legs`` (small: the feet and the base already decide
             them). Default: none.
+
+    Attributes:
+        equalities, inequalities, bounds, tasks: the objects by name (``qp.tasks["feet"]``).
     """
 
-    def __init__(self, nv: int, n_contacts: int, n_feet: int, mu: float, weights: QpWeights,
+    def __init__(self, nv: int, corner_rows: list[slice], mu: float, weights: QpWeights,
                  hard_contacts: bool = False, leg_joints: np.ndarray | None = None):
-        self.nv, self.k, self.n_feet, self.w = nv, n_contacts, n_feet, weights
-        self.hard_contacts = hard_contacts
-        self.layout = lay = QpLayout(nv=nv, n_forces=3 * n_contacts)
-        n, nj, k = lay.n, nv - 6, n_contacts
-        self._n_foot_rows = 6 * n_feet if hard_contacts else 0
-        self.n_eq = 6 + self._n_foot_rows + 4
-        self.n_fric, self.n_yaw = 4 * k, 2 * n_feet
-        self.n_in = self.n_fric + self.n_yaw + nj + 2
-        self.H, self.g = np.zeros((n, n)), np.zeros(n)
-        self.A, self.b = np.zeros((self.n_eq, n)), np.zeros(self.n_eq)
-        self.C = np.zeros((self.n_in, n))
-        self.l, self.u = np.zeros(self.n_in), np.zeros(self.n_in)
-        self.lb, self.ub = np.full(n, -np.inf), np.full(n, np.inf)
-        # constant blocks (the friction rows change only with mu: see _set_friction)
-        self.mu = None
-        self._set_friction(mu)
-        self.l[self.n_fric : self.n_fric + self.n_yaw] = -np.inf
-        self.u[self.n_fric : self.n_fric + self.n_yaw] = 0.0
-        row = 6 + self._n_foot_rows
-        self.A[row : row + 2, lay.m_cmpl] = -np.eye(2)
-        self.A[row + 2 : row + 4, lay.m_wheel] = -np.eye(2)
-        self._h_const = np.zeros((n, n))
-        split = np.zeros((2, n))
-        split[:, lay.m_cmpl] = split[:, lay.m_pend] = split[:, lay.m_wheel] = np.eye(2)
-        self._split = split
-        self._h_const += weights.split * split.T @ split
-        self._h_const[lay.m_pend, lay.m_pend] += weights.pend_ref * np.eye(2)
+        n_corners = corner_rows[-1].stop
+        self.layout = lay = QpLayout(nv=nv, n_forces=3 * n_corners)
+        self.weights, self.hard_contacts = weights, hard_contacts
+        n, nj, n_feet = lay.n, nv - 6, len(corner_rows)
         legs = np.zeros(nj, bool) if leg_joints is None else np.asarray(leg_joints, bool)
         self.posture_weights = np.where(legs, weights.posture_legs, weights.posture)
-        self._h_const[6:nv, 6:nv] += np.diag(self.posture_weights)
-        # horizontal corner forces also squeeze the feet against each other; regularize them
-        # more, so that this internal force is well defined (and equal for every solver)
-        force_diag = np.tile([weights.tangential_force, weights.tangential_force, weights.force], k)
-        self._h_const[lay.f, lay.f] += np.diag(force_diag)
-        self._h_const[lay.qdd, lay.qdd] += weights.acceleration * np.eye(nv)
-        # M_cmpl and M_wheel are fixed by equalities; a tiny weight keeps H positive definite
-        # for solvers that need it (quadprog)
-        for group in (lay.m_cmpl, lay.m_wheel):
-            self._h_const[group, group] += weights.acceleration * np.eye(2)
-        self._sqrt_w = np.sqrt([weights.com_height, weights.yaw_momentum] + [weights.upper_body] * 3)
+        equalities = [FloatingBaseDynamics(lay)]
+        if hard_contacts:
+            equalities.append(StanceFeet(lay, n_feet))
+        equalities += [GroundMomentDefinition(lay), FlywheelDefinition(lay)]
+        inequalities = [FrictionPyramids(lay, n_corners, mu), YawMoments(lay, corner_rows),
+                        TorqueLimits(lay), FlywheelRange(lay)]
+        bounds = [JointAccelerationBounds(lay), UnilateralContacts(lay),
+                  SymmetricBound("pendulum", lay.m_pend),
+                  SymmetricBound("ground_moment_limit", lay.m_cmpl)]
+        # tasks whose matrix changes every tick first: only they enter the Hessian per tick
+        tasks = [AccelerationTask("flywheel_ref", lay, 2, weights.wheel_ref),
+                 AccelerationTask("com_height", lay, 1, weights.com_height),
+                 AccelerationTask("yaw_momentum", lay, 1, weights.yaw_momentum),
+                 AccelerationTask("upper_body", lay, 3, weights.upper_body)]
+        if not hard_contacts:
+            tasks.append(AccelerationTask("feet", lay, 6 * n_feet, weights.contact))
+        tasks += [MomentSplit(lay, weights.split), PendulumReference(lay, weights.pend_ref),
+                  Posture(lay, self.posture_weights), Regularization(lay, weights)]
 
-    def _set_friction(self, mu: float) -> None:
-        """Friction pyramids of flat ground (normals +z) for every corner."""
-        c, lo, up = blocks.friction_pyramid(mu, np.tile([0.0, 0.0, 1.0], (self.k, 1)))
-        self.C[: self.n_fric, self.layout.f] = c
-        self.l[: self.n_fric], self.u[: self.n_fric] = lo, up
-        self.mu = mu
+        self.A, self.b = self._stack(equalities, n, ("A", "b"))
+        self.C, self.l, self.u = self._stack(inequalities, n, ("C", "l", "u"))
+        self.Q, self.r = self._stack(tasks, n, ("Q", "r"))
+        self.lb, self.ub = np.full(n, -np.inf), np.full(n, np.inf)
+        for bound in bounds:
+            bound.bind(bound.cols, lb=self.lb[bound.cols], ub=self.ub[bound.cols])
+        self.equalities = {c.name: c for c in equalities}
+        self.inequalities = {c.name: c for c in inequalities}
+        self.bounds = {c.name: c for c in bounds}
+        self.tasks = {t.name: t for t in tasks}
+        self._n_varying = sum(t.n_rows for t in tasks if not t.constant)
+        constant = self.Q[self._n_varying :]
+        self._h_constant = constant.T @ constant
+        self.H, self.g = np.zeros((n, n)), np.zeros(n)
 
-    def build(self, t: TickQuantities) -> QpProblem:
-        """Write the tick's numbers into the arrays and return the problem."""
-        if t.mu != self.mu:
-            self._set_friction(t.mu)
-        lay, w, nv, k = self.layout, self.w, self.nv, self.k
-        jc = t.contact_jacobian
-        A, b, C = self.A, self.b, self.C
-        # equalities: floating-base dynamics, stance feet, M_cmpl and M_wheel definitions
-        A[:6, lay.qdd] = t.mass_matrix[:6]
-        A[:6, lay.f] = -jc[:, :6].T
-        b[:6] = -t.bias[:6]
-        nf = self._n_foot_rows
-        if nf:
-            A[6 : 6 + nf, lay.qdd] = t.foot_jacobian
-            b[6 : 6 + nf] = t.foot_acc_des - t.foot_drift
-        r = 6 + nf
-        A[r : r + 2, lay.f] = blocks.cop_moment_rows(t.contact_points, t.zmp_des)
-        b[r : r + 2] = t.cmpl_feedback
-        A[r + 2 : r + 4, lay.qdd] = WHEEL_FROM_LDOT @ t.centroidal_map[3:6]
-        b[r + 2 : r + 4] = -WHEEL_FROM_LDOT @ t.centroidal_drift[3:6]
-        # inequalities: yaw moment per foot, torque limits (friction rows are constant)
-        row = self.n_fric
-        for sl, center in zip(t.foot_corner_slices, t.foot_centers):
-            c, _, _ = blocks.yaw_moment_rows(t.contact_points[sl], center, t.yaw_gamma_m)
-            C[row : row + 2, lay.nv + 3 * sl.start : lay.nv + 3 * sl.stop] = c
-            row += 2
-        nj = nv - 6
-        C[row : row + nj, : nv + 3 * k], self.l[row : row + nj], self.u[row : row + nj] = (
-            blocks.torque_limit_rows(t.mass_matrix[6:], t.bias[6:], jc[:, 6:], t.torque_max))
-        wheel_rows, wheel_drift = flywheel_rows(t)
-        row += nj
-        C[row : row + 2, lay.qdd] = wheel_rows
-        self.l[row : row + 2] = t.m_wheel_lower - wheel_drift
-        self.u[row : row + 2] = t.m_wheel_upper - wheel_drift
-        # bounds
-        self.lb[6:nv], self.ub[6:nv] = t.joint_acc_lower, t.joint_acc_upper
-        self.lb[lay.f], self.ub[lay.f] = blocks.normal_force_bounds(t.f_min_n, k, t.contact_active)
-        self.lb[lay.m_pend], self.ub[lay.m_pend] = -t.m_pend_limit, t.m_pend_limit
-        if t.m_cmpl_lower is not None:
-            self.lb[lay.m_cmpl], self.ub[lay.m_cmpl] = t.m_cmpl_lower, t.m_cmpl_upper
-        # costs: constant Hessian blocks plus the tasks on qdd stacked into one product
-        H, g = self.H, self.g
-        H[:] = self._h_const
-        g[:] = 0.0
-        g -= w.split * self._split.T @ t.m_stab
-        g[lay.m_pend] -= w.pend_ref * t.m_pend_ref
-        ag = t.centroidal_map
-        tasks = np.vstack([ag[2], ag[5], t.upper_body_jacobian]) * self._sqrt_w[:, None]
-        targets = np.r_[t.com_height_force_des - t.centroidal_drift[2],
-                        t.yaw_momentum_rate_des - t.centroidal_drift[5],
-                        t.upper_body_acc_des - t.upper_body_drift] * self._sqrt_w
-        H[:nv, :nv] += tasks.T @ tasks
-        g[:nv] -= tasks.T @ targets
-        if not self.hard_contacts:
-            jf = t.foot_jacobian
-            H[:nv, :nv] += w.contact * jf.T @ jf
-            g[:nv] -= w.contact * jf.T @ (t.foot_acc_des - t.foot_drift)
-        g[6:nv] -= self.posture_weights * t.posture_acc_des
-        H[:nv, :nv] += w.wheel_ref * wheel_rows.T @ wheel_rows
-        g[:nv] -= w.wheel_ref * wheel_rows.T @ (t.m_wheel_ref - wheel_drift)
+    @staticmethod
+    def _stack(objects, n: int, names: tuple[str, ...]):
+        rows = sum(o.n_rows for o in objects)
+        matrix = np.zeros((rows, n))
+        vectors = [np.zeros(rows) for _ in names[1:]]
+        start = 0
+        for o in objects:
+            sl = slice(start, start + o.n_rows)
+            o.bind(sl, **{names[0]: matrix[sl]}, **{k: v[sl] for k, v in zip(names[1:], vectors)})
+            start += o.n_rows
+        return (matrix, *vectors)
 
-        return QpProblem(H=H, g=g, A=A, b=b, C=C, l=self.l, u=self.u, lb=self.lb, ub=self.ub)
+    def set_friction(self, mu: float) -> None:
+        """Change the friction coefficient of the pyramids."""
+        self.inequalities["friction"].set_mu(mu)
+
+    def problem(self) -> QpProblem:
+        """The QP from the numbers the objects hold now: ``H = Q^T Q``, ``g = -Q^T r``."""
+        varying = self.Q[: self._n_varying]
+        np.matmul(varying.T, varying, out=self.H)
+        self.H += self._h_constant
+        np.matmul(self.Q.T, -self.r, out=self.g)
+        return QpProblem(H=self.H, g=self.g, A=self.A, b=self.b, C=self.C, l=self.l, u=self.u,
+                         lb=self.lb, ub=self.ub)
+
+    def active_limits(self, x: np.ndarray) -> dict[str, bool]:
+        """Which inequalities and bounds are at a limit at the solution ``x``, by name (the
+        equality-like bounds of a foot in the air excluded)."""
+        cx = self.C @ x
+        out = {name: c.active(x, cx=cx[c.rows]) for name, c in self.inequalities.items()
+               if name != "yaw_moment"}
+        out.update({name: c.active(x) for name, c in self.bounds.items()
+                    if name != "ground_moment_limit"})
+        return out
 
 
-def build_whole_body_qp(t: TickQuantities, w: QpWeights, hard_contacts: bool = False
-                        ) -> tuple[QpProblem, QpLayout]:
-    """The QP of one tick as a fresh, independent problem (see :class:`WholeBodyQp`)."""
-    qp = WholeBodyQp(t.mass_matrix.shape[0], t.contact_points.shape[0],
-                     len(t.foot_corner_slices), t.mu, w, hard_contacts)
-    return qp.build(t), qp.layout
-
-
-def flywheel_rows(t: TickQuantities) -> tuple[np.ndarray, np.ndarray]:
-    """The flywheel of Sec. VI-C as the body without a swinging leg: the rate of the
-    centroidal angular momentum less that leg's part, ``M_wheel = F qdd + f`` in the ZMP convention of
-    :data:`wbc.control.stabilizer.WHEEL_FROM_LDOT`. Returns ``(F, f)``, (2, nv) and (2,)."""
-    return WHEEL_FROM_LDOT @ t.flywheel_map, WHEEL_FROM_LDOT @ t.flywheel_drift
-
-
-def recover_torques(t: TickQuantities, lay: QpLayout, x: np.ndarray) -> np.ndarray:
+def recover_torques(mass_matrix: np.ndarray, bias: np.ndarray, contact_jacobian: np.ndarray,
+                    lay: QpLayout, x: np.ndarray) -> np.ndarray:
     """Joint torques (Nm) of a QP solution: ``tau = M_j qdd + h_j - J_j^T f``."""
-    qdd, f = x[lay.qdd], x[lay.f]
-    return t.mass_matrix[6:] @ qdd + t.bias[6:] - t.contact_jacobian[:, 6:].T @ f
+    return mass_matrix[6:] @ x[lay.qdd] + bias[6:] - contact_jacobian[:, 6:].T @ x[lay.f]

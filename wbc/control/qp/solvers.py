@@ -8,6 +8,7 @@ user can compare solvers on the same problems by installing them.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -115,23 +116,24 @@ class ProxQpSolver:
         self._qp = None
         self._dims: tuple[int, int, int] | None = None
         self._workspaces: dict[bytes, tuple] = {}
+        self._reducers: dict[bytes, _FixedVariables] = {}
         self.eps_abs = eps_abs
         self.max_iter = max_iter
         self.retry_max_iter = retry_max_iter
-
-    def _clip(self, v: np.ndarray) -> np.ndarray:
-        return np.clip(v, -_PROXQP_INF, _PROXQP_INF)
 
     def solve(self, p: QpProblem) -> QpResult:
         t0 = time.perf_counter()
         # the variables fixed by their bounds (a foot in the air) are substituted out, with
         # one workspace per pattern of fixed variables (fixed bounds slow ProxQP down)
-        key = np.flatnonzero(p.lb == p.ub).tobytes()
-        p, expand = _without_fixed_variables(p)
+        reducer = self._reducers.get(key := (p.lb == p.ub).tobytes())
+        if reducer is None:
+            reducer = self._reducers[key] = _FixedVariables(p)
+        p = reducer.reduce(p)
         self._qp, self._dims = self._workspaces.get(key, (None, None))
         dims = (p.n, p.A.shape[0], p.C.shape[0])
-        args = (p.H, p.g, p.A, p.b, p.C, self._clip(p.l), self._clip(p.u),
-                self._clip(p.lb), self._clip(p.ub))
+        inf = _PROXQP_INF
+        args = (p.H, p.g, p.A, p.b, p.C, np.clip(p.l, -inf, inf), np.clip(p.u, -inf, inf),
+                np.clip(p.lb, -inf, inf), np.clip(p.ub, -inf, inf))
         try:
             result = self._solve(dims, args, t0, self.max_iter)
             if result.status == "PROXQP_MAX_ITER_REACHED":
@@ -142,7 +144,7 @@ class ProxQpSolver:
             result = QpResult(None, False, f"exception: {exc}", time.perf_counter() - t0)
         self._workspaces[key] = (self._qp, self._dims)
         if result.ok:
-            result.x = expand(result.x)
+            result.x = reducer.expand(result.x)
         return result
 
     def _solve(self, dims, args, t0: float, max_iter: int) -> QpResult:
@@ -173,7 +175,7 @@ class ProxQpSolver:
         status = self._qp.results.info.status
         ok = status == proxqp.QPSolverOutput.PROXQP_SOLVED
         x = np.array(self._qp.results.x)
-        if not ok or not np.all(np.isfinite(x)):
+        if not ok or not math.isfinite(float(x.sum())):
             self._qp = None  # a failed workspace is not a good warm start
             return QpResult(None, False, str(status.name), elapsed)
         return QpResult(x, True, "solved", elapsed, {"iter": self._qp.results.info.iter})
@@ -223,35 +225,58 @@ class QpsolversSolver:
         return QpResult(None, False, "not found", time.perf_counter() - t0)
 
 
-def _without_fixed_variables(p: QpProblem):
-    """The problem with the variables its bounds fix (``lb == ub``: the forces of a foot in the
-    air) substituted out, and the map back to the full solution. Rows left with no variable
-    are dropped (they hold for the fixed values): active-set solvers such as quadprog report
-    such degenerate rows as inconsistent constraints."""
-    fixed = p.lb == p.ub
-    if not fixed.any():
-        return p, lambda x: x
-    free = ~fixed
-    x_fixed = p.lb[fixed]
-    a_free, c_free = p.A[:, free], p.C[:, free]
-    shift_eq, shift_in = p.A[:, fixed] @ x_fixed, p.C[:, fixed] @ x_fixed
-    empty_eq, empty_in = ~np.any(a_free != 0.0, axis=1), ~np.any(c_free != 0.0, axis=1)
-    tol = 1e-9
-    if (np.any(np.abs(p.b - shift_eq)[empty_eq] > tol)
-            or np.any((p.l - shift_in)[empty_in] > tol) or np.any((shift_in - p.u)[empty_in] > tol)):
-        return p, lambda x: x  # infeasible as posed: let the solver say so
-    keep_eq, keep_in = ~empty_eq, ~empty_in
-    reduced = QpProblem(
-        H=p.H[np.ix_(free, free)], g=p.g[free] + p.H[np.ix_(free, fixed)] @ x_fixed,
-        A=a_free[keep_eq], b=(p.b - shift_eq)[keep_eq], C=c_free[keep_in],
-        l=(p.l - shift_in)[keep_in], u=(p.u - shift_in)[keep_in], lb=p.lb[free], ub=p.ub[free])
+class _FixedVariables:
+    """Substitutes out the variables that a problem's bounds fix (``lb == ub``: the forces
+    of a foot in the air), for every problem with the same fixed pattern: the index sets are
+    computed once. Rows left with no free variable are dropped (they hold for the fixed
+    values, or the problem is returned unreduced for the solver to report it): active-set
+    solvers such as quadprog report such degenerate rows as inconsistent constraints."""
 
-    def expand(x_reduced: np.ndarray) -> np.ndarray:
-        x = np.empty(p.n)
-        x[free], x[fixed] = x_reduced, x_fixed
+    def __init__(self, p: QpProblem):
+        fixed = p.lb == p.ub
+        self.any_fixed = bool(fixed.any())
+        self.n = p.n
+        self.free = np.flatnonzero(~fixed)
+        self.fixed = np.flatnonzero(fixed)
+        self._x_fixed = None
+
+    def reduce(self, p: QpProblem) -> QpProblem:
+        """The problem with the fixed variables substituted out."""
+        if not self.any_fixed:
+            self._x_fixed = None
+            return p
+        free, fixed = self.free, self.fixed
+        x_fixed = p.lb[fixed]
+        a_free, c_free = p.A[:, free], p.C[:, free]
+        shift_eq, shift_in = p.A[:, fixed] @ x_fixed, p.C[:, fixed] @ x_fixed
+        keep_eq = np.count_nonzero(a_free, axis=1) > 0
+        keep_in = np.count_nonzero(c_free, axis=1) > 0
+        b, l, u = p.b - shift_eq, p.l - shift_in, p.u - shift_in
+        tol = 1e-9
+        if (np.any(np.abs(b[~keep_eq]) > tol) or np.any(l[~keep_in] > tol)
+                or np.any(u[~keep_in] < -tol)):
+            self._x_fixed = None
+            return p  # infeasible as posed: let the solver say so
+        self._x_fixed = x_fixed
+        return QpProblem(
+            H=p.H[free[:, None], free], g=p.g[free] + p.H[free[:, None], fixed] @ x_fixed,
+            A=a_free[keep_eq], b=b[keep_eq], C=c_free[keep_in], l=l[keep_in], u=u[keep_in],
+            lb=p.lb[free], ub=p.ub[free])
+
+    def expand(self, x_reduced: np.ndarray) -> np.ndarray:
+        """The full solution from the reduced one (of the last :meth:`reduce`)."""
+        if self._x_fixed is None:
+            return x_reduced
+        x = np.empty(self.n)
+        x[self.free], x[self.fixed] = x_reduced, self._x_fixed
         return x
 
-    return reduced, expand
+
+def _without_fixed_variables(p: QpProblem):
+    """The problem with the variables its bounds fix substituted out, and the map back to
+    the full solution (see :class:`_FixedVariables`)."""
+    reducer = _FixedVariables(p)
+    return reducer.reduce(p), reducer.expand
 
 
 def available_solvers() -> list[str]:

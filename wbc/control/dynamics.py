@@ -1,0 +1,208 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The rigid-body quantities of one control tick, from one Pinocchio pass.
+
+:meth:`RobotDynamics.update` calls ``pinocchio.computeAllTerms`` once (forward kinematics with
+the joint accelerations at zero, the mass matrix, the nonlinear effects, the joint Jacobians,
+the centre of mass and the centroidal map with its time variation) and reads everything the
+whole-body QP needs from it: no second model, no second pass.
+
+Frames and units: world frame, frame quantities ``LOCAL_WORLD_ALIGNED`` (at the frame's origin,
+world axes), SI units. The arrays are overwritten by every update: copy what you keep.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from wbc.control.robot_model import RobotModel
+from wbc.control.rotations import cross3
+
+__all__ = ["RobotDynamics"]
+
+_LWA = pin.LOCAL_WORLD_ALIGNED
+
+
+class _CornerMap:
+    """The (3k, 6) map ``P`` from a sole's spatial velocity (LOCAL_WORLD_ALIGNED at its
+    centre) to its k corners' linear velocities, ``v_i = v - a_i x w = v + [w]x a_i``: the
+    corners' Jacobian is ``P J``. Only the arm entries change with the sole's orientation."""
+
+    def __init__(self, n_corners: int):
+        self.matrix = np.zeros((3 * n_corners, 6))
+        for i in range(n_corners):
+            self.matrix[3 * i : 3 * i + 3, :3] = np.eye(3)
+        # -[a]x in rows 3i..3i+2, columns 3..5: entries (0,1)=a_z, (0,2)=-a_y, (1,0)=-a_z,
+        # (1,2)=a_x, (2,0)=a_y, (2,1)=-a_x
+        rows, cols, self._component, self._sign = [], [], [], []
+        for i in range(n_corners):
+            for (r, c), (comp, sign) in {(0, 1): (2, 1.0), (0, 2): (1, -1.0), (1, 0): (2, -1.0),
+                                         (1, 2): (0, 1.0), (2, 0): (1, 1.0), (2, 1): (0, -1.0)
+                                         }.items():
+                rows.append(3 * i + r)
+                cols.append(3 + c)
+                self._component.append(3 * i + comp)
+                self._sign.append(sign)
+        self._flat = np.ravel_multi_index((rows, cols), self.matrix.shape)
+        self._component = np.array(self._component)
+        self._sign = np.array(self._sign)
+
+    def update(self, arms: np.ndarray) -> np.ndarray:
+        """``P`` for the corners' arms (k, 3) from the sole centre (world axes)."""
+        self.matrix.flat[self._flat] = arms.ravel()[self._component] * self._sign
+        return self.matrix
+
+
+class RobotDynamics:
+    """See the module docstring.
+
+    Args:
+        robot: the controller's model.
+        joint_damping: viscous damping per actuated joint (Nms/rad), added to the bias
+            forces as the simulated (or real) joints have it.
+
+    Attributes (after :meth:`update`; ``nv`` velocities, ``k`` sole corners, ``n`` feet):
+        mass_matrix: (nv, nv) M(q), symmetric.
+        bias: (nv,) h = C(q, v) v + g(q) + joint damping.
+        centroidal_map: (6, nv) A_g, [linear; angular] momentum about the CoM.
+        centroidal_drift: (6,) the rate of the centroidal momentum at zero joint acceleration.
+        com, com_vel: (3,) centre of mass (m) and its velocity (m/s).
+        corner_points: (k, 3) sole corner positions, foot by foot (m).
+        corner_jacobian: (3k, nv) their linear Jacobians.
+        foot_pose: the sole centres' placements (``pin.SE3``, one per foot).
+        foot_jacobian, foot_drift, foot_velocity: (6n, nv), (6n,), (6n,) the sole centres'
+            Jacobians, classical accelerations at zero joint acceleration and velocities,
+            [linear; angular] per foot.
+        ft_sensor_pose: the six-axis sensors' placements (``pin.SE3``, one per foot).
+        upper_body_rotation: (3, 3) the upper body's orientation.
+        upper_body_jacobian, upper_body_drift, upper_body_rate: (3, nv), (3,), (3,) its
+            angular Jacobian, angular acceleration at zero joint acceleration, angular velocity.
+    """
+
+    def __init__(self, robot: RobotModel, joint_damping: np.ndarray):
+        self.robot = robot
+        self.model = model = robot.model
+        self.data = model.createData()
+        self.mass_kg = robot.mass_kg
+        self._damping = np.asarray(joint_damping, float)
+        self._gravity_up = -np.asarray(model.gravity.linear)  # (0, 0, g)
+        self._sole_centers = [f.sole_center for f in robot.feet]
+        self._sensors = [f.ft_sensor for f in robot.feet]
+        self._frames = sorted({robot.upper_body_frame, *self._sole_centers, *self._sensors})
+        # the corners are fixed points of their sole: offsets in the sole-centre frame
+        data = self.data
+        pin.framesForwardKinematics(model, data, pin.neutral(model))
+        self._corner_offsets = [
+            np.array([data.oMf[fid].actInv(data.oMf[c]).translation for c in foot.corners])
+            for fid, foot in zip(self._sole_centers, robot.feet)]
+        self._corner_maps = [_CornerMap(o.shape[0]) for o in self._corner_offsets]
+        self._corner_rows = []
+        start = 0
+        for offsets in self._corner_offsets:
+            self._corner_rows.append(slice(start, start + offsets.shape[0]))
+            start += offsets.shape[0]
+        # each leg: its joints' velocity indices, and its topmost joint (the hip)
+        self._leg_top, self._leg_v = [], []
+        for foot in robot.feet:
+            joints = [model.frames[foot.ankle].parentJoint]
+            while model.parents[joints[-1]] > 1:
+                joints.append(model.parents[joints[-1]])
+            self._leg_top.append(joints[-1])
+            self._leg_v.append(np.array(
+                [i for j in joints for i in range(model.joints[j].idx_v,
+                                                   model.joints[j].idx_v + model.joints[j].nv)]))
+        nv, n_feet, k = model.nv, len(robot.feet), start
+        self.corner_points = np.zeros((k, 3))
+        self.corner_jacobian = np.zeros((3 * k, nv))
+        self.foot_jacobian = np.zeros((6 * n_feet, nv))
+        self.foot_drift = np.zeros(6 * n_feet)
+        self.foot_velocity = np.zeros(6 * n_feet)
+        self.foot_pose: list[pin.SE3] = [pin.SE3.Identity() for _ in range(n_feet)]
+        self.ft_sensor_pose: list[pin.SE3] = [pin.SE3.Identity() for _ in range(n_feet)]
+        self.mass_matrix = np.zeros((nv, nv))
+        self.bias = np.zeros(nv)
+        self.centroidal_map = np.zeros((6, nv))
+        self.centroidal_drift = np.zeros(6)
+        self.com = np.zeros(3)
+        self.com_vel = np.zeros(3)
+        self.upper_body_rotation = np.eye(3)
+        self.upper_body_jacobian = np.zeros((3, nv))
+        self.upper_body_drift = np.zeros(3)
+        self.upper_body_rate = np.zeros(3)
+        upper = np.triu_indices(nv, 1)
+        self._upper_flat = np.ravel_multi_index(upper, (nv, nv))
+        self._lower_flat = np.ravel_multi_index(upper[::-1], (nv, nv))
+
+    @property
+    def corner_rows(self) -> list[slice]:
+        """Each foot's rows in :attr:`corner_points` (its corners)."""
+        return self._corner_rows
+
+    def update(self, q: np.ndarray, v: np.ndarray) -> None:
+        """All quantities at configuration ``q`` and velocity ``v`` (Pinocchio conventions)."""
+        model, data = self.model, self.data
+        pin.computeAllTerms(model, data, q, v)
+        for frame in self._frames:
+            pin.updateFramePlacement(model, data, frame)
+        m = data.M
+        m.flat[self._lower_flat] = m.flat[self._upper_flat]  # only the upper triangle is filled
+        self.mass_matrix = m
+        self.bias = data.nle.copy()
+        self.bias[6:] += self._damping * v[6:]
+        self.centroidal_map = data.Ag
+        self.centroidal_drift = data.dAg @ v
+        self.com = data.com[0]
+        self.com_vel = data.hg.linear / self.mass_kg
+        for k, (fid, sensor) in enumerate(zip(self._sole_centers, self._sensors)):
+            pose = data.oMf[fid]
+            self.foot_pose[k] = pose
+            self.ft_sensor_pose[k] = data.oMf[sensor]
+            jac = pin.getFrameJacobian(model, data, fid, _LWA)
+            rows = slice(6 * k, 6 * k + 6)
+            self.foot_jacobian[rows] = jac
+            self.foot_drift[rows] = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
+            self.foot_velocity[rows] = pin.getFrameVelocity(model, data, fid, _LWA).vector
+            # corners: p_i = p + R o_i, J_i = J_lin - [R o_i]x J_ang
+            arm = self._corner_offsets[k] @ pose.rotation.T
+            corners = self._corner_rows[k]
+            self.corner_points[corners] = pose.translation + arm
+            np.matmul(self._corner_maps[k].update(arm), jac,
+                      out=self.corner_jacobian[3 * corners.start : 3 * corners.stop])
+        ub = self.robot.upper_body_frame
+        self.upper_body_rotation = data.oMf[ub].rotation
+        self.upper_body_jacobian = pin.getFrameJacobian(model, data, ub, _LWA)[3:]
+        self.upper_body_drift = pin.getFrameClassicalAcceleration(model, data, ub, _LWA).angular
+        self.upper_body_rate = pin.getFrameVelocity(model, data, ub, _LWA).angular
+
+    def flywheel_without_legs(self, legs) -> tuple[np.ndarray, np.ndarray]:
+        """The centroidal angular momentum of the body less the legs ``legs`` (indices into
+        the robot's feet), about the whole body's CoM: its map (3, nv) and its rate at zero
+        joint acceleration (3,), world frame.
+
+        Exact and without a second model: the rest's momentum does not depend on the leg's
+        joint velocities (their columns are zero), and the base's columns lose the leg's
+        composite inertia. The leg's momentum ``h_L`` and its rate at zero acceleration come
+        from the same pass (Pinocchio's subtree sums of the nonlinear-effects recursion, less
+        gravity); about the moving CoM ``c`` the leg's part of the rate is
+        ``dL_L/dt - c' x p_L - c x dp_L/dt`` (world origin quantities).
+        """
+        if not legs:
+            return self.centroidal_map[3:6], self.centroidal_drift[3:6]
+        data = self.data
+        com, com_vel = self.com, self.com_vel
+        fly_map = self.centroidal_map[3:6].copy()
+        fly_drift = self.centroidal_drift[3:6].copy()
+        for leg in legs:
+            top = self._leg_top[leg]
+            fly_map[:, self._leg_v[leg]] = 0.0
+            inertia = data.oYcrb[top]  # the leg's composite inertia (world)
+            leg_base = inertia.matrix() @ data.J[:, :6]  # its momentum per base velocity
+            fly_map[:, :6] -= leg_base[3:6] - pin.skew(com) @ leg_base[0:3]  # about c
+            place = data.oMi[top]
+            momentum = place.act(data.h[top])
+            rate = place.act(data.f[top]).vector  # includes the leg's weight
+            weight = inertia.mass * self._gravity_up
+            rate_lin = rate[:3] - weight
+            rate_ang = rate[3:] - cross3(inertia.lever, weight)
+            fly_drift -= rate_ang - cross3(com_vel, momentum.linear) - cross3(com, rate_lin)
+        return fly_map, fly_drift

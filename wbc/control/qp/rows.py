@@ -1,0 +1,105 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Tasks and constraints of the whole-body QP as small objects that own their rows.
+
+Each object declares how many rows it needs and is then bound to views of the QP's stacked
+arrays: it writes its numbers there in place every tick (``update``), so assembling the QP
+costs no copies and no row bookkeeping. The same shape as the tasks of TSID and pink and
+PlaCo's ``Task``/``Contact``:
+
+* :class:`Equality` owns rows ``A x = b``;
+* :class:`Inequality` owns rows ``l <= C x <= u``;
+* :class:`Bound` owns a slice of ``lb <= x <= ub``;
+* :class:`Task` owns rows ``Q x - r`` of the cost ``1/2 |Q x - r|^2``, its weight folded into
+  ``Q`` and ``r`` as a square root (``weight`` may be one number or one per row).
+
+A constraint whose rows are active at a solution says so by name (:meth:`Inequality.active`,
+:meth:`Bound.active`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["Bound", "Equality", "Inequality", "Task"]
+
+ACTIVE_TOLERANCE = 1e-4
+"""A row is active when it is within this of its limit (its own units)."""
+
+
+class _Rows:
+    """A named block of ``n_rows`` rows, bound to views of stacked arrays."""
+
+    def __init__(self, name: str, n_rows: int):
+        self.name, self.n_rows = name, n_rows
+        self.rows: slice | None = None
+
+    def bind(self, rows: slice, **views: np.ndarray) -> None:
+        self.rows = rows
+        for key, view in views.items():
+            setattr(self, key, view)
+        self.setup()
+
+    def setup(self) -> None:
+        """Write the constant parts of the rows (called once, after binding)."""
+
+
+class Equality(_Rows):
+    """Rows ``A x = b`` (views ``A``, ``b``)."""
+
+    A: np.ndarray
+    b: np.ndarray
+
+
+class Inequality(_Rows):
+    """Rows ``l <= C x <= u`` (views ``C``, ``l``, ``u``)."""
+
+    C: np.ndarray
+    l: np.ndarray
+    u: np.ndarray
+
+    def active(self, x: np.ndarray, tol: float = ACTIVE_TOLERANCE,
+               cx: np.ndarray | None = None) -> bool:
+        """Whether a row is at its lower or upper limit at ``x`` (``cx``: ``C x`` if known)."""
+        if cx is None:
+            cx = self.C @ x
+        return bool(np.any(cx >= self.u - tol) or np.any(cx <= self.l + tol))
+
+
+class Bound(_Rows):
+    """Bounds ``lb <= x[cols] <= ub`` on one group of variables (views ``lb``, ``ub``)."""
+
+    lb: np.ndarray
+    ub: np.ndarray
+
+    def __init__(self, name: str, cols: slice):
+        super().__init__(name, cols.stop - cols.start)
+        self.cols = cols
+
+    def active(self, x: np.ndarray, tol: float = ACTIVE_TOLERANCE) -> bool:
+        """Whether a variable that is not fixed (``lb < ub``) sits on a bound at ``x``."""
+        xs = x[self.cols]
+        free = self.lb < self.ub
+        return bool(np.any(free & ((xs <= self.lb + tol) | (xs >= self.ub - tol))))
+
+
+class Task(_Rows):
+    """Cost rows ``sqrt(w) (Q x - r)`` (views ``Q``, ``r``; ``weight`` w per row).
+
+    A task whose ``Q`` never changes sets ``constant = True``: its Hessian part is computed
+    once; only ``r`` is written per tick.
+    """
+
+    constant = False
+    Q: np.ndarray
+    r: np.ndarray
+
+    def __init__(self, name: str, n_rows: int, weight: float | np.ndarray):
+        super().__init__(name, n_rows)
+        self.sqrt_weight = np.sqrt(np.broadcast_to(np.asarray(weight, float), (n_rows,))).copy()
+
+    def set_rows(self, matrix: np.ndarray | None, target: np.ndarray, cols: slice) -> None:
+        """Write ``matrix`` (over the variables ``cols``; ``None``: keep the matrix) and the
+        target ``target``, both weighted."""
+        if matrix is not None:
+            self.Q[:, cols] = self.sqrt_weight[:, None] * matrix
+        self.r[:] = self.sqrt_weight * target

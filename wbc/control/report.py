@@ -1,0 +1,88 @@
+# SPDX-License-Identifier: Apache-2.0
+"""What one tick of the balance controller reports beside its command.
+
+The controller fills a :class:`TickReport` per tick; the application (not the controller)
+turns it into a row of the run's log (:func:`report_row`). Moments in the ZMP convention
+(Nm, x and y), positions in the world (m), times in seconds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+__all__ = ["TIMING_PARTS", "TickReport", "report_row"]
+
+TIMING_PARTS = ("estimate", "gait", "model", "build", "solve", "recover")
+"""The parts of a tick, in order (``TickReport.time_<part>_s``): estimation, the gait
+generator (reference and step), the model's quantities and the tasks' and constraints' rows,
+the QP's assembly, the solve, and the torque recovery with the split's bookkeeping."""
+
+
+@dataclass(slots=True)
+class TickReport:
+    """One tick of :class:`~wbc.control.controller.BalanceController`.
+
+    The split (Sec. IV-VI): ``m_stab`` (Eq. 1), ``m_cmpl``, ``m_pend``, ``m_wheel`` (the QP's,
+    NaN on a failed tick), ``m_model_zmp = m_stab - m_cmpl`` (Eq. 2), the polygon's
+    prediction of it ``m_model_zmp_predicted``, the pendulum's own stabilization
+    ``m_pend_stab`` (Eq. 5), the measured ground moment about the desired ZMP ``m_act`` and
+    the Sec. V correction ``cmpl_feedback``, the polygon's bounds ``cmpl_lower/upper``.
+    ``x_err``/``xdot_err``: the pendulum's displacement error (m, m/s); ``x_pend``/``xdot_pend``
+    the model pendulum's state. ``active``: which limits of the QP were active, by name.
+    """
+
+    m_stab: np.ndarray
+    m_cmpl: np.ndarray
+    m_pend: np.ndarray
+    m_wheel: np.ndarray
+    m_model_zmp: np.ndarray
+    m_model_zmp_predicted: np.ndarray
+    m_pend_stab: np.ndarray
+    m_act: np.ndarray
+    cmpl_feedback: np.ndarray
+    cmpl_lower: np.ndarray
+    cmpl_upper: np.ndarray
+    x_err: np.ndarray
+    xdot_err: np.ndarray
+    x_pend: np.ndarray
+    xdot_pend: np.ndarray
+    zmp_des: np.ndarray
+    zmp_meas: np.ndarray
+    upper_body_tilt_rad: np.ndarray
+    est_q: np.ndarray
+    est_v: np.ndarray
+    qp_failed: bool
+    qp_iterations: float
+    sensor_faults: int
+    com_ref: np.ndarray
+    gait_com: np.ndarray
+    gait_dcm: np.ndarray
+    gait_dcm_target: np.ndarray
+    gait_phase: int
+    gait_step: int
+    contact_plan: np.ndarray
+    landing_plan: np.ndarray
+    feet_ref: np.ndarray
+    active: dict[str, bool]
+    time_estimate_s: float = 0.0
+    time_gait_s: float = 0.0
+    time_model_s: float = 0.0
+    time_build_s: float = 0.0
+    time_solve_s: float = 0.0
+    time_recover_s: float = 0.0
+    time_tick_s: float = 0.0
+
+
+_FIELDS = tuple(f.name for f in fields(TickReport) if f.name != "active")
+
+
+def report_row(report: TickReport | None) -> dict:
+    """A report as a flat log row: every field, and ``active_<name>`` per limit."""
+    if report is None:
+        return {}
+    row = {name: getattr(report, name) for name in _FIELDS}
+    for name, on in report.active.items():
+        row[f"active_{name}"] = on
+    return row
