@@ -21,6 +21,8 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from wbc.app.runner import run_scenario
@@ -360,3 +362,29 @@ def test_with_exact_sensors_the_power_on_calibration_finds_no_bias(spec, robot):
         sim.step(ctrl.compute(sim.measure()).torque_nm)
     assert not ctrl.estimator.tilt_filter.calibrating
     assert np.abs(ctrl.estimator.tilt_filter.gyro_bias_rad_s).max() < 5e-5  # rad/s
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.tuples(*[st.floats(-1.0, 1.0, allow_nan=False)] * 3), min_size=1,
+                max_size=60))
+def test_running_median_is_numpys_median(samples):
+    from wbc.control.estimator import RunningMedian
+
+    median = RunningMedian(3)
+    for i, sample in enumerate(samples):
+        median.add(sample)
+        np.testing.assert_allclose(median.median(), np.median(samples[: i + 1], axis=0),
+                                   rtol=0, atol=1e-15)
+    assert median.count == len(samples)
+
+
+def test_quaternion_of_a_rotation_matches_pinocchio():
+    from wbc.control.estimator import _quat_of
+
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        rotation = pin.exp3(rng.normal(size=3) * rng.uniform(0.0, 3.1))
+        x, y, z, w = pin.Quaternion(rotation).coeffs()
+        ours = np.array(_quat_of(rotation))
+        ours *= np.sign(ours @ [w, x, y, z])  # q and -q are the same rotation
+        np.testing.assert_allclose(ours, [w, x, y, z], atol=1e-12)

@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 from conftest import random_configuration
 
-from wbc.control.rotations import quat_wxyz_to_matrix
+from wbc.control.small_math import quat_wxyz_to_matrix
 from wbc.sim import Simulator, SoleBush
 from wbc.sim.state_map import StateMap
 

@@ -171,7 +171,7 @@ def _perturbed_qp_respects_its_bounds(paused, qp, rng, scale):
     mu, f_min = float(rng.uniform(0.3, 1.0)), float(rng.uniform(0.0, 10.0))
     qp.tasks["split"].update(paused.report.m_stab + scale * rng.normal(size=2) * 80.0)
     feet = qp.tasks["feet"]
-    feet.r += feet.sqrt_weight * scale * rng.normal(size=feet.n_rows)
+    feet.r += scale * rng.normal(size=feet.n_rows)
     qp.tasks["upper_body"].update(dyn.upper_body_jacobian, dyn.upper_body_drift,
                                   scale * rng.normal(size=3) * 5.0)
     qp.tasks["posture"].update(scale * rng.normal(size=qp.tasks["posture"].n_rows) * 5.0)
@@ -294,11 +294,16 @@ def test_the_cost_is_the_sum_of_the_tasks(paused):
     rng = np.random.default_rng(5)
     x = rng.normal(size=qp.layout.n)
     cost = 0.5 * x @ problem.H @ x + problem.g @ x
-    by_task = sum(0.5 * np.sum((t.Q @ x - t.r) ** 2) - 0.5 * np.sum(t.r ** 2)
-                  for t in qp.tasks.values())
+    zero = np.zeros_like(x)
+    by_task = sum(t.cost(x) - t.cost(zero) for t in qp.tasks.values())
     assert cost == pytest.approx(by_task, rel=1e-9)
     assert {"split", "feet", "posture", "upper_body"} <= set(qp.tasks)
     assert np.shares_memory(qp.tasks["feet"].Q, qp.Q)
+    # the active limits read in one pass agree with each object's own test
+    x_solved = make_solver("proxqp").solve(problem).x
+    active = qp.active_limits(x_solved)
+    for name, c in {**qp.inequalities, **qp.bounds}.items():
+        assert active[name] == c.active(x_solved), name
 
 
 def _leg_joints(model, ankle_frame: int) -> list[int]:

@@ -37,7 +37,7 @@ from wbc.control.qp.formulation import QpWeights, WholeBodyQp, recover_torques
 from wbc.control.qp.solvers import QpProblem, make_solver
 from wbc.control.report import TickReport
 from wbc.control.robot_model import RobotModel
-from wbc.control.rotations import cross3, yaw_of, yaw_rotation
+from wbc.control.small_math import clamp, cross3, yaw_of, yaw_rotation
 from wbc.control.stabilizer import (
     WHEEL_FROM_LDOT,
     ModelPendulum,
@@ -292,7 +292,7 @@ class BalanceController:
                 log.warning("QP solved again at t=%.3f s after %d failed ticks", meas.time_s,
                             self._failed_streak)
             self._failed_streak = 0
-            tau = np.clip(tau, -self.torque_max, self.torque_max)
+            tau = clamp(tau, -self.torque_max, self.torque_max)
             self._good_tau = tau
             x = result.x
             m_cmpl, m_pend, m_wheel = x[lay.m_cmpl], x[lay.m_pend], x[lay.m_wheel]
@@ -337,7 +337,7 @@ class BalanceController:
             return self._good_tau.copy()
         q_err = self.q_nominal[7:] - meas.joint_pos_rad
         tau = p.fallback_kp_nm_rad * q_err - p.fallback_kd_nms_rad * meas.joint_vel_rad_s
-        return np.clip(np.nan_to_num(tau), -self.torque_max, self.torque_max)
+        return clamp(np.nan_to_num(tau), -self.torque_max, self.torque_max)
 
     def _store_foot_wrench_des(self, forces: np.ndarray) -> None:
         """Each foot's desired force and (roll, pitch) moment about its sole centre, for the
@@ -498,14 +498,14 @@ class BalanceController:
             # pendulum stays put and the upper body only returns to upright
             pend_ref, pend_limit = np.zeros(2), np.zeros(2)
             wheel_ref = m_wheel_return
-            predicted = m_stab - np.clip(m_stab, cmpl_lower, cmpl_upper)
+            predicted = m_stab - clamp(m_stab, cmpl_lower, cmpl_upper)
             split_target = m_stab - predicted  # the ground also cancels the return moment
 
         # Sec. V: the moment actually produced, measured by the six-axis sensors, tracks M_cmpl
         m_act, zmp_meas = self._measured_moment(meas)
         if p.cmpl_feedback_gain > 0:
             err = self._m_cmpl_cmd - m_act
-            self._cmpl_feedback = np.clip(self._cmpl_feedback + p.cmpl_feedback_gain * self.dt * err,
+            self._cmpl_feedback = clamp(self._cmpl_feedback + p.cmpl_feedback_gain * self.dt * err,
                                           -p.cmpl_feedback_max_nm, p.cmpl_feedback_max_nm)
 
         # the flywheel is the whole body but a swinging leg (its motion is the gait's)

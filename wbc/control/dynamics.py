@@ -16,7 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbc.control.robot_model import RobotModel
-from wbc.control.rotations import cross3
+from wbc.control.small_math import cross3
 
 __all__ = ["RobotDynamics"]
 

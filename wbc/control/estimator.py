@@ -30,10 +30,11 @@ import pinocchio as pin
 from gait.lipm import GRAVITY_M_S2
 from wbc.control.measurement import Measurement
 from wbc.control.robot_model import RobotModel
-from wbc.control.rotations import cross3
+from wbc.control.small_math import clamp, cross3
 
 __all__ = ["BaseEstimate", "ImuTiltFilter", "KinematicInertialEstimator", "tilt_of"]
 
+_LWA = pin.LOCAL_WORLD_ALIGNED
 DEFAULT_GYRO_BIAS_GAIN_PER_S2 = 0.25
 """Default integral gain k_i of the gyro-bias estimate (1/s^2): with the default tilt time
 constant of 1 s critically damped, a bias error decaying as (1 + t / 2 s) exp(-t / 2 s);
@@ -106,12 +107,33 @@ class RunningMedian:
 
 def _matrix_of(quat_wxyz: tuple) -> np.ndarray:
     """Rotation matrix of a unit quaternion (w, x, y, z) given as plain floats (the
-    array-based :func:`~wbc.control.rotations.quat_wxyz_to_matrix` costs 10x more here)."""
+    array-based :func:`~wbc.control.small_math.quat_wxyz_to_matrix` costs 10x more here)."""
     w, x, y, z = quat_wxyz
     return np.array((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
                      2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
                      2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
                     ).reshape(3, 3)
+
+
+def _quat_of(rotation: np.ndarray) -> tuple:
+    """Unit quaternion (w, x, y, z) of a rotation matrix, in plain floats (Shepperd's
+    method: the largest of w, x, y, z is found first, for accuracy)."""
+    (a, b, c), (d, e, f), (g, h, i) = rotation.tolist()
+    trace = a + e + i
+    if trace > 0.0:
+        s = 0.5 / math.sqrt(trace + 1.0)
+        quat = (0.25 / s, (h - f) * s, (c - g) * s, (d - b) * s)
+    elif a > e and a > i:
+        s = 2.0 * math.sqrt(1.0 + a - e - i)
+        quat = ((h - f) / s, 0.25 * s, (b + d) / s, (c + g) / s)
+    elif e > i:
+        s = 2.0 * math.sqrt(1.0 + e - a - i)
+        quat = ((c - g) / s, (b + d) / s, 0.25 * s, (f + h) / s)
+    else:
+        s = 2.0 * math.sqrt(1.0 + i - a - e)
+        quat = ((d - b) / s, (c + g) / s, (f + h) / s, 0.25 * s)
+    n = math.sqrt(sum(c * c for c in quat))
+    return tuple(c / n for c in quat)
 
 
 def _quat_mul(a: tuple, b: tuple) -> tuple:
@@ -237,7 +259,7 @@ class ImuTiltFilter:
                                                else rate_reference).tolist())
             # the running median, not the mean: the first ticks on the ground (the contact
             # settling, which the kinematics do not see) read as large outliers
-            self.gyro_bias_rad_s = np.clip(self._gyro_samples.median(),
+            self.gyro_bias_rad_s = clamp(self._gyro_samples.median(),
                                            -self.gyro_bias_max_rad_s, self.gyro_bias_max_rad_s)
         rate = self.corrected_rate(gyro)
         quat = _quat_mul(self.quat_wxyz, _quat_from_rotvec(*(rate * dt).tolist()))
@@ -259,7 +281,7 @@ class ImuTiltFilter:
                     and abs(norm - GRAVITY_M_S2) < self.bias_gate_accel_m_s2
                     and float(rate @ rate) < self.bias_gate_rate_rad_s ** 2):
                 err_imu = rot.T @ np.array([up[1], -up[0], 0.0])
-                self.gyro_bias_rad_s = np.clip(self.gyro_bias_rad_s - k_i * dt * err_imu,
+                self.gyro_bias_rad_s = clamp(self.gyro_bias_rad_s - k_i * dt * err_imu,
                                                -self.gyro_bias_max_rad_s, self.gyro_bias_max_rad_s)
         self.elapsed_s += max(dt, 0.0)
         w, x, y, z = quat
@@ -314,7 +336,7 @@ class KinematicInertialEstimator:
         self.gyro_bias_stand_s = gyro_bias_stand_s
         self._stand_s = 0.0
         self._anchor_pos = np.zeros((2, 3))
-        self._contact = np.ones(2, bool)
+        self._contact = [True, True]
         self._last_time = None
         self._q = pin.neutral(robot.model)
         self._frames = ([robot.imu_frame, robot.upper_body_frame]
@@ -324,6 +346,7 @@ class KinematicInertialEstimator:
         self._acc_imu_world = np.zeros(3)
         self._q_rel = pin.neutral(robot.model)
         self._v_rel = np.zeros(robot.nv)
+        self._quat_base = (1.0, 0.0, 0.0, 0.0)
 
     def reset(self, measurement: Measurement, q_initial: np.ndarray) -> BaseEstimate:
         """Start from a known initial configuration (the robot's pose at power-on)."""
@@ -332,10 +355,12 @@ class KinematicInertialEstimator:
         self.tilt_filter.reset(self.data.oMf[self.robot.imu_frame].rotation)
         for k, foot in enumerate(self.robot.feet):
             self._anchor_pos[k] = self.data.oMf[foot.sole_center].translation
-        self._contact[:] = True
+        self._contact = [True, True]
         self._stand_s = 0.0
         self._last_time = measurement.time_s
         self._q = q_initial.copy()
+        x, y, z, w = self._q[3:7]
+        self._quat_base = (float(w), float(x), float(y), float(z))
         self._v = np.zeros(self.robot.nv)
         self._vel_imu_world = None
         self._acc_imu_world = np.zeros(3)
@@ -353,62 +378,62 @@ class KinematicInertialEstimator:
         for frame in self._frames:
             pin.updateFramePlacement(model, data, frame)
         base_imu = data.oMf[robot.imu_frame]
-        omega_imu_rel = pin.getFrameVelocity(model, data, robot.imu_frame,
-                                             pin.LOCAL_WORLD_ALIGNED).angular
-        fz = np.array([measurement.ft_left.force_n[2], measurement.ft_right.force_n[2]])
-        contact = fz > self.contact_force_n
+        rot_imu_rel, imu_rel = base_imu.rotation, base_imu.translation
+        imu_vel_rel = pin.getFrameVelocity(model, data, robot.imu_frame, _LWA)
+        omega_imu_rel = imu_vel_rel.angular
+        fz = (float(measurement.ft_left.force_n[2]), float(measurement.ft_right.force_n[2]))
+        contact = (fz[0] > self.contact_force_n, fz[1] > self.contact_force_n)
 
         filt = self.tilt_filter
-        rate_ref = (self._stance_imu_rate(base_imu.rotation, omega_imu_rel, fz, contact)
-                    if filt.calibrating else None)
+        rate_ref = (self._stance_imu_rate(rot_imu_rel, omega_imu_rel, np.array(fz),
+                                          np.array(contact)) if filt.calibrating else None)
         # the bias integral only while standing: walking leaves systematic errors in the
         # acceleration taken out of the accelerometer, which it would take for bias
-        self._stand_s = self._stand_s + dt if contact.all() else 0.0
+        self._stand_s = self._stand_s + dt if all(contact) else 0.0
         filt.update(measurement.gyro_rad_s, measurement.accel_m_s2, dt, self._acc_imu_world,
                     rate_reference=rate_ref, estimate_bias=self._stand_s >= self.gyro_bias_stand_s)
         rot_imu, gyro = filt.rotation, filt.corrected_rate(measurement.gyro_rad_s)
-        rot_base = rot_imu @ base_imu.rotation.T
+        rot_base = rot_imu @ rot_imu_rel.T
         omega_world = rot_imu @ gyro - rot_base @ omega_imu_rel
 
-        positions, velocities, weights = [], [], []
+        # each foot in contact: the base where that foot's anchor puts it, weighted by its load
+        position, velocity, total = np.zeros(3), np.zeros(3), 0.0
         for k, foot in enumerate(robot.feet):
-            sole = data.oMf[foot.sole_center]
-            p_rel, v_rel_foot = sole.translation, pin.getFrameVelocity(
-                model, data, foot.sole_center, pin.LOCAL_WORLD_ALIGNED).linear
-            if contact[k] and not self._contact[k]:  # touchdown: anchor where it landed
-                self._anchor_pos[k] = self._q[:3] + pin.Quaternion(self._q[3:7]).matrix() @ p_rel
+            if not contact[k]:
+                continue
+            p_rel = data.oMf[foot.sole_center].translation
+            if not self._contact[k]:  # touchdown: anchor where it landed
+                self._anchor_pos[k] = self._q[:3] + _matrix_of(self._quat_base) @ p_rel
                 self._anchor_pos[k, 2] = 0.0
-            if contact[k]:
-                r = rot_base @ p_rel
-                anchor = self._anchor_pos[k].copy()
-                if self.bush_stiffness_n_m:
-                    anchor[2] -= fz[k] / self.bush_stiffness_n_m
-                positions.append(anchor - r)
-                w_x_r = np.array([omega_world[1] * r[2] - omega_world[2] * r[1],
-                                  omega_world[2] * r[0] - omega_world[0] * r[2],
-                                  omega_world[0] * r[1] - omega_world[1] * r[0]])
-                velocities.append(-w_x_r - rot_base @ v_rel_foot)
-                weights.append(fz[k])
-        self._contact = contact
-        q = self._q.copy()
-        v = self._v.copy()
-        if weights:
-            total = sum(weights)
-            q[:3] = sum(wk * p for wk, p in zip(weights, positions)) / total
-            lin_world = sum(wk * vk for wk, vk in zip(weights, velocities)) / total
+            r = rot_base @ p_rel
+            anchor_z = self._anchor_pos[k, 2]
+            if self.bush_stiffness_n_m:
+                anchor_z -= fz[k] / self.bush_stiffness_n_m
+            v_foot = pin.getFrameVelocity(model, data, foot.sole_center, _LWA).linear
+            position += fz[k] * (self._anchor_pos[k] - r)
+            position[2] += fz[k] * (anchor_z - self._anchor_pos[k, 2])
+            velocity -= fz[k] * (cross3(omega_world, r) + rot_base @ v_foot)
+            total += fz[k]
+        self._contact[:] = contact
+        q, v = self._q.copy(), self._v.copy()
+        if total > 0.0:
+            q[:3] = position / total
+            lin_world = velocity / total
         else:  # airborne: coast on the last velocity
-            lin_world = self._q_lin_world() if dt > 0 else np.zeros(3)
+            lin_world = _matrix_of(self._quat_base) @ self._v[:3] if dt > 0 else np.zeros(3)
             q[:3] = self._q[:3] + lin_world * dt
-        q[3:7] = pin.Quaternion(rot_base).normalized().coeffs()
+        self._quat_base = _quat_of(rot_base)
+        w, x, y, z = self._quat_base
+        q[3:7] = (x, y, z, w)
         q[7:] = measurement.joint_pos_rad
         v[0:3] = rot_base.T @ lin_world
         v[3:6] = rot_base.T @ omega_world
         v[6:] = measurement.joint_vel_rad_s
         self._q, self._v = q, v
-        self._track_imu_acceleration(base_imu.translation, rot_base, lin_world, omega_world,
-                                     omega_imu_rel, dt)
+        self._track_imu_acceleration(imu_rel, imu_vel_rel.linear, rot_base, lin_world,
+                                     omega_world, dt)
         return BaseEstimate(
-            q=q, v=v, contact=contact.copy(), imu_rotation_world=rot_imu,
+            q=q, v=v, contact=np.array(contact), imu_rotation_world=rot_imu,
             upper_body_tilt_rad=tilt_of(rot_base @ data.oMf[robot.upper_body_frame].rotation),
             gyro_bias_rad_s=filt.gyro_bias_rad_s.copy())
 
@@ -428,20 +453,13 @@ class KinematicInertialEstimator:
             return None
         return sum(w * r for w, r in zip(weights, rates)) / sum(weights)
 
-    def _track_imu_acceleration(self, imu_rel: np.ndarray, rot_base: np.ndarray,
-                                base_vel_world: np.ndarray, omega_world: np.ndarray,
-                                omega_imu_rel: np.ndarray, dt: float) -> None:
+    def _track_imu_acceleration(self, imu_rel: np.ndarray, imu_vel_rel: np.ndarray,
+                                rot_base: np.ndarray, base_vel_world: np.ndarray,
+                                omega_world: np.ndarray, dt: float) -> None:
         """Low-passed derivative of the IMU's world velocity (the base's, plus the rotation
         and the leg kinematics' share), the acceleration the accelerometer also senses."""
-        data = self.data
-        v_rel = pin.getFrameVelocity(self.robot.model, data, self.robot.imu_frame,
-                                     pin.LOCAL_WORLD_ALIGNED).linear
-        r = rot_base @ imu_rel
-        vel = base_vel_world + cross3(omega_world, r) + rot_base @ v_rel
+        vel = base_vel_world + cross3(omega_world, rot_base @ imu_rel) + rot_base @ imu_vel_rel
         if self._vel_imu_world is not None and dt > 0:
             alpha = dt / (dt + self.acceleration_time_constant_s)
             self._acc_imu_world += alpha * ((vel - self._vel_imu_world) / dt - self._acc_imu_world)
         self._vel_imu_world = vel
-
-    def _q_lin_world(self) -> np.ndarray:
-        return pin.Quaternion(self._q[3:7]).matrix() @ self._v[:3]

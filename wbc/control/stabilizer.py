@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gait.lipm import PdGains
+from wbc.control.small_math import clamp
 
 __all__ = [
     "ModelPendulum",
@@ -103,8 +104,8 @@ def moment_split_references(
     own stabilizing term and the flywheel's return to upright are added to the references;
     the ground then generates them, as the paper requires.
     """
-    m_model_zmp = m_stab - np.clip(m_stab, cmpl_lower, cmpl_upper)
+    m_model_zmp = m_stab - clamp(m_stab, cmpl_lower, cmpl_upper)
     lowpass = lowpass_state + lowpass_alpha * (m_model_zmp - lowpass_state)
-    pend = np.clip(m_pend_stab + lowpass, -pend_limit, pend_limit)
+    pend = clamp(m_pend_stab + lowpass, -pend_limit, pend_limit)
     wheel = m_model_zmp - (pend - m_pend_stab) + m_wheel_return
     return SplitReferences(m_model_zmp, pend, wheel, lowpass)

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wbc.control.rotations import quat_wxyz_to_matrix
+from wbc.control.small_math import quat_wxyz_to_matrix
 
 __all__ = ["StateMap"]
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from wbc.control.small_math import clamp
+
 __all__ = [
     "acceleration_bounds_from_joint_limits",
     "cop_moment_rows",
@@ -153,8 +155,8 @@ def acceleration_bounds_from_joint_limits(
     pos_hi = 2.0 * (q_max - q - dq * t) / t**2
     vel_lo = (-dq_max - dq) / t
     vel_hi = (dq_max - dq) / t
-    lower = np.clip(np.maximum(pos_lo, vel_lo), -ddq_max, ddq_max)
-    upper = np.clip(np.minimum(pos_hi, vel_hi), -ddq_max, ddq_max)
+    lower = clamp(np.maximum(pos_lo, vel_lo), -ddq_max, ddq_max)
+    upper = clamp(np.minimum(pos_hi, vel_hi), -ddq_max, ddq_max)
     mid = 0.5 * (lower + upper)
     bad = lower > upper
     lower[bad] = mid[bad]
@@ -175,6 +177,6 @@ def wheel_moment_bounds(angle_rad: np.ndarray, rate_rad_s: np.ndarray, angle_max
     upper = np.minimum(2.0 * (angle_max_rad - angle - rate * t) / t**2, (rate_max_rad_s - rate) / t)
     mid = 0.5 * (lower + upper)
     lower, upper = np.minimum(lower, mid), np.maximum(upper, mid)  # consistent past a limit
-    lower = np.clip(lower * inertia_kgm2, -moment_max_nm, moment_max_nm)
-    upper = np.clip(upper * inertia_kgm2, -moment_max_nm, moment_max_nm)
+    lower = clamp(lower * inertia_kgm2, -moment_max_nm, moment_max_nm)
+    upper = clamp(upper * inertia_kgm2, -moment_max_nm, moment_max_nm)
     return lower, upper

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wbc.control.qp import blocks
-from wbc.control.qp.rows import Bound, Equality, Inequality, Task
+from wbc.control.qp.rows import ACTIVE_TOLERANCE, Bound, Equality, Inequality, Task
 from wbc.control.qp.solvers import QpProblem
 from wbc.control.stabilizer import WHEEL_FROM_LDOT
 
@@ -303,10 +303,10 @@ class MomentSplit(Task):
 
     def setup(self) -> None:
         for group in (self.lay.m_cmpl, self.lay.m_pend, self.lay.m_wheel):
-            self.set_rows(np.eye(2), np.zeros(2), group)
+            self.Q[:, group] = np.eye(2)
 
     def update(self, m_stab: np.ndarray) -> None:
-        self.r[:] = self.sqrt_weight * m_stab
+        self.r[:] = m_stab
 
 
 class PendulumReference(Task):
@@ -319,10 +319,10 @@ class PendulumReference(Task):
         self.lay = lay
 
     def setup(self) -> None:
-        self.set_rows(np.eye(2), np.zeros(2), self.lay.m_pend)
+        self.Q[:, self.lay.m_pend] = np.eye(2)
 
     def update(self, m_pend_ref: np.ndarray) -> None:
-        self.r[:] = self.sqrt_weight * m_pend_ref
+        self.r[:] = m_pend_ref
 
 
 class AccelerationTask(Task):
@@ -334,7 +334,8 @@ class AccelerationTask(Task):
         self.lay = lay
 
     def update(self, jacobian: np.ndarray, drift: np.ndarray, target: np.ndarray) -> None:
-        self.set_rows(jacobian, target - drift, self.lay.qdd)
+        self.Q[:, : self.lay.nv] = jacobian
+        np.subtract(target, drift, out=self.r)
 
 
 class Posture(Task):
@@ -347,10 +348,10 @@ class Posture(Task):
         self.lay = lay
 
     def setup(self) -> None:
-        self.set_rows(np.eye(self.n_rows), np.zeros(self.n_rows), slice(6, self.lay.nv))
+        self.Q[:, 6 : self.lay.nv] = np.eye(self.n_rows)
 
     def update(self, acc_des: np.ndarray) -> None:
-        self.r[:] = self.sqrt_weight * acc_des
+        self.r[:] = acc_des
 
 
 class Regularization(Task):
@@ -369,7 +370,7 @@ class Regularization(Task):
         self.lay = lay
 
     def setup(self) -> None:
-        self.set_rows(np.eye(self.lay.n), np.zeros(self.lay.n), slice(0, self.lay.n))
+        self.Q[:] = np.eye(self.lay.n)
 
 
 # -- the QP -------------------------------------------------------------------------------
@@ -424,6 +425,7 @@ class WholeBodyQp:
         self.A, self.b = self._stack(equalities, n, ("A", "b"))
         self.C, self.l, self.u = self._stack(inequalities, n, ("C", "l", "u"))
         self.Q, self.r = self._stack(tasks, n, ("Q", "r"))
+        self.task_weights = np.concatenate([t.weight for t in tasks])
         self.lb, self.ub = np.full(n, -np.inf), np.full(n, np.inf)
         for bound in bounds:
             bound.bind(bound.cols, lb=self.lb[bound.cols], ub=self.ub[bound.cols])
@@ -431,9 +433,22 @@ class WholeBodyQp:
         self.inequalities = {c.name: c for c in inequalities}
         self.bounds = {c.name: c for c in bounds}
         self.tasks = {t.name: t for t in tasks}
-        self._n_varying = sum(t.n_rows for t in tasks if not t.constant)
-        constant = self.Q[self._n_varying :]
-        self._h_constant = constant.T @ constant
+        # one reduceat per kind over the objects' rows (objects without rows are never active)
+        inequalities = [c for c in inequalities if c.n_rows]
+        bounds = [b for b in bounds if b.n_rows]
+        self._in_starts = np.array([c.rows.start for c in inequalities], int)
+        order = [np.arange(b.cols.start, b.cols.stop) for b in bounds]
+        self._box_order = np.concatenate(order)
+        self._box_starts = np.cumsum([0] + [o.size for o in order[:-1]])
+        self._active_names = [c.name for c in inequalities] + [b.name for b in bounds]
+        self._never_active = dict.fromkeys(
+            set(self.inequalities) | set(self.bounds) - set(self._active_names), False)
+        self._n_varying = nv_rows = sum(t.n_rows for t in tasks if not t.constant)
+        constant, w_constant = self.Q[nv_rows:], self.task_weights[nv_rows:]
+        self._h_constant = (constant * w_constant[:, None]).T @ constant
+        self._w_varying = self.task_weights[:nv_rows, None].copy()
+        self._weighted = np.zeros((nv_rows, n))
+        self._wr = np.zeros(self.r.size)
         self.H, self.g = np.zeros((n, n)), np.zeros(n)
 
     @staticmethod
@@ -453,23 +468,29 @@ class WholeBodyQp:
         self.inequalities["friction"].set_mu(mu)
 
     def problem(self) -> QpProblem:
-        """The QP from the numbers the objects hold now: ``H = Q^T Q``, ``g = -Q^T r``."""
+        """The QP from the numbers the objects hold now: ``H = Q^T W Q``, ``g = -Q^T W r``
+        (W the tasks' weights)."""
         varying = self.Q[: self._n_varying]
-        np.matmul(varying.T, varying, out=self.H)
+        np.multiply(varying, self._w_varying, out=self._weighted)
+        np.matmul(self._weighted.T, varying, out=self.H)
         self.H += self._h_constant
-        np.matmul(self.Q.T, -self.r, out=self.g)
+        np.multiply(self.task_weights, self.r, out=self._wr)
+        np.matmul(self.Q.T, self._wr, out=self.g)
+        np.negative(self.g, out=self.g)
         return QpProblem(H=self.H, g=self.g, A=self.A, b=self.b, C=self.C, l=self.l, u=self.u,
                          lb=self.lb, ub=self.ub)
 
-    def active_limits(self, x: np.ndarray) -> dict[str, bool]:
+    def active_limits(self, x: np.ndarray, tol: float = ACTIVE_TOLERANCE) -> dict[str, bool]:
         """Which inequalities and bounds are at a limit at the solution ``x``, by name (the
-        equality-like bounds of a foot in the air excluded)."""
+        equality-like bounds of a foot in the air excluded): the smallest slack of each
+        object's rows, in one pass (the same test as each object's ``active``)."""
         cx = self.C @ x
-        out = {name: c.active(x, cx=cx[c.rows]) for name, c in self.inequalities.items()
-               if name != "yaw_moment"}
-        out.update({name: c.active(x) for name, c in self.bounds.items()
-                    if name != "ground_moment_limit"})
-        return out
+        slack_in = np.minimum(cx - self.l, self.u - cx)
+        slack_box = np.minimum(x - self.lb, self.ub - x)
+        slack_box[self.lb == self.ub] = np.inf
+        smallest = np.r_[np.minimum.reduceat(slack_in, self._in_starts),
+                         np.minimum.reduceat(slack_box[self._box_order], self._box_starts)]
+        return {**self._never_active, **dict(zip(self._active_names, (smallest <= tol).tolist()))}
 
 
 def recover_torques(mass_matrix: np.ndarray, bias: np.ndarray, contact_jacobian: np.ndarray,

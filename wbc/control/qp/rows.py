@@ -9,8 +9,8 @@ PlaCo's ``Task``/``Contact``:
 * :class:`Equality` owns rows ``A x = b``;
 * :class:`Inequality` owns rows ``l <= C x <= u``;
 * :class:`Bound` owns a slice of ``lb <= x <= ub``;
-* :class:`Task` owns rows ``Q x - r`` of the cost ``1/2 |Q x - r|^2``, its weight folded into
-  ``Q`` and ``r`` as a square root (``weight`` may be one number or one per row).
+* :class:`Task` owns rows ``Q x - r`` of the cost ``1/2 w |Q x - r|^2`` (``weight`` w may be
+  one number or one per row; the assembler applies it, so an update writes plain rows).
 
 A constraint whose rows are active at a solution says so by name (:meth:`Inequality.active`,
 :meth:`Bound.active`).
@@ -83,7 +83,7 @@ class Bound(_Rows):
 
 
 class Task(_Rows):
-    """Cost rows ``sqrt(w) (Q x - r)`` (views ``Q``, ``r``; ``weight`` w per row).
+    """Cost rows ``1/2 w |Q x - r|^2`` (views ``Q``, ``r``; ``weight`` w per row).
 
     A task whose ``Q`` never changes sets ``constant = True``: its Hessian part is computed
     once; only ``r`` is written per tick.
@@ -95,11 +95,9 @@ class Task(_Rows):
 
     def __init__(self, name: str, n_rows: int, weight: float | np.ndarray):
         super().__init__(name, n_rows)
-        self.sqrt_weight = np.sqrt(np.broadcast_to(np.asarray(weight, float), (n_rows,))).copy()
+        self.weight = np.broadcast_to(np.asarray(weight, float), (n_rows,)).copy()
 
-    def set_rows(self, matrix: np.ndarray | None, target: np.ndarray, cols: slice) -> None:
-        """Write ``matrix`` (over the variables ``cols``; ``None``: keep the matrix) and the
-        target ``target``, both weighted."""
-        if matrix is not None:
-            self.Q[:, cols] = self.sqrt_weight[:, None] * matrix
-        self.r[:] = self.sqrt_weight * target
+    def cost(self, x: np.ndarray) -> float:
+        """The task's cost at ``x``."""
+        e = self.Q @ x - self.r
+        return 0.5 * float(self.weight @ (e * e))

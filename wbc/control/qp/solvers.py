@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from wbc.control.small_math import clamp
 from wbc.errors import SolverNotAvailableError
 
 __all__ = [
@@ -132,8 +133,8 @@ class ProxQpSolver:
         self._qp, self._dims = self._workspaces.get(key, (None, None))
         dims = (p.n, p.A.shape[0], p.C.shape[0])
         inf = _PROXQP_INF
-        args = (p.H, p.g, p.A, p.b, p.C, np.clip(p.l, -inf, inf), np.clip(p.u, -inf, inf),
-                np.clip(p.lb, -inf, inf), np.clip(p.ub, -inf, inf))
+        args = (p.H, p.g, p.A, p.b, p.C, clamp(p.l, -inf, inf), clamp(p.u, -inf, inf),
+                clamp(p.lb, -inf, inf), clamp(p.ub, -inf, inf))
         try:
             result = self._solve(dims, args, t0, self.max_iter)
             if result.status == "PROXQP_MAX_ITER_REACHED":
@@ -239,6 +240,7 @@ class _FixedVariables:
         self.free = np.flatnonzero(~fixed)
         self.fixed = np.flatnonzero(fixed)
         self._x_fixed = None
+        self._keep_eq = self._keep_in = self._drop_eq = self._drop_in = None
 
     def reduce(self, p: QpProblem) -> QpProblem:
         """The problem with the fixed variables substituted out."""
@@ -248,16 +250,24 @@ class _FixedVariables:
         free, fixed = self.free, self.fixed
         x_fixed = p.lb[fixed]
         a_free, c_free = p.A[:, free], p.C[:, free]
+        if self._keep_eq is None or (
+                np.abs(a_free[self._drop_eq]).sum() + np.abs(c_free[self._drop_in]).sum() > 0.0):
+            # the rows left without a free variable: found once per pattern, and again only
+            # if one of them gains a coefficient
+            self._keep_eq = np.flatnonzero(np.count_nonzero(a_free, axis=1))
+            self._keep_in = np.flatnonzero(np.count_nonzero(c_free, axis=1))
+            self._drop_eq = np.setdiff1d(np.arange(a_free.shape[0]), self._keep_eq)
+            self._drop_in = np.setdiff1d(np.arange(c_free.shape[0]), self._keep_in)
         shift_eq, shift_in = p.A[:, fixed] @ x_fixed, p.C[:, fixed] @ x_fixed
-        keep_eq = np.count_nonzero(a_free, axis=1) > 0
-        keep_in = np.count_nonzero(c_free, axis=1) > 0
         b, l, u = p.b - shift_eq, p.l - shift_in, p.u - shift_in
         tol = 1e-9
-        if (np.any(np.abs(b[~keep_eq]) > tol) or np.any(l[~keep_in] > tol)
-                or np.any(u[~keep_in] < -tol)):
+        drop_eq, drop_in = self._drop_eq, self._drop_in
+        if (drop_eq.size and np.abs(b[drop_eq]).max() > tol) or (
+                drop_in.size and (l[drop_in].max() > tol or u[drop_in].min() < -tol)):
             self._x_fixed = None
             return p  # infeasible as posed: let the solver say so
         self._x_fixed = x_fixed
+        keep_eq, keep_in = self._keep_eq, self._keep_in
         return QpProblem(
             H=p.H[free[:, None], free], g=p.g[free] + p.H[free[:, None], fixed] @ x_fixed,
             A=a_free[keep_eq], b=b[keep_eq], C=c_free[keep_in], l=l[keep_in], u=u[keep_in],
