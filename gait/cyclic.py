@@ -17,6 +17,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from gait.trajectories import zmp_double_support, zmp_single_support
+
 __all__ = ["BoundaryConditionSolver", "cyclic_dcm", "dcm_end_of_samples", "step_zmp_samples"]
 
 
@@ -28,6 +30,10 @@ def step_zmp_samples(prev_center: np.ndarray, next_center: np.ndarray, heel_toe_
     Double support: from the previous stance foot's toe (Q1) to the next stance foot's heel
     (Q2); single support: heel to toe of the next stance foot. Heel and toe lie ``heel_toe_m``
     behind and ahead of the sole centre along ``direction_xy`` (0 for walking in place).
+
+    Reference form of a step's ZMP path (Sec. II, Fig. 4), sampled at the middle of each tick
+    (used by the tests to build steps and cyclic gaits independently of the generator, which
+    samples its phases with :func:`gait.phases.sample_phase`).
     """
     d = np.asarray(direction_xy, float)
     d = d / np.linalg.norm(d) if np.linalg.norm(d) > 0 else np.zeros(2)
@@ -37,7 +43,7 @@ def step_zmp_samples(prev_center: np.ndarray, next_center: np.ndarray, heel_toe_
     n_ds, n_ss = round(double_support_s / dt_s), round(single_support_s / dt_s)
     s_ds = (np.arange(n_ds) + 0.5) / max(n_ds, 1)
     s_ss = (np.arange(n_ss) + 0.5) / max(n_ss, 1)
-    zmp = np.vstack([q1 + s_ds[:, None] * (q2 - q1), q2 + s_ss[:, None] * (toe - q2)])
+    zmp = np.vstack([zmp_double_support(q1, q2, s_ds), zmp_single_support(q2, toe, s_ss)])
     single = np.r_[np.zeros(n_ds, bool), np.ones(n_ss, bool)]
     return zmp, single
 

@@ -28,7 +28,10 @@ def natural_frequency(height_m: float, gravity_m_s2: float = GRAVITY_M_S2) -> fl
 
 
 def dcm(x_m: np.ndarray | float, xdot_m_s: np.ndarray | float, omega0: float):
-    """Divergent component q = x + xdot / w0 (m), Eq. 13's second row."""
+    """Divergent component q = x + xdot / w0 (m), Eq. 13's second row.
+
+    Reference form of Eq. 13's second row (used by the tests to read the divergent component
+    off an independently integrated state; the generator writes ``x + xdot / w0`` inline)."""
     return np.asarray(x_m) + np.asarray(xdot_m_s) / omega0
 
 
@@ -61,5 +64,9 @@ def critical_damping_gains(
 def dcm_gain(mass_kg: float, gravity_m_s2: float, convergence_rate_rad_s: float,
              omega0: float) -> float:
     """K_q of Eq. 14, M = K_q q: with ``q' = w0 (q - M / (m g))`` the divergent component
-    decays at ``convergence_rate_rad_s`` when ``K_q = m g (1 + rate / w0)``."""
+    decays at ``convergence_rate_rad_s`` when ``K_q = m g (1 + rate / w0)``.
+
+    Reference form of Eq. 14's gain (used by the tests as an independent check of the decay
+    rate and of :func:`gait.variable_gains.pd_gains_from_dcm_gain`'s sign; the controller uses
+    Eq. 1's :func:`critical_damping_gains`)."""
     return mass_kg * gravity_m_s2 * (1.0 + convergence_rate_rad_s / omega0)

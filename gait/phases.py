@@ -17,8 +17,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gait.reduced_models import GRAVITY_M_S2, pendulum_zmp
-from gait.trajectories import eval_quintic, lift_bump
+from gait.lipm import GRAVITY_M_S2
+from gait.reduced_models import pendulum_zmp
+from gait.trajectories import (
+    eval_quintic,
+    lift_bump,
+    zmp_double_support,
+    zmp_single_support,
+)
 
 __all__ = ["PHASES", "Phase", "SwingPlan", "ThreeMassModel", "sample_phase", "swing_motion"]
 
@@ -107,7 +113,7 @@ def sample_phase(phase: Phase, tau: np.ndarray, model: ThreeMassModel) -> dict[s
         zmp[:] = phase.zmp_q1
     else:
         s_ds = np.minimum(tau / phase.ds_s, 1.0)
-        zmp = phase.zmp_q1 + s_ds[:, None] * (phase.zmp_q2 - phase.zmp_q1)
+        zmp = zmp_double_support(phase.zmp_q1, phase.zmp_q2, s_ds)
         # group 0, the single-support shift, fades in over the double support so that the
         # ZMP stays continuous; group 1 bulges the double support's path (zero at its ends)
         adjust[:, 0] = s_ds
@@ -115,7 +121,7 @@ def sample_phase(phase: Phase, tau: np.ndarray, model: ThreeMassModel) -> dict[s
     if phase.kind == "walk":
         ss = tau >= phase.ds_s - 1e-12
         s_ss = (tau[ss] - phase.ds_s) / phase.ss_s
-        zmp[ss] = phase.zmp_heel + s_ss[:, None] * (phase.zmp_toe - phase.zmp_heel)
+        zmp[ss] = zmp_single_support(phase.zmp_heel, phase.zmp_toe, s_ss)
         sw, plan = 1 - phase.support, phase.swing
         contact[ss, sw] = False
         code[ss] = PHASES.index("single")

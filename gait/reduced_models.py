@@ -1,6 +1,11 @@
 # SPDX-License-Identifier: Apache-2.0
 """ZMP equations of the reduced models the gait generator uses (paper Sec. II, VI; refs [3][4]).
 
+The generator calls only :func:`pendulum_zmp` (through :mod:`gait.phases`), the inverse of the
+three-mass model's ZMP. The forward forms (:func:`zmp_point_masses`, :func:`zmp_lipm`,
+:func:`zmp_three_mass`, :func:`zmp_pendulum_flywheel`) are reference forms used by the tests,
+checked there against Newton-Euler sums of the ground moment.
+
 All positions and accelerations in the world frame (m, m/s^2), ground at z = 0, x horizontal.
 """
 
@@ -8,9 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["pendulum_zmp", "zmp_lipm", "zmp_pendulum_flywheel", "zmp_point_masses", "zmp_three_mass"]
+from gait.lipm import GRAVITY_M_S2
 
-GRAVITY_M_S2 = 9.81
+__all__ = ["pendulum_zmp", "zmp_lipm", "zmp_pendulum_flywheel", "zmp_point_masses", "zmp_three_mass"]
 
 
 def zmp_point_masses(masses_kg: np.ndarray, positions_m: np.ndarray, accelerations_m_s2: np.ndarray,
@@ -18,6 +23,9 @@ def zmp_point_masses(masses_kg: np.ndarray, positions_m: np.ndarray, acceleratio
     """ZMP (x, y) of point masses: where the moment of gravity and inertia forces has no
     horizontal component,
     ``p = sum m_i (r_i (z_i'' + g) - z_i r_i'') / sum m_i (z_i'' + g)`` for r in (x, y).
+
+    Reference form (used by the tests, and by :func:`zmp_three_mass` and
+    :func:`zmp_pendulum_flywheel`, as the independent check of the reduced models' ZMP).
 
     Args:
         masses_kg: (n,); positions_m, accelerations_m_s2: (n, 3).
@@ -30,7 +38,10 @@ def zmp_point_masses(masses_kg: np.ndarray, positions_m: np.ndarray, acceleratio
 
 
 def zmp_lipm(x_m, xddot_m_s2, height_m: float, gravity_m_s2: float = GRAVITY_M_S2):
-    """Linear inverted pendulum: ``p = x - (h / g) x''``."""
+    """Linear inverted pendulum: ``p = x - (h / g) x''``.
+
+    Reference form of the LIPM's ZMP (used by the tests as the constant-height case of
+    :func:`zmp_point_masses`; the generator uses its inverse ``x'' = w0^2 (x - p)``)."""
     return np.asarray(x_m) - height_m / gravity_m_s2 * np.asarray(xddot_m_s2)
 
 
@@ -38,7 +49,10 @@ def zmp_three_mass(pendulum_mass_kg: float, pendulum_pos_m, pendulum_acc_m_s2,
                    foot_mass_kg: float, feet_pos_m, feet_acc_m_s2,
                    gravity_m_s2: float = GRAVITY_M_S2) -> np.ndarray:
     """The three-mass model: the inverted pendulum's mass plus one mass per foot whose motion
-    is known from the feet trajectories (refs [3][4])."""
+    is known from the feet trajectories (refs [3][4]).
+
+    Reference form of the three-mass model's ZMP (used by the tests as the independent check
+    of :func:`pendulum_zmp`, its inverse, and of the generator's desired ZMP)."""
     masses = np.r_[pendulum_mass_kg, foot_mass_kg, foot_mass_kg]
     pos = np.vstack([pendulum_pos_m, feet_pos_m])
     acc = np.vstack([pendulum_acc_m_s2, feet_acc_m_s2])
@@ -49,7 +63,10 @@ def zmp_pendulum_flywheel(mass_kg: float, com_m, com_acc_m_s2, wheel_inertia_kgm
                           wheel_angular_acc_rad_s2, gravity_m_s2: float = GRAVITY_M_S2):
     """Inverted pendulum plus flywheel (Sec. VI-C): the flywheel's angular momentum rate
     ``J theta''`` (about y for x, about x for y) shifts the ZMP by ``-J theta'' / (m (z'' + g))``
-    along x and by ``+J theta'' / (m (z'' + g))`` along y."""
+    along x and by ``+J theta'' / (m (z'' + g))`` along y.
+
+    Reference form of Sec. VI-C's pendulum-plus-flywheel ZMP (used only by the tests, which
+    check it against a Newton-Euler sum with the flywheel's momentum rate)."""
     c, a = np.asarray(com_m, float), np.asarray(com_acc_m_s2, float)
     j = np.asarray(wheel_inertia_kgm2, float) * np.asarray(wheel_angular_acc_rad_s2, float)
     fz = mass_kg * (a[2] + gravity_m_s2)

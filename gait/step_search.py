@@ -24,10 +24,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from gait.lipm import GRAVITY_M_S2
+
 __all__ = ["StepSearch", "StepSearchResult", "dcm_after_step", "double_support_ramp",
            "step_offset_closed_form"]
-
-GRAVITY_M_S2 = 9.81
 
 
 def step_offset_closed_form(q0, m_pend_nm, mass_kg: float, omega0: float, dt_s: float,

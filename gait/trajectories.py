@@ -18,7 +18,10 @@ __all__ = ["eval_quintic", "lift_bump", "quintic", "quintic_coefficients", "swin
 
 def quintic(s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Minimum-jerk blend ``b(s) = 10 s^3 - 15 s^4 + 6 s^5`` on s in [0, 1] and its first two
-    derivatives (with respect to s): zero slope and curvature at both ends."""
+    derivatives (with respect to s): zero slope and curvature at both ends.
+
+    The rest-to-rest case of :func:`quintic_coefficients`; used by :func:`swing_foot` (the
+    tests' reference swing), not by the generator."""
     s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
     b = s**3 * (10 - 15 * s + 6 * s**2)
     db = 30 * s**2 * (1 - s) ** 2
@@ -27,9 +30,11 @@ def quintic(s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def zmp_single_support(heel_xy: np.ndarray, toe_xy: np.ndarray, phase: np.ndarray | float):
-    """Desired ZMP (x, y) at ``phase`` in [0, 1] of a single support: heel to toe, linearly."""
+    """Desired ZMP (x, y) at ``phase`` in [0, 1] of a single support: heel to toe, linearly
+    (``phase`` is clipped to [0, 1]; an array of n phases gives (n, 2))."""
     phase = np.clip(np.asarray(phase, dtype=float), 0.0, 1.0)[..., None]
-    return (1 - phase) * np.asarray(heel_xy) + phase * np.asarray(toe_xy)
+    heel = np.asarray(heel_xy, dtype=float)
+    return heel + phase * (np.asarray(toe_xy, dtype=float) - heel)
 
 
 def zmp_double_support(q1_xy: np.ndarray, q2_xy: np.ndarray, phase: np.ndarray | float):
@@ -45,6 +50,10 @@ def swing_foot(start_m: np.ndarray, end_m: np.ndarray, height_m: float, duration
     Horizontal: quintic blend from ``start`` to ``end``. Vertical: ``start_z + h * 64 s^3 (1-s)^3``
     on top of the blend of the two heights, which peaks at ``h`` above it mid-swing and has
     zero velocity at lift-off and touchdown.
+
+    Reference form of a swing from rest to rest (used by the tests only; the generator plans
+    its swings with :func:`quintic_coefficients`, :func:`eval_quintic` and :func:`lift_bump`,
+    the same curves when the foot starts at rest, so that it can replan a moving foot).
     """
     if duration_s <= 0:
         raise ValueError(f"swing duration must be > 0, got {duration_s!r}")
@@ -54,10 +63,9 @@ def swing_foot(start_m: np.ndarray, end_m: np.ndarray, height_m: float, duration
     start, end = np.asarray(start_m, float), np.asarray(end_m, float)
     pos = start + (end - start) * b[..., None]
     vel = (end - start) * (db / duration_s)[..., None]
-    bump = 64.0 * s**3 * (1 - s) ** 3
-    dbump = 64.0 * (3 * s**2 * (1 - s) ** 3 - 3 * s**3 * (1 - s) ** 2) / duration_s
-    pos[..., 2] += height_m * bump
-    vel[..., 2] += height_m * dbump
+    bump, dbump, _ = lift_bump(height_m, duration_s, t)
+    pos[..., 2] += bump
+    vel[..., 2] += dbump
     return pos, vel
 
 

@@ -68,7 +68,10 @@ _SERIES_LIMIT = 1e-6
 def divergent_split(x_m, xdot_m_s, omega0: float):
     """Eq. 13: the converging and diverging components ``(p, q)`` (m) of the pendulum,
     ``p = x - x'/w0``, ``q = x + x'/w0``, with ``omega0`` in rad/s. Free LIPM: ``p' = -w0 p``,
-    ``q' = w0 q``."""
+    ``q' = w0 q``.
+
+    Reference form of Eq. 13 (used by the tests as an independent check of the Eq. 14 gains,
+    :func:`pd_gains_from_dcm_gain` and :func:`divergent_gains_from_pd`, on RK4 states)."""
     if omega0 <= 0:
         raise ValueError(f"omega0 must be > 0, got {omega0!r}")
     x, v = np.asarray(x_m, float), np.asarray(xdot_m_s, float)
@@ -76,7 +79,10 @@ def divergent_split(x_m, xdot_m_s, omega0: float):
 
 
 def dcm_stabilizing_moment(k_q_n: float, q_m):
-    """Eq. 14: ``M_stab = K_q q`` (Nm), K_q in N (Nm per m); negative K_q stabilizes here."""
+    """Eq. 14: ``M_stab = K_q q`` (Nm), K_q in N (Nm per m); negative K_q stabilizes here.
+
+    Reference form of Eq. 14 (used by the tests as an independent check of
+    :func:`pd_gains_from_dcm_gain`: the same moment written on ``q``)."""
     return k_q_n * np.asarray(q_m, float)
 
 
@@ -89,6 +95,10 @@ def pd_gains_from_dcm_gain(k_q_n: float, omega0: float) -> PdGains:
     ``rate = -w0 (1 + K_q / (m g))`` (``K_q = -m g (1 + rate / w0)``, the negative of
     :func:`gait.lipm.dcm_gain`) while p keeps its natural rate ``w0``; critical damping
     (both at ``w0``) is ``K_q = -2 m g``, i.e. ``K_x = -2 m g``, ``K_v = -2 m g / w0``.
+
+    Reference form of Eq. 14 as an Eq. 1 PD (used by the tests as an independent check that
+    :func:`critical_damping_pend_gains` at ``w0`` is pure divergent-component feedback, and
+    of the decay rate of ``q`` on an RK4 pendulum).
     """
     if omega0 <= 0:
         raise ValueError(f"omega0 must be > 0, got {omega0!r}")
@@ -102,6 +112,9 @@ def divergent_gains_from_pd(gains: PdGains, omega0: float) -> tuple[float, float
     A PD is a pure Eq. 14 feedback (``K_p = 0``) iff ``K_x = w0 K_v``; the critically damped
     PD at ``wn`` (:func:`critical_damping_pend_gains`) has ``K_p = -m h (w0 - wn)^2 / 2`` and
     ``K_q = -m h (w0 + wn)^2 / 2``, which is pure ``K_q = -2 m g`` only for ``wn = w0``.
+
+    Reference form of Eq. 13 applied to the gains (used by the tests as an independent check
+    of :func:`critical_damping_pend_gains`' split into ``K_p`` and ``K_q``).
     """
     if omega0 <= 0:
         raise ValueError(f"omega0 must be > 0, got {omega0!r}")
@@ -227,7 +240,11 @@ def cyclic_basis(A_cyc: np.ndarray) -> CyclicBasis:
 
 def transitions_to_end(A: np.ndarray) -> np.ndarray:
     """Eq. 19 for every j by one backward sweep: ``out[j] = phi(N, j) = A(N-1) ... A(j)``,
-    (N + 1, 2, 2), with ``out[N] = I``."""
+    (N + 1, 2, 2), with ``out[N] = I``.
+
+    Reference form of Eq. 19 with the full matrices (used by the tests, beside
+    :func:`divergent_rows`, against the brute-force products; the gains use
+    :func:`divergent_rows`' sweep of the one row they need)."""
     A = _check_stack(A)
     out = np.empty((A.shape[0] + 1, 2, 2))
     out[-1] = np.eye(2)
@@ -279,12 +296,18 @@ def holding_gains(rows: np.ndarray, B: np.ndarray) -> np.ndarray:
     """Eq. 25 as gains (N, 2): ``M_hold(k) = G(k) . x_k`` = ``(q_N^{k+1} - q_N^k) /
     ((0 1) Gamma^-1 phi(N, k+1) B(k))`` with ``q_N^{k+1} = alpha(k) q_N^k``, the moment that
     leaves the predicted divergent component at N as if the state had been held for the
-    tick (exactly so for a state (x, 0))."""
+    tick (exactly so for a state (x, 0)).
+
+    Reference form of Eq. 25 (used by the tests as an independent check of Eq. 26-27's
+    :func:`variable_gains`: ``q_N`` under them is ``e^{-lambda dT}`` times ``q_N`` under these)."""
     return _ratio_gains(rows, B, holding_ratio(rows))
 
 
 def holding_moment(rows: np.ndarray, B: np.ndarray, k: int, state) -> float:
-    """Eq. 25 (Nm) at tick ``k`` for the state ``(x (m), x' (m/s))``."""
+    """Eq. 25 (Nm) at tick ``k`` for the state ``(x (m), x' (m/s))``.
+
+    Reference form of Eq. 25 at one tick (used by the tests, against a propagation of the
+    pendulum, as the check of Eq. 25 itself and of :func:`holding_gains`)."""
     r = np.asarray(rows, float)
     g = _ratio_gains(r[k:k + 2], np.asarray(B, float)[k:k + 1], holding_ratio(r[k:k + 2]))
     return float(g[0] @ np.asarray(state, float))

@@ -21,6 +21,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from gait.lipm import GRAVITY_M_S2
 from wbc.app.runner import run_scenario
 from wbc.app.scenario import Scenario, apply_overrides
 from wbc.errors import ConfigError
@@ -139,7 +140,7 @@ class CaptureBound:
 
 def capture_bound(mass_kg: float, com_height_m: float, r_max_m: float, l_max_m: float,
                   t_min_s: float, push_duration_s: float, n_max: int = 3,
-                  gravity_m_s2: float = 9.81) -> CaptureBound:
+                  gravity_m_s2: float = GRAVITY_M_S2) -> CaptureBound:
     """``d_N = r_max + l_max sum_{i=1..N} e^{-i w t_min}`` and ``d_inf = r_max + l_max
     e^{-w t_min} / (1 - e^{-w t_min})``, with ``w = sqrt(g / h)``.
 

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import math
 import multiprocessing
 import queue
 import re
@@ -41,6 +40,7 @@ from scipy.spatial import ConvexHull, QhullError
 
 from models import RobotSpec
 from wbc.control.robot_model import RobotModel
+from wbc.control.small_math import yaw_of
 from wbc.errors import ConfigError
 
 __all__ = ["CAMERA_POSITION_M", "MeshcatServer", "RunViewer", "SceneDrawer", "ViewerError",
@@ -364,7 +364,7 @@ class RunViewer:
         q = row["q"]
         pin.framesForwardKinematics(self.robot.model, self._data, q)
         rot = self._data.oMf[self.robot.feet[k].sole_center].rotation
-        pose = np.array([pos[0], pos[1], math.atan2(rot[1, 0], rot[0, 0])])
+        pose = np.array([pos[0], pos[1], yaw_of(rot)])
         self.footprints.append(pose)
 
     def _frame(self, row: dict, contact: np.ndarray) -> _Frame:
