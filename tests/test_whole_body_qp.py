@@ -208,14 +208,14 @@ def _rigid_box_qp(m_stab, zmp_des, feedback=(0.0, 0.0), hard_contacts=True,
     bias = np.array([0, 0, mass * 9.81, 0, 0, 0])
     qp = WholeBodyQp(6, [slice(0, 4)], 0.7, QpWeights(), hard_contacts=hard_contacts)
     zero3, zero6 = np.zeros(3), np.zeros(6)
-    qp.equalities["dynamics"].update(mass_matrix, bias, jc)
+    qp.equalities["dynamics"].update(mass_matrix, bias, jc.T)
     feet = qp.equalities["stance_feet"] if hard_contacts else qp.tasks["feet"]
     feet.update(np.eye(6), zero6, zero6)
     qp.equalities["ground_moment"].update(corners, np.asarray(zmp_des, float),
                                           np.asarray(feedback, float))
     qp.equalities["flywheel"].update(mass_matrix[3:], zero3)
     qp.inequalities["yaw_moment"].update(corners, [np.zeros(3)], 0.05)
-    qp.inequalities["torque"].update(mass_matrix, bias, jc, np.zeros(0))
+    qp.inequalities["torque"].update(mass_matrix, bias, jc.T, np.zeros(0))
     qp.inequalities["flywheel_range"].update(mass_matrix[3:5], np.zeros(2), np.full(2, -1e3),
                                              np.full(2, 1e3))
     qp.bounds["joint"].update(np.zeros(0), np.zeros(0))

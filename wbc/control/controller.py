@@ -37,7 +37,7 @@ from wbc.control.qp.formulation import QpWeights, WholeBodyQp, recover_torques
 from wbc.control.qp.solvers import QpProblem, make_solver
 from wbc.control.report import TickReport
 from wbc.control.robot_model import RobotModel
-from wbc.control.small_math import clamp, cross3, yaw_of, yaw_rotation
+from wbc.control.small_math import clamp, yaw_of, yaw_rotation
 from wbc.control.stabilizer import (
     WHEEL_FROM_LDOT,
     ModelPendulum,
@@ -146,6 +146,9 @@ class BalanceController:
                               leg_joints=legs)
         if params.cmpl_limit_m <= 0:
             self.qp.bounds["ground_moment_limit"].update(-np.inf, np.inf)
+        # the model pendulum's part within friction; none with ground reaction control only
+        pend_bound = self._pend_limit if params.model_zmp else np.zeros(2)
+        self.qp.bounds["pendulum"].update(-pend_bound, pend_bound)
         self._n_corners = n_corners
         self._foot_acc = np.zeros(6 * len(robot.feet))
         self.last_problem: QpProblem | None = None
@@ -303,7 +306,8 @@ class BalanceController:
                 # moment (Sec. VI-B); its boundary condition and step changes bring it back
                 m_virtual = m_pend
             self._m_cmpl_cmd = m_cmpl
-            self._store_foot_wrench_des(x[lay.f].reshape(-1, 3))
+            if self.p.bush and self.p.bush_compensation:  # only the bush compensation needs it
+                self._store_foot_wrench_des(x[lay.f].reshape(-1, 3))
             active = self.qp.active_limits(x)
         t6 = time.perf_counter()
         self.gait.step(m_virtual)
@@ -352,16 +356,21 @@ class BalanceController:
 
     def _measured_moment(self, meas: Measurement) -> tuple[np.ndarray, np.ndarray]:
         """Ground-reaction moment about the desired ZMP (ZMP convention) and the measured
-        ZMP, from the two six-axis sensors (Sec. V)."""
-        z = np.array([self.zmp_des[0], self.zmp_des[1], 0.0])
-        moment, force = np.zeros(3), np.zeros(3)
+        ZMP, from the two six-axis sensors (Sec. V). Plain floats: 3-vectors cost numpy more
+        than the arithmetic."""
+        zx, zy = float(self.zmp_des[0]), float(self.zmp_des[1])
+        mx = my = fz_total = 0.0
         for pose, ft in zip(self.dynamics.ft_sensor_pose, (meas.ft_left, meas.ft_right)):
             rot = pose.rotation
-            f = rot @ ft.force_n
-            moment += rot @ ft.torque_nm + cross3(pose.translation - z, f)
-            force += f
-        m_act = np.array([-moment[1], moment[0]])
-        zmp = self.zmp_des + (m_act / force[2] if force[2] > 1.0 else 0.0)
+            fx, fy, fz = (rot @ ft.force_n).tolist()
+            tx, ty, _ = (rot @ ft.torque_nm).tolist()
+            px, py, pz = pose.translation.tolist()
+            rx, ry = px - zx, py - zy  # the sensor relative to the desired ZMP (z = 0)
+            mx += tx + ry * fz - pz * fy
+            my += ty + pz * fx - rx * fz
+            fz_total += fz
+        m_act = np.array([-my, mx])
+        zmp = self.zmp_des + (m_act / fz_total if fz_total > 1.0 else 0.0)
         return m_act, zmp
 
     def _write_qp(self, q: np.ndarray, v: np.ndarray, meas: Measurement, ref: GaitReference
@@ -374,11 +383,10 @@ class BalanceController:
         tilt, ub_rate = self._write_upper_body(ref)
         split = self._write_split(ref, tilt, ub_rate, meas)
         tasks, cons = qp.tasks, qp.inequalities
-        m, h, jc = dyn.mass_matrix, dyn.bias, dyn.corner_jacobian
-        qp.equalities["dynamics"].update(m, h, jc)
-        cons["torque"].update(m, h, jc, self.torque_max)
-        cons["yaw_moment"].update(dyn.corner_points,
-                                  [pose.translation for pose in dyn.foot_pose], p.yaw_gamma_m)
+        m, h, jc_t = dyn.mass_matrix, dyn.bias, dyn.corner_jacobian.T
+        qp.equalities["dynamics"].update(m, h, jc_t)
+        cons["torque"].update(m, h, jc_t, self.torque_max)
+        cons["yaw_moment"].update(dyn.corner_points, dyn.foot_position, p.yaw_gamma_m)
         qp.bounds["unilateral"].update(p.f_min_n, self._corner_active)
         if cons["friction"].mu != p.mu:
             qp.set_friction(p.mu)
@@ -516,7 +524,6 @@ class BalanceController:
         qp.tasks["flywheel_ref"].update(fly_rows, fly_rows_drift, wheel_ref)
         qp.tasks["split"].update(split_target)
         qp.tasks["pendulum_ref"].update(pend_ref)
-        qp.bounds["pendulum"].update(-pend_limit, pend_limit)
         qp.equalities["ground_moment"].update(dyn.corner_points, self.zmp_des, self._cmpl_feedback)
         return {"m_stab": m_stab, "predicted": predicted, "m_pend_stab": m_pend_stab,
                 "m_act": m_act, "zmp_meas": zmp_meas, "cmpl_lower": cmpl_lower,

@@ -70,6 +70,7 @@ class RobotDynamics:
         corner_points: (k, 3) sole corner positions, foot by foot (m).
         corner_jacobian: (3k, nv) their linear Jacobians.
         foot_pose: the sole centres' placements (``pin.SE3``, one per foot).
+        foot_position: (n, 3) the sole centres' positions.
         foot_jacobian, foot_drift, foot_velocity: (6n, nv), (6n,), (6n,) the sole centres'
             Jacobians, classical accelerations at zero joint acceleration and velocities,
             [linear; angular] per foot.
@@ -118,6 +119,7 @@ class RobotDynamics:
         self.foot_drift = np.zeros(6 * n_feet)
         self.foot_velocity = np.zeros(6 * n_feet)
         self.foot_pose: list[pin.SE3] = [pin.SE3.Identity() for _ in range(n_feet)]
+        self.foot_position = np.zeros((n_feet, 3))
         self.ft_sensor_pose: list[pin.SE3] = [pin.SE3.Identity() for _ in range(n_feet)]
         self.mass_matrix = np.zeros((nv, nv))
         self.bias = np.zeros(nv)
@@ -156,6 +158,7 @@ class RobotDynamics:
         for k, (fid, sensor) in enumerate(zip(self._sole_centers, self._sensors)):
             pose = data.oMf[fid]
             self.foot_pose[k] = pose
+            self.foot_position[k] = pose.translation
             self.ft_sensor_pose[k] = data.oMf[sensor]
             jac = pin.getFrameJacobian(model, data, fid, _LWA)
             rows = slice(6 * k, 6 * k + 6)

@@ -45,7 +45,6 @@ import numpy as np
 from wbc.control.qp import blocks
 from wbc.control.qp.rows import ACTIVE_TOLERANCE, Bound, Equality, Inequality, Task
 from wbc.control.qp.solvers import QpProblem
-from wbc.control.stabilizer import WHEEL_FROM_LDOT
 
 __all__ = ["QpLayout", "QpWeights", "WholeBodyQp", "recover_torques"]
 
@@ -112,11 +111,12 @@ class FloatingBaseDynamics(Equality):
         super().__init__("dynamics", 6)
         self.lay = lay
 
-    def update(self, mass_matrix: np.ndarray, bias: np.ndarray, contact_jacobian: np.ndarray
-               ) -> None:
+    def update(self, mass_matrix: np.ndarray, bias: np.ndarray,
+               contact_jacobian_t: np.ndarray) -> None:
+        """``contact_jacobian_t``: the corners' stacked Jacobian transposed, (nv, 3k)."""
         self.A[:, self.lay.qdd] = mass_matrix[:6]
-        self.A[:, self.lay.f] = -contact_jacobian[:, :6].T
-        self.b[:] = -bias[:6]
+        np.negative(contact_jacobian_t[:6], out=self.A[:, self.lay.f])
+        np.negative(bias[:6], out=self.b)
 
 
 class GroundMomentDefinition(Equality):
@@ -151,8 +151,13 @@ class FlywheelDefinition(Equality):
         self.A[:, self.lay.m_wheel] = -np.eye(2)
 
     def update(self, angular_map: np.ndarray, angular_drift: np.ndarray) -> None:
-        self.A[:, self.lay.qdd] = WHEEL_FROM_LDOT @ angular_map
-        self.b[:] = -WHEEL_FROM_LDOT @ angular_drift
+        """``angular_map``, ``angular_drift``: the centroidal angular momentum's map (3, nv)
+        and rate at zero acceleration (3,), world; in the ZMP convention of
+        :data:`wbc.control.stabilizer.WHEEL_FROM_LDOT`, ``M_x = dL_y/dt``, ``M_y = -dL_x/dt``."""
+        qdd = self.lay.qdd
+        self.A[0, qdd] = angular_map[1]
+        np.negative(angular_map[0], out=self.A[1, qdd])
+        self.b[0], self.b[1] = -angular_drift[1], angular_drift[0]
 
 
 class StanceFeet(Equality):
@@ -192,33 +197,27 @@ class YawMoments(Inequality):
     def __init__(self, lay: QpLayout, corner_rows: list[slice]):
         super().__init__("yaw_moment", 2 * len(corner_rows))
         self.lay, self.corner_rows = lay, corner_rows
-        self._gamma = None
 
     def setup(self) -> None:
         self.l[:], self.u[:] = -np.inf, 0.0
-        # (r x f)_z = r_x f_y - r_y f_x: per corner i of foot k, rows 2k (+) and 2k + 1 (-)
-        rows, corners = [], []
-        for k, sl in enumerate(self.corner_rows):
-            for i in range(sl.start, sl.stop):
-                rows.append(2 * k)
-                corners.append(i)
-        rows, corners = np.array(rows), np.array(corners)
-        fx = self.lay.nv + 3 * corners
-        shape = self.C.shape
-        self._fx = np.ravel_multi_index((np.r_[rows, rows + 1], np.r_[fx, fx]), shape)
-        self._fy = np.ravel_multi_index((np.r_[rows, rows + 1], np.r_[fx + 1, fx + 1]), shape)
-        self._fz = np.ravel_multi_index((np.r_[rows, rows + 1], np.r_[fx + 2, fx + 2]), shape)
-        self._corners = corners
-        self._foot_of_corner = rows // 2
+        self._gamma = None
 
-    def update(self, contact_points: np.ndarray, centers: np.ndarray, gamma_m: float) -> None:
-        arm = contact_points[self._corners] - np.asarray(centers)[self._foot_of_corner]
-        flat = self.C.reshape(-1)  # a view: the rows are contiguous
-        flat[self._fx] = np.r_[-arm[:, 1], arm[:, 1]]
-        flat[self._fy] = np.r_[arm[:, 0], -arm[:, 0]]
-        if gamma_m != self._gamma:
-            flat[self._fz] = -gamma_m
-            self._gamma = gamma_m
+    def update(self, contact_points: np.ndarray, centers, gamma_m: float) -> None:
+        """``centers``: each foot's sole centre (the point the yaw moment is taken about)."""
+        f0 = self.lay.nv
+        for k, (sl, center) in enumerate(zip(self.corner_rows, centers)):
+            # (r x f)_z = r_x f_y - r_y f_x, for the corners' f_x, f_y (strided columns)
+            arm = contact_points[sl] - center
+            fx = slice(f0 + 3 * sl.start, f0 + 3 * sl.stop, 3)
+            fy = slice(f0 + 3 * sl.start + 1, f0 + 3 * sl.stop, 3)
+            row = self.C[2 * k : 2 * k + 2]
+            np.negative(arm[:, 1], out=row[0, fx])
+            row[0, fy] = arm[:, 0]
+            row[1, fx] = arm[:, 1]
+            np.negative(arm[:, 0], out=row[1, fy])
+            if gamma_m != self._gamma:
+                row[:, f0 + 3 * sl.start + 2 : f0 + 3 * sl.stop : 3] = -gamma_m
+        self._gamma = gamma_m
 
 
 class TorqueLimits(Inequality):
@@ -228,12 +227,13 @@ class TorqueLimits(Inequality):
         super().__init__("torque", lay.nv - 6)
         self.lay = lay
 
-    def update(self, mass_matrix, bias, contact_jacobian, torque_max) -> None:
+    def update(self, mass_matrix, bias, contact_jacobian_t, torque_max) -> None:
+        """``contact_jacobian_t``: the corners' stacked Jacobian transposed, (nv, 3k)."""
         lay = self.lay
         self.C[:, lay.qdd] = mass_matrix[6:]
-        self.C[:, lay.f] = -contact_jacobian[:, 6:].T
-        self.l[:] = -torque_max - bias[6:]
-        self.u[:] = torque_max - bias[6:]
+        np.negative(contact_jacobian_t[6:], out=self.C[:, lay.f])
+        np.subtract(-torque_max, bias[6:], out=self.l)
+        np.subtract(torque_max, bias[6:], out=self.u)
 
 
 class FlywheelRange(Inequality):
@@ -268,18 +268,18 @@ class UnilateralContacts(Bound):
 
     def __init__(self, lay: QpLayout):
         super().__init__("unilateral", lay.f)
-        self._f_min, self._lower_in_contact = None, None
+        self._bounds: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 
     def update(self, f_min_n: float, corner_in_contact: np.ndarray) -> None:
-        """The bounds of :func:`blocks.normal_force_bounds`, written in place."""
-        if f_min_n != self._f_min:
-            if f_min_n < 0:
-                raise ValueError(f"f_min must be >= 0, got {f_min_n!r}")
-            self._lower_in_contact = np.tile([-np.inf, -np.inf, f_min_n], self.n_rows // 3)
-            self._f_min = f_min_n
-        touching = np.repeat(corner_in_contact, 3)
-        np.copyto(self.lb, np.where(touching, self._lower_in_contact, 0.0))
-        np.copyto(self.ub, np.where(touching, np.inf, 0.0))
+        """The bounds of :func:`blocks.normal_force_bounds` (computed once per force floor
+        and pattern of corners in contact), written in place."""
+        key = (f_min_n, corner_in_contact.tobytes())
+        bounds = self._bounds.get(key)
+        if bounds is None:
+            bounds = self._bounds[key] = blocks.normal_force_bounds(
+                f_min_n, self.n_rows // 3, corner_in_contact)
+        np.copyto(self.lb, bounds[0])
+        np.copyto(self.ub, bounds[1])
 
 
 class SymmetricBound(Bound):
