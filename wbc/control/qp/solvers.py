@@ -110,7 +110,8 @@ class ProxQpSolver:
 
     name = "proxqp"
 
-    def __init__(self, eps_abs: float = 1e-8, max_iter: int = 50, retry_max_iter: int = 300):
+    def __init__(self, eps_abs: float = 1e-8, max_iter: int = 50, retry_max_iter: int = 300,
+                 rho: float = 1e-8):
         from proxsuite import proxqp
 
         self._proxqp = proxqp
@@ -121,6 +122,11 @@ class ProxQpSolver:
         self.eps_abs = eps_abs
         self.max_iter = max_iter
         self.retry_max_iter = retry_max_iter
+        # the primal proximal step: ProxSuite's default 1e-6 is made for ill-posed problems;
+        # this QP's Hessian is positive definite (every variable is regularized), and at 1e-8
+        # a warm-started tick takes 2 iterations instead of 6 for the same solution (to 5e-9
+        # relative), 0.64x the solve time (measured on recorded walking ticks)
+        self.rho = rho
 
     def solve(self, p: QpProblem) -> QpResult:
         t0 = time.perf_counter()
@@ -154,6 +160,7 @@ class ProxQpSolver:
             self._qp = proxqp.dense.QP(*dims, True)
             self._qp.settings.eps_abs = self.eps_abs
             self._qp.settings.eps_rel = 0.0
+            self._qp.settings.default_rho = self.rho
             self._qp.settings.max_iter = max_iter
             self._qp.settings.max_iter_in = 30  # bounds the cost of a failing tick
             self._qp.settings.verbose = False
