@@ -12,7 +12,10 @@ The generator is a *model*: its pendulum is integrated exactly, tick by tick, un
 plans, and it accepts each tick a virtual external moment ``M_virtual`` (Sec. VI-B) that
 accelerates the pendulum; the next replan starts from the pendulum as it is, so what
 ``M_virtual`` did flows into the plan. Replans happen at each step change, when the command
-changes, and every ``replan_period_s`` while ``M_virtual`` acts. The pendulum's state is never
+changes, and every ``replan_period_s`` while ``M_virtual`` acts. A moment whose norm is at
+most ``virtual_moment_deadband_nm`` does not act: in calm walking the controller's pendulum
+moment is a fraction of a newton-metre (a fraction of a millimetre of ZMP), and replanning
+every ``replan_period_s`` for it would change nothing but the cost. The pendulum's state is never
 reset and a replanned swing foot starts from its current position, velocity and acceleration,
 so every trajectory stays continuous through a replan.
 
@@ -68,6 +71,11 @@ class PatternParams:
         max_speed_change_m_s: largest change of the walking speed from one step to the next.
         max_turn_change_rad_s: largest change of the turning rate per step.
         replan_period_s: replan period while ``M_virtual`` acts (s).
+        virtual_moment_deadband_nm: a virtual moment whose norm (x, y) is at most this is
+            taken as zero (Nm): it neither accelerates the pendulum nor starts the periodic
+            replans. 1 Nm is about 2 mm of equivalent ZMP for the 50 kg biped130; there calm
+            walking in place asks for up to 0.33 Nm, the paper's 100 N push for 8 Nm, 200 N
+            for 112 Nm. 0 lets every nonzero moment act.
         cycle_dt_s: sample period of the cyclic gait's prediction (s).
         stand_dcm_rate_rad_s: when standing, the model's divergent component returns to the
             rest point at this rate.
@@ -96,6 +104,7 @@ class PatternParams:
     max_speed_change_m_s: float = 0.15
     max_turn_change_rad_s: float = math.radians(20.0)
     replan_period_s: float = 0.02
+    virtual_moment_deadband_nm: float = 1.0
     cycle_dt_s: float = 0.005
     stand_dcm_rate_rad_s: float = 3.0
     min_replan_swing_s: float = 0.1
@@ -126,7 +135,7 @@ class PatternParams:
             if not getattr(self, name) > 0:
                 raise ValueError(f"gait parameter {name} must be > 0, got {getattr(self, name)!r}")
         for name in ("heel_toe_m", "swing_height_m", "max_speed_change_m_s",
-                     "max_turn_change_rad_s", "min_replan_swing_s"):
+                     "max_turn_change_rad_s", "min_replan_swing_s", "virtual_moment_deadband_nm"):
             if getattr(self, name) < 0:
                 raise ValueError(f"gait parameter {name} must be >= 0, got {getattr(self, name)!r}")
 
@@ -183,6 +192,19 @@ class WalkingPatternGenerator:
         time_s: the time of the first tick.
         solver: the boundary-condition program (one is built if not given).
         memoize_cyclic: reuse the cyclic gait of a command and feet geometry seen before.
+
+    Records (read them after a run; the generator only appends):
+        replans: boundary-condition solves so far (one at each step's start, one per replan,
+            a second one after a step change).
+        replan_log: ``(reason, seconds)`` of each replan: ``"step"`` (the next step begins),
+            ``"command"`` (a new command), ``"virtual"`` (periodic, while ``M_virtual`` acts).
+        step_changes: one dict per change of a step's landing point or single-support
+            duration by the step search (Sec. VI-A/B; its closed-form fallback is Eq. 34):
+            ``time_s`` (the first tick planned with the change), ``step_index``, ``foot`` (the
+            swing foot, "left"/"right"), ``landing_change_m`` (world x, y: this change alone),
+            ``single_support_s`` (the step's single support from then on), ``solved`` (the
+            search converged; otherwise the closed form was used) and ``residual_m`` (the
+            divergent component's distance from the boundary condition that remains).
     """
 
     def __init__(self, params: PatternParams, dt_s: float, feet: np.ndarray,
@@ -217,7 +239,7 @@ class WalkingPatternGenerator:
         self.replan_log: list[tuple[str, float]] = []  # (reason, seconds) of each replan
         self._cyclic_cache: dict | None = {} if memoize_cyclic else None
         self._step_searches: dict[int, StepSearch] = {}
-        self.step_changes: list[dict] = []  # each change of a landing point and duration
+        self.step_changes: list[dict] = []  # each change of a landing point or duration
         self.replans = 0
         self.boundary_failures = 0
         self._enter(self._stand_phase(0, 0, feet, np.asarray(com_xy_m, float)[:2]))
@@ -298,9 +320,12 @@ class WalkingPatternGenerator:
 
     def step(self, m_virtual_nm: np.ndarray | None = None) -> None:
         """Advance one tick; ``m_virtual_nm`` (x, y, ZMP convention of Eq. 3: it accelerates the
-        pendulum along the axis) acts on the model's pendulum during it (Sec. VI-B)."""
+        pendulum along the axis) acts on the model's pendulum during it (Sec. VI-B), unless its
+        norm is at most ``virtual_moment_deadband_nm``: then it counts as zero (so does a NaN
+        moment)."""
         p = self._pendulum_zmp_now(self._row())
-        if m_virtual_nm is not None and (m_virtual_nm[0] != 0 or m_virtual_nm[1] != 0):
+        if m_virtual_nm is not None and (math.hypot(m_virtual_nm[0], m_virtual_nm[1])
+                                         > self.p.virtual_moment_deadband_nm):
             # x'' = w^2 (x - p) + M / (m h) = w^2 (x - (p - M / (m g)))
             p = p - np.asarray(m_virtual_nm, float) / (self.m_p * GRAVITY_M_S2)
             self._m_virtual_acted = True

@@ -5,6 +5,7 @@ every trajectory continuous, and M_virtual accelerates its pendulum (Eq. 3)."""
 
 import itertools
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -237,3 +238,55 @@ def test_a_step_changed_in_double_support_keeps_the_shortest_single_support():
     changes = [c for c in gen.step_changes if c["step_index"] == gen.step_changes[0]["step_index"]]
     assert changes, "a 400 N virtual push must change the step"
     assert min(c["single_support_s"] for c in changes) >= PARAMS.min_single_support_s - DT / 2
+
+
+def _walk_with_virtual_moments(deadband_nm: float, push_force_n: float):
+    """4 s of walking in place under a calm walk's virtual moment (0.3 Nm, turning with the
+    step: calm walking in place on the full robot asks for up to 0.33 Nm), with a virtual push
+    for 0.1 s at 3.2 s (the start of a double support). Returns the generator and its
+    periodic replans before the push."""
+    params = replace(PARAMS, virtual_moment_deadband_nm=deadband_nm)
+    gen = WalkingPatternGenerator(params, DT, FEET, np.zeros(2))
+    gen.start(MoveCommand(step_s=0.5, double_support_s=0.1))
+    push = np.array([push_force_n * params.pendulum_height_m, 0.0])
+    calm = None
+    for _ in range(4000):
+        t = gen.time_s
+        if calm is None and t >= 3.2 - 1e-9:
+            calm = sum(reason == "virtual" for reason, _ in gen.replan_log)
+        angle = 2.0 * math.pi * t / 0.5
+        gen.step(push if 3.2 - 1e-9 <= t < 3.3 - 1e-9 else 0.3 * np.array([math.cos(angle),
+                                                                             math.sin(angle)]))
+    return gen, calm
+
+
+def test_calm_walking_replans_once_a_step_and_a_push_still_replans_and_changes_the_step():
+    """The deadband on M_virtual (Sec. VI-B): a calm walk's fraction of a newton-metre starts
+    no replan every 20 ms (160 periods in the 3.2 s before the push); without the deadband it
+    does. A push above it still replans every 20 ms while it acts, and changes the step."""
+    gen, calm = _walk_with_virtual_moments(PARAMS.virtual_moment_deadband_nm, 200.0)
+    assert calm == 0
+    steps = sum(reason == "step" for reason, _ in gen.replan_log)
+    assert steps == 7  # one replan as each step begins
+    assert sum(reason == "virtual" for reason, _ in gen.replan_log) >= 5
+    assert gen.step_changes and gen.step_changes[0]["time_s"] >= 3.2
+    assert gen.step_changes[0]["landing_change_m"][0] > 0.05
+    _, calm_without = _walk_with_virtual_moments(0.0, 200.0)
+    assert calm_without >= 150
+
+
+def test_a_virtual_moment_within_the_deadband_is_no_moment():
+    a, b = _generator(), _generator()
+    for g in (a, b):
+        g.start(MoveCommand(step_s=0.5, double_support_s=0.1))
+    small = np.array([0.6, -0.8]) * PARAMS.virtual_moment_deadband_nm  # norm: the deadband
+    for _ in range(1500):
+        a.step()
+        b.step(small)
+    assert np.array_equal(a.x, b.x) and np.array_equal(a.xdot, b.xdot)
+    assert a.replans == b.replans
+    b.step(1.01 * small)  # just above it, the moment acts
+    a.step()
+    assert not np.array_equal(a.xdot, b.xdot)
+    with pytest.raises(ValueError, match="virtual_moment_deadband_nm"):
+        replace(PARAMS, virtual_moment_deadband_nm=-1.0).validate()
