@@ -96,3 +96,86 @@ def test_criteria_lines_say_which_criterion_failed_with_value_and_limit():
                             "max_qp_failures": {"value": 0, "limit": 0, "passed": True}}}
     assert criteria_lines(summary) == ["FAIL max_steps: 3 (limit 0)",
                                        "ok   max_qp_failures: 0 (limit 0)"]
+
+
+def test_the_summary_has_the_real_time_factor_of_the_closed_loop(tmp_path):
+    """Simulated seconds per wall-clock second of the ticks (its value depends on the
+    machine: only its presence and sanity are checked)."""
+    import math
+
+    result = run_scenario(apply_overrides(load_scenario("pd-stand"), ["duration_s=0.3"]),
+                          out_dir=tmp_path)
+    factor = result.summary["real_time_factor"]
+    assert isinstance(factor, float) and factor > 0 and math.isfinite(factor)
+    assert json.loads((tmp_path / "summary.json").read_text())["real_time_factor"] == factor
+
+
+PUSH_S = 2.2  # the start of a double support, as in push-in-place (3.2 s), a step earlier
+
+
+@pytest.fixture(scope="module")
+def pushed_walk():
+    """A 200 N push while walking in place (push-in-place's step change, 3 s), with the
+    controller the runner built and the gait generator's count of periodic replans (those
+    M_virtual asks for) when the push begins."""
+    from wbc.app import runner
+
+    built = []
+
+    def make_controller(*args, **kwargs):
+        built.append(make(*args, **kwargs))
+        return built[-1]
+
+    class BeforePush:
+        virtual_replans = None
+
+        def on_tick(self, row):
+            if self.virtual_replans is None and row["time_s"] >= PUSH_S - 1e-9:
+                self.virtual_replans = sum(r == "virtual" for r, _ in built[0].gait.replan_log)
+
+    make, before = runner._make_controller, BeforePush()
+    scenario = apply_overrides(load_scenario("push-in-place"), [
+        "duration_s=3.0", "push.force_n=200", f"push.start_s={PUSH_S}"])
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(runner, "_make_controller", make_controller)
+        result = run_scenario(scenario, observers=[before])
+    return result, built[0], before.virtual_replans
+
+
+def test_the_walking_summary_takes_its_step_changes_from_the_gait_generator(pushed_walk):
+    from wbc.app.summary import gait_step_changes
+
+    result, controller, _ = pushed_walk
+    record = controller.gait.step_changes
+    changes = result.summary["walking"]["step_changes"]
+    assert record and changes == gait_step_changes(record)
+    assert len(changes) == 1  # the 200 N push changes one step, in several replans
+    change = changes[0]
+    assert set(change) == {"step_index", "foot", "time_s", "landing_change_m",
+                           "single_support_s"}
+    assert change["landing_change_m"][0] > 0.1 and change["single_support_s"] < 0.4
+    assert change["time_s"] == record[0]["time_s"]
+    # the record is what the log shows: the plan moves at that tick, by that much in all
+    log = result.log
+    rows = np.flatnonzero(log["gait_step"] == change["step_index"])
+    k = ("left", "right").index(change["foot"])
+    plan = log["landing_plan"][rows, k, :2]
+    moved = np.flatnonzero(np.linalg.norm(plan - plan[0], axis=1) > 1e-6)
+    assert log["time_s"][rows[moved[0]]] == pytest.approx(change["time_s"], abs=1e-6)
+    np.testing.assert_allclose(plan[-1] - plan[0], change["landing_change_m"], atol=1e-9)
+    single = np.sum(log["gait_phase"][rows] == 2.0) * 0.001  # gait.phases: 2 = single support
+    assert single == pytest.approx(change["single_support_s"], abs=1e-6)
+    order = [name for name, _ in result.summary["walking"]["response_order_s"]]
+    assert order == ["flywheel", "pendulum", "step change"]
+
+
+def test_calm_walking_does_not_replan_for_the_tiny_virtual_moment_a_push_still_does(pushed_walk):
+    """The deadband on M_virtual: 1.7 s of calm walking before the push (85 replan periods
+    of 20 ms) asks for no periodic replan; the push asks for them, and changes the step."""
+    result, controller, calm = pushed_walk
+    gait = controller.gait
+    assert calm == 0
+    pushed = sum(reason == "virtual" for reason, _ in gait.replan_log)
+    assert pushed >= 10  # every 20 ms while the push's moment acts
+    assert gait.step_changes
+    assert not result.summary["fell"]

@@ -102,6 +102,7 @@ def _print_summary(summary: dict[str, Any]) -> None:
     print(f"QP failures     {summary['qp_failures']}")
     tick = summary["tick_us"]
     print(f"controller tick {tick['median']:.0f} us median, {tick['p99']:.0f} us p99")
+    print(f"real time       {summary.get('real_time_factor', float('nan')):.2f}x (simulated s per wall s)")
     print(f"steps           {len(summary['steps'])}")
     split = summary.get("split")
     if split:

@@ -12,26 +12,101 @@ __all__ = ["TickLog", "load_log"]
 
 
 class TickLog:
-    """Collects rows of named scalars and arrays; every row must have the same keys.
+    """Collects rows of named scalars and arrays; every row must have the same keys, and each
+    key the same shape in every row.
+
+    The first row fixes the keys and their shapes; each key then gets a float64 block of
+    ``(rows, *shape)`` that the rows are written into in place (booleans and integers become
+    floats), and a full block is followed by a new, larger one, so an append costs one array
+    assignment per key and nothing is copied while the log grows.
+
+    Args:
+        expected_rows: rows to reserve at the first append (the run's tick count, if known);
+            the log grows beyond it when needed.
 
     ``units`` maps a key to its unit string; it is saved with the arrays under ``__units__``.
     """
 
-    def __init__(self) -> None:
-        self._columns: dict[str, list] = {}
+    MIN_BLOCK_ROWS = 1024
+
+    def __init__(self, expected_rows: int | None = None) -> None:
         self.units: dict[str, str] = {}
         self.n_rows = 0
+        self._expected = max(int(expected_rows), 1) if expected_rows else self.MIN_BLOCK_ROWS
+        self._shapes: dict[str, tuple[int, ...]] = {}  # each key's shape, from the first row
+        self._array_shapes: tuple[tuple[str, tuple[int, ...]], ...] = ()  # the non-scalar keys
+        self._done: dict[str, list[np.ndarray]] = {}  # full blocks per key
+        self._block: dict[str, np.ndarray] = {}  # the block being written, per key
+        self._row = 0  # next row in the current block
+        self._block_rows = 0
 
     def append(self, row: dict[str, float | np.ndarray]) -> None:
-        if self.n_rows and row.keys() != self._columns.keys():
-            extra = sorted(set(row) ^ set(self._columns))
+        if self._row == self._block_rows:  # the first row, or the block is full
+            if not self.n_rows:
+                self._learn(row)
+            self._new_block()
+        block, i = self._block, self._row
+        if row.keys() != block.keys():
+            extra = sorted(set(row) ^ set(block))
             raise KeyError(f"log row keys differ from the first row's: {extra}")
-        for key, value in row.items():
-            self._columns.setdefault(key, []).append(np.array(value, dtype=float, copy=True))
+        try:
+            for key, value in row.items():
+                block[key][i] = value
+            # an array smaller than the first row's would broadcast into the row silently
+            for key, shape in self._array_shapes:
+                if row[key].shape != shape:
+                    raise ValueError(key)
+        except (TypeError, ValueError, AttributeError):
+            self._reject(row)
+        self._row = i + 1
         self.n_rows += 1
 
+    def _learn(self, row: dict[str, float | np.ndarray]) -> None:
+        shapes = {key: np.shape(np.asarray(value, dtype=float)) for key, value in row.items()}
+        self._shapes = shapes
+        self._array_shapes = tuple((k, shape) for k, shape in shapes.items() if shape)
+        self._done = {key: [] for key in row}
+        self._block = dict.fromkeys(row)  # the keys, in the row's order
+
+    def _reject(self, row: dict[str, float | np.ndarray]) -> None:
+        """Raise a :class:`ValueError` naming the first value of ``row`` that does not have its
+        key's shape (that of the first row's value), or cannot be a float."""
+        for key, value in row.items():
+            try:
+                shape = np.shape(np.asarray(value, dtype=float))
+            except (TypeError, ValueError):
+                raise ValueError(f"log row {self.n_rows}: {key}={value!r} is not a number or "
+                                 "an array of numbers") from None
+            if shape != self._shapes[key]:
+                raise ValueError(f"log row {self.n_rows}: {key} has shape {shape}, the first "
+                                 f"row's had {self._shapes[key]}")
+        raise ValueError(f"log row {self.n_rows} does not fit the log")  # not reached
+
+    def _new_block(self) -> None:
+        if self._block_rows:
+            for key, block in self._block.items():
+                self._done[key].append(block)
+        rows = self._expected if not self.n_rows else max(self.MIN_BLOCK_ROWS, self.n_rows)
+        self._block = {key: np.empty((rows, *self._shapes[key])) for key in self._block}
+        self._block_rows, self._row = rows, 0
+
     def arrays(self) -> dict[str, np.ndarray]:
-        return {k: np.stack(v) for k, v in self._columns.items()}
+        """The columns, ``(n_rows, *shape)`` float arrays, read-only (they share memory with
+        the log: copy one to change it)."""
+        if not self.n_rows:
+            return {}
+        if self._done[next(iter(self._done))]:  # join the blocks into one, once
+            n = self.n_rows
+            self._block = {key: np.concatenate([*self._done[key], block[:self._row]])
+                           for key, block in self._block.items()}
+            self._done = {key: [] for key in self._block}
+            self._block_rows = self._row = n
+        out = {}
+        for key, block in self._block.items():
+            view = block[:self._row]
+            view.flags.writeable = False
+            out[key] = view
+        return out
 
     def save(self, path: Path) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)

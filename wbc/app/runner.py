@@ -8,6 +8,7 @@ import json
 import math
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -160,30 +161,44 @@ def run_scenario(
     com_height0 = sim.truth().com_world[2]
     controller.reset(sim.measure())
 
-    log = TickLog()
-    log.units.update(_UNITS)
     n_ticks = round(scenario.duration_s / sim.control_period_s)
+    log = TickLog(expected_rows=n_ticks)
+    log.units.update(_UNITS)
     driver = GaitDriver(schedule)
     recorder = VideoRecorder(sim, video) if video is not None else None
     try:
-        fell = _loop(scenario, sim, controller, driver, log, n_ticks, com_height0, progress,
+        loop = _loop(scenario, sim, controller, driver, log, n_ticks, com_height0, progress,
                      observers, recorder)
     finally:
         if recorder is not None:
             recorder.close()
 
-    return finish_run(scenario, log, fell, out_dir, solver)
+    return finish_run(scenario, log, loop.fell, out_dir, solver, controller=controller,
+                      real_time_factor=loop.real_time_factor)
 
 
 def finish_run(scenario: Scenario, log: TickLog, fell: bool, out_dir: Path | None = None,
-               solver: str | None = None) -> RunResult:
+               solver: str | None = None, *, controller=None,
+               real_time_factor: float | None = None) -> RunResult:
     """Summarize a run's log, check the scenario's criteria and, with ``out_dir``, write
-    ``log.npz`` and ``summary.json`` there."""
+    ``log.npz`` and ``summary.json`` there.
+
+    Args:
+        controller: the controller that ran; a walking controller's gait generator
+            (``controller.gait``) gives the walking summary its ``step_changes`` (without
+            one the summary has none).
+        real_time_factor: simulated seconds per wall-clock second of the closed loop, if
+            measured (the summary's ``real_time_factor``).
+    """
     arrays = log.arrays()
-    summary = summarize(arrays, fell, flat_keys(scenario.tree))
+    gait = getattr(controller, "gait", None)
+    summary = summarize(arrays, fell, flat_keys(scenario.tree),
+                        step_changes=getattr(gait, "step_changes", None))
     summary["scenario"] = scenario.name
     if solver is not None:
         summary["solver"] = solver
+    if real_time_factor is not None:
+        summary["real_time_factor"] = real_time_factor
     summary["criteria"] = check_criteria(scenario.criteria, summary, arrays)
     passed = (not fell) and all(c["passed"] for c in summary["criteria"].values())
     summary["passed"] = passed
@@ -210,8 +225,8 @@ def tick_row(sim: Simulator, meas, command, controller, controller_s: float) -> 
         "q": truth.q,
         "v": truth.v,
         "torque_nm": command.torque_nm,
-        "ft_left": np.r_[meas.ft_left.force_n, meas.ft_left.torque_nm],
-        "ft_right": np.r_[meas.ft_right.force_n, meas.ft_right.torque_nm],
+        "ft_left": np.concatenate((meas.ft_left.force_n, meas.ft_left.torque_nm)),
+        "ft_right": np.concatenate((meas.ft_right.force_n, meas.ft_right.torque_nm)),
         "gyro_rad_s": meas.gyro_rad_s,
         "accel_m_s2": meas.accel_m_s2,
         "controller_s": controller_s,
@@ -226,28 +241,45 @@ def has_fallen(row: dict[str, Any], com_height0_m: float) -> bool:
             or row["com_world"][2] < FALL_COM_HEIGHT_RATIO * com_height0_m)
 
 
+@dataclass(frozen=True)
+class _LoopResult:
+    fell: bool
+    wall_s: float  # wall-clock time from the first tick's start to the last tick's end
+    simulated_s: float  # simulated time over the same ticks
+
+    @property
+    def real_time_factor(self) -> float | None:
+        """Simulated seconds per wall-clock second (``None`` if no tick ran)."""
+        return self.simulated_s / self.wall_s if self.wall_s > 0 else None
+
+
 def _loop(scenario: Scenario, sim: Simulator, controller, driver: GaitDriver, log: TickLog,
           n_ticks: int, com_height0: float, progress, observers: Sequence[TickObserver],
-          recorder: VideoRecorder | None) -> bool:
-    """The closed loop, tick by tick; returns whether the robot fell."""
+          recorder: VideoRecorder | None) -> _LoopResult:
+    """The closed loop, tick by tick: whether the robot fell, and how long the loop took
+    against the time it simulated (the ticks only: start-up and the summary excluded)."""
     report_every = max(1, round(0.1 / sim.control_period_s))
+    clock, append, fell = time.perf_counter, log.append, False
+    sim_start = sim.time_s
+    start = clock()
     for tick in range(n_ticks):
         meas = sim.measure()
         driver.update(controller, meas.time_s)
-        t0 = time.perf_counter()
+        t0 = clock()
         command = controller.compute(meas)
-        row = tick_row(sim, meas, command, controller, time.perf_counter() - t0)
-        log.append(row)
+        row = tick_row(sim, meas, command, controller, clock() - t0)
+        append(row)
         for observer in observers:
             observer.on_tick(row)
         if recorder is not None:
             recorder.capture()
         if has_fallen(row, com_height0):
-            return True
+            fell = True  # the tick that fell is not stepped: it simulated nothing
+            break
         sim.step(command.torque_nm)
         if progress is not None and tick % report_every == 0:
             progress(sim.time_s, scenario.duration_s)
-    return False
+    return _LoopResult(fell, clock() - start, sim.time_s - sim_start)
 
 
 def _recovery_time_s(log: dict[str, np.ndarray], threshold_deg: float, after_s: float) -> float:

@@ -1,15 +1,17 @@
 # SPDX-License-Identifier: Apache-2.0
-"""Summaries computed from a run's log (never from the controller's insides)."""
+"""Summaries computed from a run's log (never from the controller's insides), and from the
+records the gait generator keeps of its own decisions (its step changes)."""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
-__all__ = ["criteria_lines", "detect_steps", "response_order", "split_statistics", "step_changes",
-           "summarize", "walking_statistics"]
+__all__ = ["criteria_lines", "detect_steps", "gait_step_changes", "response_order",
+           "split_statistics", "summarize", "walking_statistics"]
 
 CONTACT_FZ_N = 20.0
 """A foot is in contact while its vertical contact force exceeds this (N)."""
@@ -66,8 +68,13 @@ def _percentiles_us(samples_s: np.ndarray) -> dict[str, float]:
     return {"median": float(np.median(samples_s) * 1e6), "p99": float(np.percentile(samples_s, 99) * 1e6)}
 
 
-def summarize(log: dict[str, np.ndarray], fell: bool, params: dict[str, Any]) -> dict[str, Any]:
-    """The run summary: the keys every scenario reports, then the parameters as run."""
+def summarize(log: dict[str, np.ndarray], fell: bool, params: dict[str, Any],
+              step_changes: Sequence[dict[str, Any]] | None = None) -> dict[str, Any]:
+    """The run summary: the keys every scenario reports, then the parameters as run.
+
+    ``step_changes``: the gait generator's record of its step changes
+    (``WalkingPatternGenerator.step_changes``); without it a walking summary has no
+    ``step_changes`` and its response order no step change."""
     time_s = log["time_s"]
     com = log["com_world"]
     incl = log["inclination_deg"]
@@ -85,20 +92,23 @@ def summarize(log: dict[str, np.ndarray], fell: bool, params: dict[str, Any]) ->
     if "m_stab" in log:
         summary["split"] = split_statistics(log)
     if "landing_plan" in log and np.any(log["gait_phase"] > 0):
-        summary["walking"] = walking_statistics(log, summary["steps"])
+        walking = summary["walking"] = walking_statistics(log, summary["steps"], step_changes)
         push_s = float(params.get("push.start_s", math.nan))
         if params.get("push.force_n") and math.isfinite(push_s):
-            summary["walking"]["response_order_s"] = response_order(log, push_s)
+            walking["response_order_s"] = response_order(log, push_s,
+                                                         step_changes=walking.get("step_changes"))
     return summary
 
 
-def walking_statistics(log: dict[str, np.ndarray], steps: list[dict[str, Any]]) -> dict[str, Any]:
+def walking_statistics(log: dict[str, np.ndarray], steps: list[dict[str, Any]],
+                       step_changes: Sequence[dict[str, Any]] | None = None) -> dict[str, Any]:
     """How the walk followed its plan; adds ``landing_error_m`` to each step of ``steps``.
 
     Landing error: the sole centre (x, y, ground truth) at the detected touchdown against the
     landing point the gait generator planned for that foot just before it. CoM tracking
     error: horizontal distance of the true centre of mass from the controller's reference,
-    over the ticks the gait is not standing still."""
+    over the ticks the gait is not standing still. ``step_changes`` (the generator's record,
+    if given) becomes ``step_changes``, one entry per changed step (:func:`gait_step_changes`)."""
     time_s = log["time_s"]
     errors = []
     for step in steps:
@@ -108,51 +118,50 @@ def walking_statistics(log: dict[str, np.ndarray], steps: list[dict[str, Any]]) 
         error = float(np.linalg.norm(log["sole_center_world"][touchdown, k, :2] - planned))
         step["landing_error_m"] = error
         errors.append(error)
-    changes = step_changes(log)
     moving = log["gait_phase"] > 0
     com_err = np.linalg.norm(log["com_world"][:, :2] - log["com_ref"][:, :2], axis=1)[moving]
-    return {
+    out = {
         "steps_planned": int(np.max(log["gait_step"])),
         "max_landing_error_m": float(max(errors)) if errors else math.nan,
         "mean_landing_error_m": float(np.mean(errors)) if errors else math.nan,
         "com_tracking_max_m": float(np.max(com_err)) if com_err.size else math.nan,
         "com_tracking_rms_m": float(np.sqrt(np.mean(com_err**2))) if com_err.size else math.nan,
-        "step_changes": changes,
         "dcm_errors": dcm_errors_at_step_ends(log),
     }
-
-
-SINGLE_SUPPORT_CODE = 2.0  # gait.phases.PHASES.index("single")
-
-
-def step_changes(log: dict[str, np.ndarray], tolerance_m: float = 1e-3) -> list[dict[str, Any]]:
-    """The steps whose landing point the generator moved while they were under way (Sec.
-    VI-A/B): step index, foot, when it first moved, the change (m, world x and y) and the
-    single-support duration the step then had (s)."""
-    time_s, index, plan = log["time_s"], log["gait_step"], log["landing_plan"]
-    dt = float(time_s[1] - time_s[0]) if time_s.size > 1 else 0.0
-    out = []
-    for k in np.unique(index):
-        rows = np.flatnonzero(index == k)
-        moved = np.linalg.norm(plan[rows, :, :2] - plan[rows[0], :, :2], axis=2)  # (n, 2)
-        if moved.max() <= tolerance_m:
-            continue
-        first, foot = np.unravel_index(int(np.argmax(moved > tolerance_m)), moved.shape)
-        single = int(np.sum(log["gait_phase"][rows] == SINGLE_SUPPORT_CODE))
-        out.append({
-            "step_index": int(k), "foot": ("left", "right")[foot],
-            "time_s": float(time_s[rows[first]]),
-            "landing_change_m": [float(v) for v in plan[rows[-1], foot, :2] - plan[rows[0], foot, :2]],
-            "single_support_s": single * dt,
-        })
+    if step_changes is not None:
+        out["step_changes"] = gait_step_changes(step_changes)
     return out
 
 
-def response_order(log: dict[str, np.ndarray], after_s: float, moment_nm: float = 5.0
+def gait_step_changes(records: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The steps whose landing point or duration the gait generator changed while they were
+    under way (Sec. VI-A/B), one entry per step, from the generator's own record
+    (``WalkingPatternGenerator.step_changes``, one entry per change): ``step_index``,
+    ``foot`` (the one that swings), ``time_s`` (the first change), ``landing_change_m`` (world
+    x and y, m: all of the step's changes together) and ``single_support_s`` (the step's
+    single support after its last change, s)."""
+    out: dict[int, dict[str, Any]] = {}
+    for change in records:
+        index = int(change["step_index"])
+        dx, dy = (float(v) for v in change["landing_change_m"])
+        entry = out.get(index)
+        if entry is None:
+            out[index] = {"step_index": index, "foot": change["foot"],
+                          "time_s": float(change["time_s"]), "landing_change_m": [dx, dy],
+                          "single_support_s": float(change["single_support_s"])}
+        else:
+            entry["landing_change_m"] = [entry["landing_change_m"][0] + dx,
+                                         entry["landing_change_m"][1] + dy]
+            entry["single_support_s"] = float(change["single_support_s"])
+    return sorted(out.values(), key=lambda e: e["time_s"])
+
+
+def response_order(log: dict[str, np.ndarray], after_s: float, moment_nm: float = 5.0,
+                   step_changes: Sequence[dict[str, Any]] | None = None
                    ) -> list[tuple[str, float]]:
     """When each part of the integrated control first responded after ``after_s`` (s):
-    the flywheel and the pendulum (their moment above ``moment_nm``) and the first step change,
-    in that order of time."""
+    the flywheel and the pendulum (their moment above ``moment_nm``) and the first of
+    ``step_changes`` (entries with ``time_s``), in order of time."""
     time_s = log["time_s"]
     late = time_s >= after_s
     out = []
@@ -160,7 +169,7 @@ def response_order(log: dict[str, np.ndarray], after_s: float, moment_nm: float 
         hits = np.flatnonzero(late & (np.nan_to_num(np.abs(log[key])).max(axis=1) > moment_nm))
         if hits.size:
             out.append((name, float(time_s[hits[0]] - after_s)))
-    changes = [c for c in step_changes(log) if c["time_s"] >= after_s]
+    changes = [c for c in step_changes or () if c["time_s"] >= after_s]
     if changes:
         out.append(("step change", changes[0]["time_s"] - after_s))
     return sorted(out, key=lambda item: item[1])
