@@ -262,6 +262,18 @@ class WalkingPatternGenerator:
         self._enter(self._walk_phase(self.phase.index + 1, self.tick, 1 - swing, self.phase.feet,
                                      start_zmp=self._current_zmp(), first=True))
 
+    def displace_pendulum(self, com_m: np.ndarray, com_vel_m_s: np.ndarray) -> None:
+        """Move the model's pendulum so that the model's CoM moves by ``com_m`` (m, x and y)
+        and its velocity by ``com_vel_m_s`` (m/s): a model displacement made elsewhere (the
+        controller's standing model pendulum, Eq. 3) handed over to the generator, which plans
+        from it at its next plan. Standing only (a walking plan would not see it until the
+        next replan)."""
+        if self.phase.kind != "stand":
+            raise RuntimeError("displace_pendulum() while walking")
+        share = self.m_p / self.m
+        self.x = self.x + np.asarray(com_m, float)[:2] / share
+        self.xdot = self.xdot + np.asarray(com_vel_m_s, float)[:2] / share
+
     def set_command(self, command: MoveCommand) -> None:
         """Change the command now; the current swing foot is redirected if there is time."""
         command.validate(self.p.limits)

@@ -40,3 +40,29 @@ def test_walk_forward_at_the_papers_speed_then_stop():
     assert np.linalg.norm(log["com_vel_world"][-1, :2]) < 0.05
     assert s["walking"]["max_landing_error_m"] < 0.02
     assert s["walking"]["com_tracking_max_m"] < 0.02
+
+
+def test_a_standing_model_pendulum_is_handed_to_the_gait_when_walking_starts(spec, robot):
+    """Pushed while standing, the controller's model pendulum is displaced (Eq. 3); walking
+    hands that displacement to the gait generator (whose pendulum M_virtual moves from then
+    on): the CoM reference stays where it was and the controller's pendulum is at zero."""
+    from gait.step_plan import MoveCommand
+    from wbc.control.controller import BalanceController, BalanceParams
+    from wbc.sim import Simulator
+    from wbc.sim.push import Push
+
+    sim = Simulator(spec, robot.joint_names,
+                    pushes=(Push(force_n=120.0, start_s=0.1, duration_s=0.1),))
+    sim.reset(robot.nominal_configuration())
+    ctrl = BalanceController(robot, BalanceParams(), None, sim.control_period_s)
+    ctrl.reset(sim.measure())
+    for _ in range(300):
+        sim.step(ctrl.compute(sim.measure()).torque_nm)
+    displaced = ctrl.pendulum.x.copy()
+    assert np.linalg.norm(displaced) > 1e-3, "the push displaced the model pendulum"
+    before = ctrl.com_ref[:2].copy()
+    ctrl.start_walking(MoveCommand(step_s=0.5, double_support_s=0.1))
+    sim.step(ctrl.compute(sim.measure()).torque_nm)
+    np.testing.assert_allclose(ctrl.pendulum.x, 0.0)
+    # one tick later the reference has moved by at most that tick's motion
+    assert np.linalg.norm(ctrl.com_ref[:2] - before) < 1e-3

@@ -165,7 +165,14 @@ class BalanceController:
     # -- walking commands ------------------------------------------------------------------
 
     def start_walking(self, command: MoveCommand, first_swing: str = "right") -> None:
-        """Start walking from standing (the gait generator plans from the next tick)."""
+        """Start walking from standing (the gait generator plans from the next tick).
+
+        The standing model pendulum's displacement (Eq. 3) is handed to the gait generator's
+        pendulum: walking, the pendulum part of the split goes to the generator as M_virtual
+        and the controller's own model pendulum no longer moves, so a displacement left in it
+        would offset the CoM reference for the whole walk."""
+        self.gait.displace_pendulum(self.pendulum.x, self.pendulum.xdot)
+        self.pendulum.reset()
         self.gait.start(command, first_swing)
 
     def set_move_command(self, command: MoveCommand) -> None:

@@ -212,6 +212,7 @@ class Simulator:
         self.control_period_s = self.steps_per_tick * timestep_s
         self._actuator_dof = self._actuator_order(joint_names)
         self._id = self._resolve_ids()
+        self._wrenches = np.zeros((0, 6))
         self.mass_kg = float(self.model.body_subtreemass[self._id["root"]])
 
     def _actuator_order(self, joint_names: tuple[str, ...]) -> np.ndarray:
@@ -315,19 +316,21 @@ class Simulator:
         """Summed contact force (N, world) on each sole, (2, 3): left, right."""
         m, d = self.model, self.data
         out = np.zeros((2, 3))
-        soles = (self._id["left_sole"], self._id["right_sole"])
-        wrench = np.zeros(6)
-        for i in range(d.ncon):
-            con = d.contact[i]
-            for k, sole in enumerate(soles):
-                b1, b2 = m.geom_bodyid[con.geom1], m.geom_bodyid[con.geom2]
-                if sole not in (b1, b2):
-                    continue
-                mujoco.mj_contactForce(m, d, i, wrench)
-                frame = con.frame.reshape(3, 3)  # rows: contact normal and tangents, world
-                f_world = frame.T @ wrench[:3]
-                # the contact force acts on geom2's body from geom1's; flip for geom1
-                out[k] += f_world if b2 == sole else -f_world
+        n = d.ncon
+        if n == 0:
+            return out
+        contacts = d.contact
+        body1, body2 = m.geom_bodyid[contacts.geom1], m.geom_bodyid[contacts.geom2]
+        wrenches = self._wrenches if self._wrenches.shape[0] >= n else np.zeros((n, 6))
+        self._wrenches = wrenches
+        for i in range(n):
+            mujoco.mj_contactForce(m, d, i, wrenches[i])
+        # rows of each contact frame: the normal and the tangents, world
+        forces = np.einsum("nji,nj->ni", contacts.frame.reshape(n, 3, 3), wrenches[:n, :3])
+        for k, sole in enumerate((self._id["left_sole"], self._id["right_sole"])):
+            # the contact force acts on geom2's body from geom1's; flip for geom1
+            sign = (body2 == sole).astype(float) - (body1 == sole)
+            out[k] = sign @ forces
         return out
 
     # -- stepping ------------------------------------------------------------------------

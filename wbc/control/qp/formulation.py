@@ -442,7 +442,7 @@ class WholeBodyQp:
         self._box_starts = np.cumsum([0] + [o.size for o in order[:-1]])
         self._active_names = [c.name for c in inequalities] + [b.name for b in bounds]
         self._never_active = dict.fromkeys(
-            set(self.inequalities) | set(self.bounds) - set(self._active_names), False)
+            (set(self.inequalities) | set(self.bounds)) - set(self._active_names), False)
         self._n_varying = nv_rows = sum(t.n_rows for t in tasks if not t.constant)
         constant, w_constant = self.Q[nv_rows:], self.task_weights[nv_rows:]
         self._h_constant = (constant * w_constant[:, None]).T @ constant
@@ -488,8 +488,9 @@ class WholeBodyQp:
         slack_in = np.minimum(cx - self.l, self.u - cx)
         slack_box = np.minimum(x - self.lb, self.ub - x)
         slack_box[self.lb == self.ub] = np.inf
-        smallest = np.r_[np.minimum.reduceat(slack_in, self._in_starts),
-                         np.minimum.reduceat(slack_box[self._box_order], self._box_starts)]
+        smallest = np.concatenate((np.minimum.reduceat(slack_in, self._in_starts),
+                                   np.minimum.reduceat(slack_box[self._box_order],
+                                                       self._box_starts)))
         return {**self._never_active, **dict(zip(self._active_names, (smallest <= tol).tolist()))}
 
 
