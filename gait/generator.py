@@ -13,9 +13,11 @@ plans, and it accepts each tick a virtual external moment ``M_virtual`` (Sec. VI
 accelerates the pendulum; the next replan starts from the pendulum as it is, so what
 ``M_virtual`` did flows into the plan. Replans happen at each step change, when the command
 changes, and every ``replan_period_s`` while ``M_virtual`` acts. A moment whose norm is at
-most ``virtual_moment_deadband_nm`` does not act: in calm walking the controller's pendulum
-moment is a fraction of a newton-metre (a fraction of a millimetre of ZMP), and replanning
-every ``replan_period_s`` for it would change nothing but the cost. The pendulum's state is never
+most ``virtual_moment_deadband_nm`` moves the pendulum but starts no periodic replan (unless
+a larger one acted less than ``virtual_moment_hold_s`` ago, as in a push's recovery): in calm
+walking the controller's pendulum moment is a fraction of a newton-metre (a fraction of a
+millimetre of ZMP), and replanning every ``replan_period_s`` for it would change nothing but
+the cost; the replan at the step's end takes the pendulum as it is. The pendulum's state is never
 reset and a replanned swing foot starts from its current position, velocity and acceleration,
 so every trajectory stays continuous through a replan.
 
@@ -71,9 +73,11 @@ class PatternParams:
         max_speed_change_m_s: largest change of the walking speed from one step to the next.
         max_turn_change_rad_s: largest change of the turning rate per step.
         replan_period_s: replan period while ``M_virtual`` acts (s).
-        virtual_moment_deadband_nm: a virtual moment whose norm (x, y) is at most this is
-            taken as zero (Nm): it neither accelerates the pendulum nor starts the periodic
-            replans. 1 Nm is about 2 mm of equivalent ZMP for the 50 kg biped130; there calm
+        virtual_moment_deadband_nm: a virtual moment whose norm (x, y) is at most this (Nm)
+            accelerates the pendulum but starts no periodic replans ...
+        virtual_moment_hold_s: ... unless one above it acted less than this long ago (s):
+            the recovery from a push, whose moments fall below the deadband before the
+            pendulum is back, keeps replanning as without a deadband. 1 Nm is about 2 mm of equivalent ZMP for the 50 kg biped130; there calm
             walking in place asks for up to 0.33 Nm, the paper's 100 N push for 8 Nm, 200 N
             for 112 Nm. 0 lets every nonzero moment act.
         cycle_dt_s: sample period of the cyclic gait's prediction (s).
@@ -105,6 +109,7 @@ class PatternParams:
     max_turn_change_rad_s: float = math.radians(20.0)
     replan_period_s: float = 0.02
     virtual_moment_deadband_nm: float = 1.0
+    virtual_moment_hold_s: float = 1.0
     cycle_dt_s: float = 0.005
     stand_dcm_rate_rad_s: float = 3.0
     min_replan_swing_s: float = 0.1
@@ -135,7 +140,8 @@ class PatternParams:
             if not getattr(self, name) > 0:
                 raise ValueError(f"gait parameter {name} must be > 0, got {getattr(self, name)!r}")
         for name in ("heel_toe_m", "swing_height_m", "max_speed_change_m_s",
-                     "max_turn_change_rad_s", "min_replan_swing_s", "virtual_moment_deadband_nm"):
+                     "max_turn_change_rad_s", "min_replan_swing_s", "virtual_moment_deadband_nm",
+                     "virtual_moment_hold_s"):
             if getattr(self, name) < 0:
                 raise ValueError(f"gait parameter {name} must be >= 0, got {getattr(self, name)!r}")
 
@@ -230,6 +236,7 @@ class WalkingPatternGenerator:
         self.x = (self.m * np.asarray(com_xy_m, float)[:2] - self.m_f * feet_mass_xy) / self.m_p
         self.xdot = np.zeros(2)
         self._m_virtual_acted = False
+        self._virtual_hold_until_tick = -1
         self._last_replan_tick = 0
         self.command: MoveCommand | None = None
         self._planned = MoveCommand()  # the ramped command the footsteps follow
@@ -332,15 +339,24 @@ class WalkingPatternGenerator:
 
     def step(self, m_virtual_nm: np.ndarray | None = None) -> None:
         """Advance one tick; ``m_virtual_nm`` (x, y, ZMP convention of Eq. 3: it accelerates the
-        pendulum along the axis) acts on the model's pendulum during it (Sec. VI-B), unless its
-        norm is at most ``virtual_moment_deadband_nm``: then it counts as zero (so does a NaN
-        moment)."""
+        pendulum along the axis) acts on the model's pendulum during it (Sec. VI-B); a NaN
+        moment counts as zero. Only a moment whose norm exceeds ``virtual_moment_deadband_nm``
+        starts the periodic replans: a smaller one moves the pendulum as any other, and the
+        replan at the step's end plans from where it is."""
         p = self._pendulum_zmp_now(self._row())
-        if m_virtual_nm is not None and (math.hypot(m_virtual_nm[0], m_virtual_nm[1])
-                                         > self.p.virtual_moment_deadband_nm):
-            # x'' = w^2 (x - p) + M / (m h) = w^2 (x - (p - M / (m g)))
-            p = p - np.asarray(m_virtual_nm, float) / (self.m_p * GRAVITY_M_S2)
-            self._m_virtual_acted = True
+        if m_virtual_nm is not None:
+            norm = math.hypot(m_virtual_nm[0], m_virtual_nm[1])
+            if math.isfinite(norm) and norm > 0.0:
+                # x'' = w^2 (x - p) + M / (m h) = w^2 (x - (p - M / (m g)))
+                p = p - np.asarray(m_virtual_nm, float) / (self.m_p * GRAVITY_M_S2)
+                if norm > self.p.virtual_moment_deadband_nm:
+                    # a push: replan periodically from now on, and for virtual_moment_hold_s
+                    # after the moment last exceeded the deadband, while the recovery's
+                    # smaller moments still move the pendulum
+                    self._virtual_hold_until_tick = self.tick + round(
+                        self.p.virtual_moment_hold_s / self.dt)
+                if self.tick < self._virtual_hold_until_tick:
+                    self._m_virtual_acted = True
         # exact LIPM step under a constant ZMP
         e = self.x - p
         self.x, self.xdot = (p + e * self._cosh + self.xdot * (self._sinh / self.omega),

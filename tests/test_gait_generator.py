@@ -275,18 +275,44 @@ def test_calm_walking_replans_once_a_step_and_a_push_still_replans_and_changes_t
     assert calm_without >= 150
 
 
-def test_a_virtual_moment_within_the_deadband_is_no_moment():
-    a, b = _generator(), _generator()
-    for g in (a, b):
+def test_a_virtual_moment_within_the_deadband_moves_the_pendulum_without_replanning():
+    """Below the deadband the moment still acts on the model (the model stays exact, as Eq. 3
+    says), but starts no periodic replan; just above it, it does."""
+    a, b, c = _generator(), _generator(), _generator()
+    for g in (a, b, c):
         g.start(MoveCommand(step_s=0.5, double_support_s=0.1))
     small = np.array([0.6, -0.8]) * PARAMS.virtual_moment_deadband_nm  # norm: the deadband
-    for _ in range(1500):
+    for _ in range(300):  # within the first step's single support: no step change yet
         a.step()
         b.step(small)
-    assert np.array_equal(a.x, b.x) and np.array_equal(a.xdot, b.xdot)
-    assert a.replans == b.replans
-    b.step(1.01 * small)  # just above it, the moment acts
-    a.step()
-    assert not np.array_equal(a.xdot, b.xdot)
+        c.step(1.01 * small)
+    assert not np.array_equal(a.xdot, b.xdot)  # the small moment moved the pendulum
+    assert a.replans == b.replans  # ... and started no replan
+    assert c.replans > b.replans  # just above the deadband it replans every 20 ms
+    nan = _generator()
+    nan.start(MoveCommand(step_s=0.5, double_support_s=0.1))
+    nan.step(np.array([np.nan, 0.0]))
+    a2 = _generator()
+    a2.start(MoveCommand(step_s=0.5, double_support_s=0.1))
+    a2.step()
+    assert np.array_equal(nan.x, a2.x) and np.all(np.isfinite(nan.xdot))
     with pytest.raises(ValueError, match="virtual_moment_deadband_nm"):
         replace(PARAMS, virtual_moment_deadband_nm=-1.0).validate()
+
+
+def test_after_a_push_small_virtual_moments_keep_replanning_for_the_hold_time():
+    """A push's recovery asks for moments below the deadband before the pendulum is back:
+    for virtual_moment_hold_s after the last moment above it, they keep the periodic replans
+    (as without a deadband); after that, they start none."""
+    gen = _generator()
+    gen.start(MoveCommand(step_s=0.5, double_support_s=0.1))
+    small = np.array([0.3, 0.0])  # below the 1 Nm deadband
+    gen.step(np.array([5.0, 0.0]))  # above it
+    periodic = []
+    for _ in range(2500):
+        gen.step(small)
+        periodic.append(sum(reason == "virtual" for reason, _ in gen.replan_log))
+    hold_ticks = round(PARAMS.virtual_moment_hold_s / DT)
+    # about one replan per period during the hold, none after it
+    assert periodic[hold_ticks - 1] >= 0.8 * hold_ticks * DT / PARAMS.replan_period_s
+    assert periodic[-1] == periodic[hold_ticks + 1]
