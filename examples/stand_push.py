@@ -49,7 +49,8 @@ def main() -> None:
         if fell := has_fallen(row, com_height0):
             break
         sim.step(command.torque_nm)  # the QP's joint torques
-    result = finish_run(scenario, log, fell, args.out)  # summary, criteria, log.npz, summary.json
+    result = finish_run(scenario, log, fell, args.out,  # summary, criteria, log.npz, summary.json
+                        controller=controller)  # the controller keeps the gait's records
 
     summary = result.summary
     print(f"{summary['duration_s']:.2f} s, {'fell' if fell else 'standing'}, peak inclination "

@@ -55,7 +55,8 @@ def main() -> None:
         if fell := has_fallen(row, com_height0):
             break
         sim.step(command.torque_nm)
-    result = finish_run(scenario, log, fell, args.out)  # summary, criteria, log.npz, summary.json
+    result = finish_run(scenario, log, fell, args.out,  # summary, criteria, log.npz, summary.json
+                        controller=controller)  # its gait generator records the step changes
 
     walking = result.summary.get("walking", {})  # absent if the run ended before the first step
     print(f"{len(result.summary['steps'])} steps, {'fell' if fell else 'upright'}, CoM "

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from gait.cyclic import BoundaryConditionSolver, cyclic_dcm, dcm_end_of_samples
-from gait.lipm import natural_frequency
+from gait.lipm import GRAVITY_M_S2, natural_frequency
 from gait.phases import PHASES, Phase, SwingPlan, ThreeMassModel, sample_phase
 from gait.reduced_models import pendulum_zmp
 from gait.step_plan import MoveCommand, StepLimits, plan_steps
@@ -47,7 +47,6 @@ from gait.trajectories import quintic_coefficients
 
 __all__ = ["GaitReference", "PatternParams", "WalkingPatternGenerator"]
 
-GRAVITY_M_S2 = 9.81
 SIDES = ("left", "right")
 
 

@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from gait.lipm import GRAVITY_M_S2
+
 __all__ = ["criteria_lines", "detect_steps", "gait_step_changes", "response_order",
            "split_statistics", "summarize", "walking_statistics"]
 
@@ -175,7 +177,7 @@ def response_order(log: dict[str, np.ndarray], after_s: float, moment_nm: float 
     return sorted(out, key=lambda item: item[1])
 
 
-def dcm_errors_at_step_ends(log: dict[str, np.ndarray], gravity_m_s2: float = 9.81
+def dcm_errors_at_step_ends(log: dict[str, np.ndarray], gravity_m_s2: float = GRAVITY_M_S2
                             ) -> list[dict[str, Any]]:
     """How far the robot is from the cyclic gait at the end of each step (m).
 
