@@ -27,3 +27,18 @@ def random_configuration(robot: RobotModel, rng: np.random.Generator) -> np.ndar
     q[3:7] = quat / np.linalg.norm(quat)
     q[7:] = [rng.uniform(lo[j], hi[j]) for j in robot.joint_names]
     return q
+
+
+def balance_loop(spec, robot, pushes=(), ticks: int = 0):
+    """A simulator and a balance controller (default parameters) standing from the nominal
+    pose, after ``ticks`` closed-loop ticks under ``pushes``; returns ``(sim, controller)``."""
+    from wbc.control.controller import BalanceController, BalanceParams
+    from wbc.sim import Simulator
+
+    sim = Simulator(spec, robot.joint_names, pushes=tuple(pushes))
+    sim.reset(robot.nominal_configuration())
+    controller = BalanceController(robot, BalanceParams(), None, sim.control_period_s)
+    controller.reset(sim.measure())
+    for _ in range(ticks):
+        sim.step(controller.compute(sim.measure()).torque_nm)
+    return sim, controller

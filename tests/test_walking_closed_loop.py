@@ -46,18 +46,13 @@ def test_a_standing_model_pendulum_is_handed_to_the_gait_when_walking_starts(spe
     """Pushed while standing, the controller's model pendulum is displaced (Eq. 3); walking
     hands that displacement to the gait generator (whose pendulum M_virtual moves from then
     on): the CoM reference stays where it was and the controller's pendulum is at zero."""
+    from conftest import balance_loop
+
     from gait.step_plan import MoveCommand
-    from wbc.control.controller import BalanceController, BalanceParams
-    from wbc.sim import Simulator
     from wbc.sim.push import Push
 
-    sim = Simulator(spec, robot.joint_names,
-                    pushes=(Push(force_n=120.0, start_s=0.1, duration_s=0.1),))
-    sim.reset(robot.nominal_configuration())
-    ctrl = BalanceController(robot, BalanceParams(), None, sim.control_period_s)
-    ctrl.reset(sim.measure())
-    for _ in range(300):
-        sim.step(ctrl.compute(sim.measure()).torque_nm)
+    sim, ctrl = balance_loop(spec, robot, (Push(force_n=120.0, start_s=0.1, duration_s=0.1),),
+                             300)
     displaced = ctrl.pendulum.x.copy()
     assert np.linalg.norm(displaced) > 1e-3, "the push displaced the model pendulum"
     before = ctrl.com_ref[:2].copy()

@@ -8,15 +8,15 @@ import dataclasses
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import balance_loop
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gait.step_plan import MoveCommand
-from wbc.control.controller import BalanceController, BalanceParams
+from wbc.control.controller import BalanceController
 from wbc.control.dynamics import RobotDynamics
 from wbc.control.qp.formulation import QpWeights, WholeBodyQp, recover_torques
 from wbc.control.qp.solvers import available_solvers, make_solver
-from wbc.sim import Simulator
 from wbc.sim.push import Push
 
 SOLVERS = available_solvers()
@@ -55,11 +55,7 @@ def _snapshot(ctrl: BalanceController) -> Tick:
 @pytest.fixture(scope="module")
 def recorded(spec, robot):
     """Ticks of a standing run with a push, then of single supports while walking in place."""
-    sim = Simulator(spec, robot.joint_names,
-                    pushes=(Push(force_n=60.0, start_s=0.05, duration_s=0.1),))
-    sim.reset(robot.nominal_configuration())
-    ctrl = BalanceController(robot, BalanceParams(), None, sim.control_period_s)
-    ctrl.reset(sim.measure())
+    sim, ctrl = balance_loop(spec, robot, (Push(force_n=60.0, start_s=0.05, duration_s=0.1),))
     ticks = []
     for i in range(250):
         cmd = ctrl.compute(sim.measure())
@@ -67,10 +63,7 @@ def recorded(spec, robot):
             ticks.append(_snapshot(ctrl))
         sim.step(cmd.torque_nm)
     # and ticks of single support while walking in place: one foot's forces fixed at zero
-    sim = Simulator(spec, robot.joint_names)
-    sim.reset(robot.nominal_configuration())
-    ctrl = BalanceController(robot, BalanceParams(), None, sim.control_period_s)
-    ctrl.reset(sim.measure())
+    sim, ctrl = balance_loop(spec, robot)
     ctrl.start_walking(MoveCommand(step_s=0.5, double_support_s=0.1))
     for i in range(1100):
         cmd = ctrl.compute(sim.measure())
@@ -85,13 +78,7 @@ def recorded(spec, robot):
 @pytest.fixture(scope="module")
 def paused(spec, robot):
     """A controller stopped after a tick of a pushed stand, its QP objects as it left them."""
-    sim = Simulator(spec, robot.joint_names,
-                    pushes=(Push(force_n=60.0, start_s=0.05, duration_s=0.1),))
-    sim.reset(robot.nominal_configuration())
-    ctrl = BalanceController(robot, BalanceParams(), None, sim.control_period_s)
-    ctrl.reset(sim.measure())
-    for _ in range(120):
-        sim.step(ctrl.compute(sim.measure()).torque_nm)
+    _, ctrl = balance_loop(spec, robot, (Push(force_n=60.0, start_s=0.05, duration_s=0.1),), 120)
     return ctrl
 
 
