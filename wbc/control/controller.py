@@ -151,6 +151,7 @@ class BalanceController:
         self.qp.bounds["pendulum"].update(-pend_bound, pend_bound)
         self._n_corners = n_corners
         self._foot_acc = np.zeros(6 * len(robot.feet))
+        self._target_pos = np.zeros((len(robot.feet), 3))
         self.last_problem: QpProblem | None = None
         self.report: TickReport | None = None
         self._reset_state()
@@ -429,24 +430,21 @@ class BalanceController:
     def _write_feet(self, ref: GaitReference, contact: np.ndarray) -> None:
         """The feet task: a PD on each sole's pose, stance feet to their targets, a swing foot
         along the gait's trajectory with its velocity and acceleration as feed-forward."""
-        p, dyn, acc = self.p, self.dynamics, self._foot_acc
-        vel = dyn.foot_velocity
-        for k in range(len(self._corner_rows)):
-            pose, rows = dyn.foot_pose[k], slice(6 * k, 6 * k + 6)
+        p, dyn = self.p, self.dynamics
+        acc = self._foot_acc.reshape(-1, 6)  # a view: (foot, [linear; angular])
+        np.multiply(dyn.foot_velocity.reshape(-1, 6), -p.foot_kd, out=acc)
+        target_pos = self._target_pos
+        for k in range(acc.shape[0]):
             if contact[k]:
                 target = self._foot_target(k)
-                target_pos, target_rot = target.translation, target.rotation
-                acc[rows] = -p.foot_kd * vel[rows]
-            else:
-                target_pos, target_rot = ref.feet_pos_m[k], yaw_rotation(ref.feet_yaw_rad[k])
-                acc[6 * k : 6 * k + 3] = ref.feet_acc_m_s2[k] + p.foot_kd * (
-                    ref.feet_vel_m_s[k] - vel[6 * k : 6 * k + 3])
-                acc[6 * k + 3 : 6 * k + 5] = -p.foot_kd * vel[6 * k + 3 : 6 * k + 5]
-                acc[6 * k + 5] = ref.feet_yaw_acc_rad_s2[k] + p.foot_kd * (
-                    ref.feet_yaw_rate_rad_s[k] - vel[6 * k + 5])
-            acc[6 * k : 6 * k + 3] -= p.foot_kp * (pose.translation - target_pos)
-            acc[6 * k + 3 : 6 * k + 6] -= p.foot_kp * pin.log3(pose.rotation @ target_rot.T)
-        self.qp.tasks["feet"].update(dyn.foot_jacobian, dyn.foot_drift, acc)
+                target_pos[k], target_rot = target.translation, target.rotation
+            else:  # swing: the gait's trajectory, its velocity and acceleration feed-forward
+                target_pos[k], target_rot = ref.feet_pos_m[k], yaw_rotation(ref.feet_yaw_rad[k])
+                acc[k, :3] += ref.feet_acc_m_s2[k] + p.foot_kd * ref.feet_vel_m_s[k]
+                acc[k, 5] += ref.feet_yaw_acc_rad_s2[k] + p.foot_kd * ref.feet_yaw_rate_rad_s[k]
+            acc[k, 3:] -= p.foot_kp * pin.log3(dyn.foot_pose[k].rotation @ target_rot.T)
+        acc[:, :3] -= p.foot_kp * (dyn.foot_position - target_pos)
+        self.qp.tasks["feet"].update(dyn.foot_jacobian, dyn.foot_drift, self._foot_acc)
 
     def _write_upper_body(self, ref: GaitReference) -> tuple[np.ndarray, np.ndarray]:
         """The upper body's orientation task (upright, the gait's yaw); returns its tilt

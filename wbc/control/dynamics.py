@@ -131,9 +131,6 @@ class RobotDynamics:
         self.upper_body_jacobian = np.zeros((3, nv))
         self.upper_body_drift = np.zeros(3)
         self.upper_body_rate = np.zeros(3)
-        upper = np.triu_indices(nv, 1)
-        self._upper_flat = np.ravel_multi_index(upper, (nv, nv))
-        self._lower_flat = np.ravel_multi_index(upper[::-1], (nv, nv))
 
     @property
     def corner_rows(self) -> list[slice]:
@@ -146,9 +143,7 @@ class RobotDynamics:
         pin.computeAllTerms(model, data, q, v)
         for frame in self._frames:
             pin.updateFramePlacement(model, data, frame)
-        m = data.M
-        m.flat[self._lower_flat] = m.flat[self._upper_flat]  # only the upper triangle is filled
-        self.mass_matrix = m
+        self.mass_matrix = data.M  # computeAllTerms fills both triangles (unlike crba)
         self.bias = data.nle.copy()
         self.bias[6:] += self._damping * v[6:]
         self.centroidal_map = data.Ag

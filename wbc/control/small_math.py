@@ -42,6 +42,8 @@ def yaw_rotation(yaw_rad: float) -> np.ndarray:
 
 
 def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """3-D cross product ``a x b`` (``np.cross`` costs about 10x more on single vectors)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
+    """3-D cross product ``a x b`` (``np.cross`` costs about 10x more on single vectors;
+    indexing numpy arrays element by element, 3x more)."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0))
