@@ -388,8 +388,8 @@ class BalanceController:
         p, dyn, qp = self.p, self.dynamics, self.qp
         contact = self._update_contacts(ref, meas)
         self._write_feet(ref, contact)
-        tilt, ub_rate = self._write_upper_body(ref)
-        split = self._write_split(ref, tilt, ub_rate, meas)
+        tilt, ub_rate, ub_acc_des = self._write_upper_body(ref)
+        split = self._write_split(ref, tilt, ub_rate, ub_acc_des, meas)
         tasks, cons = qp.tasks, qp.inequalities
         m, h, jc_t = dyn.mass_matrix, dyn.bias, dyn.corner_jacobian.T
         qp.equalities["dynamics"].update(m, h, jc_t)
@@ -446,9 +446,11 @@ class BalanceController:
         acc[:, :3] -= p.foot_kp * (dyn.foot_position - target_pos)
         self.qp.tasks["feet"].update(dyn.foot_jacobian, dyn.foot_drift, self._foot_acc)
 
-    def _write_upper_body(self, ref: GaitReference) -> tuple[np.ndarray, np.ndarray]:
+    def _write_upper_body(self, ref: GaitReference
+                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The upper body's orientation task (upright, the gait's yaw); returns its tilt
-        (rad, :func:`tilt_of`) and angular velocity (rad/s, world)."""
+        (rad, :func:`tilt_of`), angular velocity (rad/s, world) and the task's angular
+        acceleration (rad/s^2, world), which the flywheel's return to upright follows."""
         p, dyn = self.p, self.dynamics
         rot, rate = dyn.upper_body_rotation, dyn.upper_body_rate
         tilt = tilt_of(rot)
@@ -457,11 +459,10 @@ class BalanceController:
                         -p.wheel_kp * tilt[1] - p.wheel_kd * rate[1],
                         -p.wheel_kp * yaw_err - p.wheel_kd * (rate[2] - ref.body_yaw_rate_rad_s)])
         self.qp.tasks["upper_body"].update(dyn.upper_body_jacobian, dyn.upper_body_drift, acc)
-        self._ub_acc_des = acc
-        return tilt, rate
+        return tilt, rate, acc
 
     def _write_split(self, ref: GaitReference, tilt: np.ndarray, ub_rate: np.ndarray,
-                     meas: Measurement) -> dict[str, np.ndarray]:
+                     ub_acc_des: np.ndarray, meas: Measurement) -> dict[str, np.ndarray]:
         """Eq. 1, the polygon's bound (Sec. IV), the split references (Sec. VI-C) and the
         ground-reaction feedback (Sec. V), written into the split's tasks and constraints."""
         p, dyn, qp = self.p, self.dynamics, self.qp
@@ -487,7 +488,7 @@ class BalanceController:
 
         # the flywheel: the upper body's return to upright, within its range; its angle is
         # the upper body's pitch for x and minus its roll for y
-        ldot_return = self.wheel_inertia * self._ub_acc_des[:2]  # (x, y) world
+        ldot_return = self.wheel_inertia * ub_acc_des[:2]  # (x, y) world
         m_wheel_return = np.array([ldot_return[1], -ldot_return[0]])
         wheel_lo, wheel_hi = blocks.wheel_moment_bounds(
             np.array([tilt[1], -tilt[0]]), np.array([ub_rate[1], -ub_rate[0]]),
