@@ -30,7 +30,7 @@ import pinocchio as pin
 from gait.lipm import GRAVITY_M_S2
 from wbc.control.measurement import Measurement
 from wbc.control.robot_model import RobotModel
-from wbc.control.small_math import clamp, cross3
+from wbc.control.small_math import clamp, cross3, quat_wxyz_to_matrix
 
 __all__ = ["BaseEstimate", "ImuTiltFilter", "KinematicInertialEstimator", "tilt_of"]
 
@@ -103,16 +103,6 @@ class RunningMedian:
     def median(self) -> np.ndarray:
         return np.array([-low[0] if len(low) > len(high) else 0.5 * (high[0] - low[0])
                          for low, high in zip(self._low, self._high)])
-
-
-def _matrix_of(quat_wxyz: tuple) -> np.ndarray:
-    """Rotation matrix of a unit quaternion (w, x, y, z) given as plain floats (the
-    array-based :func:`~wbc.control.small_math.quat_wxyz_to_matrix` costs 10x more here)."""
-    w, x, y, z = quat_wxyz
-    return np.array((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
-                     2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
-                     2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
-                    ).reshape(3, 3)
 
 
 def _quat_of(rotation: np.ndarray) -> tuple:
@@ -265,7 +255,7 @@ class ImuTiltFilter:
         quat = _quat_mul(self.quat_wxyz, _quat_from_rotvec(*(rate * dt).tolist()))
         # specific force in the world, less the IMU's own acceleration: what remains is
         # gravity's direction
-        rot = _matrix_of(quat)
+        rot = quat_wxyz_to_matrix(quat)
         up = rot @ np.asarray(accel, float)
         if acc_imu_world is not None:
             up = up - acc_imu_world
@@ -287,7 +277,7 @@ class ImuTiltFilter:
         w, x, y, z = quat
         n = math.sqrt(w * w + x * x + y * y + z * z)
         self.quat_wxyz = (w / n, x / n, y / n, z / n)
-        self.rotation = _matrix_of(self.quat_wxyz)
+        self.rotation = quat_wxyz_to_matrix(self.quat_wxyz)
 
 
 class KinematicInertialEstimator:
@@ -403,7 +393,7 @@ class KinematicInertialEstimator:
                 continue
             p_rel = data.oMf[foot.sole_center].translation
             if not self._contact[k]:  # touchdown: anchor where it landed
-                self._anchor_pos[k] = self._q[:3] + _matrix_of(self._quat_base) @ p_rel
+                self._anchor_pos[k] = self._q[:3] + quat_wxyz_to_matrix(self._quat_base) @ p_rel
                 self._anchor_pos[k, 2] = 0.0
             r = rot_base @ p_rel
             anchor_z = self._anchor_pos[k, 2]
@@ -420,7 +410,7 @@ class KinematicInertialEstimator:
             q[:3] = position / total
             lin_world = velocity / total
         else:  # airborne: coast on the last velocity
-            lin_world = _matrix_of(self._quat_base) @ self._v[:3] if dt > 0 else np.zeros(3)
+            lin_world = quat_wxyz_to_matrix(self._quat_base) @ self._v[:3] if dt > 0 else np.zeros(3)
             q[:3] = self._q[:3] + lin_world * dt
         self._quat_base = _quat_of(rot_base)
         w, x, y, z = self._quat_base

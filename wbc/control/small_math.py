@@ -18,16 +18,16 @@ def clamp(x, lower, upper):
     return np.minimum(np.maximum(x, lower), upper)
 
 
-def quat_wxyz_to_matrix(quat_wxyz: np.ndarray) -> np.ndarray:
-    """Rotation matrix (3x3, body to world) of a unit quaternion in (w, x, y, z) order."""
-    w, x, y, z = np.asarray(quat_wxyz, dtype=float) / np.linalg.norm(quat_wxyz)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+def quat_wxyz_to_matrix(quat_wxyz) -> np.ndarray:
+    """Rotation matrix (3x3, body to world) of a quaternion in (w, x, y, z) order (an array
+    or a tuple of floats; normalized here)."""
+    w, x, y, z = np.asarray(quat_wxyz, dtype=float).tolist()
+    n = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w * n, x * n, y * n, z * n
+    return np.array((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+                     2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                     2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
+                    ).reshape(3, 3)
 
 
 def yaw_of(rotation: np.ndarray) -> float:

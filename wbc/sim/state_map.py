@@ -119,7 +119,7 @@ class StateMap:
 
     def qvel_from_v(self, q: np.ndarray, v: np.ndarray, qvel: np.ndarray | None = None) -> np.ndarray:
         """MuJoCo ``qvel`` from a Pinocchio velocity at configuration ``q``."""
-        rot = quat_wxyz_to_matrix(np.r_[q[6], q[3:6]])
+        rot = quat_wxyz_to_matrix((q[6], q[3], q[4], q[5]))
         out = np.zeros(self.mj_nv) if qvel is None else np.array(qvel, dtype=float)
         out[0:3] = rot @ v[0:3]
         out[3:6] = v[3:6]
@@ -129,7 +129,7 @@ class StateMap:
     def velocity_jacobian(self, q: np.ndarray) -> np.ndarray:
         """The matrix T (mj_nv x nv) with ``qvel = T v``; MuJoCo's mass matrix maps to
         Pinocchio's as ``M_pin = T^T M_mj T``."""
-        rot = quat_wxyz_to_matrix(np.r_[q[6], q[3:6]])
+        rot = quat_wxyz_to_matrix((q[6], q[3], q[4], q[5]))
         t = np.zeros((self.mj_nv, self.nv))
         t[0:3, 0:3] = rot
         t[3:6, 3:6] = np.eye(3)
