@@ -252,13 +252,22 @@ class WalkingPatternGenerator:
 
     # -- commands --------------------------------------------------------------------------
 
-    def start(self, command: MoveCommand, first_swing: str = "right") -> None:
-        """Start walking at the next tick (from standing)."""
+    def start(self, command: MoveCommand, first_swing: str = "right",
+              com_shift_m: np.ndarray | None = None,
+              com_vel_shift_m_s: np.ndarray | None = None) -> None:
+        """Start walking at the next tick (from standing). ``com_shift_m``, ``com_vel_shift_m_s``
+        (x, y): a displacement of the model's CoM made elsewhere (the controller's standing
+        model pendulum, Eq. 3), handed over to the generator's pendulum before the first step
+        is planned (see :meth:`displace_pendulum`)."""
         command.validate(self.p.limits)
         if first_swing not in SIDES:
             raise ValueError(f"first_swing must be 'left' or 'right', got {first_swing!r}")
         if self.phase.kind != "stand":
             raise RuntimeError("start() while walking: use set_command()")
+        if com_shift_m is not None or com_vel_shift_m_s is not None:
+            self.displace_pendulum(np.zeros(2) if com_shift_m is None else com_shift_m,
+                                   np.zeros(2) if com_vel_shift_m_s is None
+                                   else com_vel_shift_m_s)
         self.command, self._stopping = command, False
         self._planned = replace(command, forward_speed_m_s=0.0, lateral_speed_m_s=0.0,
                                 turn_rate_rad_s=0.0)
@@ -352,9 +361,10 @@ class WalkingPatternGenerator:
                     # a push: replan periodically from now on, and for virtual_moment_hold_s
                     # after the moment last exceeded the deadband, while the recovery's
                     # smaller moments still move the pendulum
+                    self._m_virtual_acted = True
                     self._virtual_hold_until_tick = self.tick + round(
                         self.p.virtual_moment_hold_s / self.dt)
-                if self.tick < self._virtual_hold_until_tick:
+                elif self.tick < self._virtual_hold_until_tick:
                     self._m_virtual_acted = True
         # exact LIPM step under a constant ZMP
         e = self.x - p

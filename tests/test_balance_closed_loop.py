@@ -123,6 +123,22 @@ def test_nan_sensor_is_counted_and_never_reaches_the_torque(spec, robot):
     assert ctrl.report.sensor_faults == 1
 
 
+def test_a_nan_timestamp_is_counted_and_the_controller_goes_on(spec, robot):
+    """A non-finite time would make the estimator's dt NaN and poison its filters for good:
+    it is replaced by the previous time plus the period, and the next ticks solve."""
+    ctrl, sim = _controller_and_measurement(spec, robot)
+    ctrl.compute(sim.measure())
+    sim.step(ctrl._good_tau)
+    meas = copy.deepcopy(sim.measure())
+    meas.time_s = float("nan")
+    assert np.all(np.isfinite(ctrl.compute(meas).torque_nm))
+    assert ctrl.sensor_faults == 1
+    for _ in range(30):
+        sim.step(ctrl.compute(sim.measure()).torque_nm)
+    assert ctrl.qp_failures == 0
+    assert np.all(np.isfinite(ctrl.estimator.tilt_filter.rotation))
+
+
 class _FailingSolver:
     name = "failing"
 

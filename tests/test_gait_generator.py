@@ -316,3 +316,14 @@ def test_after_a_push_small_virtual_moments_keep_replanning_for_the_hold_time():
     # about one replan per period during the hold, none after it
     assert periodic[hold_ticks - 1] >= 0.8 * hold_ticks * DT / PARAMS.replan_period_s
     assert periodic[-1] == periodic[hold_ticks + 1]
+
+
+def test_a_zero_hold_still_replans_while_a_push_acts():
+    """With no hold after a push, the moment above the deadband itself still starts the
+    periodic replans (and nothing after it does)."""
+    gen = WalkingPatternGenerator(replace(PARAMS, virtual_moment_hold_s=0.0), DT, FEET,
+                                  np.zeros(2))
+    gen.start(MoveCommand(step_s=0.5, double_support_s=0.1))
+    for _ in range(200):
+        gen.step(np.array([8.0, 0.0]))
+    assert sum(reason == "virtual" for reason, _ in gen.replan_log) >= 8

@@ -54,7 +54,6 @@ _GAIT_KEYS = {f.name for f in fields(PatternParams)} - {
     "total_mass_kg", "foot_mass_kg", "com_height_m", "width_m", "limits"}
 _LIMIT_KEYS = {f.name for f in fields(StepLimits)}
 _PHASE_INDEX = {name: i for i, name in enumerate(PHASES)}
-_NAN2 = np.full(2, np.nan)
 
 
 def _pattern_options(options: dict) -> dict:
@@ -172,9 +171,9 @@ class BalanceController:
         pendulum: walking, the pendulum part of the split goes to the generator as M_virtual
         and the controller's own model pendulum no longer moves, so a displacement left in it
         would offset the CoM reference for the whole walk."""
-        self.gait.displace_pendulum(self.pendulum.x, self.pendulum.xdot)
+        self.gait.start(command, first_swing, com_shift_m=self.pendulum.x,
+                        com_vel_shift_m_s=self.pendulum.xdot)
         self.pendulum.reset()
-        self.gait.start(command, first_swing)
 
     def set_move_command(self, command: MoveCommand) -> None:
         """Change the walking command mid-walk."""
@@ -208,7 +207,6 @@ class BalanceController:
         self._lowpass = np.zeros(2)
         self._cmpl_feedback = np.zeros(2)
         self._m_cmpl_cmd = np.zeros(2)
-        self._tau = np.zeros(self.robot.n_joints)
         self._good_tau = None
         self._failed_streak = 0
         self.qp_failures = 0
@@ -240,20 +238,21 @@ class BalanceController:
         self._contact_plan = np.ones(len(self.robot.feet), bool)
         self._early_touchdown = np.zeros(len(self.robot.feet), bool)
         self._corner_active = np.ones(self._n_corners, bool)
-        self._ref: GaitReference = self.gait.reference()
 
     # -- tick ------------------------------------------------------------------------------
 
     def _sanitize(self, m: Measurement) -> Measurement:
         """``m``, or a copy of it with each non-finite reading replaced by the previous one
-        (zero before there is one); the fault is logged and counted."""
+        (zero before there is one) and a non-finite time by the previous one plus the control
+        period; the fault is logged and counted."""
         arrays = (m.joint_pos_rad, m.joint_vel_rad_s, m.gyro_rad_s, m.accel_m_s2,
                   m.ft_left.force_n, m.ft_left.torque_nm, m.ft_right.force_n, m.ft_right.torque_nm)
-        if math.isfinite(sum(float(a.sum()) for a in arrays)):  # one check for all of them
+        # one check for all of them (a sum is finite only if every term is)
+        if math.isfinite(sum(float(a.sum()) for a in arrays) + m.time_s):
             self._last_meas = m
             return m
         self.sensor_faults += 1
-        log.warning("non-finite sensor reading at t=%.3f s: using the previous one", m.time_s)
+        log.warning("non-finite sensor reading at t=%s s: using the previous one", m.time_s)
         prev = self._last_meas
         olds = (() if prev is None else
                 (prev.joint_pos_rad, prev.joint_vel_rad_s, prev.gyro_rad_s, prev.accel_m_s2,
@@ -261,7 +260,9 @@ class BalanceController:
                  prev.ft_right.torque_nm))
         fixed = [np.where(np.isfinite(new), new, old if prev is not None else 0.0)
                  for new, old in zip(arrays, olds or [0.0] * len(arrays))]
-        clean = Measurement(m.time_s, *fixed[:4], ForceTorque(fixed[4], fixed[5]),
+        time_s = m.time_s if math.isfinite(m.time_s) else (
+            prev.time_s + self.dt if prev is not None else 0.0)
+        clean = Measurement(time_s, *fixed[:4], ForceTorque(fixed[4], fixed[5]),
                             ForceTorque(fixed[6], fixed[7]))
         self._last_meas = clean
         return clean
@@ -273,7 +274,7 @@ class BalanceController:
         est = self.estimator.update(meas)
         q, v = est.q, est.v
         t1 = time.perf_counter()
-        ref = self._ref = self.gait.reference()
+        ref = self.gait.reference()
         t2 = time.perf_counter()
         self.dynamics.update(q, v)
         split = self._write_qp(q, v, meas, ref)
@@ -296,7 +297,7 @@ class BalanceController:
                 log.warning("QP failed at t=%.3f s (%s): sending the fallback torques",
                             meas.time_s, result.status)
             tau = self._fallback(meas)
-            m_cmpl = m_pend = m_wheel = _NAN2
+            m_cmpl, m_pend, m_wheel = np.full(2, np.nan), np.full(2, np.nan), np.full(2, np.nan)
             active = dict.fromkeys(self.qp.active_limits(np.zeros(lay.n)), False)
         else:
             if self._failed_streak:
@@ -320,7 +321,6 @@ class BalanceController:
         t6 = time.perf_counter()
         self.gait.step(m_virtual)
         t7 = time.perf_counter()
-        self._tau = tau
         m_stab = split["m_stab"]
         self.report = TickReport(
             m_stab=m_stab, m_cmpl=m_cmpl, m_pend=m_pend, m_wheel=m_wheel,
@@ -328,7 +328,7 @@ class BalanceController:
             m_pend_stab=split["m_pend_stab"], m_act=split["m_act"],
             cmpl_feedback=self._cmpl_feedback, cmpl_lower=split["cmpl_lower"],
             cmpl_upper=split["cmpl_upper"], x_err=split["x_err"], xdot_err=split["xdot_err"],
-            x_pend=self.pendulum.x, xdot_pend=self.pendulum.xdot, zmp_des=self.zmp_des,
+            x_pend=self.pendulum.x.copy(), xdot_pend=self.pendulum.xdot.copy(), zmp_des=self.zmp_des,
             zmp_meas=split["zmp_meas"], upper_body_tilt_rad=split["tilt"], est_q=q, est_v=v,
             qp_failed=failed, qp_iterations=result.info.get("iter", math.nan) if result.ok
             else math.nan, sensor_faults=self.sensor_faults, com_ref=self.com_ref,
@@ -396,8 +396,6 @@ class BalanceController:
         cons["torque"].update(m, h, jc_t, self.torque_max)
         cons["yaw_moment"].update(dyn.corner_points, dyn.foot_position, p.yaw_gamma_m)
         qp.bounds["unilateral"].update(p.f_min_n, self._corner_active)
-        if cons["friction"].mu != p.mu:
-            qp.set_friction(p.mu)
         ag, drift = dyn.centroidal_map, dyn.centroidal_drift
         qp.equalities["flywheel"].update(ag[3:6], drift[3:6])
         com_z_acc = (ref.com_acc_m_s2[2] + p.com_height_kp * (self.com_ref[2] - dyn.com[2])

@@ -7,7 +7,9 @@ the centre of mass and the centroidal map with its time variation) and reads eve
 whole-body QP needs from it: no second model, no second pass.
 
 Frames and units: world frame, frame quantities ``LOCAL_WORLD_ALIGNED`` (at the frame's origin,
-world axes), SI units. The arrays are overwritten by every update: copy what you keep.
+world axes), SI units. The attributes are valid until the next update: some are Pinocchio's
+own buffers (the mass matrix, the centroidal map, the CoM, the poses), some arrays written in
+place: copy what you keep.
 """
 
 from __future__ import annotations

@@ -30,7 +30,8 @@ class TickReport:
     ``m_pend_stab`` (Eq. 5), the measured ground moment about the desired ZMP ``m_act`` and
     the Sec. V correction ``cmpl_feedback``, the polygon's bounds ``cmpl_lower/upper``.
     ``x_err``/``xdot_err``: the pendulum's displacement error (m, m/s); ``x_pend``/``xdot_pend``
-    the model pendulum's state. ``active``: which limits of the QP were active, by name.
+    the controller's standing model pendulum (Eq. 3; zero while walking, when the gait
+    generator's pendulum takes the model ZMP's part: ``gait_com``, ``gait_dcm``). ``active``: which limits of the QP were active, by name.
     """
 
     m_stab: np.ndarray

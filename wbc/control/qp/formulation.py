@@ -412,7 +412,6 @@ class WholeBodyQp:
         bounds = [JointAccelerationBounds(lay), UnilateralContacts(lay),
                   SymmetricBound("pendulum", lay.m_pend),
                   SymmetricBound("ground_moment_limit", lay.m_cmpl)]
-        # tasks whose matrix changes every tick first: only they enter the Hessian per tick
         tasks = [AccelerationTask("flywheel_ref", lay, 2, weights.wheel_ref),
                  AccelerationTask("com_height", lay, 1, weights.com_height),
                  AccelerationTask("yaw_momentum", lay, 1, weights.yaw_momentum),
@@ -421,6 +420,8 @@ class WholeBodyQp:
             tasks.append(AccelerationTask("feet", lay, 6 * n_feet, weights.contact))
         tasks += [MomentSplit(lay, weights.split), PendulumReference(lay, weights.pend_ref),
                   Posture(lay, self.posture_weights), Regularization(lay, weights)]
+        # tasks whose matrix changes every tick first: only their rows enter H per tick
+        tasks = [t for t in tasks if not t.constant] + [t for t in tasks if t.constant]
 
         self.A, self.b = self._stack(equalities, n, ("A", "b"))
         self.C, self.l, self.u = self._stack(inequalities, n, ("C", "l", "u"))

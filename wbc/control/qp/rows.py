@@ -86,7 +86,8 @@ class Task(_Rows):
     """Cost rows ``1/2 w |Q x - r|^2`` (views ``Q``, ``r``; ``weight`` w per row).
 
     A task whose ``Q`` never changes sets ``constant = True``: its Hessian part is computed
-    once; only ``r`` is written per tick.
+    once; only ``r`` is written per tick. The weight is fixed when the QP is built (the QP
+    folds it into its assembly then).
     """
 
     constant = False
