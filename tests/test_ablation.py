@@ -11,7 +11,7 @@ from wbc.app.ablation import (
     largest_recovered_force,
     run_variant,
 )
-from wbc.app.scenario import load_scenario
+from wbc.app.scenario import apply_overrides, load_scenario
 from wbc.errors import ConfigError
 
 
@@ -73,3 +73,13 @@ def test_force_search_reuses_forces_already_run():
     search = largest_recovered_force(passes, step_n=25.0, tolerance_n=5.0, known={25.0: True})
     assert 25.0 not in calls and 50.0 in calls
     assert 55.0 <= search.largest_recovered_n <= 60.0 < search.first_failed_n
+
+
+def test_a_standing_scenario_runs_every_variant():
+    """Standing, no step ever changes: the variants without step changes need no gait keys
+    (the standing scenarios have no gait table), and ground reaction only still differs."""
+    scenario = apply_overrides(load_scenario("stand-push-saturate"), ["duration_s=0.3"])
+    for variant in ("model-zmp", "ground-reaction"):
+        out = run_variant(scenario, variant)
+        assert not out["fell"]
+    assert out["summary"]["params"]["controller_params.model_zmp"] is False

@@ -54,6 +54,8 @@ def run_variant(scenario: Scenario, variant: str, force_n: float | None = None) 
     ``recovered`` (no fall, :data:`RECOVERY_CRITERIA` met), ``passed`` (every criterion met),
     ``fell`` and the summary."""
     overrides = list(_variant_overrides(variant))
+    if scenario.gait_schedule is None:  # standing never changes a step: no gait keys to set
+        overrides = [o for o in overrides if not o.startswith("gait.")]
     if force_n is not None:
         overrides.append(f"push.force_n={force_n}")
     result = run_scenario(apply_overrides(scenario, overrides))
