@@ -9,9 +9,12 @@ wait for, so the capture is taken after a real-time wait.
 from __future__ import annotations
 
 import base64
+import contextlib
 import json
+import os
 import re
 import shutil
+import signal
 import subprocess
 import tempfile
 import time
@@ -32,13 +35,16 @@ def screenshot(url: str, out_png: Path, wait_s: float = 3.0, size=(1024, 768)) -
     exe = chromium_path()
     if exe is None:
         raise FileNotFoundError(f"chromium not found; {INSTALL_HINT}")
-    with tempfile.TemporaryDirectory() as profile:
+    # Chromium's helper processes may still write into the profile while it is removed: they
+    # are ended with their process group, and what they leave is not the test's failure
+    with tempfile.TemporaryDirectory(ignore_cleanup_errors=True) as profile:
         proc = subprocess.Popen(
             [exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
              "--no-first-run", "--disable-background-networking", "--disable-component-update",
              "--disable-sync", f"--user-data-dir={profile}", f"--window-size={size[0]},{size[1]}",
              "--remote-debugging-port=0", "about:blank"],
-            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+            start_new_session=True)
         try:
             page = _page_target(_devtools_port(proc))
             with connect(page["webSocketDebuggerUrl"], max_size=None) as ws:
@@ -49,11 +55,27 @@ def screenshot(url: str, out_png: Path, wait_s: float = 3.0, size=(1024, 768)) -
             out_png.write_bytes(base64.b64decode(shot["data"]))
             return out_png
         finally:
-            proc.terminate()
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+            _end_group(proc)
+
+
+def _end_group(proc: subprocess.Popen) -> None:
+    """End Chromium and its helper processes (its session's process group)."""
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, sig)
+        try:
+            proc.wait(timeout=10)
+            break
+        except subprocess.TimeoutExpired:
+            continue
+    # the helpers may outlive the main process by a moment
+    deadline = time.monotonic() + 5.0
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(proc.pid, 0)
+        except ProcessLookupError:
+            return
+        time.sleep(0.05)
 
 
 def _devtools_port(proc: subprocess.Popen, timeout_s: float = 30.0) -> int:
