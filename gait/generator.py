@@ -73,12 +73,14 @@ class PatternParams:
         max_turn_change_rad_s: largest change of the turning rate per step.
         replan_period_s: replan period while ``M_virtual`` acts (s).
         virtual_moment_deadband_nm: a virtual moment whose norm (x, y) is at most this (Nm)
-            accelerates the pendulum but starts no periodic replans ...
-        virtual_moment_hold_s: ... unless one above it acted less than this long ago (s):
-            the recovery from a push, whose moments fall below the deadband before the
-            pendulum is back, keeps replanning as without a deadband. 1 Nm is about 2 mm of equivalent ZMP for the 50 kg biped130; there calm
-            walking in place asks for up to 0.33 Nm, the paper's 100 N push for 8 Nm, 200 N
-            for 112 Nm. 0 lets every nonzero moment act.
+            accelerates the pendulum but starts no periodic replans. 1 Nm is about 2 mm of
+            equivalent ZMP for the 50 kg biped130, where calm walking in place asks for up
+            to 0.33 Nm, the paper's 100 N push for 8 Nm, 200 N for 112 Nm. 0: every nonzero
+            moment starts them.
+        virtual_moment_hold_s: after a moment above the deadband, smaller ones keep the
+            periodic replans going for this long (s): the recovery from a push, whose
+            moments fall below the deadband before the pendulum is back, replans as
+            without a deadband. 0: only the moments above it replan.
         cycle_dt_s: sample period of the cyclic gait's prediction (s).
         stand_dcm_rate_rad_s: when standing, the model's divergent component returns to the
             rest point at this rate.

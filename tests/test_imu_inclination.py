@@ -379,12 +379,12 @@ def test_running_median_is_numpys_median(samples):
 
 
 def test_quaternion_of_a_rotation_matches_pinocchio():
-    from wbc.control.estimator import _quat_of
+    from wbc.control.small_math import quat_wxyz_of_matrix
 
     rng = np.random.default_rng(4)
     for _ in range(200):
         rotation = pin.exp3(rng.normal(size=3) * rng.uniform(0.0, 3.1))
         x, y, z, w = pin.Quaternion(rotation).coeffs()
-        ours = np.array(_quat_of(rotation))
+        ours = np.array(quat_wxyz_of_matrix(rotation))
         ours *= np.sign(ours @ [w, x, y, z])  # q and -q are the same rotation
         np.testing.assert_allclose(ours, [w, x, y, z], atol=1e-12)

@@ -76,3 +76,10 @@ def test_save_and_load_keep_keys_values_and_units(tmp_path):
     for key in arrays:
         np.testing.assert_array_equal(loaded[key], arrays[key])
         assert loaded[key].dtype == np.float64
+
+
+def test_a_list_of_the_right_length_is_a_row_value_like_an_array():
+    log = TickLog()
+    log.append({"a": np.zeros(3), "b": 1.0})
+    log.append({"a": [1.0, 2.0, 3.0], "b": 2})
+    np.testing.assert_array_equal(log.arrays()["a"], [[0.0, 0.0, 0.0], [1.0, 2.0, 3.0]])

@@ -54,7 +54,8 @@ class TickLog:
                 block[key][i] = value
             # an array smaller than the first row's would broadcast into the row silently
             for key, shape in self._array_shapes:
-                if row[key].shape != shape:
+                value = row[key]  # a list or tuple has no .shape: ask numpy
+                if getattr(value, "shape", None) != shape and np.shape(value) != shape:
                     raise ValueError(key)
         except (TypeError, ValueError, AttributeError):
             self._reject(row)

@@ -138,7 +138,6 @@ def run_scenario(
         video: an ``.mp4`` file to render the run into (offscreen, MuJoCo's renderer).
     """
     if scenario.controller == "jumping-pendulum":  # a reduced model: no robot, no MuJoCo
-
         return run_jumping_pendulum(scenario, out_dir)
     spec = get_robot_spec(scenario.robot)
     robot = RobotModel(spec)

@@ -298,7 +298,7 @@ class BalanceController:
                             meas.time_s, result.status)
             tau = self._fallback(meas)
             m_cmpl, m_pend, m_wheel = np.full(2, np.nan), np.full(2, np.nan), np.full(2, np.nan)
-            active = dict.fromkeys(self.qp.active_limits(np.zeros(lay.n)), False)
+            active = dict.fromkeys(self.qp.limit_names, False)
         else:
             if self._failed_streak:
                 log.warning("QP solved again at t=%.3f s after %d failed ticks", meas.time_s,
@@ -495,20 +495,19 @@ class BalanceController:
         wheel_lo = np.minimum(wheel_lo, m_wheel_return)
         wheel_hi = np.maximum(wheel_hi, m_wheel_return)
 
-        pend_limit = self._pend_limit
         m_pend_stab = self.pendulum.stabilizing_moment()
         split_target = m_stab
         if p.model_zmp:
             refs = moment_split_references(m_stab, cmpl_lower, cmpl_upper, m_pend_stab,
                                            m_wheel_return, self._lowpass,
-                                           self.dt / p.split_lowpass_s, pend_limit)
+                                           self.dt / p.split_lowpass_s, self._pend_limit)
             self._lowpass = refs.m_model_zmp_lowpass
             pend_ref, wheel_ref = refs.m_pend_ref, refs.m_wheel_ref
             predicted = refs.m_model_zmp_predicted
         else:
             # ground reaction force control only: what the polygon cannot take is dropped, the
             # pendulum stays put and the upper body only returns to upright
-            pend_ref, pend_limit = np.zeros(2), np.zeros(2)
+            pend_ref = np.zeros(2)
             wheel_ref = m_wheel_return
             predicted = m_stab - clamp(m_stab, cmpl_lower, cmpl_upper)
             split_target = m_stab - predicted  # the ground also cancels the return moment

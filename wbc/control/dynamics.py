@@ -165,7 +165,7 @@ class RobotDynamics:
             # corners: p_i = p + R o_i, J_i = J_lin - [R o_i]x J_ang
             arm = self._corner_offsets[k] @ pose.rotation.T
             corners = self._corner_rows[k]
-            self.corner_points[corners] = pose.translation + arm
+            self.corner_points[corners] = self.foot_position[k] + arm
             np.matmul(self._corner_maps[k].update(arm), jac,
                       out=self.corner_jacobian[3 * corners.start : 3 * corners.stop])
         ub = self.robot.upper_body_frame

@@ -30,7 +30,12 @@ import pinocchio as pin
 from gait.lipm import GRAVITY_M_S2
 from wbc.control.measurement import Measurement
 from wbc.control.robot_model import RobotModel
-from wbc.control.small_math import clamp, cross3, quat_wxyz_to_matrix
+from wbc.control.small_math import (
+    clamp,
+    cross3,
+    quat_wxyz_of_matrix,
+    quat_wxyz_to_matrix,
+)
 
 __all__ = ["BaseEstimate", "ImuTiltFilter", "KinematicInertialEstimator", "tilt_of"]
 
@@ -103,27 +108,6 @@ class RunningMedian:
     def median(self) -> np.ndarray:
         return np.array([-low[0] if len(low) > len(high) else 0.5 * (high[0] - low[0])
                          for low, high in zip(self._low, self._high)])
-
-
-def _quat_of(rotation: np.ndarray) -> tuple:
-    """Unit quaternion (w, x, y, z) of a rotation matrix, in plain floats (Shepperd's
-    method: the largest of w, x, y, z is found first, for accuracy)."""
-    (a, b, c), (d, e, f), (g, h, i) = rotation.tolist()
-    trace = a + e + i
-    if trace > 0.0:
-        s = 0.5 / math.sqrt(trace + 1.0)
-        quat = (0.25 / s, (h - f) * s, (c - g) * s, (d - b) * s)
-    elif a > e and a > i:
-        s = 2.0 * math.sqrt(1.0 + a - e - i)
-        quat = ((h - f) / s, 0.25 * s, (b + d) / s, (c + g) / s)
-    elif e > i:
-        s = 2.0 * math.sqrt(1.0 + e - a - i)
-        quat = ((c - g) / s, (b + d) / s, 0.25 * s, (f + h) / s)
-    else:
-        s = 2.0 * math.sqrt(1.0 + i - a - e)
-        quat = ((d - b) / s, (c + g) / s, (f + h) / s, 0.25 * s)
-    n = math.sqrt(sum(c * c for c in quat))
-    return tuple(c / n for c in quat)
 
 
 def _quat_mul(a: tuple, b: tuple) -> tuple:
@@ -412,7 +396,7 @@ class KinematicInertialEstimator:
         else:  # airborne: coast on the last velocity
             lin_world = quat_wxyz_to_matrix(self._quat_base) @ self._v[:3] if dt > 0 else np.zeros(3)
             q[:3] = self._q[:3] + lin_world * dt
-        self._quat_base = _quat_of(rot_base)
+        self._quat_base = quat_wxyz_of_matrix(rot_base)
         w, x, y, z = self._quat_base
         q[3:7] = (x, y, z, w)
         q[7:] = measurement.joint_pos_rad

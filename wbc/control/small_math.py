@@ -9,7 +9,8 @@ import math
 
 import numpy as np
 
-__all__ = ["clamp", "cross3", "quat_wxyz_to_matrix", "yaw_of", "yaw_rotation"]
+__all__ = ["clamp", "cross3", "quat_wxyz_of_matrix", "quat_wxyz_to_matrix", "yaw_of",
+           "yaw_rotation"]
 
 
 def clamp(x, lower, upper):
@@ -28,6 +29,27 @@ def quat_wxyz_to_matrix(quat_wxyz) -> np.ndarray:
                      2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
                      2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
                     ).reshape(3, 3)
+
+
+def quat_wxyz_of_matrix(rotation: np.ndarray) -> tuple:
+    """Unit quaternion (w, x, y, z) of a rotation matrix, in plain floats (Shepperd's
+    method: the largest of w, x, y, z is found first, for accuracy)."""
+    (a, b, c), (d, e, f), (g, h, i) = rotation.tolist()
+    trace = a + e + i
+    if trace > 0.0:
+        s = 0.5 / math.sqrt(trace + 1.0)
+        quat = (0.25 / s, (h - f) * s, (c - g) * s, (d - b) * s)
+    elif a > e and a > i:
+        s = 2.0 * math.sqrt(1.0 + a - e - i)
+        quat = ((h - f) / s, 0.25 * s, (b + d) / s, (c + g) / s)
+    elif e > i:
+        s = 2.0 * math.sqrt(1.0 + e - a - i)
+        quat = ((c - g) / s, (b + d) / s, 0.25 * s, (f + h) / s)
+    else:
+        s = 2.0 * math.sqrt(1.0 + i - a - e)
+        quat = ((d - b) / s, (c + g) / s, (f + h) / s, 0.25 * s)
+    n = math.sqrt(sum(c * c for c in quat))
+    return tuple(c / n for c in quat)
 
 
 def yaw_of(rotation: np.ndarray) -> float:

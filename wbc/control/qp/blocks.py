@@ -5,6 +5,10 @@ Each returns rows over one group of variables (the contact forces, or the joint
 accelerations), so a test can call it with numbers and no robot. The forces are stacked as
 ``f = [f_0; f_1; ...]``, a 3-D force per contact point, in the world frame.
 Rows come as ``(C, lower, upper)`` meaning ``lower <= C x <= upper``.
+
+These are the reference forms: the QP's objects (:mod:`wbc.control.qp.formulation`) write
+some of them (the yaw-moment and ground-moment rows) in place, in their own rows, and
+``tests/test_qp_rows.py`` checks that they write the same numbers.
 """
 
 from __future__ import annotations

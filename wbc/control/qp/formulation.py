@@ -292,37 +292,24 @@ class SymmetricBound(Bound):
 
 # -- tasks --------------------------------------------------------------------------------
 
-class MomentSplit(Task):
-    """``m_cmpl + m_pend + m_wheel = M_stab`` (Eq. 1-2 and 11)."""
+class SelectionTask(Task):
+    """``x[g_1] + x[g_2] + ... = target`` over groups of variables of one size: rows that
+    only pick variables, so only the target changes per tick. The split ``m_cmpl + m_pend +
+    m_wheel = M_stab`` (Eq. 1-2 and 11), the pendulum reference, the posture (a weight per
+    joint) and the regularization (target zero) are such tasks."""
 
     constant = True
 
-    def __init__(self, lay: QpLayout, weight: float):
-        super().__init__("split", 2, weight)
-        self.lay = lay
+    def __init__(self, name: str, groups: tuple[slice, ...], weight: float | np.ndarray):
+        super().__init__(name, groups[0].stop - groups[0].start, weight)
+        self.groups = groups
 
     def setup(self) -> None:
-        for group in (self.lay.m_cmpl, self.lay.m_pend, self.lay.m_wheel):
-            self.Q[:, group] = np.eye(2)
+        for group in self.groups:
+            self.Q[:, group] = np.eye(self.n_rows)
 
-    def update(self, m_stab: np.ndarray) -> None:
-        self.r[:] = m_stab
-
-
-class PendulumReference(Task):
-    """``m_pend = M_pend_ref``."""
-
-    constant = True
-
-    def __init__(self, lay: QpLayout, weight: float):
-        super().__init__("pendulum_ref", 2, weight)
-        self.lay = lay
-
-    def setup(self) -> None:
-        self.Q[:, self.lay.m_pend] = np.eye(2)
-
-    def update(self, m_pend_ref: np.ndarray) -> None:
-        self.r[:] = m_pend_ref
+    def update(self, target: np.ndarray) -> None:
+        self.r[:] = target
 
 
 class AccelerationTask(Task):
@@ -338,39 +325,16 @@ class AccelerationTask(Task):
         np.subtract(target, drift, out=self.r)
 
 
-class Posture(Task):
-    """``qdd_j = qdd_posture`` per joint, with a weight per joint."""
-
-    constant = True
-
-    def __init__(self, lay: QpLayout, weights: np.ndarray):
-        super().__init__("posture", lay.nv - 6, weights)
-        self.lay = lay
-
-    def setup(self) -> None:
-        self.Q[:, 6 : self.lay.nv] = np.eye(self.n_rows)
-
-    def update(self, acc_des: np.ndarray) -> None:
-        self.r[:] = acc_des
-
-
-class Regularization(Task):
+def _regularization_weights(lay: QpLayout, w: QpWeights) -> np.ndarray:
     """Small weights on every variable: forces (horizontal ones 10x more, which defines the
     internal force squeezing the feet the same for every solver), accelerations, and the
-    moments fixed by equalities (keeps the Hessian positive definite for quadprog)."""
-
-    constant = True
-
-    def __init__(self, lay: QpLayout, w: QpWeights):
-        weights = np.full(lay.n, w.acceleration)
-        weights[lay.f] = np.tile([w.tangential_force, w.tangential_force, w.force],
-                                 lay.n_forces // 3)
-        weights[lay.m_pend] = 0.0
-        super().__init__("regularization", lay.n, weights)
-        self.lay = lay
-
-    def setup(self) -> None:
-        self.Q[:] = np.eye(self.lay.n)
+    moments fixed by equalities (keeps the Hessian positive definite for quadprog); none on
+    the pendulum part, which its reference task weighs."""
+    weights = np.full(lay.n, w.acceleration)
+    weights[lay.f] = np.tile([w.tangential_force, w.tangential_force, w.force],
+                             lay.n_forces // 3)
+    weights[lay.m_pend] = 0.0
+    return weights
 
 
 # -- the QP -------------------------------------------------------------------------------
@@ -418,8 +382,11 @@ class WholeBodyQp:
                  AccelerationTask("upper_body", lay, 3, weights.upper_body)]
         if not hard_contacts:
             tasks.append(AccelerationTask("feet", lay, 6 * n_feet, weights.contact))
-        tasks += [MomentSplit(lay, weights.split), PendulumReference(lay, weights.pend_ref),
-                  Posture(lay, self.posture_weights), Regularization(lay, weights)]
+        tasks += [SelectionTask("split", (lay.m_cmpl, lay.m_pend, lay.m_wheel), weights.split),
+                  SelectionTask("pendulum_ref", (lay.m_pend,), weights.pend_ref),
+                  SelectionTask("posture", (slice(6, nv),), self.posture_weights),
+                  SelectionTask("regularization", (slice(0, n),),
+                                _regularization_weights(lay, weights))]
         # tasks whose matrix changes every tick first: only their rows enter H per tick
         tasks = [t for t in tasks if not t.constant] + [t for t in tasks if t.constant]
 
@@ -480,6 +447,11 @@ class WholeBodyQp:
         np.negative(self.g, out=self.g)
         return QpProblem(H=self.H, g=self.g, A=self.A, b=self.b, C=self.C, l=self.l, u=self.u,
                          lb=self.lb, ub=self.ub)
+
+    @property
+    def limit_names(self) -> list[str]:
+        """The names of the inequalities and bounds, the keys of :meth:`active_limits`."""
+        return [*self.inequalities, *self.bounds]
 
     def active_limits(self, x: np.ndarray, tol: float = ACTIVE_TOLERANCE) -> dict[str, bool]:
         """Which inequalities and bounds are at a limit at the solution ``x``, by name (the
