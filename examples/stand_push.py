@@ -12,7 +12,6 @@ import argparse
 import time
 from pathlib import Path
 
-from models import get_robot_spec
 from wbc.app.log import TickLog
 from wbc.app.plots import write_plots
 from wbc.app.runner import finish_run, has_fallen, tick_row
@@ -31,7 +30,7 @@ def main() -> None:
     overrides = [] if args.duration is None else [f"duration_s={args.duration}"]
     scenario = apply_overrides(load_scenario("stand-push"), overrides)
 
-    spec = get_robot_spec(scenario.robot)  # biped130: one MJCF file for MuJoCo and Pinocchio
+    spec = scenario.robot_spec()  # biped130: one MJCF file for MuJoCo and Pinocchio
     robot = RobotModel(spec)  # the controller's model
     sim = Simulator(spec, robot.joint_names, pushes=scenario.pushes())  # 1 ms physics and ticks
     controller = BalanceController.from_params(robot, scenario.controller_params, solver=None,

@@ -11,7 +11,6 @@ import argparse
 import time
 from pathlib import Path
 
-from models import get_robot_spec
 from wbc.app.log import TickLog
 from wbc.app.plots import write_plots
 from wbc.app.runner import finish_run, has_fallen, tick_row
@@ -32,7 +31,7 @@ def main() -> None:
     gait = scenario.gait_schedule  # a MoveCommand, a start and a stop time
     pattern = {k: v for k, v in scenario.gait.items() if k not in SCHEDULE_KEYS}  # swing height
 
-    spec = get_robot_spec(scenario.robot)
+    spec = scenario.robot_spec()
     robot = RobotModel(spec)
     sim = Simulator(spec, robot.joint_names)
     dt = sim.control_period_s

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 __all__ = [
@@ -57,6 +57,8 @@ class FootSpec:
             toe-left, toe-right, heel-left, heel-right. These are the contact points.
         ft_site: site of the six-axis force/torque sensor between ankle and sole.
         force_sensor, torque_sensor: names of the sensor's force (N) and torque (Nm) channels.
+        pitch_joints: the leg's hip pitch, knee and ankle pitch joints (the stance's knee
+            bend is set on them: :meth:`RobotSpec.with_knee_bend`).
     """
 
     side: str
@@ -67,6 +69,7 @@ class FootSpec:
     ft_site: str
     force_sensor: str
     torque_sensor: str
+    pitch_joints: tuple[str, str, str]
 
 
 @dataclass(frozen=True)
@@ -125,6 +128,21 @@ class RobotSpec:
     def right_foot(self) -> FootSpec:
         return self.feet[1]
 
+    @property
+    def nominal_knee_rad(self) -> float:
+        """The standing pose's knee bend (rad; the left knee)."""
+        return self.nominal_joint_positions_rad.get(self.feet[0].pitch_joints[1], 0.0)
+
+    def with_knee_bend(self, knee_rad: float) -> RobotSpec:
+        """This spec with a standing pose whose knees are bent by ``knee_rad``, the hip and
+        ankle pitch each taking half of it back so that the soles stay flat and the hips
+        stay above the ankles."""
+        pose = dict(self.nominal_joint_positions_rad)
+        for foot in self.feet:
+            hip, knee, ankle = foot.pitch_joints
+            pose[hip], pose[knee], pose[ankle] = -0.5 * knee_rad, knee_rad, -0.5 * knee_rad
+        return replace(self, nominal_joint_positions_rad=pose)
+
     def nominal_pose(self) -> list[float]:
         """Nominal joint positions (rad) in actuated-joint order."""
         return [self.nominal_joint_positions_rad.get(j, 0.0) for j in self.actuated_joints]
@@ -180,6 +198,7 @@ def _foot(prefix: str, side: str) -> FootSpec:
         ft_site=f"{prefix}_ft_sensor",
         force_sensor=f"{prefix}_ft_force",
         torque_sensor=f"{prefix}_ft_torque",
+        pitch_joints=(f"{prefix}_hip_pitch", f"{prefix}_knee", f"{prefix}_ankle_pitch"),
     )
 
 

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models import get_robot_spec
 from wbc.app.runner import GaitDriver
 from wbc.app.scenario import SCHEDULE_KEYS, GaitSchedule, Scenario
 from wbc.control.controller import BalanceController, BalanceParams
@@ -29,7 +28,7 @@ PARTS = TIMING_PARTS
 
 def record_measurements(scenario: Scenario, n_ticks: int):
     """Measurements of the first ``n_ticks`` of a closed-loop run of ``scenario``."""
-    spec = get_robot_spec(scenario.robot)
+    spec = scenario.robot_spec()
     robot = RobotModel(spec)
     sim = Simulator(spec, robot.joint_names, pushes=scenario.pushes(),
                     timestep_s=float(scenario.sim.get("timestep_s", 0.001)),

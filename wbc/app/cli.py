@@ -195,7 +195,6 @@ def _check_output_paths(args: argparse.Namespace, scenario) -> None:
 
 def _start_viewer(args: argparse.Namespace, scenario, out_dir: Path):
     """A Meshcat server (a child process, its output in ``out_dir``) and a viewer on it."""
-    from models import get_robot_spec
     from wbc.app.viewer import MeshcatServer, RunViewer
     from wbc.control.robot_model import RobotModel
 
@@ -206,7 +205,7 @@ def _start_viewer(args: argparse.Namespace, scenario, out_dir: Path):
             print(f"Meshcat viewer: {server.web_url}  (server output: {server.log_path})",
                   file=sys.stderr if args.json else sys.stdout, flush=True)
         pushes = scenario.pushes()
-        viewer = RunViewer(RobotModel(get_robot_spec(scenario.robot)), server.zmq_url,
+        viewer = RunViewer(RobotModel(scenario.robot_spec()), server.zmq_url,
                            live=live, record=bool(args.record), rate_hz=args.viewer_rate,
                            push_height_m=pushes[0].height_m if pushes else 1.14)
     except BaseException:
@@ -303,11 +302,10 @@ def _capture_bound_for(scenario) -> Any:
     """The N-step capture bound of the scenario's robot (feet, step limits, step times)."""
     from gait.generator import PatternParams
     from gait.step_plan import StepLimits
-    from models import get_robot_spec
     from wbc.app.ablation import capture_bound
     from wbc.control.robot_model import RobotModel
 
-    robot = RobotModel(get_robot_spec(scenario.robot))
+    robot = RobotModel(scenario.robot_spec())
     gait = scenario.gait
     default_ss = PatternParams.__dataclass_fields__["min_single_support_s"].default
     limits = StepLimits(**{k: float(v) for k, v in gait.items()

@@ -14,7 +14,6 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from models import get_robot_spec
 from wbc.app.jumping import run_jumping_pendulum
 from wbc.app.log import TickLog
 from wbc.app.result import RunResult
@@ -139,7 +138,7 @@ def run_scenario(
     """
     if scenario.controller == "jumping-pendulum":  # a reduced model: no robot, no MuJoCo
         return run_jumping_pendulum(scenario, out_dir)
-    spec = get_robot_spec(scenario.robot)
+    spec = scenario.robot_spec()
     robot = RobotModel(spec)
     sim_params = scenario.sim
     sim = Simulator(

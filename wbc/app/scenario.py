@@ -16,9 +16,12 @@ from dataclasses import MISSING, dataclass, fields
 from importlib import resources
 from typing import Any
 
+from gait.cadence import stance_knee_for_step, step_duration_for_speed
 from gait.generator import PatternParams
 from gait.step_plan import MoveCommand, StepLimits
+from models import RobotSpec, get_robot_spec
 from wbc.control.balance_params import BalanceParams
+from wbc.control.robot_model import RobotModel
 from wbc.errors import ConfigError, UnknownScenarioError
 from wbc.sim.push import Push
 
@@ -34,9 +37,16 @@ _PATTERN_KEYS = (set(PatternParams.__dataclass_fields__) - {
     StepLimits.__dataclass_fields__)
 
 SCHEDULE_KEYS = ("speed_kmh", "lateral_kmh", "turn_deg_s", "step_s", "double_support_s",
-                 "start_s", "stop_s", "first_swing")
+                 "start_s", "stop_s", "first_swing", "min_knee_deg")
 """Keys of a scenario's ``gait`` table that say when and how to walk; the table's other keys
-are settings of the pattern generator (:class:`gait.generator.PatternParams`)."""
+are settings of the pattern generator (:class:`gait.generator.PatternParams`). ``step_s = 0``
+schedules the step duration by speed (:func:`gait.cadence.step_duration_for_speed`), and the
+stance is lowered for long steps to keep the knees bent by ``min_knee_deg``
+(:func:`gait.cadence.stance_knee_for_step`)."""
+
+MIN_KNEE_DEG = 21.5
+"""Default straightest knee (deg) of the stance's reach bound: what the 30 deg stance of
+biped130 has at the 0.215 m steps of 1.55 km/h, the fastest walk it passed with."""
 
 
 @dataclass(frozen=True)
@@ -48,19 +58,30 @@ class GaitSchedule:
     start_s: float
     stop_s: float
     first_swing: str
+    min_knee_rad: float = math.radians(MIN_KNEE_DEG)
 
     @classmethod
     def from_table(cls, table: dict[str, Any], source: str) -> GaitSchedule:
         get = lambda key, default: float(table.get(key, default))
-        command = MoveCommand(forward_speed_m_s=get("speed_kmh", 0.0) / 3.6,
+        limits = _step_limits(table)
+        speed = get("speed_kmh", 0.0) / 3.6
+        step_s = get("step_s", 0.5)
+        if step_s == 0.0:  # scheduled by speed
+            step_s = step_duration_for_speed(speed, limits.max_length_m)
+        command = MoveCommand(forward_speed_m_s=speed,
                               lateral_speed_m_s=get("lateral_kmh", 0.0) / 3.6,
                               turn_rate_rad_s=math.radians(get("turn_deg_s", 0.0)),
-                              step_s=get("step_s", 0.5),
+                              step_s=step_s,
                               double_support_s=get("double_support_s", 0.1))
+        min_knee_deg = get("min_knee_deg", MIN_KNEE_DEG)
+        if not 0.0 <= min_knee_deg < 90.0:
+            raise ConfigError(f"{source}: gait.min_knee_deg={min_knee_deg} must be in [0, 90)")
         try:
-            command.validate(_step_limits(table))
+            command.validate(limits)
         except ValueError as exc:
             given = ", ".join(f"{k}={table[k]}" for k in SCHEDULE_KEYS[:5] if k in table)
+            if get("step_s", 0.5) == 0.0:
+                given += f" (step_s scheduled by speed: {step_s:.3f} s)"
             raise ConfigError(f"{source}: gait ({given}): {exc}") from None
         first_swing = str(table.get("first_swing", "right"))
         if first_swing not in ("left", "right"):
@@ -70,7 +91,12 @@ class GaitSchedule:
         if start_s < 0 or stop_s < 0 or (stop_s and stop_s <= start_s):
             raise ConfigError(f"{source}: gait.stop_s={stop_s} must be 0 (never) or after "
                               f"gait.start_s={start_s} >= 0")
-        return cls(command, start_s, stop_s, first_swing)
+        return cls(command, start_s, stop_s, first_swing, math.radians(min_knee_deg))
+
+    @property
+    def step_length_m(self) -> float:
+        """The longest forward step of the command (m)."""
+        return abs(self.command.forward_speed_m_s) * self.command.step_s
 
 
 def _step_limits(table: dict[str, Any]) -> StepLimits:
@@ -121,6 +147,22 @@ class Scenario:
     def gait_schedule(self) -> GaitSchedule | None:
         """When and how the robot walks, or ``None`` if the scenario has no gait."""
         return GaitSchedule.from_table(self.gait, f"scenario {self.name!r}") if self.gait else None
+
+    def robot_spec(self) -> RobotSpec:
+        """The spec of the scenario's robot, its stance lowered if the gait's steps need it
+        (:func:`gait.cadence.stance_knee_for_step`); both the simulator and the controller
+        start from this stance."""
+        spec = get_robot_spec(self.robot)
+        schedule = self.gait_schedule
+        if schedule is None or schedule.step_length_m == 0.0:
+            return spec
+        thigh, shank = RobotModel(spec).leg_segments_m()
+        try:
+            knee = stance_knee_for_step(schedule.step_length_m, thigh, shank,
+                                        schedule.min_knee_rad, spec.nominal_knee_rad)
+        except ValueError as exc:
+            raise ConfigError(f"scenario {self.name!r}: {exc}") from None
+        return spec if knee == spec.nominal_knee_rad else spec.with_knee_bend(knee)
 
     @property
     def criteria(self) -> dict[str, Any]:
@@ -223,6 +265,7 @@ def _settable_defaults(scenario: Scenario) -> dict[str, Any]:
                 if f.name in _PATTERN_KEYS and f.default is not MISSING:
                     default = f.default
                     out[f"gait.{f.name}"] = list(default) if isinstance(default, tuple) else default
+        out["gait.min_knee_deg"] = MIN_KNEE_DEG
     return out
 
 

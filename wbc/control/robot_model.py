@@ -84,6 +84,15 @@ class RobotModel:
             ft_sensor=self.frame_id(foot.ft_site),
         )
 
+    def leg_segments_m(self) -> tuple[float, float]:
+        """(thigh, shank) lengths (m) of the left leg: hip pitch to knee and knee to ankle
+        pitch axes, from the model's joint placements."""
+        data = self.model.createData()
+        pin.forwardKinematics(self.model, data, pin.neutral(self.model))
+        hip, knee, ankle = (data.oMi[self.model.getJointId(j)].translation
+                            for j in self.spec.feet[0].pitch_joints)
+        return float(np.linalg.norm(knee - hip)), float(np.linalg.norm(ankle - knee))
+
     def joint_vector(self, values_by_name: dict[str, float]) -> np.ndarray:
         """Actuated-joint vector (``q[7:]`` order) from a dict by joint name."""
         return np.array([values_by_name[j] for j in self.joint_names])
