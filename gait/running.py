@@ -54,8 +54,8 @@ class RunningVerticalMotion:
 
     @property
     def peak_force_n(self) -> float:
-        """The half sine's peak (N): ``pi m g T / (2 T_support)``."""
-        return math.pi * self.mass_kg * self.g * self.period_s / (2.0 * self.support_s)
+        """The half sine's peak (N), mid-support: ``pi m g T / (2 T_support)``."""
+        return float(self.force_n(0.5 * self.support_s))
 
     @property
     def touchdown_velocity_m_s(self) -> float:
@@ -65,30 +65,33 @@ class RunningVerticalMotion:
         """Vertical ground-reaction force (N) at times ``t_s`` (s from a touchdown)."""
         return self.mass_kg * jumping_vertical_profile(t_s, self.support_s, self.flight_s, self.g)
 
-    def _phase(self, t_s) -> tuple[np.ndarray, np.ndarray]:
-        phase = np.mod(np.asarray(t_s, float), self.period_s)
-        return phase, phase < self.support_s
-
     def acceleration_m_s2(self, t_s) -> np.ndarray:
-        """CoM vertical acceleration ``F/m - g`` (m/s^2); exactly ``-g`` in flight."""
-        phase, support = self._phase(t_s)
-        return np.where(support, self.force_n(phase) / self.mass_kg - self.g, -self.g)
+        """CoM vertical acceleration ``F/m - g`` (m/s^2); ``-g`` in flight."""
+        return jumping_vertical_profile(t_s, self.support_s, self.flight_s, self.g) - self.g
+
+    def _phase(self, t_s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Time since the cycle's touchdown, whether in support, and the time into support
+        (capped at its end)."""
+        phase = np.mod(np.asarray(t_s, float), self.period_s)
+        return phase, phase < self.support_s, np.minimum(phase, self.support_s)
+
+    @property
+    def _sine_velocity_m_s(self) -> float:
+        """The half sine's velocity scale ``(F_peak / m) T_support / pi`` (m/s)."""
+        return self.peak_force_n / self.mass_kg * self.support_s / math.pi
 
     def velocity_m_s(self, t_s) -> np.ndarray:
         """CoM vertical velocity (m/s)."""
-        phase, support = self._phase(t_s)
+        phase, support, t_in = self._phase(t_s)
         ts, g, v0 = self.support_s, self.g, self.touchdown_velocity_m_s
-        amplitude = self.peak_force_n / self.mass_kg * ts / math.pi  # integral of the sine
-        t_in = np.minimum(phase, ts)
-        v_support = v0 + amplitude * (1.0 - np.cos(math.pi * t_in / ts)) - g * t_in
+        v_support = v0 + self._sine_velocity_m_s * (1.0 - np.cos(math.pi * t_in / ts)) - g * t_in
         return np.where(support, v_support, -v0 - g * (phase - ts))
 
     def height_m(self, t_s) -> np.ndarray:
         """CoM height (m)."""
-        phase, support = self._phase(t_s)
+        phase, support, t_in = self._phase(t_s)
         ts, g, v0, z0 = self.support_s, self.g, self.touchdown_velocity_m_s, self.touchdown_height_m
-        amplitude = self.peak_force_n / self.mass_kg * ts / math.pi
-        t_in = np.minimum(phase, ts)
+        amplitude = self._sine_velocity_m_s
         z_support = (z0 + v0 * t_in + amplitude * (t_in - ts / math.pi * np.sin(math.pi * t_in / ts))
                      - 0.5 * g * t_in**2)
         z_liftoff = z0 + v0 * ts + amplitude * ts - 0.5 * g * ts**2

@@ -135,8 +135,8 @@ class RobotSpec:
 
     def with_knee_bend(self, knee_rad: float) -> RobotSpec:
         """This spec with a standing pose whose knees are bent by ``knee_rad``, the hip and
-        ankle pitch each taking half of it back so that the soles stay flat and the hips
-        stay above the ankles."""
+        ankle pitch each taking half of it back so that the soles stay flat; the hips stay
+        above the ankles for a thigh as long as the shank (biped130's: 0.3 m each)."""
         pose = dict(self.nominal_joint_positions_rad)
         for foot in self.feet:
             hip, knee, ankle = foot.pitch_joints

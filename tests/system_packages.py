@@ -11,8 +11,6 @@ import shutil
 
 import pytest
 
-APT_LINE = "apt-get install chromium ffmpeg libegl-mesa0 libgl1-mesa-dri"
-
 
 def require_or_skip(missing: str | None, switch: str) -> None:
     """Skip the calling test because of ``missing`` (what is absent and how to install it),

@@ -43,6 +43,11 @@ def test_the_controller_core_imports_no_simulator_viewer_or_application():
 
 def test_the_gait_generator_is_numpy_and_casadi_only():
     assert _offending("gait", ("wbc", "pinocchio", "mujoco", "meshcat", "proxsuite")) == {}
+    # and as an allow-list: the standard library, numpy, CasADi and gait itself
+    allowed = set(sys.stdlib_module_names) | {"__future__", "numpy", "casadi", "gait"}
+    others = {str(path.relative_to(ROOT)): sorted(bad) for path in sorted((ROOT / "gait").rglob("*.py"))
+              if (bad := {n for n in _imports(path) if n.split(".")[0] not in allowed})}
+    assert others == {}
 
 
 @pytest.mark.parametrize("library, allowed", [("mujoco", "wbc/sim"),

@@ -6,10 +6,10 @@ import copy
 
 import numpy as np
 import pytest
+from conftest import balance_loop
 
 from wbc.app.runner import run_scenario
 from wbc.app.scenario import apply_overrides, load_scenario
-from wbc.control.controller import BalanceController, BalanceParams
 from wbc.control.estimator import KinematicInertialEstimator
 from wbc.control.joint_pd import JointPdController
 from wbc.control.qp.solvers import QpResult
@@ -103,17 +103,8 @@ def test_ground_reaction_only_does_not_recover_where_model_zmp_does():
     assert grf.summary["final_inclination_deg"] > 3 * full.summary["final_inclination_deg"]
 
 
-def _controller_and_measurement(spec, robot):
-    sim = Simulator(spec, robot.joint_names)
-    sim.reset(robot.nominal_configuration())
-    ctrl = BalanceController(robot, BalanceParams(), None, sim.control_period_s)
-    meas = sim.measure()
-    ctrl.reset(meas)
-    return ctrl, sim
-
-
 def test_nan_sensor_is_counted_and_never_reaches_the_torque(spec, robot):
-    ctrl, sim = _controller_and_measurement(spec, robot)
+    sim, ctrl = balance_loop(spec, robot)
     meas = copy.deepcopy(sim.measure())
     meas.gyro_rad_s[1] = np.nan
     meas.joint_pos_rad[3] = np.inf
@@ -121,12 +112,14 @@ def test_nan_sensor_is_counted_and_never_reaches_the_torque(spec, robot):
     assert np.all(np.isfinite(tau))
     assert ctrl.sensor_faults == 1
     assert ctrl.report.sensor_faults == 1
+    # the previous readings stood in: the QP solved (the torques are not the fallback's)
+    assert not ctrl.report.qp_failed and ctrl.qp_failures == 0
 
 
 def test_a_nan_timestamp_is_counted_and_the_controller_goes_on(spec, robot):
     """A non-finite time would make the estimator's dt NaN and poison its filters for good:
     it is replaced by the previous time plus the period, and the next ticks solve."""
-    ctrl, sim = _controller_and_measurement(spec, robot)
+    sim, ctrl = balance_loop(spec, robot)
     ctrl.compute(sim.measure())
     sim.step(ctrl._good_tau)
     meas = copy.deepcopy(sim.measure())
@@ -147,7 +140,7 @@ class _FailingSolver:
 
 
 def test_solver_failure_falls_back_safely(spec, robot):
-    ctrl, sim = _controller_and_measurement(spec, robot)
+    sim, ctrl = balance_loop(spec, robot)
     good = ctrl.compute(sim.measure()).torque_nm
     ctrl.solver = _FailingSolver()
     for i in range(ctrl.p.fallback_hold_ticks + 5):

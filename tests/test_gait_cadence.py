@@ -95,7 +95,7 @@ def test_walk_forward_schedules_cadence_and_stance_by_speed():
     explicit = apply_overrides(base, ["gait.speed_kmh=1.0", "gait.step_s=0.6"])
     assert explicit.gait_schedule.command.step_s == 0.6
     with pytest.raises(ConfigError, match="min_knee_deg"):
-        apply_overrides(base, ["gait.min_knee_deg=95"]).gait_schedule  # noqa: B018
+        apply_overrides(base, ["gait.min_knee_deg=95"])
 
 
 def test_crouched_spec_keeps_the_soles_flat_under_the_hips(robot):
@@ -107,7 +107,11 @@ def test_crouched_spec_keeps_the_soles_flat_under_the_hips(robot):
     for foot in crouched.feet:
         sole = data.oMf[foot.sole_center]
         assert np.allclose(sole.rotation, np.eye(3), atol=1e-9)
-    ankle_offset = _ankle_from_hip(crouched, math.radians(45.0))
-    assert abs(ankle_offset[0]) < 1e-9  # the ankle straight below the hip
+    for foot in crouched.spec.feet:  # in the crouched spec's own pose: ankles below hips
+        hip, ankle = (data.oMi[crouched.model.getJointId(j)].translation
+                      for j in (foot.pitch_joints[0], foot.pitch_joints[2]))
+        assert abs(hip[0] - ankle[0]) < 1e-9
+        assert hip[2] - ankle[2] == pytest.approx(
+            -_ankle_from_hip(crouched, math.radians(45.0))[2], abs=1e-12)
     assert spec.nominal_knee_rad == pytest.approx(math.radians(45.0))
     assert robot.spec.nominal_knee_rad == pytest.approx(math.radians(30.0))  # unchanged

@@ -22,14 +22,20 @@ def test_flight_is_ballistic():
     assert second == pytest.approx(-MOTION.g, rel=1e-9)
 
 
+def test_acceleration_is_the_force_over_the_mass_less_gravity():
+    t = np.linspace(0.0, 2 * MOTION.period_s, 997)
+    np.testing.assert_allclose(MOTION.acceleration_m_s2(t),
+                               MOTION.force_n(t) / MOTION.mass_kg - MOTION.g, atol=1e-12)
+
+
 def test_vertical_impulse_of_a_cycle_is_m_g_T():
     impulse, _ = quad(MOTION.force_n, 0.0, MOTION.period_s, points=[MOTION.support_s], limit=200)
     assert impulse == pytest.approx(MOTION.mass_kg * MOTION.g * MOTION.period_s, rel=1e-10)
 
 
 def test_closed_form_matches_a_brute_force_integration_and_is_periodic():
-    def rhs(t, state):
-        return [state[1], float(MOTION.acceleration_m_s2(t))]
+    def rhs(t, state):  # Newton on the ground reaction alone
+        return [state[1], float(MOTION.force_n(t)) / MOTION.mass_kg - MOTION.g]
 
     t_end = 3 * MOTION.period_s
     t_eval = np.linspace(0.0, t_end, 301)

@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import balance_loop
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
@@ -351,15 +352,7 @@ def test_bad_imu_settings_in_the_scenario_table_raise_config_error():
 def test_with_exact_sensors_the_power_on_calibration_finds_no_bias(spec, robot):
     """The robot settling on its soles in the first ticks rotates it in a way the leg
     kinematics do not see; the calibration must not take that for a gyro bias."""
-    from wbc.control.controller import BalanceController, BalanceParams
-    from wbc.sim import Simulator
-
-    sim = Simulator(spec, robot.joint_names)
-    sim.reset(robot.nominal_configuration())
-    ctrl = BalanceController(robot, BalanceParams(), None, sim.control_period_s)
-    ctrl.reset(sim.measure())
-    for _ in range(700):  # past the 0.5 s calibration
-        sim.step(ctrl.compute(sim.measure()).torque_nm)
+    _, ctrl = balance_loop(spec, robot, ticks=700)  # past the 0.5 s calibration
     assert not ctrl.estimator.tilt_filter.calibrating
     assert np.abs(ctrl.estimator.tilt_filter.gyro_bias_rad_s).max() < 5e-5  # rad/s
 

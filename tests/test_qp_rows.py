@@ -9,6 +9,7 @@ import pytest
 
 from wbc.control.qp import blocks
 from wbc.control.qp.formulation import QpWeights, WholeBodyQp
+from wbc.control.qp.rows import Bound
 
 CORNER_ROWS = [slice(0, 4), slice(4, 8)]
 NV = 25
@@ -29,6 +30,30 @@ def test_rows_are_disjoint_and_cover_each_stack(qp):
         for obj in objects.values():
             covered[obj.rows] += 1
         assert np.all(covered == 1)
+
+
+def test_each_object_writes_into_its_own_rows_of_the_stacks(qp):
+    """What an object writes through its views lands in the QP's arrays at its rows (and
+    columns, for a bound), and nowhere else."""
+    kinds = ((qp.equalities, ("A", "b"), (qp.A, qp.b)), (qp.inequalities, ("C", "l", "u"),
+             (qp.C, qp.l, qp.u)), (qp.tasks, ("Q", "r"), (qp.Q, qp.r)))
+    for objects, names, stacks in kinds:
+        for stack in stacks:
+            stack[...] = 0.0
+        for i, obj in enumerate(objects.values(), start=1):
+            for name in names:
+                getattr(obj, name)[...] = i
+        for i, obj in enumerate(objects.values(), start=1):
+            for stack in stacks:
+                assert np.all(stack[obj.rows] == i), obj.name
+    qp.lb[:], qp.ub[:] = 0.0, 0.0
+    for i, bound in enumerate(qp.bounds.values(), start=1):
+        Bound.update(bound, -float(i), float(i))  # the views (unilateral has its own update)
+    owner = np.zeros(qp.layout.n)
+    for i, bound in enumerate(qp.bounds.values(), start=1):
+        owner[bound.cols] = i
+    np.testing.assert_array_equal(qp.ub, owner)
+    np.testing.assert_array_equal(qp.lb, -owner)
 
 
 def test_yaw_moment_rows_match_the_block_function(qp):
@@ -71,6 +96,15 @@ def test_unilateral_bounds_match_the_block_function(qp, pattern):
         np.testing.assert_array_equal(bound.ub, upper)
     with pytest.raises(ValueError, match="f_min"):
         bound.update(-1.0, np.array(pattern))
+    # independently: a corner in contact pushes with at least f_min and is free sideways,
+    # a corner in the air carries nothing
+    bound.update(3.0, np.array(pattern))
+    for i, down in enumerate(pattern):
+        lb, ub = bound.lb[3 * i : 3 * i + 3], bound.ub[3 * i : 3 * i + 3]
+        if down:
+            assert lb[2] == 3.0 and np.all(np.isinf(lb[:2])) and np.all(np.isinf(ub))
+        else:
+            assert np.all(lb == 0.0) and np.all(ub == 0.0)
 
 
 def test_friction_rows_match_the_block_function(qp):
@@ -80,6 +114,31 @@ def test_friction_rows_match_the_block_function(qp):
     np.testing.assert_array_equal(con.C[:, qp.layout.f], c)
     np.testing.assert_array_equal(con.u, up)
     np.testing.assert_array_equal(con.l, lo)
+    # independently: on flat ground the rows hold exactly when |f_x|, |f_y| <= mu f_z at
+    # every corner
+    rng = np.random.default_rng(4)
+    x = np.zeros(qp.layout.n)
+    for _ in range(200):
+        forces = rng.normal(size=(8, 3)) * (1.0, 1.0, 2.0)
+        x[qp.layout.f] = forces.ravel()
+        inside = np.all(np.abs(forces[:, :2]) <= 0.4 * forces[:, 2:3])
+        assert bool(np.all(con.C @ x <= con.u + 1e-12)) == inside
+
+
+def test_torque_rows_match_the_block_function(qp):
+    rng = np.random.default_rng(5)
+    m = rng.normal(size=(NV, NV))
+    m = m @ m.T
+    h, jc = rng.normal(size=NV), rng.normal(size=(24, NV))
+    tau_max = rng.uniform(10.0, 100.0, NV - 6)
+    con = qp.inequalities["torque"]
+    con.update(m, h, jc.T, tau_max)
+    c, lo, up = blocks.torque_limit_rows(m[6:], h[6:], jc[:, 6:], tau_max)
+    lay = qp.layout
+    np.testing.assert_allclose(con.C[:, : lay.f.stop], c, atol=1e-15)
+    np.testing.assert_allclose(con.l, lo, atol=1e-12)
+    np.testing.assert_allclose(con.u, up, atol=1e-12)
+    assert not np.any(con.C[:, lay.f.stop :])
 
 
 def test_a_task_cost_is_its_weighted_squared_error(qp):

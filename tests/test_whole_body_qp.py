@@ -17,6 +17,7 @@ from wbc.control.controller import BalanceController
 from wbc.control.dynamics import RobotDynamics
 from wbc.control.qp.formulation import QpWeights, WholeBodyQp, recover_torques
 from wbc.control.qp.solvers import available_solvers, make_solver
+from wbc.control.stabilizer import WHEEL_FROM_LDOT
 from wbc.sim.push import Push
 
 SOLVERS = available_solvers()
@@ -200,7 +201,7 @@ def _rigid_box_qp(m_stab, zmp_des, feedback=(0.0, 0.0), hard_contacts=True,
     feet.update(np.eye(6), zero6, zero6)
     qp.equalities["ground_moment"].update(corners, np.asarray(zmp_des, float),
                                           np.asarray(feedback, float))
-    qp.equalities["flywheel"].update(mass_matrix[3:], zero3)
+    qp.equalities["flywheel"].update(WHEEL_FROM_LDOT @ mass_matrix[3:], zero3[:2])
     qp.inequalities["yaw_moment"].update(corners, [np.zeros(3)], 0.05)
     qp.inequalities["torque"].update(mass_matrix, bias, jc.T, np.zeros(0))
     qp.inequalities["flywheel_range"].update(mass_matrix[3:5], np.zeros(2), np.full(2, -1e3),

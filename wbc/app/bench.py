@@ -16,6 +16,7 @@ import numpy as np
 
 from wbc.app.runner import GaitDriver
 from wbc.app.scenario import SCHEDULE_KEYS, GaitSchedule, Scenario
+from wbc.app.summary import timing_us
 from wbc.control.controller import BalanceController, BalanceParams
 from wbc.control.report import TIMING_PARTS
 from wbc.control.robot_model import RobotModel
@@ -61,12 +62,6 @@ class Recording:
     gait_options: dict
 
 
-def _stats_us(seconds) -> dict[str, float]:
-    us = np.asarray(seconds) * 1e6
-    return {"median": float(np.median(us)), "p99": float(np.percentile(us, 99)),
-            "max": float(us.max())}
-
-
 def benchmark_solvers(rec: Recording, solvers) -> list[dict]:
     """Per solver: median, p99 and max (us) of each part of the tick and of the whole tick
     (the controller's ``compute``, measured by itself: estimate + gait reference and step +
@@ -94,8 +89,8 @@ def benchmark_solvers(rec: Recording, solvers) -> list[dict]:
         rows.append({
             "solver": name, "n": p.n, "n_eq": p.A.shape[0], "n_in": p.C.shape[0],
             "ticks": len(ticks), "failures": failures,
-            "parts_us": {k: _stats_us(v) for k, v in parts.items()},
-            "whole_tick_us": _stats_us(ticks),
+            "parts_us": {k: timing_us(v) for k, v in parts.items()},
+            "whole_tick_us": timing_us(ticks),
             "deadline_misses": int(np.sum(np.asarray(ticks) > rec.period_s)),
             "control_period_us": rec.period_s * 1e6,
             "qp_iterations_median": float(np.nanmedian(iterations)) if name == "proxqp"

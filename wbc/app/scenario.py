@@ -45,8 +45,9 @@ stance is lowered for long steps to keep the knees bent by ``min_knee_deg``
 (:func:`gait.cadence.stance_knee_for_step`)."""
 
 MIN_KNEE_DEG = 21.5
-"""Default straightest knee (deg) of the stance's reach bound: what the 30 deg stance of
-biped130 has at the 0.215 m steps of 1.55 km/h, the fastest walk it passed with."""
+"""Default straightest knee (deg) of the stance's reach bound: the bound's value for the
+30 deg stance of biped130 at the 0.215 m steps of ``walk-forward`` (1.55 km/h), so that the
+scenarios up to that step length keep their stance."""
 
 
 @dataclass(frozen=True)
@@ -58,16 +59,16 @@ class GaitSchedule:
     start_s: float
     stop_s: float
     first_swing: str
-    min_knee_rad: float = math.radians(MIN_KNEE_DEG)
+    min_knee_rad: float
 
     @classmethod
     def from_table(cls, table: dict[str, Any], source: str) -> GaitSchedule:
         get = lambda key, default: float(table.get(key, default))
         limits = _step_limits(table)
         speed = get("speed_kmh", 0.0) / 3.6
-        step_s = get("step_s", 0.5)
-        if step_s == 0.0:  # scheduled by speed
-            step_s = step_duration_for_speed(speed, limits.max_length_m)
+        scheduled = get("step_s", 0.5) == 0.0
+        step_s = (step_duration_for_speed(speed, limits.max_length_m) if scheduled
+                  else get("step_s", 0.5))
         command = MoveCommand(forward_speed_m_s=speed,
                               lateral_speed_m_s=get("lateral_kmh", 0.0) / 3.6,
                               turn_rate_rad_s=math.radians(get("turn_deg_s", 0.0)),
@@ -80,7 +81,7 @@ class GaitSchedule:
             command.validate(limits)
         except ValueError as exc:
             given = ", ".join(f"{k}={table[k]}" for k in SCHEDULE_KEYS[:5] if k in table)
-            if get("step_s", 0.5) == 0.0:
+            if scheduled:
                 given += f" (step_s scheduled by speed: {step_s:.3f} s)"
             raise ConfigError(f"{source}: gait ({given}): {exc}") from None
         first_swing = str(table.get("first_swing", "right"))
@@ -97,6 +98,17 @@ class GaitSchedule:
     def step_length_m(self) -> float:
         """The longest forward step of the command (m)."""
         return abs(self.command.forward_speed_m_s) * self.command.step_s
+
+
+_LEG_SEGMENTS_M: dict[tuple, tuple[float, float]] = {}
+
+
+def _leg_segments_m(spec: RobotSpec) -> tuple[float, float]:
+    """The robot's (thigh, shank) lengths, read from its model once per process."""
+    key = (spec.mjcf_path, spec.feet[0].pitch_joints)
+    if key not in _LEG_SEGMENTS_M:
+        _LEG_SEGMENTS_M[key] = RobotModel(spec).leg_segments_m()
+    return _LEG_SEGMENTS_M[key]
 
 
 def _step_limits(table: dict[str, Any]) -> StepLimits:
@@ -156,7 +168,7 @@ class Scenario:
         schedule = self.gait_schedule
         if schedule is None or schedule.step_length_m == 0.0:
             return spec
-        thigh, shank = RobotModel(spec).leg_segments_m()
+        thigh, shank = _leg_segments_m(spec)
         try:
             knee = stance_knee_for_step(schedule.step_length_m, thigh, shank,
                                         schedule.min_knee_rad, spec.nominal_knee_rad)

@@ -64,10 +64,13 @@ def detect_steps(
     return sorted(steps, key=lambda s: s["start_s"] + s["single_support_s"])
 
 
-def _percentiles_us(samples_s: np.ndarray) -> dict[str, float]:
-    if samples_s.size == 0:
-        return {"median": math.nan, "p99": math.nan}
-    return {"median": float(np.median(samples_s) * 1e6), "p99": float(np.percentile(samples_s, 99) * 1e6)}
+def timing_us(samples_s) -> dict[str, float]:
+    """Median, p99 and max (us) of durations in seconds (NaN without samples)."""
+    us = np.asarray(samples_s, float) * 1e6
+    if us.size == 0:
+        return {"median": math.nan, "p99": math.nan, "max": math.nan}
+    return {"median": float(np.median(us)), "p99": float(np.percentile(us, 99)),
+            "max": float(us.max())}
 
 
 def summarize(log: dict[str, np.ndarray], fell: bool, params: dict[str, Any],
@@ -87,7 +90,7 @@ def summarize(log: dict[str, np.ndarray], fell: bool, params: dict[str, Any],
         "final_inclination_deg": float(incl[-1]) if incl.size else 0.0,
         "com_drift_m": float(np.linalg.norm(com[-1, :2] - com[0, :2])) if com.size else 0.0,
         "qp_failures": int(np.sum(log["qp_failed"])) if "qp_failed" in log else 0,
-        "tick_us": _percentiles_us(log["controller_s"]),
+        "tick_us": timing_us(log["controller_s"]),
         "steps": detect_steps(time_s, log["contact_force_world"][:, :, 2], log["sole_center_world"]),
         "params": params,
     }

@@ -131,24 +131,22 @@ class BalanceController:
                                       critical_damping_gains(self.mass, self.height,
                                                              params.pend_omega_rad_s))
         self.wheel_inertia = self._upper_body_inertia()
-        self._wheel_inertia_xy_swapped = self.wheel_inertia[::-1].copy()
+        # the flywheel's axes (ZMP convention) from the world's x and y
+        self._wheel_from_xy = WHEEL_FROM_LDOT[:, :2]
+        self._wheel_axis_inertia = np.abs(self._wheel_from_xy) @ self.wheel_inertia
         # the model pendulum's horizontal force m x'' within friction: |M_pend| <= mu m g h
         self._pend_limit = np.full(2, params.mu * self.mass * GRAVITY_M_S2 * self.height)
         self._weight_n = self.mass * GRAVITY_M_S2
         self._corner_rows = self.dynamics.corner_rows
-        n_corners = self._corner_rows[-1].stop
         # leg joints the feet and the base decide: hardly any pull to the standing posture
         # (the hip yaws keep theirs: it holds the pelvis's yaw, which nothing else does)
         legs = np.array([any(part in j for part in ("hip_roll", "hip_pitch", "knee", "ankle"))
                          for j in robot.joint_names])
         self.qp = WholeBodyQp(robot.nv, self._corner_rows, params.mu, self.weights,
                               leg_joints=legs)
-        if params.cmpl_limit_m <= 0:
-            self.qp.bounds["ground_moment_limit"].update(-np.inf, np.inf)
         # the model pendulum's part within friction; none with ground reaction control only
         pend_bound = self._pend_limit if params.model_zmp else np.zeros(2)
         self.qp.bounds["pendulum"].update(-pend_bound, pend_bound)
-        self._n_corners = n_corners
         self._foot_acc = np.zeros(6 * len(robot.feet))
         self._target_pos = np.zeros((len(robot.feet), 3))
         self.last_problem: QpProblem | None = None
@@ -237,7 +235,7 @@ class BalanceController:
                                             time_s=measurement.time_s)
         self._contact_plan = np.ones(len(self.robot.feet), bool)
         self._early_touchdown = np.zeros(len(self.robot.feet), bool)
-        self._corner_active = np.ones(self._n_corners, bool)
+        self._corner_active = np.ones(self._corner_rows[-1].stop, bool)
 
     # -- tick ------------------------------------------------------------------------------
 
@@ -397,7 +395,6 @@ class BalanceController:
         cons["yaw_moment"].update(dyn.corner_points, dyn.foot_position, p.yaw_gamma_m)
         qp.bounds["unilateral"].update(p.f_min_n, self._corner_active)
         ag, drift = dyn.centroidal_map, dyn.centroidal_drift
-        qp.equalities["flywheel"].update(ag[3:6], drift[3:6])
         com_z_acc = (ref.com_acc_m_s2[2] + p.com_height_kp * (self.com_ref[2] - dyn.com[2])
                      + p.com_height_kd * (ref.com_vel_m_s[2] - dyn.com_vel[2]))
         tasks["com_height"].update(ag[2:3], drift[2:3], self.mass * com_z_acc)
@@ -486,12 +483,12 @@ class BalanceController:
 
         # the flywheel: the upper body's return to upright, within its range; its angle is
         # the upper body's pitch for x and minus its roll for y
-        ldot_return = self.wheel_inertia * ub_acc_des[:2]  # (x, y) world
-        m_wheel_return = np.array([ldot_return[1], -ldot_return[0]])
+        to_wheel = self._wheel_from_xy
+        m_wheel_return = to_wheel @ (self.wheel_inertia * ub_acc_des[:2])
         wheel_lo, wheel_hi = blocks.wheel_moment_bounds(
-            np.array([tilt[1], -tilt[0]]), np.array([ub_rate[1], -ub_rate[0]]),
-            p.wheel_angle_max_rad, p.wheel_rate_max_rad_s, self._wheel_inertia_xy_swapped,
-            p.wheel_bound_horizon_s, p.wheel_moment_max_nm)
+            to_wheel @ tilt, to_wheel @ ub_rate[:2], p.wheel_angle_max_rad,
+            p.wheel_rate_max_rad_s, self._wheel_axis_inertia, p.wheel_bound_horizon_s,
+            p.wheel_moment_max_nm)
         wheel_lo = np.minimum(wheel_lo, m_wheel_return)
         wheel_hi = np.maximum(wheel_hi, m_wheel_return)
 
@@ -520,9 +517,15 @@ class BalanceController:
                                           -p.cmpl_feedback_max_nm, p.cmpl_feedback_max_nm)
 
         # the flywheel is the whole body but a swinging leg (its motion is the gait's)
+        wheel_rows = WHEEL_FROM_LDOT @ dyn.centroidal_map[3:6]
+        wheel_drift = WHEEL_FROM_LDOT @ dyn.centroidal_drift[3:6]
+        qp.equalities["flywheel"].update(wheel_rows, wheel_drift)
         swinging = [k for k, c in enumerate(self._contact_plan.tolist()) if not c]
-        fly_map, fly_drift = dyn.flywheel_without_legs(swinging)
-        fly_rows, fly_rows_drift = WHEEL_FROM_LDOT @ fly_map, WHEEL_FROM_LDOT @ fly_drift
+        if swinging:
+            fly_map, fly_drift = dyn.flywheel_without_legs(swinging)
+            fly_rows, fly_rows_drift = WHEEL_FROM_LDOT @ fly_map, WHEEL_FROM_LDOT @ fly_drift
+        else:  # the whole body is the flywheel
+            fly_rows, fly_rows_drift = wheel_rows, wheel_drift
         qp.inequalities["flywheel_range"].update(fly_rows, fly_rows_drift, wheel_lo, wheel_hi)
         qp.tasks["flywheel_ref"].update(fly_rows, fly_rows_drift, wheel_ref)
         qp.tasks["split"].update(split_target)

@@ -123,16 +123,13 @@ class RobotDynamics:
         self.foot_pose: list[pin.SE3] = [pin.SE3.Identity() for _ in range(n_feet)]
         self.foot_position = np.zeros((n_feet, 3))
         self.ft_sensor_pose: list[pin.SE3] = [pin.SE3.Identity() for _ in range(n_feet)]
-        self.mass_matrix = np.zeros((nv, nv))
         self.bias = np.zeros(nv)
-        self.centroidal_map = np.zeros((6, nv))
         self.centroidal_drift = np.zeros(6)
-        self.com = np.zeros(3)
         self.com_vel = np.zeros(3)
-        self.upper_body_rotation = np.eye(3)
-        self.upper_body_jacobian = np.zeros((3, nv))
-        self.upper_body_drift = np.zeros(3)
-        self.upper_body_rate = np.zeros(3)
+        # Pinocchio's buffers and the frame quantities it returns are bound by update()
+        self.mass_matrix = self.centroidal_map = self.com = None
+        self.upper_body_rotation = self.upper_body_jacobian = None
+        self.upper_body_drift = self.upper_body_rate = None
 
     @property
     def corner_rows(self) -> list[slice]:
@@ -146,12 +143,12 @@ class RobotDynamics:
         for frame in self._frames:
             pin.updateFramePlacement(model, data, frame)
         self.mass_matrix = data.M  # computeAllTerms fills both triangles (unlike crba)
-        self.bias = data.nle.copy()
+        np.copyto(self.bias, data.nle)
         self.bias[6:] += self._damping * v[6:]
         self.centroidal_map = data.Ag
-        self.centroidal_drift = data.dAg @ v
+        np.matmul(data.dAg, v, out=self.centroidal_drift)
         self.com = data.com[0]
-        self.com_vel = data.hg.linear / self.mass_kg
+        np.divide(data.hg.linear, self.mass_kg, out=self.com_vel)
         for k, (fid, sensor) in enumerate(zip(self._sole_centers, self._sensors)):
             pose = data.oMf[fid]
             self.foot_pose[k] = pose

@@ -320,7 +320,7 @@ class KinematicInertialEstimator:
         self._acc_imu_world = np.zeros(3)
         self._q_rel = pin.neutral(robot.model)
         self._v_rel = np.zeros(robot.nv)
-        self._quat_base = (1.0, 0.0, 0.0, 0.0)
+        self._rot_base = np.eye(3)
 
     def reset(self, measurement: Measurement, q_initial: np.ndarray) -> BaseEstimate:
         """Start from a known initial configuration (the robot's pose at power-on)."""
@@ -333,8 +333,7 @@ class KinematicInertialEstimator:
         self._stand_s = 0.0
         self._last_time = measurement.time_s
         self._q = q_initial.copy()
-        x, y, z, w = self._q[3:7]
-        self._quat_base = (float(w), float(x), float(y), float(z))
+        self._rot_base = self.data.oMi[1].rotation.copy()  # the free flyer's orientation
         self._v = np.zeros(self.robot.nv)
         self._vel_imu_world = None
         self._acc_imu_world = np.zeros(3)
@@ -377,15 +376,14 @@ class KinematicInertialEstimator:
                 continue
             p_rel = data.oMf[foot.sole_center].translation
             if not self._contact[k]:  # touchdown: anchor where it landed
-                self._anchor_pos[k] = self._q[:3] + quat_wxyz_to_matrix(self._quat_base) @ p_rel
+                self._anchor_pos[k] = self._q[:3] + self._rot_base @ p_rel
                 self._anchor_pos[k, 2] = 0.0
             r = rot_base @ p_rel
-            anchor_z = self._anchor_pos[k, 2]
-            if self.bush_stiffness_n_m:
-                anchor_z -= fz[k] / self.bush_stiffness_n_m
+            anchor = self._anchor_pos[k]
+            if self.bush_stiffness_n_m:  # the loaded bush holds the sole lower by f_z / k
+                anchor = anchor - (0.0, 0.0, fz[k] / self.bush_stiffness_n_m)
             v_foot = pin.getFrameVelocity(model, data, foot.sole_center, _LWA).linear
-            position += fz[k] * (self._anchor_pos[k] - r)
-            position[2] += fz[k] * (anchor_z - self._anchor_pos[k, 2])
+            position += fz[k] * (anchor - r)
             velocity -= fz[k] * (cross3(omega_world, r) + rot_base @ v_foot)
             total += fz[k]
         self._contact[:] = contact
@@ -394,10 +392,10 @@ class KinematicInertialEstimator:
             q[:3] = position / total
             lin_world = velocity / total
         else:  # airborne: coast on the last velocity
-            lin_world = quat_wxyz_to_matrix(self._quat_base) @ self._v[:3] if dt > 0 else np.zeros(3)
+            lin_world = self._rot_base @ self._v[:3] if dt > 0 else np.zeros(3)
             q[:3] = self._q[:3] + lin_world * dt
-        self._quat_base = quat_wxyz_of_matrix(rot_base)
-        w, x, y, z = self._quat_base
+        self._rot_base = rot_base
+        w, x, y, z = quat_wxyz_of_matrix(rot_base)
         q[3:7] = (x, y, z, w)
         q[7:] = measurement.joint_pos_rad
         v[0:3] = rot_base.T @ lin_world

@@ -7,7 +7,7 @@ accelerations), so a test can call it with numbers and no robot. The forces are 
 Rows come as ``(C, lower, upper)`` meaning ``lower <= C x <= upper``.
 
 These are the reference forms: the QP's objects (:mod:`wbc.control.qp.formulation`) write
-some of them (the yaw-moment and ground-moment rows) in place, in their own rows, and
+some of them (the yaw-moment, ground-moment and torque rows) in place, in their own rows, and
 ``tests/test_qp_rows.py`` checks that they write the same numbers.
 """
 

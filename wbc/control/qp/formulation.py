@@ -150,14 +150,12 @@ class FlywheelDefinition(Equality):
     def setup(self) -> None:
         self.A[:, self.lay.m_wheel] = -np.eye(2)
 
-    def update(self, angular_map: np.ndarray, angular_drift: np.ndarray) -> None:
-        """``angular_map``, ``angular_drift``: the centroidal angular momentum's map (3, nv)
-        and rate at zero acceleration (3,), world; in the ZMP convention of
-        :data:`wbc.control.stabilizer.WHEEL_FROM_LDOT`, ``M_x = dL_y/dt``, ``M_y = -dL_x/dt``."""
-        qdd = self.lay.qdd
-        self.A[0, qdd] = angular_map[1]
-        np.negative(angular_map[0], out=self.A[1, qdd])
-        self.b[0], self.b[1] = -angular_drift[1], angular_drift[0]
+    def update(self, rows: np.ndarray, drift: np.ndarray) -> None:
+        """``rows`` (2, nv), ``drift`` (2,): ``W A_g`` and ``W Adot_g v`` for the angular
+        rows of the centroidal map, with ``W`` :data:`wbc.control.stabilizer.WHEEL_FROM_LDOT`
+        (``M_x = dL_y/dt``, ``M_y = -dL_x/dt``)."""
+        self.A[:, self.lay.qdd] = rows
+        np.negative(drift, out=self.b)
 
 
 class StanceFeet(Equality):
@@ -253,16 +251,6 @@ class FlywheelRange(Inequality):
 
 # -- bounds -------------------------------------------------------------------------------
 
-class JointAccelerationBounds(Bound):
-    """Joint position and speed limits as joint acceleration bounds."""
-
-    def __init__(self, lay: QpLayout):
-        super().__init__("joint", slice(6, lay.nv))
-
-    def update(self, lower: np.ndarray, upper: np.ndarray) -> None:
-        self.lb[:], self.ub[:] = lower, upper
-
-
 class UnilateralContacts(Bound):
     """``f_z >= f_min`` at each corner in contact, no force at a corner in the air."""
 
@@ -280,14 +268,6 @@ class UnilateralContacts(Bound):
                 f_min_n, self.n_rows // 3, corner_in_contact)
         np.copyto(self.lb, bounds[0])
         np.copyto(self.ub, bounds[1])
-
-
-class SymmetricBound(Bound):
-    """``lower <= x[cols] <= upper`` on a pair of moments (``pendulum``,
-    ``ground_moment_limit``)."""
-
-    def update(self, lower: np.ndarray | float, upper: np.ndarray | float) -> None:
-        self.lb[:], self.ub[:] = lower, upper
 
 
 # -- tasks --------------------------------------------------------------------------------
@@ -373,9 +353,8 @@ class WholeBodyQp:
         equalities += [GroundMomentDefinition(lay), FlywheelDefinition(lay)]
         inequalities = [FrictionPyramids(lay, n_corners, mu), YawMoments(lay, corner_rows),
                         TorqueLimits(lay), FlywheelRange(lay)]
-        bounds = [JointAccelerationBounds(lay), UnilateralContacts(lay),
-                  SymmetricBound("pendulum", lay.m_pend),
-                  SymmetricBound("ground_moment_limit", lay.m_cmpl)]
+        bounds = [Bound("joint", slice(6, nv)), UnilateralContacts(lay),
+                  Bound("pendulum", lay.m_pend), Bound("ground_moment_limit", lay.m_cmpl)]
         tasks = [AccelerationTask("flywheel_ref", lay, 2, weights.wheel_ref),
                  AccelerationTask("com_height", lay, 1, weights.com_height),
                  AccelerationTask("yaw_momentum", lay, 1, weights.yaw_momentum),
@@ -414,7 +393,7 @@ class WholeBodyQp:
         self._n_varying = nv_rows = sum(t.n_rows for t in tasks if not t.constant)
         constant, w_constant = self.Q[nv_rows:], self.task_weights[nv_rows:]
         self._h_constant = (constant * w_constant[:, None]).T @ constant
-        self._w_varying = self.task_weights[:nv_rows, None].copy()
+        self._w_varying = self.task_weights[:nv_rows, None]
         self._weighted = np.zeros((nv_rows, n))
         self._wr = np.zeros(self.r.size)
         self.H, self.g = np.zeros((n, n)), np.zeros(n)

@@ -8,7 +8,7 @@ PlaCo's ``Task``/``Contact``:
 
 * :class:`Equality` owns rows ``A x = b``;
 * :class:`Inequality` owns rows ``l <= C x <= u``;
-* :class:`Bound` owns a slice of ``lb <= x <= ub``;
+* :class:`Bound` owns a slice of ``lb <= x <= ub`` (``update(lower, upper)``);
 * :class:`Task` owns rows ``Q x - r`` of the cost ``1/2 w |Q x - r|^2`` (``weight`` w may be
   one number or one per row; the assembler applies it, so an update writes plain rows).
 
@@ -57,11 +57,10 @@ class Inequality(_Rows):
     l: np.ndarray
     u: np.ndarray
 
-    def active(self, x: np.ndarray, tol: float = ACTIVE_TOLERANCE,
-               cx: np.ndarray | None = None) -> bool:
-        """Whether a row is at its lower or upper limit at ``x`` (``cx``: ``C x`` if known)."""
-        if cx is None:
-            cx = self.C @ x
+    def active(self, x: np.ndarray, tol: float = ACTIVE_TOLERANCE) -> bool:
+        """Whether a row is at its lower or upper limit at ``x`` (the reference form of
+        :meth:`WholeBodyQp.active_limits`, which tests all objects in one pass)."""
+        cx = self.C @ x
         return bool(np.any(cx >= self.u - tol) or np.any(cx <= self.l + tol))
 
 
@@ -74,6 +73,9 @@ class Bound(_Rows):
     def __init__(self, name: str, cols: slice):
         super().__init__(name, cols.stop - cols.start)
         self.cols = cols
+
+    def update(self, lower: np.ndarray | float, upper: np.ndarray | float) -> None:
+        self.lb[:], self.ub[:] = lower, upper
 
     def active(self, x: np.ndarray, tol: float = ACTIVE_TOLERANCE) -> bool:
         """Whether a variable that is not fixed (``lb < ub``) sits on a bound at ``x``."""

@@ -117,8 +117,8 @@ class ProxQpSolver:
         self._proxqp = proxqp
         self._qp = None
         self._dims: tuple[int, int, int] | None = None
-        self._workspaces: dict[bytes, tuple] = {}
-        self._reducers: dict[bytes, _FixedVariables] = {}
+        # per pattern of fixed variables: its reducer and its workspace (the QP, its dims)
+        self._patterns: dict[bytes, list] = {}
         self.eps_abs = eps_abs
         self.max_iter = max_iter
         self.retry_max_iter = retry_max_iter
@@ -132,11 +132,11 @@ class ProxQpSolver:
         t0 = time.perf_counter()
         # the variables fixed by their bounds (a foot in the air) are substituted out, with
         # one workspace per pattern of fixed variables (fixed bounds slow ProxQP down)
-        reducer = self._reducers.get(key := (p.lb == p.ub).tobytes())
-        if reducer is None:
-            reducer = self._reducers[key] = _FixedVariables(p)
+        pattern = self._patterns.get(key := (p.lb == p.ub).tobytes())
+        if pattern is None:
+            pattern = self._patterns[key] = [_FixedVariables(p), None, None]
+        reducer, self._qp, self._dims = pattern
         p = reducer.reduce(p)
-        self._qp, self._dims = self._workspaces.get(key, (None, None))
         dims = (p.n, p.A.shape[0], p.C.shape[0])
         inf = _PROXQP_INF
         args = (p.H, p.g, p.A, p.b, p.C, clamp(p.l, -inf, inf), clamp(p.u, -inf, inf),
@@ -149,7 +149,7 @@ class ProxQpSolver:
         except (RuntimeError, ValueError) as exc:  # a bad problem must not end the loop
             self._qp = None
             result = QpResult(None, False, f"exception: {exc}", time.perf_counter() - t0)
-        self._workspaces[key] = (self._qp, self._dims)
+        pattern[1:] = self._qp, self._dims
         if result.ok:
             result.x = reducer.expand(result.x)
         return result
