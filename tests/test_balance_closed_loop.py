@@ -91,13 +91,14 @@ def test_daqp_gives_the_same_push_response():
 
 
 def test_ground_reaction_only_does_not_recover_where_model_zmp_does():
-    """A 160 N push: with model ZMP control (pendulum and flywheel) the upper body is back
-    below 0.2 deg within 3 s; with ground reaction force control alone it is not (what the
-    support polygon cannot take is simply lost)."""
-    full = _run("stand-push-saturate", "duration_s=5.0", "push.force_n=160")
-    grf = _run("stand-push-saturate", "duration_s=5.0", "push.force_n=160",
-               "controller_params.model_zmp=false")
+    """Fig. 14's setting (``push-slow-steps``: 40 N while walking with 810 ms steps, the feet's
+    moment limited to 20 mm): with model ZMP control the robot recovers; with ground reaction
+    force control alone it falls. (Standing, this robot's ground reaction alone takes as much
+    as model ZMP control: README, stand-push-saturate.)"""
+    full = _run("push-slow-steps", "duration_s=7.8")
+    grf = _run("push-slow-steps", "duration_s=7.8", "controller_params.model_zmp=false")
     assert not full.summary["fell"] and full.passed, full.summary["criteria"]
+    assert grf.summary["fell"]
     assert not grf.passed
     assert not grf.summary["criteria"]["recover_within_s"]["passed"]
     assert grf.summary["final_inclination_deg"] > 3 * full.summary["final_inclination_deg"]

@@ -14,7 +14,9 @@ with the six-axis sensors telling which feet are on the ground.
   an inverted pendulum of height h tilted by it, :meth:`BaseEstimate.pendulum_displacement_m`.
 * Position and linear velocity: leg kinematics from each foot in contact, whose sole is
   assumed not to slip, weighted by the feet's vertical forces. A foot's anchor is taken where
-  it touches down. With compliant soles (rubber bushes of known vertical stiffness) the foot
+  it touches down, from the base of the same tick (the feet already held give it; with none,
+  the base moves on at its velocity): an anchor from the previous tick's base put every
+  landing one tick of travel behind, a drift of about 0.5 mm per step at 2 km/h. With compliant soles (rubber bushes of known vertical stiffness) the foot
   above the bush sits lower than its anchor by the measured vertical force over the stiffness.
 """
 
@@ -369,31 +371,37 @@ class KinematicInertialEstimator:
         rot_base = rot_imu @ rot_imu_rel.T
         omega_world = rot_imu @ gyro - rot_base @ omega_imu_rel
 
-        # each foot in contact: the base where that foot's anchor puts it, weighted by its load
-        position, velocity, total = np.zeros(3), np.zeros(3), 0.0
+        # each foot in contact since the last tick: the base where that foot's anchor puts
+        # it, weighted by its load; every foot in contact: the velocity
+        position, velocity, anchored, total = np.zeros(3), np.zeros(3), 0.0, 0.0
+        landed = []
         for k, foot in enumerate(robot.feet):
             if not contact[k]:
                 continue
             p_rel = data.oMf[foot.sole_center].translation
-            if not self._contact[k]:  # touchdown: anchor where it landed
-                self._anchor_pos[k] = self._q[:3] + self._rot_base @ p_rel
-                self._anchor_pos[k, 2] = 0.0
             r = rot_base @ p_rel
+            v_foot = pin.getFrameVelocity(model, data, foot.sole_center, _LWA).linear
+            velocity -= fz[k] * (cross3(omega_world, r) + rot_base @ v_foot)
+            total += fz[k]
+            if not self._contact[k]:
+                landed.append((k, r))
+                continue
             anchor = self._anchor_pos[k]
             if self.bush_stiffness_n_m:  # the loaded bush holds the sole lower by f_z / k
                 anchor = anchor - (0.0, 0.0, fz[k] / self.bush_stiffness_n_m)
-            v_foot = pin.getFrameVelocity(model, data, foot.sole_center, _LWA).linear
             position += fz[k] * (anchor - r)
-            velocity -= fz[k] * (cross3(omega_world, r) + rot_base @ v_foot)
-            total += fz[k]
+            anchored += fz[k]
         self._contact[:] = contact
         q, v = self._q.copy(), self._v.copy()
-        if total > 0.0:
-            q[:3] = position / total
-            lin_world = velocity / total
-        else:  # airborne: coast on the last velocity
-            lin_world = self._rot_base @ self._v[:3] if dt > 0 else np.zeros(3)
-            q[:3] = self._q[:3] + lin_world * dt
+        coasting = self._rot_base @ self._v[:3] if dt > 0 else np.zeros(3)
+        lin_world = velocity / total if total > 0.0 else coasting  # airborne: coast
+        if anchored > 0.0:
+            q[:3] = position / anchored
+        else:  # no foot held since the last tick: the base moves on at its last velocity
+            q[:3] = self._q[:3] + coasting * dt
+        for k, r in landed:  # touchdown: anchor where it lands, seen from this tick's base
+            self._anchor_pos[k] = q[:3] + r
+            self._anchor_pos[k, 2] = 0.0
         self._rot_base = rot_base
         w, x, y, z = quat_wxyz_of_matrix(rot_base)
         q[3:7] = (x, y, z, w)
