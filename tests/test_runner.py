@@ -81,6 +81,27 @@ def test_dcm_errors_at_step_ends_ignore_the_odometry_drift():
     assert len(errors) == 3 and all(abs(e - 0.005) < 2e-4 for e in errors)
 
 
+def test_response_order_counts_a_moment_along_the_push_not_a_gaits_own_swing():
+    """A flywheel moment of 8 Nm sideways throughout (a walking gait's own) is no response to
+    a push from behind; its growth along the push is, and so is the pendulum's."""
+    from wbc.app.summary import response_order
+
+    t = np.arange(0.0, 1.0, 0.001)
+    push = np.zeros((t.size, 3))
+    push[(t >= 0.2) & (t < 0.3), 0] = 100.0
+    wheel = np.zeros((t.size, 2))
+    wheel[:, 1] = 8.0
+    pend = np.zeros((t.size, 2))
+    pend[t >= 0.25, 0] = 6.0
+    log = {"time_s": t, "push_force_world": push, "m_wheel": wheel, "m_pend": pend}
+    assert response_order(log, 0.2, step_changes=[{"time_s": 0.4}]) == [
+        ("pendulum", pytest.approx(0.05)), ("step change", pytest.approx(0.2))]
+    wheel[t >= 0.21, 0] = 6.0
+    assert [name for name, _ in response_order(log, 0.2)] == ["flywheel", "pendulum"]
+    backwards = dict(log, m_wheel=-wheel)  # a moment against the push is no response either
+    assert [name for name, _ in response_order(backwards, 0.2)] == ["pendulum"]
+
+
 def test_a_walking_run_ending_before_the_first_landing_fails_its_walking_criteria():
     result = run_scenario(apply_overrides(load_scenario("walk-in-place"), ["duration_s=0.3"]))
     criteria = result.summary["criteria"]
@@ -166,7 +187,7 @@ def test_the_walking_summary_takes_its_step_changes_from_the_gait_generator(push
     single = np.sum(log["gait_phase"][rows] == 2.0) * 0.001  # gait.phases: 2 = single support
     assert single == pytest.approx(change["single_support_s"], abs=1e-6)
     order = [name for name, _ in result.summary["walking"]["response_order_s"]]
-    assert order == ["flywheel", "pendulum", "step change"]
+    assert order.index("pendulum") < order.index("step change")
 
 
 def test_calm_walking_does_not_replan_for_the_tiny_virtual_moment_a_push_still_does(pushed_walk):

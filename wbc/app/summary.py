@@ -164,14 +164,33 @@ def gait_step_changes(records: Sequence[dict[str, Any]]) -> list[dict[str, Any]]
 def response_order(log: dict[str, np.ndarray], after_s: float, moment_nm: float = 5.0,
                    step_changes: Sequence[dict[str, Any]] | None = None
                    ) -> list[tuple[str, float]]:
-    """When each part of the integrated control first responded after ``after_s`` (s):
-    the flywheel and the pendulum (their moment above ``moment_nm``) and the first of
-    ``step_changes`` (entries with ``time_s``), in order of time."""
+    """When each part of the integrated control first responded to the push that starts at
+    ``after_s`` (s): the flywheel and the pendulum, when their moment along the push's
+    horizontal direction has grown by more than ``moment_nm`` from its value at the push's
+    start (a walking gait's own flywheel moment, often above the threshold in another
+    direction, is no response), and the first of ``step_changes`` (entries with ``time_s``),
+    in order of time. Without a logged push force, the moment's norm above ``moment_nm``."""
     time_s = log["time_s"]
     late = time_s >= after_s
+    if not np.any(late):
+        return []
+    start = int(np.flatnonzero(late)[0])
+    push = log.get("push_force_world")
+    direction = None
+    if push is not None:
+        pushed = np.flatnonzero(late & (np.linalg.norm(push[:, :2], axis=1) > 0))
+        if pushed.size:
+            f = push[pushed[0], :2]
+            direction = f / np.linalg.norm(f)
     out = []
     for name, key in (("flywheel", "m_wheel"), ("pendulum", "m_pend")):
-        hits = np.flatnonzero(late & (np.nan_to_num(np.abs(log[key])).max(axis=1) > moment_nm))
+        moment = np.nan_to_num(log[key])
+        if direction is None:
+            response = np.abs(moment).max(axis=1)
+        else:
+            along = moment @ direction
+            response = along - along[start]
+        hits = np.flatnonzero(late & (response > moment_nm))
         if hits.size:
             out.append((name, float(time_s[hits[0]] - after_s)))
     changes = [c for c in step_changes or () if c["time_s"] >= after_s]
