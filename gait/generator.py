@@ -40,7 +40,7 @@ import numpy as np
 from gait.cyclic import BoundaryConditionSolver, cyclic_dcm, dcm_end_of_samples
 from gait.lipm import GRAVITY_M_S2, natural_frequency
 from gait.phases import PHASES, Phase, SwingPlan, ThreeMassModel, sample_phase
-from gait.reduced_models import pendulum_zmp
+from gait.reduced_models import angular_momentum_rate_point_masses, pendulum_zmp
 from gait.step_plan import MoveCommand, StepLimits, plan_steps
 from gait.step_search import StepSearch
 from gait.trajectories import quintic_coefficients
@@ -152,6 +152,8 @@ class GaitReference:
     """The gait at one tick (world frame, SI units).
 
     ``com_*`` is the three-mass model's centre of mass, ``pendulum_*`` its pendulum (x, y),
+    ``angular_momentum_rate_nm`` the model's angular momentum rate about its CoM (the feet's
+    masses moving relative to it; Nm, world axes),
     ``zmp_m`` the desired ZMP, ``dcm_m`` the pendulum's divergent component; ``feet_*`` the
     sole centres (2, 3) and yaws (2,) of the left and right foot, ``landing_m`` where each foot
     stands or will land (2, 3: x, y, yaw); ``contact`` which feet support the robot.
@@ -177,6 +179,7 @@ class GaitReference:
     landing_m: np.ndarray
     body_yaw_rad: float
     body_yaw_rate_rad_s: float
+    angular_momentum_rate_nm: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
 def _heading(yaw: float) -> np.ndarray:
@@ -225,6 +228,7 @@ class WalkingPatternGenerator:
         self.model = ThreeMassModel(params.total_mass_kg, params.foot_mass_kg,
                                     params.foot_com_height_m)
         self.h_p = params.pendulum_height_m
+        self._masses = np.array([self.m_p, self.m_f, self.m_f])
         self.omega = natural_frequency(self.h_p)
         self._cosh, self._sinh = math.cosh(self.omega * dt_s), math.sinh(self.omega * dt_s)
         self.solver = solver or BoundaryConditionSolver(n_groups=2, group_costs=(1.0, 10.0))
@@ -336,6 +340,14 @@ class WalkingPatternGenerator:
         else:
             zmp = c["zmp"][i].copy()
         yaw, rate = c["yaw"][i], c["yaw_rate"][i]
+        pend_acc = np.zeros(3)
+        pend_acc[:2] = self.omega**2 * (self.x - p_pend)
+        masses_pos = np.empty((3, 3))
+        masses_pos[0, :2], masses_pos[0, 2] = self.x, self.h_p
+        masses_pos[1:] = c["feet_pos"][i]
+        masses_pos[1:, 2] += self.p.foot_com_height_m
+        l_rate = angular_momentum_rate_point_masses(
+            self._masses, masses_pos, np.vstack([pend_acc, c["feet_acc"][i]]))
         return GaitReference(
             time_s=self.time_s, phase=PHASES[c["phase"][i]], step_index=self.phase.index,
             com_m=com, com_vel_m_s=com_vel, com_acc_m_s2=com_acc,
@@ -345,7 +357,8 @@ class WalkingPatternGenerator:
             feet_acc_m_s2=c["feet_acc"][i].copy(), feet_yaw_rad=yaw.copy(),
             feet_yaw_rate_rad_s=rate.copy(), feet_yaw_acc_rad_s2=c["yaw_acc"][i].copy(),
             contact=c["contact"][i].copy(), landing_m=self.phase.landing.copy(),
-            body_yaw_rad=0.5 * (yaw[0] + yaw[1]), body_yaw_rate_rad_s=0.5 * (rate[0] + rate[1]))
+            body_yaw_rad=0.5 * (yaw[0] + yaw[1]), body_yaw_rate_rad_s=0.5 * (rate[0] + rate[1]),
+            angular_momentum_rate_nm=l_rate)
 
     def step(self, m_virtual_nm: np.ndarray | None = None) -> None:
         """Advance one tick; ``m_virtual_nm`` (x, y, ZMP convention of Eq. 3: it accelerates the

@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: Apache-2.0
 """ZMP equations of the reduced models the gait generator uses (paper Sec. II, VI; refs [3][4]).
 
-The generator calls only :func:`pendulum_zmp` (through :mod:`gait.phases`), the inverse of the
-three-mass model's ZMP. The forward forms (:func:`zmp_point_masses`, :func:`zmp_lipm`,
+The generator calls :func:`pendulum_zmp` (through :mod:`gait.phases`), the inverse of the
+three-mass model's ZMP, and :func:`angular_momentum_rate_point_masses` for the model's own
+angular momentum rate, which is part of the gait the controller realizes. The forward forms (:func:`zmp_point_masses`, :func:`zmp_lipm`,
 :func:`zmp_three_mass`, :func:`zmp_pendulum_flywheel`) are reference forms used by the tests,
 checked there against Newton-Euler sums of the ground moment.
 
@@ -15,7 +16,7 @@ import numpy as np
 
 from gait.lipm import GRAVITY_M_S2
 
-__all__ = ["pendulum_zmp", "zmp_lipm", "zmp_pendulum_flywheel", "zmp_point_masses", "zmp_three_mass"]
+__all__ = ["angular_momentum_rate_point_masses", "pendulum_zmp", "zmp_lipm", "zmp_pendulum_flywheel", "zmp_point_masses", "zmp_three_mass"]
 
 
 def zmp_point_masses(masses_kg: np.ndarray, positions_m: np.ndarray, accelerations_m_s2: np.ndarray,
@@ -92,3 +93,23 @@ def pendulum_zmp(zmp_des: np.ndarray, pendulum_mass_kg: float, foot_mass_kg: flo
     weight = pendulum_mass_kg * gravity_m_s2
     fz = weight + foot_mass_kg * (lift[..., 0] + lift[..., 1])
     return (zmp_des * fz[..., None] - foot_mass_kg * feet_moment) / weight
+
+
+def angular_momentum_rate_point_masses(masses_kg: np.ndarray, positions_m: np.ndarray,
+                                       accelerations_m_s2: np.ndarray) -> np.ndarray:
+    """Rate of the angular momentum (Nm, world axes) of point masses about their centre of
+    mass: ``sum m_i (r_i - c) x r_i''``.
+
+    The velocity terms cancel (``d/dt (r_i - c) x m_i v_i = (v_i - c') x m_i v_i + ...`` sums to
+    zero because ``sum m_i v_i = m c'``), so positions and accelerations are enough. In the
+    three-mass model a swinging foot's mass, moving relative to the model's CoM, makes this
+    nonzero: the desired ZMP already includes it, so the controller's flywheel moment is the
+    robot's momentum rate beyond it (Sec. VI-C).
+
+    Args:
+        masses_kg: (n,); positions_m, accelerations_m_s2: (n, 3).
+    """
+    m = np.asarray(masses_kg, float)
+    r, a = np.atleast_2d(positions_m), np.atleast_2d(accelerations_m_s2)
+    com = (m[:, None] * r).sum(axis=0) / m.sum()
+    return (m[:, None] * np.cross(r - com, a)).sum(axis=0)

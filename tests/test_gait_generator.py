@@ -56,6 +56,34 @@ def test_motion_satisfies_the_three_mass_zmp_equation():
     assert worst < 1e-6
 
 
+def test_angular_momentum_rate_is_the_models_momentum_differentiated():
+    """The reference's momentum rate against central differences, tick to tick, of the
+    three-mass model's angular momentum about its CoM from the references' positions and
+    velocities (pendulum at its constant height, feet masses at their height)."""
+    gen = _generator()
+    refs = _run(gen, 2600, {300: lambda g: g.start(FORWARD)})
+    m = np.array([PARAMS.pendulum_mass_kg, PARAMS.foot_mass_kg, PARAMS.foot_mass_kg])
+
+    def momentum(r):
+        pos = np.vstack([np.r_[r.pendulum_m, PARAMS.pendulum_height_m],
+                         r.feet_pos_m + np.array([0.0, 0.0, PARAMS.foot_com_height_m])])
+        vel = np.vstack([np.r_[r.pendulum_vel_m_s, 0.0], r.feet_vel_m_s])
+        com = (m[:, None] * pos).sum(axis=0) / m.sum()
+        com_vel = (m[:, None] * vel).sum(axis=0) / m.sum()
+        return (m[:, None] * np.cross(pos - com, vel - com_vel)).sum(axis=0)
+
+    singles = [k for k in range(1, len(refs) - 1)
+               if refs[k - 1].phase == refs[k].phase == refs[k + 1].phase == "single"]
+    assert len(singles) > 1000
+    worst = scale = 0.0
+    for k in singles:
+        numeric = (momentum(refs[k + 1]) - momentum(refs[k - 1])) / (2 * DT)
+        worst = max(worst, float(np.abs(refs[k].angular_momentum_rate_nm - numeric).max()))
+        scale = max(scale, float(np.abs(numeric).max()))
+    assert scale > 1.0  # the swinging foot's mass makes it nonzero
+    assert worst < 1e-3 * scale
+
+
 def test_pendulum_is_integrated_exactly_tick_to_tick():
     """Each tick against a brute-force RK4 of x'' = w^2 (x - p) with the tick's ZMP."""
     gen = _generator()

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from gait.reduced_models import (
+    angular_momentum_rate_point_masses,
     pendulum_zmp,
     zmp_lipm,
     zmp_pendulum_flywheel,
@@ -66,3 +67,29 @@ def test_pendulum_zmp_inverts_the_three_mass_zmp():
         acc = 9.81 / h * (x - p_pend)  # the pendulum's LIPM acceleration under that ZMP
         zmp = zmp_three_mass(m_p, np.r_[x, h], np.r_[acc, 0.0], m_f, feet_pos, feet_acc)
         np.testing.assert_allclose(zmp, zmp_des, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_angular_momentum_rate_is_the_derivative_of_the_momentum_about_the_com(seed):
+    """Against central differences of L = sum m_i (r_i - c) x v_i along random cubics."""
+    rng = np.random.default_rng(seed)
+    m = rng.uniform(1, 30, 3)
+    coeffs = rng.normal(size=(4, 3, 3))  # r_i(t) = sum_k c_k t^k
+
+    def motion(t):
+        pos = sum(coeffs[k] * t**k for k in range(4))
+        vel = sum(k * coeffs[k] * t ** (k - 1) for k in range(1, 4))
+        acc = sum(k * (k - 1) * coeffs[k] * t ** (k - 2) for k in range(2, 4))
+        return pos, vel, acc
+
+    def momentum(t):
+        pos, vel, _ = motion(t)
+        com = (m[:, None] * pos).sum(axis=0) / m.sum()
+        com_vel = (m[:, None] * vel).sum(axis=0) / m.sum()
+        return (m[:, None] * np.cross(pos - com, vel - com_vel)).sum(axis=0)
+
+    t, h = 0.3, 1e-5
+    pos, _, acc = motion(t)
+    numeric = (momentum(t + h) - momentum(t - h)) / (2 * h)
+    np.testing.assert_allclose(angular_momentum_rate_point_masses(m, pos, acc), numeric,
+                               rtol=1e-6, atol=1e-6)

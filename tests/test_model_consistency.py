@@ -43,6 +43,33 @@ def test_leg_mass_is_about_a_third(spec, robot):
     assert 0.28 <= legs / robot.mass_kg <= 0.40
 
 
+def test_swing_leg_mass_is_what_follows_the_foot(robot):
+    """To first order in a hip pitch rotation of the stance pose, the leg's sum m_i dx_i is
+    the swing-leg mass times the sole's dx, and its sum m_i z_i dx_i that mass times its
+    height times dx (finite differences on the leg's bodies)."""
+    model, data = robot.model, robot.model.createData()
+    q0 = robot.nominal_configuration()
+    mass, height = robot.swing_leg_mass(q0)
+    hip = model.getJointId(robot.spec.feet[0].pitch_joints[0])
+    leg = [j for j in range(1, model.njoints) if hip in model.supports[j]]
+
+    def bodies_and_sole(q):
+        pin.framesForwardKinematics(model, data, q)
+        coms = np.array([data.oMi[j].act(model.inertias[j].lever) for j in leg])
+        return coms, data.oMf[robot.feet[0].sole_center].translation.copy()
+
+    coms0, sole0 = bodies_and_sole(q0)
+    q = q0.copy()
+    q[model.joints[hip].idx_q] += 1e-6
+    coms, sole = bodies_and_sole(q)
+    masses = np.array([model.inertias[j].mass for j in leg])
+    dx = coms[:, 0] - coms0[:, 0]
+    assert masses @ dx == pytest.approx(mass * (sole[0] - sole0[0]), rel=1e-4)
+    assert masses @ (dx * (coms0[:, 2] - sole0[2])) == pytest.approx(
+        mass * height * (sole[0] - sole0[0]), rel=1e-4)
+    assert 0.0 < mass < masses.sum() and 0.0 < height < 0.5
+
+
 @pytest.mark.parametrize("seed", range(N_CONFIGS))
 def test_com_jacobians_and_mass_matrix_agree(robot, sim, seed):
     rng = np.random.default_rng(seed)

@@ -124,6 +124,7 @@ class BalanceController:
         self.q_nominal = robot.nominal_configuration()
         self.mass = robot.mass_kg
         self.com_nominal = robot.com_world(self.q_nominal)
+        self._swing_leg = robot.swing_leg_mass(self.q_nominal)  # the three-mass model's foot
         self.height = float(self.com_nominal[2])
         self.omega0 = natural_frequency(self.height)
         self.stab_gains = critical_damping_gains(self.mass, self.height, params.stab_omega_rad_s)
@@ -183,13 +184,6 @@ class BalanceController:
 
     # -- set-up ----------------------------------------------------------------------------
 
-    def _foot_mass_kg(self) -> float:
-        """Mass below the ankle pitch joint of one leg (the three-mass model's foot)."""
-        model = self.robot.model
-        pin.computeSubtreeMasses(model, self.data)
-        ankle_roll = model.frames[self.robot.feet[0].ankle].parentJoint
-        return float(self.data.mass[model.parents[ankle_roll]])
-
     def _upper_body_inertia(self) -> np.ndarray:
         """Inertia (kg m^2) of the upper body (waist subtree) about the waist, x and y."""
         model, data = self.robot.model, self.data
@@ -227,8 +221,9 @@ class BalanceController:
                     [0.0, 0.0, max(ft.force_n[2], 0.0) / self.p.bush_vertical_stiffness_n_m])
         feet = np.array([[t.translation[0], t.translation[1], yaw_of(t.rotation)]
                          for t in self.foot_targets])
-        params = PatternParams(total_mass_kg=self.mass, foot_mass_kg=self._foot_mass_kg(),
-                               com_height_m=float(self.com_ref[2]),
+        foot_mass, foot_height = self._swing_leg
+        params = PatternParams(total_mass_kg=self.mass, foot_mass_kg=foot_mass,
+                               foot_com_height_m=foot_height, com_height_m=float(self.com_ref[2]),
                                width_m=float(np.linalg.norm(feet[0, :2] - feet[1, :2])),
                                **self.gait_options)
         self.gait = WalkingPatternGenerator(params, self.dt, feet, self.com_ref[:2],
@@ -516,9 +511,10 @@ class BalanceController:
             self._cmpl_feedback = clamp(self._cmpl_feedback + p.cmpl_feedback_gain * self.dt * err,
                                           -p.cmpl_feedback_max_nm, p.cmpl_feedback_max_nm)
 
-        # the flywheel is the whole body but a swinging leg (its motion is the gait's)
+        # the flywheel moment is the robot's angular momentum rate beyond the gait model's own
+        # (its feet's masses swinging about its CoM, which the desired ZMP already includes)
         wheel_rows = WHEEL_FROM_LDOT @ dyn.centroidal_map[3:6]
-        wheel_drift = WHEEL_FROM_LDOT @ dyn.centroidal_drift[3:6]
+        wheel_drift = WHEEL_FROM_LDOT @ (dyn.centroidal_drift[3:6] - ref.angular_momentum_rate_nm)
         qp.equalities["flywheel"].update(wheel_rows, wheel_drift)
         swinging = [k for k, c in enumerate(self._contact_plan.tolist()) if not c]
         if swinging:

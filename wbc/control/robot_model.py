@@ -93,6 +93,34 @@ class RobotModel:
                             for j in self.spec.feet[0].pitch_joints)
         return float(np.linalg.norm(knee - hip)), float(np.linalg.norm(ankle - knee))
 
+    def swing_leg_mass(self, q: np.ndarray) -> tuple[float, float]:
+        """The part of the left leg's mass that moves with its foot, and that part's height
+        above the sole (kg, m), at configuration ``q``: the three-mass model's foot mass.
+
+        Each body below the hip pitch joint counts with the fraction of the foot's horizontal
+        motion it follows when the leg swings about the hip, ``a_i = (z_hip - z_i) / (z_hip -
+        z_sole)`` clipped to [0, 1] (z_i its CoM height): the foot's own bodies nearly fully,
+        the shank by about two thirds, the thigh by a fifth. The rest of the leg moves with
+        the pelvis, in the model's pendulum. To first order in a hip pitch rotation, the sum
+        of ``m_i dx_i`` over the leg is this mass times the sole's ``dx``, and the sum of
+        ``m_i z_i dx_i`` this mass times its height times the sole's ``dx``.
+        """
+        model, data = self.model, self.model.createData()
+        pin.framesForwardKinematics(model, data, q)
+        foot = self.spec.feet[0]
+        hip_joint = model.getJointId(foot.pitch_joints[0])
+        hip_z = data.oMi[hip_joint].translation[2]
+        sole_z = data.oMf[self.feet[0].sole_center].translation[2]
+        mass = moment = 0.0
+        for j in range(hip_joint, model.njoints):
+            if hip_joint not in model.supports[j]:
+                continue
+            com_z = data.oMi[j].act(model.inertias[j].lever)[2]
+            share = min(max((hip_z - com_z) / (hip_z - sole_z), 0.0), 1.0)
+            mass += share * model.inertias[j].mass
+            moment += share * model.inertias[j].mass * (com_z - sole_z)
+        return mass, moment / mass
+
     def joint_vector(self, values_by_name: dict[str, float]) -> np.ndarray:
         """Actuated-joint vector (``q[7:]`` order) from a dict by joint name."""
         return np.array([values_by_name[j] for j in self.joint_names])
