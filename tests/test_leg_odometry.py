@@ -111,3 +111,37 @@ def test_a_landing_after_flight_is_anchored_from_the_coasting_base(robot, ticks_
     for k in range(2):
         sole = data.oMf[robot.feet[k].sole_center].translation
         np.testing.assert_allclose(est._anchor_pos[k, :2], sole[:2], atol=1e-5)
+
+
+@pytest.mark.parametrize("settle_s, base_error_min_m, base_error_max_m",
+                         [(0.02, 0.0, 1e-6), (0.0, 3e-4, 1.0)])
+def test_a_landing_foot_that_slides_on_its_impact_is_followed_not_held(
+        robot, settle_s, base_error_min_m, base_error_max_m):
+    """The left foot touches down while the right one holds the base, slides 1 mm forward over
+    the next 10 ms (an early touchdown still moving), then stays: followed during its settle
+    time, it leaves the base's estimate exact and is anchored where it came to rest; held from
+    its first tick (settle 0, the old estimator), the slide goes into the base's estimate."""
+    model, data = robot.model, robot.model.createData()
+    q0 = robot.nominal_configuration()
+    est = KinematicInertialEstimator(robot, tilt_time_constant_s=1e9, gyro_calibration_s=0.0,
+                                     touchdown_settle_s=settle_s)
+    pin.framesForwardKinematics(model, data, q0)
+    right = data.oMf[robot.feet[1].sole_center].copy()
+    left = data.oMf[robot.feet[0].sole_center].copy()
+    est.reset(_measurement(0.0, q0, q0, (True, True)), q0)
+    q_prev, q = q0, q0
+    for i in range(1, 42):  # the left foot in the air at tick 1, then down, sliding 10 ticks
+        slide = min(max(i - 1, 0), 10) * 1e-4
+        q = q_prev.copy()
+        q[:3] = q0[:3] + SPEED * i * DT
+        q = _hold_foot(model, data, robot, q, 1, right)
+        target = left.copy()
+        target.translation = left.translation + np.array([slide, 0.0, 0.0])
+        q = _hold_foot(model, data, robot, q, 0, target)
+        est.update(_measurement(i * DT, q, q_prev, (i >= 2, True)))
+        q_prev = q
+    error = float(np.linalg.norm(est._q[:2] - q[:2]))
+    assert base_error_min_m <= error <= base_error_max_m
+    if settle_s > 0:
+        np.testing.assert_allclose(est._anchor_pos[0, :2], left.translation[:2] + [1e-3, 0.0],
+                                   atol=1e-6)

@@ -16,8 +16,13 @@ with the six-axis sensors telling which feet are on the ground.
   assumed not to slip, weighted by the feet's vertical forces. A foot's anchor is taken where
   it touches down, from the base of the same tick (the feet already held give it; with none,
   the base moves on at its velocity): an anchor from the previous tick's base put every
-  landing one tick of travel behind, a drift of about 0.5 mm per step at 2 km/h. With compliant soles (rubber bushes of known vertical stiffness) the foot
-  above the bush sits lower than its anchor by the measured vertical force over the stiffness.
+  landing one tick of travel behind, a drift of about 0.5 mm per step at 2 km/h. For
+  ``touchdown_settle_s`` after its touchdown a foot is followed, not held, while another foot
+  holds the base: a foot that lands a little early, still moving forward, slides on its impact
+  (about 1 mm at 1.55 km/h with the 45 degree stance), and holding it from the first tick put
+  that slide into the base's estimate at every step. With compliant soles (rubber bushes of
+  known vertical stiffness) the foot above the bush sits lower than its anchor by the
+  measured vertical force over the stiffness.
 """
 
 from __future__ import annotations
@@ -284,6 +289,8 @@ class KinematicInertialEstimator:
             long (s): while standing, not in the double supports of walking, where the
             acceleration taken out of the accelerometer leaves systematic tilt errors
             (walking forward: about 2 mrad) that it would take for bias.
+        touchdown_settle_s: a landing foot is followed, not held, this long after its
+            touchdown while another foot holds the base (s; 0 = held at once).
         gyro_calibration_s: how long after :meth:`reset` the robot stands for the gyro's
             power-on calibration (s; 0 = none), see :class:`ImuTiltFilter`; its reference is
             the IMU rate of the leg kinematics with the feet in contact held still. Not used
@@ -297,8 +304,11 @@ class KinematicInertialEstimator:
                  gyro_bias_gain_per_s2: float = DEFAULT_GYRO_BIAS_GAIN_PER_S2,
                  gyro_bias_max_rad_s: float = 0.1,
                  gyro_calibration_s: float = DEFAULT_GYRO_CALIBRATION_S,
-                 gyro_bias_stand_s: float = 0.5):
+                 gyro_bias_stand_s: float = 0.5,
+                 touchdown_settle_s: float = 0.02):
         self.robot = robot
+        self.touchdown_settle_s = touchdown_settle_s
+        self._touchdown_s = np.full(2, -math.inf)
         self.acceleration_time_constant_s = acceleration_time_constant_s
         self.bush_stiffness_n_m = bush_stiffness_n_m
         self.data = robot.model.createData()
@@ -332,6 +342,7 @@ class KinematicInertialEstimator:
         for k, foot in enumerate(self.robot.feet):
             self._anchor_pos[k] = self.data.oMf[foot.sole_center].translation
         self._contact = [True, True]
+        self._touchdown_s[:] = -math.inf
         self._stand_s = 0.0
         self._last_time = measurement.time_s
         self._q = q_initial.copy()
@@ -371,10 +382,18 @@ class KinematicInertialEstimator:
         rot_base = rot_imu @ rot_imu_rel.T
         omega_world = rot_imu @ gyro - rot_base @ omega_imu_rel
 
-        # each foot in contact since the last tick: the base where that foot's anchor puts
-        # it, weighted by its load; every foot in contact: the velocity
+        # each foot held (in contact since the last tick and settled, or settling with no
+        # settled foot): the base where that foot's anchor puts it, weighted by its load;
+        # every foot in contact: the velocity
         position, velocity, anchored, total = np.zeros(3), np.zeros(3), 0.0, 0.0
         landed = []
+        now = measurement.time_s
+        for k in range(len(robot.feet)):
+            if contact[k] and not self._contact[k]:
+                self._touchdown_s[k] = now
+        settled = [contact[k] and self._contact[k]
+                   and now - self._touchdown_s[k] >= self.touchdown_settle_s - 1e-9
+                   for k in range(len(robot.feet))]
         for k, foot in enumerate(robot.feet):
             if not contact[k]:
                 continue
@@ -383,8 +402,8 @@ class KinematicInertialEstimator:
             v_foot = pin.getFrameVelocity(model, data, foot.sole_center, _LWA).linear
             velocity -= fz[k] * (cross3(omega_world, r) + rot_base @ v_foot)
             total += fz[k]
-            if not self._contact[k]:
-                landed.append((k, r))
+            if not self._contact[k] or (not settled[k] and any(settled)):
+                landed.append((k, r))  # anchored (again) where this tick's base puts it
                 continue
             anchor = self._anchor_pos[k]
             if self.bush_stiffness_n_m:  # the loaded bush holds the sole lower by f_z / k
@@ -399,7 +418,7 @@ class KinematicInertialEstimator:
             q[:3] = position / anchored
         else:  # no foot held since the last tick: the base moves on at its last velocity
             q[:3] = self._q[:3] + coasting * dt
-        for k, r in landed:  # touchdown: anchor where it lands, seen from this tick's base
+        for k, r in landed:  # touchdown or settling: anchor where this tick's base puts it
             self._anchor_pos[k] = q[:3] + r
             self._anchor_pos[k, 2] = 0.0
         self._rot_base = rot_base
