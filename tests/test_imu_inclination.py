@@ -91,6 +91,32 @@ def _synthetic_run(filt: ImuTiltFilter, *, duration_s=30.0, with_rate_reference=
     return t, err, bias
 
 
+@pytest.mark.parametrize("matched, error_min_rad, error_max_rad",
+                         [(True, 0.0, 1e-6), (False, 5e-3, 1.0)])
+def test_a_specific_force_low_passed_as_the_imu_acceleration_leaves_no_tilt_bias(
+        matched, error_min_rad, error_max_rad):
+    """Walking-like IMU acceleration: a 15 ms impact (-4 m/s^2 forward, +5 m/s^2 up, outside
+    the filter's 20 % gate) every 0.36 s, made up by a steady push between impacts; the IMU's
+    own acceleration comes low-passed at 20 ms, as the estimator's does. Low-passing the
+    accelerometer the same way, the two cancel exactly; unmatched, their difference (a
+    high-pass of the acceleration) is gated unevenly and the tilt settles off (12 mrad here)."""
+    filt = ImuTiltFilter(1.0, gyro_bias_gain_per_s2=0.0, calibration_s=0.0,
+                         specific_force_time_constant_s=0.02 if matched else 0.0)
+    filt.reset(np.eye(3))
+    t = np.arange(0.0, 20.0, DT)
+    impact = (t % 0.36) < 0.015
+    acc = np.zeros((t.size, 3))
+    acc[impact] = (-4.0, 0.0, 5.0)
+    acc[~impact] = np.array([4.0, 0.0, -5.0]) * 0.015 / (0.36 - 0.015)
+    acc_low_passed, tilt = np.zeros(3), np.zeros((t.size, 2))
+    for k in range(t.size):
+        acc_low_passed = acc_low_passed + DT / (DT + 0.02) * (acc[k] - acc_low_passed)
+        filt.update(np.zeros(3), acc[k] + np.array([0.0, 0.0, G]), DT, acc_low_passed)
+        tilt[k] = filt.tilt_rad
+    settled = np.abs(tilt[t > 10.0]).max()
+    assert error_min_rad <= settled <= error_max_rad
+
+
 def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(x**2)))
 

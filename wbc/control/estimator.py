@@ -140,8 +140,10 @@ class ImuTiltFilter:
     Per update of period dt (s), with b the bias estimate and R the IMU-to-world rotation:
 
     1. integrate the corrected rate: R <- R exp((gyro - b) dt);
-    2. the sensed up direction in the world, u = R accel - a_imu (a_imu: the IMU's own
-       acceleration if known), is used only while |u| is within 20 % of g. Its error
+    2. the sensed up direction in the world, u = LP(R accel) - a_imu (a_imu: the IMU's own
+       acceleration if known; LP: a first-order low-pass of time constant
+       ``specific_force_time_constant_s``, the one a_imu comes through, so that the two are
+       compared in phase), is used only while |u| is within 20 % of g. Its error
        e = (u_y, -u_x, 0) / |u| (rad for small angles) is the world rotation taking u onto e_z;
     3. proportional correction R <- exp(e dt / tau) R, tau = ``tilt_time_constant_s``;
     4. integral correction b <- b - k_i R^T e dt, clipped to +-``gyro_bias_max_rad_s`` per axis,
@@ -177,6 +179,10 @@ class ImuTiltFilter:
         bias_gate_accel_m_s2: the integral term runs while the sensed up vector's norm is
             within this of g (m/s^2).
         bias_gate_rate_rad_s: ... and while the corrected rate is below this (rad/s).
+        specific_force_time_constant_s: low-pass of the accelerometer's specific force in
+            the world (s; 0 = none), to match the low-pass of ``acc_imu_world``. Unmatched,
+            the difference of a raw and a low-passed acceleration is a high-pass of it, whose
+            impacts the 20 % gate cuts out unevenly: at 3 km/h the tilt settled 26 mrad off.
     """
 
     def __init__(self, tilt_time_constant_s: float = 1.0,
@@ -185,8 +191,11 @@ class ImuTiltFilter:
                  calibration_s: float = DEFAULT_GYRO_CALIBRATION_S,
                  calibration_settle_s: float = 0.05,
                  bias_gate_accel_m_s2: float = 0.3,
-                 bias_gate_rate_rad_s: float = 0.15):
+                 bias_gate_rate_rad_s: float = 0.15,
+                 specific_force_time_constant_s: float = 0.0):
         self.tilt_time_constant_s = tilt_time_constant_s
+        self.specific_force_time_constant_s = specific_force_time_constant_s
+        self._specific_force_world = None
         self.gyro_bias_gain_per_s2 = gyro_bias_gain_per_s2
         self.gyro_bias_max_rad_s = gyro_bias_max_rad_s
         self.calibration_s = calibration_s
@@ -209,6 +218,7 @@ class ImuTiltFilter:
                                 else np.array(gyro_bias_rad_s, float))
         self.elapsed_s = 0.0
         self._gyro_samples = RunningMedian(3)
+        self._specific_force_world = None
 
     @property
     def calibrating(self) -> bool:
@@ -248,6 +258,14 @@ class ImuTiltFilter:
         # gravity's direction
         rot = quat_wxyz_to_matrix(quat)
         up = rot @ np.asarray(accel, float)
+        tau = self.specific_force_time_constant_s
+        if tau > 0.0:
+            if self._specific_force_world is None:
+                self._specific_force_world = up
+            elif dt > 0:
+                self._specific_force_world = (self._specific_force_world
+                                              + dt / (dt + tau) * (up - self._specific_force_world))
+            up = self._specific_force_world
         if acc_imu_world is not None:
             up = up - acc_imu_world
         norm = math.sqrt(float(up @ up))
@@ -316,9 +334,10 @@ class KinematicInertialEstimator:
         self.tilt_time_constant_s = tilt_time_constant_s
         # the calibration's reference assumes feet that do not turn: on rubber bushes they do
         # (the bush tilts as it takes the load), which the rigid model does not see
-        self.tilt_filter = ImuTiltFilter(tilt_time_constant_s, gyro_bias_gain_per_s2,
-                                         gyro_bias_max_rad_s,
-                                         0.0 if bush_stiffness_n_m else gyro_calibration_s)
+        self.tilt_filter = ImuTiltFilter(
+            tilt_time_constant_s, gyro_bias_gain_per_s2, gyro_bias_max_rad_s,
+            0.0 if bush_stiffness_n_m else gyro_calibration_s,
+            specific_force_time_constant_s=acceleration_time_constant_s)
         self.gyro_bias_stand_s = gyro_bias_stand_s
         self._stand_s = 0.0
         self._anchor_pos = np.zeros((2, 3))
