@@ -229,6 +229,8 @@ class WalkingPatternGenerator:
                                     params.foot_com_height_m)
         self.h_p = params.pendulum_height_m
         self._masses = np.array([self.m_p, self.m_f, self.m_f])
+        self._mass_pos, self._mass_acc = np.zeros((3, 3)), np.zeros((3, 3))
+        self._mass_pos[0, 2] = self.h_p
         self.omega = natural_frequency(self.h_p)
         self._cosh, self._sinh = math.cosh(self.omega * dt_s), math.sinh(self.omega * dt_s)
         self.solver = solver or BoundaryConditionSolver(n_groups=2, group_costs=(1.0, 10.0))
@@ -340,14 +342,13 @@ class WalkingPatternGenerator:
         else:
             zmp = c["zmp"][i].copy()
         yaw, rate = c["yaw"][i], c["yaw_rate"][i]
-        pend_acc = np.zeros(3)
-        pend_acc[:2] = self.omega**2 * (self.x - p_pend)
-        masses_pos = np.empty((3, 3))
-        masses_pos[0, :2], masses_pos[0, 2] = self.x, self.h_p
-        masses_pos[1:] = c["feet_pos"][i]
-        masses_pos[1:, 2] += self.p.foot_com_height_m
-        l_rate = angular_momentum_rate_point_masses(
-            self._masses, masses_pos, np.vstack([pend_acc, c["feet_acc"][i]]))
+        pos, acc = self._mass_pos, self._mass_acc  # pendulum, left and right foot masses
+        pos[0, :2] = self.x
+        pos[1:] = c["feet_pos"][i]
+        pos[1:, 2] += self.p.foot_com_height_m
+        acc[0, :2] = self.omega**2 * (self.x - p_pend)
+        acc[1:] = c["feet_acc"][i]
+        l_rate = angular_momentum_rate_point_masses(self._masses, pos, acc)
         return GaitReference(
             time_s=self.time_s, phase=PHASES[c["phase"][i]], step_index=self.phase.index,
             com_m=com, com_vel_m_s=com_vel, com_acc_m_s2=com_acc,
