@@ -84,13 +84,20 @@ def test_stance_knee_puts_a_half_step_at_the_minimum_knee_bend(robot):
 def test_walk_forward_schedules_cadence_and_stance_by_speed():
     base = load_scenario("walk-forward")
     default = base.gait_schedule
-    assert default.command.step_s == 0.5  # 1.55 km/h: the nominal cadence, the nominal stance
-    assert base.robot_spec().nominal_knee_rad == pytest.approx(math.radians(30.0))
+    assert default.command.step_s == 0.5  # 1.55 km/h: the nominal cadence
+    # the scenario's stance keeps the knees bent by 36 deg at half a step's reach
+    thigh, shank = RobotModel(base.robot_spec()).leg_segments_m()
+    assert base.robot_spec().nominal_knee_rad == pytest.approx(stance_knee_for_step(
+        default.step_length_m, thigh, shank, math.radians(36.0), math.radians(30.0)))
+    assert base.robot_spec().nominal_knee_rad > math.radians(30.0)
+    # with the default bound, 1.55 km/h keeps the nominal 30 deg stance
+    nominal = apply_overrides(base, ["gait.min_knee_deg=21.5"])
+    assert nominal.robot_spec().nominal_knee_rad == pytest.approx(math.radians(30.0))
     fast = apply_overrides(base, ["gait.speed_kmh=3.0"])
     assert fast.gait_schedule.command.step_s == pytest.approx(0.36)
     assert fast.gait_schedule.step_length_m == pytest.approx(0.3)
-    assert fast.robot_spec().nominal_knee_rad > math.radians(30.0)
-    lower = apply_overrides(base, ["gait.speed_kmh=3.0", "gait.min_knee_deg=36"])
+    assert fast.robot_spec().nominal_knee_rad > base.robot_spec().nominal_knee_rad
+    lower = apply_overrides(base, ["gait.speed_kmh=3.0", "gait.min_knee_deg=45"])
     assert lower.robot_spec().nominal_knee_rad > fast.robot_spec().nominal_knee_rad
     explicit = apply_overrides(base, ["gait.speed_kmh=1.0", "gait.step_s=0.6"])
     assert explicit.gait_schedule.command.step_s == 0.6
