@@ -14,10 +14,11 @@ import numpy as np
 
 from gait.generator import PatternParams, WalkingPatternGenerator
 from gait.lipm import natural_frequency
+from gait.running_cycle import RunningCycle
 from gait.step_plan import MoveCommand
 from gait.step_search import StepSearch, double_support_ramp, step_offset_closed_form
 
-__all__ = ["benchmark_generator", "benchmark_step_search"]
+__all__ = ["benchmark_generator", "benchmark_running_cycle", "benchmark_step_search"]
 
 
 def benchmark_generator(walk_s: float = 20.0, dt_s: float = 0.001, memoize_cyclic: bool = True
@@ -84,3 +85,24 @@ def benchmark_step_search(n_states: int = 200, seed: int = 0, t_db_s: float = 0.
         step_offset_closed_form(q0, np.zeros(2), 50.0, w0, dt_s, 300, round(t_db_s / dt_s))
         closed.append(time.perf_counter() - start)
     return {"nlp": np.array(nlp), "closed_form": np.array(closed)}
+
+
+def benchmark_running_cycle(n_speeds: int = 40, seed: int = 0) -> dict[str, np.ndarray]:
+    """Times (s) of the running gait's replan: ``cycle`` builds the cyclic gait for a speed
+    (3-10 km/h, 0.26 s support, 0.1 s flight: the transition matrices, Eq. 17-18 and the
+    ZMP's response) as a speed change would; ``boundary`` the two-step boundary condition
+    from a perturbed state on it (:meth:`gait.running_cycle.RunningCycle.boundary_shift`)."""
+    rng = np.random.default_rng(seed)
+    cycle_s, boundary_s = [], []
+    for speed_kmh in rng.uniform(3.0, 10.0, n_speeds):
+        start = time.perf_counter()
+        cycle = RunningCycle(speed_m_s=speed_kmh / 3.6, support_s=0.26, flight_s=0.1,
+                             width_m=0.16, touchdown_height_m=0.70, mass_kg=49.9)
+        cycle.boundary_shift(cycle.cyclic_start)
+        cycle_s.append(time.perf_counter() - start)
+        for _ in range(5):
+            state = cycle.cyclic_start + rng.normal(size=(2, 2)) * 0.01
+            start = time.perf_counter()
+            cycle.boundary_shift(state)
+            boundary_s.append(time.perf_counter() - start)
+    return {"cycle": np.array(cycle_s), "boundary": np.array(boundary_s)}

@@ -275,7 +275,7 @@ def _cmd_bench_qp(args: argparse.Namespace) -> int:
 def _cmd_bench_gait(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from gait.bench import benchmark_generator, benchmark_step_search
+    from gait.bench import benchmark_generator, benchmark_running_cycle, benchmark_step_search
 
     def row(name: str, samples: np.ndarray, goal_us: float) -> str:
         median, p99 = np.median(samples) * 1e6, np.percentile(samples, 99) * 1e6
@@ -295,6 +295,9 @@ def _cmd_bench_gait(args: argparse.Namespace) -> int:
     search = benchmark_step_search()
     print(row("step position and duration search (CasADi NLP)", search["nlp"], 200.0))
     print(row("step position change, closed form (Eq. 34)", search["closed_form"], 200.0))
+    running = benchmark_running_cycle()
+    print(row("running: cyclic gait for a new speed (replan)", running["cycle"], 1000.0))
+    print(row("running: two-step boundary condition", running["boundary"], 200.0))
     return 0
 
 
