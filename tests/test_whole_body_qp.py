@@ -179,6 +179,28 @@ def _perturbed_qp_respects_its_bounds(paused, qp, rng, scale):
     assert np.all(cop <= points[:, :2].max(axis=0) + 1e-9)
 
 
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_in_flight_no_corner_carries_force_and_the_momentum_follows_gravity(paused, solver):
+    """The QP of a robot in the air (every corner of both feet inactive, as in a running
+    flight): every corner force is zero, and the centroidal momentum rate is gravity's, -m g
+    linear and zero angular, to the solver's tolerance, whatever the split asks for."""
+    dyn = paused.dynamics
+    with restored(paused.qp) as qp:
+        qp.bounds["unilateral"].update(paused.p.f_min_n, np.zeros(8, bool))
+        # in the air the sensors' moment feedback has nothing to correct
+        qp.equalities["ground_moment"].update(dyn.corner_points, paused.zmp_des, np.zeros(2))
+        qp.tasks["split"].update(np.array([30.0, -20.0]))  # a moment the ground cannot give
+        result = make_solver(solver).solve(qp.problem())
+    assert result.ok, result.status
+    x, lay = result.x, paused.qp.layout
+    np.testing.assert_allclose(x[lay.f], 0.0, atol=1e-7)
+    np.testing.assert_allclose(x[lay.m_cmpl], 0.0, atol=1e-6)  # no ground moment
+    rate = dyn.centroidal_map @ x[lay.qdd] + dyn.centroidal_drift
+    weight = paused.mass * 9.81
+    np.testing.assert_allclose(rate[:3], [0.0, 0.0, -weight], atol=1e-6 * weight)
+    np.testing.assert_allclose(rate[3:], 0.0, atol=1e-5)
+
+
 def _rigid_box_qp(m_stab, zmp_des, feedback=(0.0, 0.0), hard_contacts=True,
                   m_cmpl_bounds=(-np.inf, np.inf)):
     """A floating rigid box (no joints) on four corners, its state and Jacobians by hand,
