@@ -32,7 +32,14 @@ import numpy as np
 from gait.lipm import GRAVITY_M_S2
 from gait.running import RunningVerticalMotion
 from gait.trajectories import eval_quintic, lift_bump, quintic_coefficients
-from gait.variable_gains import cycle_transition, cyclic_basis
+from gait.variable_gains import (
+    GainSchedule,
+    critical_damping_pend_gains,
+    cycle_transition,
+    cyclic_basis,
+    fixed_gains,
+    gait_variable_gains,
+)
 
 __all__ = ["RunningCycle", "RunningStep"]
 
@@ -306,6 +313,27 @@ class RunningCycle:
         pos[:, 2] += bump
         vel[:, 2] += bump_vel
         return pos, vel
+
+    def stabilizing_gains(self, design: str = "variable", rate_rad_s: float = 4.0
+                          ) -> GainSchedule:
+        """Eq. 1's gains for one step of the cycle, per tick (k_x in N, k_v in N s, Eq. 15's
+        sign), from its vertical acceleration: ``variable`` (Eq. 27, the cycle as its own
+        cyclic gait, the divergent component decaying at ``rate_rad_s``), ``fixed`` (Eq. 28
+        with the critically damped PD at ``rate_rad_s``) or ``critical`` (Eq. 1's constant
+        critical damping, blind to the vertical motion). The pendulum height of Eq. 15 is
+        the touchdown height."""
+        t = (np.arange(self.step_ticks) + 0.5) * self.dt_s
+        zdd = self.vertical.acceleration_m_s2(t)
+        h, m = self.touchdown_height_m, self.mass_kg
+        if design == "variable":
+            gains = gait_variable_gains(zdd, h, m, self.dt_s, rate_rad_s, g=self.g)
+            return GainSchedule(k_x=gains.k_x, k_v=gains.k_v)
+        if design == "fixed":
+            return fixed_gains(zdd, m, h, rate_rad_s, self.g)
+        if design == "critical":
+            pd = critical_damping_pend_gains(m, h, rate_rad_s, self.g)
+            return GainSchedule(k_x=np.full(zdd.size, pd.k_x), k_v=np.full(zdd.size, pd.k_v))
+        raise ValueError(f"design must be 'variable', 'fixed' or 'critical', got {design!r}")
 
     def peak_force_bw(self) -> float:
         """The support's peak vertical force in body weights."""

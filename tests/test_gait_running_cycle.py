@@ -141,3 +141,31 @@ def test_bad_input_is_named():
                      touchdown_height_m=0.7, mass_kg=50.0)
     with pytest.raises(ValueError, match="steps must be 1 or 2"):
         CYCLE.boundary_shift(CYCLE.cyclic_start, steps=3)
+
+
+def test_variable_gains_drop_k_v_in_flight_and_stabilize_the_cycle():
+    """Fig. 16's pattern on the running cycle: Eq. 27's |K_v| is lower in flight than in
+    support, Eq. 28's and Eq. 1's are constant; all three make the pendulum's error decay
+    over the cycle (the closed-loop product of Eq. 16's A + B K over one step, from
+    gait.variable_gains.transition_matrices, has both eigenvalues inside the unit circle)."""
+    from gait.variable_gains import transition_matrices
+
+    n_s = CYCLE.support_ticks
+    t = (np.arange(CYCLE.step_ticks) + 0.5) * CYCLE.dt_s
+    A, B = transition_matrices(CYCLE.vertical.acceleration_m_s2(t), CYCLE.touchdown_height_m,
+                               CYCLE.mass_kg, CYCLE.dt_s)
+    radius = {}
+    for design in ("variable", "fixed", "critical"):
+        gains = CYCLE.stabilizing_gains(design)
+        assert np.all(np.isfinite(gains.k_x)) and np.all(np.isfinite(gains.k_v))
+        closed = np.eye(2)
+        for k in range(CYCLE.step_ticks):
+            closed = (A[k] + np.outer(B[k], [gains.k_x[k], gains.k_v[k]])) @ closed
+        radius[design] = np.abs(np.linalg.eigvals(closed)).max()
+        if design == "variable":
+            assert np.abs(gains.k_v[n_s:]).mean() < 0.6 * np.abs(gains.k_v[:n_s]).mean()
+        else:
+            np.testing.assert_allclose(gains.k_v, gains.k_v[0])
+    assert max(radius.values()) < 0.5, radius
+    with pytest.raises(ValueError, match="design must be"):
+        CYCLE.stabilizing_gains("adaptive")
