@@ -51,6 +51,10 @@ class BalanceParams:
         fallback_kp_nm_rad, fallback_kd_nms_rad: the damped posture hold after that.
         touchdown_force_n, touchdown_height_m: a descending swing foot planned lower than
             this height whose sensor reads more than this vertical force has landed early.
+        late_touchdown_max_s, late_touchdown_depth_m: a foot the plan puts down while its
+            sensor reads no more than ``touchdown_force_n`` keeps swinging, down towards this
+            depth below its planned landing (m), until it is loaded or for at most this
+            long (s); 0 s: the plan's touchdown is taken as it is.
         tilt_time_constant_s: how slowly the estimated tilt follows the accelerometer (s).
     """
 
@@ -89,6 +93,8 @@ class BalanceParams:
     touchdown_force_n: float = 20.0
     tilt_time_constant_s: float = 1.0
     touchdown_height_m: float = 0.01
+    late_touchdown_max_s: float = 0.1
+    late_touchdown_depth_m: float = 0.02
 
     @classmethod
     def from_dict(cls, values: dict) -> BalanceParams:
@@ -125,7 +131,8 @@ class BalanceParams:
                                   f"{getattr(self, name)!r}")
         for name in ("f_min_n", "yaw_gamma_m", "zmp_margin_m", "cmpl_limit_m",
                      "cmpl_feedback_gain", "cmpl_feedback_max_nm", "fallback_hold_ticks",
-                     "fallback_kp_nm_rad", "fallback_kd_nms_rad"):
+                     "fallback_kp_nm_rad", "fallback_kd_nms_rad", "late_touchdown_max_s",
+                     "late_touchdown_depth_m"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"controller parameter {name} must be >= 0, got "
                                   f"{getattr(self, name)!r}")

@@ -230,6 +230,7 @@ class BalanceController:
                                             time_s=measurement.time_s)
         self._contact_plan = np.ones(len(self.robot.feet), bool)
         self._early_touchdown = np.zeros(len(self.robot.feet), bool)
+        self._late_s = np.full(len(self.robot.feet), np.nan)  # how long late, NaN: not late
         self._corner_active = np.ones(self._corner_rows[-1].stop, bool)
 
     # -- tick ------------------------------------------------------------------------------
@@ -402,8 +403,9 @@ class BalanceController:
         return split
 
     def _update_contacts(self, ref: GaitReference, meas: Measurement) -> np.ndarray:
-        """Which feet support (the plan, or an early touchdown the sensors show); a foot that
-        touches down is held where it landed."""
+        """Which feet support: the plan, or the touchdown the six-axis sensors show when it
+        comes early or late; a foot that touches down is held where it landed."""
+        p = self.p
         fz = (meas.ft_left.force_n[2], meas.ft_right.force_n[2])
         for k, rows in enumerate(self._corner_rows):
             if ref.contact[k]:
@@ -411,6 +413,19 @@ class BalanceController:
             elif not self._early_touchdown[k]:
                 self._early_touchdown[k] = self._landed_early(k, ref, fz[k])
             contact = ref.contact[k] or self._early_touchdown[k]
+            if contact and not self._contact_plan[k]:
+                # the plan puts the foot down: late if its sensor does not feel the ground
+                # yet, and then it keeps swinging down until it does, for a while at most
+                unloaded = fz[k] <= p.touchdown_force_n
+                if math.isnan(self._late_s[k]):
+                    self._late_s[k] = 0.0 if unloaded and p.late_touchdown_max_s > 0 else np.nan
+                else:
+                    self._late_s[k] += self.dt
+                    if not unloaded or self._late_s[k] >= p.late_touchdown_max_s:
+                        self._late_s[k] = np.nan
+                contact = math.isnan(self._late_s[k])
+            elif not contact:
+                self._late_s[k] = np.nan
             if contact and not self._contact_plan[k]:  # touchdown: hold where it landed
                 self.foot_targets[k] = _flat_pose(self.dynamics.foot_pose[k])
             self._contact_plan[k] = contact
@@ -428,6 +443,9 @@ class BalanceController:
             if contact[k]:
                 target = self._foot_target(k)
                 target_pos[k], target_rot = target.translation, target.rotation
+            elif not math.isnan(self._late_s[k]):  # late: on down below the planned landing
+                target_pos[k] = ref.feet_pos_m[k] - (0.0, 0.0, p.late_touchdown_depth_m)
+                target_rot = yaw_rotation(ref.feet_yaw_rad[k])
             else:  # swing: the gait's trajectory, its velocity and acceleration feed-forward
                 target_pos[k], target_rot = ref.feet_pos_m[k], yaw_rotation(ref.feet_yaw_rad[k])
                 acc[k, :3] += ref.feet_acc_m_s2[k] + p.foot_kd * ref.feet_vel_m_s[k]
