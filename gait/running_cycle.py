@@ -33,12 +33,14 @@ from gait.lipm import GRAVITY_M_S2
 from gait.running import RunningVerticalMotion
 from gait.trajectories import eval_quintic, lift_bump, quintic_coefficients
 from gait.variable_gains import (
+    CyclicBasis,
     GainSchedule,
     critical_damping_pend_gains,
     cycle_transition,
     cyclic_basis,
     fixed_gains,
     gait_variable_gains,
+    transition_matrices,
 )
 
 __all__ = ["RunningCycle", "RunningStep"]
@@ -132,22 +134,17 @@ class RunningCycle:
     @cached_property
     def transitions(self) -> tuple[np.ndarray, np.ndarray]:
         """Exact zero-order hold of ``x'' = a (x - p)`` per tick: ``A`` (N, 2, 2) and the
-        ZMP's column ``b`` (N, 2), ``s_{k+1} = A_k s_k + b_k p_k``."""
-        a, dt = self.stiffness, self.dt_s
-        A = np.empty((a.size, 2, 2))
-        w = np.sqrt(np.maximum(a, 0.0))
-        flight = a <= 0.0
-        wt = w * dt
-        ch = np.where(flight, 1.0, np.cosh(wt))
-        sh_w = np.where(flight, dt, np.sinh(wt) / np.where(flight, 1.0, w))  # sinh(w dt)/w
-        A[:, 0, 0] = A[:, 1, 1] = ch
-        A[:, 0, 1] = sh_w
-        A[:, 1, 0] = a * sh_w  # w sinh(w dt)
+        ZMP's column ``b`` (N, 2), ``s_{k+1} = A_k s_k + b_k p_k``. ``A`` is Eq. 16's
+        (:func:`gait.variable_gains.transition_matrices`, given the ``z''`` that makes its
+        ``(g + z'') / h`` this cycle's ``a``); with the ZMP held, ``x - p`` moves by ``A``."""
+        h = self.touchdown_height_m
+        A, _ = transition_matrices(self.stiffness * h - self.g, h, self.mass_kg, self.dt_s,
+                                   self.g)
         b = np.stack([1.0 - A[:, 0, 0], -A[:, 1, 0]], axis=1)
         return A, b
 
     @cached_property
-    def basis(self):
+    def basis(self) -> CyclicBasis:
         """Eq. 17-18 of one step (:func:`gait.variable_gains.cyclic_basis`)."""
         return cyclic_basis(self.transitions[0])
 
@@ -264,20 +261,16 @@ class RunningCycle:
     def step(self, state: np.ndarray, boundary_steps: int = 2) -> RunningStep:
         """One step from ``state`` (2 axes, 2: relative to the support foot, the left one),
         with the support's ZMP shifted by :meth:`boundary_shift` (clipped to
-        ``zmp_shift_max_m``; ``boundary_steps = 0``: no shift), integrated tick by tick.
-        Returns the step; its ``state_end`` is relative to this step's foot."""
+        ``zmp_shift_max_m``; ``boundary_steps = 0``: no shift). Returns the step; its
+        ``state_end`` (``Phi s + c``, the ticks' map in closed form) is relative to this
+        step's foot."""
         state = np.asarray(state, float).reshape(2, 2)
         shift = np.zeros(2)
         if boundary_steps:
             limit = np.asarray(self.zmp_shift_max_m, float)
             shift = np.clip(self.boundary_shift(state, boundary_steps), -limit, limit)
-        zmp = self.zmp(shift)
-        A, b = self.transitions
-        s = state.T.copy()  # (2 states, 2 axes)
-        for k in range(A.shape[0]):
-            s = A[k] @ s + np.outer(b[k], zmp[k])
-        end = s.T
-        return RunningStep(state_start=state, state_end=end, zmp=zmp, zmp_shift=shift,
+        end = self._end_state(state, shift)
+        return RunningStep(state_start=state, state_end=end, zmp=self.zmp(shift), zmp_shift=shift,
                            divergent_end=end @ self.basis.gamma_inv[1])
 
     def next_start_from_end(self, end: np.ndarray) -> np.ndarray:

@@ -86,10 +86,12 @@ def test_a_perturbed_start_returns_to_the_cycle_within_two_steps(seed):
     rng = np.random.default_rng(seed)
     start = CYCLE.cyclic_start + rng.uniform(-1, 1, (2, 2)) * [[0.01, 0.05], [0.005, 0.03]]
     s = start
-    for _ in range(2):
+    for _ in range(2):  # each step's ZMP from the boundary condition, integrated by RK4
         step = CYCLE.step(s)
         assert np.all(np.abs(step.zmp_shift) < np.asarray(CYCLE.zmp_shift_max_m))  # unclipped
-        s = CYCLE.next_start(step)
+        end = _rk4_step(CYCLE, s, step.zmp, _held_stiffness(CYCLE))
+        np.testing.assert_allclose(end, step.state_end, atol=1e-9)
+        s = CYCLE.next_start_from_end(end)
     np.testing.assert_allclose(s, CYCLE.cyclic_start, atol=1e-9)
     # Eq. 18's one-step boundary condition: the divergent component at the step's end is the
     # cycle's, and what is left decays by the convergent eigenvalue every step

@@ -326,7 +326,7 @@ class KinematicInertialEstimator:
                  touchdown_settle_s: float = 0.02):
         self.robot = robot
         self.touchdown_settle_s = touchdown_settle_s
-        self._touchdown_s = np.full(2, -math.inf)
+        self._touchdown_s = np.full(len(robot.feet), -math.inf)
         self.acceleration_time_constant_s = acceleration_time_constant_s
         self.bush_stiffness_n_m = bush_stiffness_n_m
         self.data = robot.model.createData()
