@@ -28,7 +28,7 @@ from gait.trajectories import (
 
 __all__ = ["PHASES", "Phase", "SwingPlan", "ThreeMassModel", "sample_phase", "swing_motion"]
 
-PHASES = ("stand", "double", "single", "terminal")
+PHASES = ("stand", "double", "single", "terminal", "flight")
 """Names of the phase codes (what ``sample_phase`` returns under ``phase``)."""
 
 

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["eval_quintic", "lift_bump", "quintic", "quintic_coefficients", "swing_foot",
-           "zmp_double_support", "zmp_single_support"]
+__all__ = ["eval_quintic", "lift_bump", "quintic", "quintic_between", "quintic_coefficients",
+           "swing_foot", "zmp_double_support", "zmp_single_support"]
 
 
 def quintic(s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -76,14 +76,22 @@ def quintic_coefficients(p0: np.ndarray, v0: np.ndarray, a0: np.ndarray, p1: np.
     after ``duration_s``: ``p(t) = sum_i c_i t^i``. Used to replan a swing foot from wherever it
     is, so that the new trajectory continues the old one in position, velocity and acceleration.
     """
+    zero = np.zeros_like(np.asarray(p1, dtype=float).reshape(-1))
+    return quintic_between(p0, v0, a0, p1, zero, zero, duration_s)
+
+
+def quintic_between(p0, v0, a0, p1, v1, a1, duration_s: float) -> np.ndarray:
+    """Coefficients (6, d), lowest power first, of the quintic from ``(p0, v0, a0)`` to
+    ``(p1, v1, a1)`` (position, velocity, acceleration) in ``duration_s``."""
     if duration_s <= 0:
         raise ValueError(f"quintic duration must be > 0, got {duration_s!r}")
-    p0, v0, a0, p1 = (np.asarray(a, dtype=float).reshape(-1) for a in (p0, v0, a0, p1))
+    p0, v0, a0, p1, v1, a1 = (np.asarray(a, dtype=float).reshape(-1)
+                              for a in (p0, v0, a0, p1, v1, a1))
     t = duration_s
     d = p1 - p0 - v0 * t - 0.5 * a0 * t * t  # what the cubic..quintic part must add at t
-    # the end conditions p(t) = p1, p'(t) = 0, p''(t) = 0 solved for c3, c4, c5
-    dv = -v0 - a0 * t
-    da = -a0
+    # the end conditions p(t) = p1, p'(t) = v1, p''(t) = a1 solved for c3, c4, c5
+    dv = v1 - v0 - a0 * t
+    da = a1 - a0
     c3 = (10 * d - 4 * dv * t + 0.5 * da * t * t) / t**3
     c4 = (-15 * d + 7 * dv * t - da * t * t) / t**4
     c5 = (6 * d - 3 * dv * t + 0.5 * da * t * t) / t**5

@@ -1,0 +1,691 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Real-time running pattern generator (paper Sec. VI-VII, VIII-B): the walking generator's
+counterpart for a gait with flight phases, tick by tick in the control loop.
+
+The model is the pendulum of :mod:`gait.running_cycle` (one mass, the robot's): vertically it
+follows a planned height profile, horizontally ``x'' = a(t) (x - p)`` with
+``a = (g + z'') / z`` (0 in flight: ballistic), the ZMP ``p`` held over each tick, and a
+virtual moment ``M_virtual`` (Sec. VI-B) from the controller accelerates it in support. The
+gait is a chain of *segments*, each planned when it starts:
+
+* ``launch``: from standing, a double support that hands the ZMP to the first support foot at
+  the standing height, then a single support whose height rises by a quintic from rest to the
+  running lift-off state (height ``z_td``, rising at ``g T_flight / 2``, force zero), then a
+  flight;
+* ``run``: one step of the cyclic running gait (:class:`gait.running_cycle.RunningCycle` at the
+  step's speed): a half-sine vertical force over the support, a ballistic flight;
+* ``land``: from a flight, a single support whose height falls by a quintic from the touchdown
+  state to the standing height at rest, the other foot landing beside it at the support's end,
+  then a double support that hands the ZMP to the middle of the feet;
+* ``stand``: the ZMP returns the pendulum's divergent component to the middle of the feet.
+
+Each segment's support ZMP is shifted by its **boundary condition** (Eq. 17-18, the running
+counterpart of the walking generator's Eq. 6): the state at the segment's end, affine in the
+shifts, is brought onto the next step of the cyclic gait: its divergent component (one shift
+per axis: ``run``, ``land``), or the whole state (the launch, whose double support's ZMP also
+bulges by a second parameter). The shifts are clipped to the sole; while ``M_virtual`` acts the
+rest of the segment is replanned from the pendulum as it is every ``replan_period_s``.
+
+The swing feet land on their points at rest horizontally (a quintic from wherever the foot is)
+and vertically at ``touchdown_speed_m_s`` down, after a profile through the swing's apex at
+mid-swing. The model holds no foot masses: the
+swinging legs' momentum is the flywheel's to take in the controller (the paper's running
+model is the pendulum and the flywheel alone, Sec. VI-C, Fig. 8).
+
+Straight running only (no turning or side-stepping): the steps go along the initial heading.
+Frames: world, z up, ground at z = 0; feet poses are sole centres (x, y, yaw), 0 = left,
+1 = right. Only numpy is imported (and :mod:`gait`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from gait.generator import GaitReference
+from gait.lipm import GRAVITY_M_S2, natural_frequency
+from gait.running import RunningVerticalMotion
+from gait.running_cycle import RunningCycle
+from gait.trajectories import eval_quintic, quintic_between, quintic_coefficients
+from gait.variable_gains import transition_matrices
+
+__all__ = ["RunCommand", "RunningParams", "RunningPatternGenerator"]
+
+
+@dataclass(frozen=True)
+class RunCommand:
+    """A command to run straight ahead.
+
+    Attributes:
+        speed_m_s: forward speed (m/s), >= 0.
+        step_s: one step, support plus flight (s).
+        flight_s: the flight of each step (s), > 0 and shorter than ``step_s``.
+    """
+
+    speed_m_s: float = 0.0
+    step_s: float = 0.36
+    flight_s: float = 0.06
+
+    @property
+    def support_s(self) -> float:
+        return self.step_s - self.flight_s
+
+    def validate(self, max_length_m: float) -> None:
+        """Raise ``ValueError`` naming the value that makes the command infeasible."""
+        if not self.speed_m_s >= 0:
+            raise ValueError(f"speed_m_s must be >= 0, got {self.speed_m_s!r}")
+        if not 0 < self.flight_s < self.step_s:
+            raise ValueError(f"flight_s={self.flight_s!r} must be > 0 and shorter than "
+                             f"step_s={self.step_s!r}")
+        length = self.speed_m_s * self.step_s
+        if length > max_length_m:
+            raise ValueError(f"speed_m_s={self.speed_m_s!r} needs steps of {length:.3f} m, beyond "
+                             f"the step-length limit {max_length_m} m at step_s={self.step_s}")
+
+
+@dataclass(frozen=True)
+class RunningParams:
+    """Settings of the running generator.
+
+    Attributes:
+        total_mass_kg: robot mass.
+        com_height_m: CoM height when standing (m).
+        width_m: lateral distance of the soles (m).
+        height_drop_m: the running touchdown height is this far below the standing one (m).
+        launch_double_support_s: the launch's double support (s).
+        terminal_double_support_s: the double support after the landing (s).
+        swing_height_m: the swing foot's apex above the ground (m).
+        touchdown_speed_m_s: the swing foot's downward speed when it reaches the ground at
+            the planned touchdown (m/s; horizontally it lands at rest). A foot that lands at
+            rest vertically too hovers the last millimetre for tens of milliseconds, and its
+            tracking lag of about a millimetre then puts it down early, eating the flight.
+        heel_toe_m: the support's ZMP runs from this far behind the sole centre to this far
+            ahead at full step length (m).
+        heel_toe_full_length_m: step length from which the heel-to-toe travel is full (m).
+        zmp_shift_max_m: largest boundary shift of the support's ZMP (sole frame x, y; m).
+        ds_shift_max_m: largest bulge of the launch's double-support ZMP path (m).
+        max_speed_change_m_s: largest change of the speed from one step to the next.
+        max_length_m: longest step (m).
+        replan_period_s: replan period while ``M_virtual`` acts (s).
+        virtual_moment_deadband_nm: a smaller virtual moment starts no replans (Nm).
+        virtual_moment_hold_s: replans go on this long after the last larger one (s).
+        stand_dcm_rate_rad_s: standing, the divergent component returns at this rate.
+    """
+
+    total_mass_kg: float
+    com_height_m: float
+    width_m: float = 0.16
+    height_drop_m: float = 0.02
+    launch_double_support_s: float = 0.4
+    terminal_double_support_s: float = 0.5
+    swing_height_m: float = 0.06
+    touchdown_speed_m_s: float = 0.2
+    heel_toe_m: float = 0.03
+    heel_toe_full_length_m: float = 0.2
+    zmp_shift_max_m: tuple[float, float] = (0.07, 0.035)
+    ds_shift_max_m: tuple[float, float] = (0.08, 0.10)
+    max_speed_change_m_s: float = 0.3
+    max_length_m: float = 0.3
+    replan_period_s: float = 0.02
+    virtual_moment_deadband_nm: float = 1.0
+    virtual_moment_hold_s: float = 1.0
+    stand_dcm_rate_rad_s: float = 3.0
+
+    @property
+    def touchdown_height_m(self) -> float:
+        return self.com_height_m - self.height_drop_m
+
+
+@dataclass
+class _Segment:
+    """One planned segment, sampled per tick (``n`` ticks from ``start_tick``)."""
+
+    kind: str
+    index: int
+    start_tick: int
+    n: int
+    support: int  # the foot that supports (-1: both, standing)
+    z: np.ndarray  # (n, 3) height, vertical velocity, vertical acceleration
+    stiffness: np.ndarray  # (n,) a = (g + z'') / z at each tick's midpoint (1/s^2)
+    zmp: np.ndarray  # (n, 2) the unshifted desired ZMP (world)
+    masks: np.ndarray  # (n, k) each boundary parameter's share of the ZMP per tick
+    feet: np.ndarray  # (n + 1, 2, 3, 3) per foot: position, velocity, acceleration (world),
+    # the last sample at the segment's end (the next segment's start)
+    contact: np.ndarray  # (n, 2)
+    phase: list[str]  # per tick
+    landing: np.ndarray  # (2, 3) where each foot stands or lands next (x, y, yaw)
+    target: np.ndarray  # (2 axes, 2) state at the end to match, world
+    target_rows: np.ndarray  # (2,) the divergent component's row of (position, velocity)
+    full_state: bool  # match the whole state while two parameters act, else the divergent
+    limits: np.ndarray  # (k, 2) largest |parameter| per axis
+    params: np.ndarray  # (k, 2) boundary parameters (x, y)
+    A: np.ndarray | None = None
+    b: np.ndarray | None = None
+    products: tuple[np.ndarray, np.ndarray] | None = None  # see _products
+
+    @property
+    def end_tick(self) -> int:
+        return self.start_tick + self.n
+
+
+def _zoh(stiffness: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 16's exact zero-order hold per tick of ``x'' = a (x - p)``: ``A`` (n, 2, 2) and the
+    ZMP's column ``b`` (n, 2)."""
+    A, _ = transition_matrices(stiffness - GRAVITY_M_S2, 1.0, 1.0, dt)
+    return A, np.stack([1.0 - A[:, 0, 0], -A[:, 1, 0]], axis=1)
+
+
+class RunningPatternGenerator:
+    """See the module docstring.
+
+    Args:
+        params: :class:`RunningParams`.
+        dt_s: control period (s).
+        feet: (2, 3) the standing feet's sole centres as (x, y, yaw).
+        com_m, com_vel_m_s: (2,) the pendulum's horizontal position and velocity now.
+        time_s: the time of the first tick (s).
+    """
+
+    def __init__(self, params: RunningParams, dt_s: float, feet: np.ndarray,
+                 com_m: np.ndarray, com_vel_m_s: np.ndarray | None = None, time_s: float = 0.0):
+        self.p, self.dt = params, dt_s
+        self.m = params.total_mass_kg
+        self.h0 = params.com_height_m
+        self.omega0 = natural_frequency(self.h0)
+        self.feet0 = np.asarray(feet, float).copy()
+        self.yaw0 = float(np.mean(self.feet0[:, 2]))
+        self.heading = np.array([math.cos(self.yaw0), math.sin(self.yaw0)])
+        self.left_dir = np.array([-self.heading[1], self.heading[0]])
+        self.x = np.asarray(com_m, float)[:2].copy()
+        self.xdot = (np.zeros(2) if com_vel_m_s is None else np.asarray(com_vel_m_s, float)[:2].copy())
+        self.t0, self.tick = time_s, 0
+        self.replan_log: list[tuple[str, float]] = []
+        self.steps: list[dict] = []  # one record per planned support: foot, times, speed
+        self._command: RunCommand | None = None
+        self._speed = 0.0
+        self._stopping = False
+        self._m_virtual_acted = False
+        self._hold_until_tick = -1
+        self._last_replan_tick = 0
+        self._feet_now = np.zeros((2, 3, 3))  # the feet's position, velocity, acceleration
+        self._feet_now[:, 0, :2] = self.feet0[:, :2]
+        self._cycles: dict[tuple[float, float, float], RunningCycle] = {}
+        self._seg = self._stand_segment(0, 0)
+
+    # -- commands --------------------------------------------------------------------------
+
+    def start(self, command: RunCommand, first_support: str = "left") -> None:
+        """Start running from standing (the launch is planned from the next tick)."""
+        command.validate(self.p.max_length_m)
+        if self._seg.kind != "stand":
+            raise RuntimeError("start() while running: use set_command()")
+        self._command, self._stopping = command, False
+        self._speed = 0.0
+        support = 0 if first_support == "left" else 1
+        self._begin(self._launch_segment(self._seg.index + 1, self.tick, support))
+
+    def set_command(self, command: RunCommand) -> None:
+        """A new speed (and step timing) from the next step on."""
+        command.validate(self.p.max_length_m)
+        self._command = command
+
+    def stop(self) -> None:
+        """Slow down to running in place, then land and stand with the feet side by side."""
+        self._stopping = True
+
+    # -- per tick --------------------------------------------------------------------------
+
+    @property
+    def time_s(self) -> float:
+        return self.t0 + self.tick * self.dt
+
+    @property
+    def running(self) -> bool:
+        return self._seg.kind != "stand"
+
+    @property
+    def dcm_target(self) -> np.ndarray:
+        """The divergent point the current segment's boundary condition aims at (world, m)."""
+        return self._seg.target @ self._seg.target_rows
+
+    def _row(self) -> int:
+        return min(self.tick - self._seg.start_tick, self._seg.n - 1)
+
+    def _zmp_now(self, i: int) -> np.ndarray:
+        seg = self._seg
+        if seg.kind == "stand":
+            rest = seg.zmp[0]
+            q = self.x + self.xdot / self.omega0
+            return rest + (1.0 + self.p.stand_dcm_rate_rad_s / self.omega0) * (q - rest)
+        return seg.zmp[i] + seg.masks[i] @ seg.params
+
+    def reference(self) -> GaitReference:
+        """The gait at the current tick (before this tick's ``M_virtual`` acts)."""
+        seg, i = self._seg, self._row()
+        p = self._zmp_now(i)
+        z, zd, zdd = seg.z[i]
+        a = (GRAVITY_M_S2 + zdd) / z
+        feet = seg.feet[i]
+        yaw = self.feet0[:, 2].copy()
+        return GaitReference(
+            time_s=self.time_s, phase=seg.phase[i], step_index=seg.index,
+            com_m=np.array([self.x[0], self.x[1], z]),
+            com_vel_m_s=np.array([self.xdot[0], self.xdot[1], zd]),
+            com_acc_m_s2=np.array([*(a * (self.x - p)), zdd]),
+            pendulum_m=self.x.copy(), pendulum_vel_m_s=self.xdot.copy(),
+            dcm_m=self.x + self.xdot / self.omega0, zmp_m=p,
+            feet_pos_m=feet[:, 0].copy(), feet_vel_m_s=feet[:, 1].copy(),
+            feet_acc_m_s2=feet[:, 2].copy(), feet_yaw_rad=yaw, feet_yaw_rate_rad_s=np.zeros(2),
+            feet_yaw_acc_rad_s2=np.zeros(2), contact=seg.contact[i].copy(),
+            landing_m=seg.landing.copy(), body_yaw_rad=self.yaw0, body_yaw_rate_rad_s=0.0)
+
+    def vertical_force_ratio(self) -> float:
+        """The planned vertical ground reaction over the weight at this tick (0 in flight)."""
+        return float((GRAVITY_M_S2 + self._seg.z[self._row(), 2]) / GRAVITY_M_S2)
+
+    def step(self, m_virtual_nm: np.ndarray | None = None) -> None:
+        """Advance one tick; ``m_virtual_nm`` (x, y, ZMP convention of Eq. 3) accelerates the
+        pendulum while the ground carries it (a NaN moment counts as zero; in flight nothing
+        can: the ground's force is zero)."""
+        seg, i = self._seg, self._row()
+        p = self._zmp_now(i)
+        force = GRAVITY_M_S2 + seg.z[i, 2]  # per unit mass
+        if m_virtual_nm is not None and force > 0.5:
+            norm = math.hypot(m_virtual_nm[0], m_virtual_nm[1])
+            if math.isfinite(norm) and norm > 0.0:
+                # x'' = a (x - p) + M / (m z) = a (x - (p - M / (m (g + z''))))
+                p = p - np.asarray(m_virtual_nm, float) / (self.m * force)
+                if norm > self.p.virtual_moment_deadband_nm:
+                    self._m_virtual_acted = True
+                    self._hold_until_tick = self.tick + round(self.p.virtual_moment_hold_s / self.dt)
+                elif self.tick < self._hold_until_tick:
+                    self._m_virtual_acted = True
+        A = seg.A[i]
+        e = self.x - p
+        self.x, self.xdot = (p + A[0, 0] * e + A[0, 1] * self.xdot,
+                             A[1, 0] * e + A[1, 1] * self.xdot)
+        self._feet_now = seg.feet[min(i + 1, seg.n)].copy()
+        self.tick += 1
+        if seg.kind != "stand" and self.tick >= seg.end_tick:
+            self._timed("step", self._next_segment)
+        elif (self._m_virtual_acted and seg.kind != "stand"
+              and (self.tick - self._last_replan_tick) * self.dt >= self.p.replan_period_s
+              and self.tick - seg.start_tick < self._support_end(seg)):
+            self._timed("virtual", self._solve_boundary, seg, self.tick - seg.start_tick)
+            self._m_virtual_acted = False
+
+    def _timed(self, reason: str, replan, *args) -> None:
+        start = time.perf_counter()
+        replan(*args)
+        self.replan_log.append((reason, time.perf_counter() - start))
+
+    # -- segments ----------------------------------------------------------------------------
+
+    def _support_end(self, seg: _Segment) -> int:
+        """The tick (from the segment's start) where the shifted support's ZMP ends."""
+        active = np.flatnonzero(np.any(seg.masks != 0.0, axis=1))
+        return int(active[-1]) + 1 if active.size else 0
+
+    def _next_segment(self) -> None:
+        seg = self._seg
+        if seg.kind == "land":
+            self._seg = self._stand_segment(seg.index + 1, self.tick)
+            self._command = None
+            return
+        support = 1 - seg.support
+        cmd = self._command
+        target = 0.0 if self._stopping else cmd.speed_m_s
+        step = self.p.max_speed_change_m_s
+        self._speed = min(max(target, self._speed - step), self._speed + step)
+        if self._stopping and self._speed == 0.0 and seg.kind == "run" and self._was_in_place:
+            self._begin(self._land_segment(seg.index + 1, self.tick, support))
+        else:
+            self._begin(self._run_segment(seg.index + 1, self.tick, support, self._speed))
+
+    def _begin(self, seg: _Segment) -> None:
+        seg.A, seg.b = _zoh(seg.stiffness, self.dt)
+        seg.products = self._products(seg.A, seg.b)
+        self._seg = seg
+        self._solve_boundary(seg, 0)
+        self._m_virtual_acted = False
+        self.steps.append({"foot": ("left", "right")[seg.support], "kind": seg.kind,
+                           "start_s": self.time_s, "speed_m_s": self._speed})
+
+    @property
+    def _was_in_place(self) -> bool:
+        return self.steps[-1]["speed_m_s"] == 0.0 if self.steps else True
+
+    def _cycle(self, speed: float) -> RunningCycle:
+        """The cyclic gait at ``speed`` with the command's timing (built once per speed and
+        timing: its transition matrices and eigenbasis cost milliseconds)."""
+        cmd = self._command
+        key = (speed, cmd.support_s, cmd.flight_s)
+        if key not in self._cycles:
+            self._cycles[key] = self._new_cycle(speed)
+        return self._cycles[key]
+
+    def _new_cycle(self, speed: float) -> RunningCycle:
+        cmd = self._command
+        length = speed * cmd.step_s
+        return RunningCycle(speed_m_s=speed, support_s=cmd.support_s, flight_s=cmd.flight_s,
+                            width_m=self.p.width_m, touchdown_height_m=self.p.touchdown_height_m,
+                            mass_kg=self.m, heel_toe_m=self._heel_toe(length),
+                            zmp_shift_max_m=self.p.zmp_shift_max_m, dt_s=self.dt)
+
+    def _heel_toe(self, length_m: float) -> float:
+        return self.p.heel_toe_m * min(1.0, length_m / self.p.heel_toe_full_length_m)
+
+    def _foot_point(self, base_xy: np.ndarray, side: int, ahead_m: float) -> np.ndarray:
+        """The sole centre ``ahead_m`` along the heading from ``base_xy`` (a point on the
+        centre line), on the side of foot ``side``, as (x, y, yaw)."""
+        sign = 1.0 if side == 0 else -1.0
+        xy = base_xy + ahead_m * self.heading + sign * 0.5 * self.p.width_m * self.left_dir
+        return np.array([xy[0], xy[1], self.feet0[side, 2]])
+
+    def _centre(self, foot_xy: np.ndarray, side: int) -> np.ndarray:
+        """The centre line's point beside the foot ``side`` at ``foot_xy``."""
+        sign = 1.0 if side == 0 else -1.0
+        return foot_xy - sign * 0.5 * self.p.width_m * self.left_dir
+
+    def _cyclic_target(self, cycle: RunningCycle, next_foot: np.ndarray, next_side: int
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """The cyclic gait's state at the next touchdown (world, (2 axes, 2)) and its
+        divergent row, for a support on ``next_side`` at ``next_foot``."""
+        s = cycle.cyclic_start  # relative to a left support, sole frame = heading frame
+        sign = 1.0 if next_side == 0 else -1.0
+        local = np.array([s[0], sign * s[1]])  # (axis, [pos, vel]) in the heading frame
+        rot = np.stack([self.heading, self.left_dir], axis=1)  # heading frame -> world
+        world = rot @ local
+        world[:, 0] += next_foot[:2]
+        return world, cycle.basis.gamma_inv[1]
+
+    # the segment builders: each samples its heights, ZMP, feet and contacts per tick
+
+    def _stand_segment(self, index: int, start_tick: int) -> _Segment:
+        rest = 0.5 * (self._feet_now[0, 0, :2] + self._feet_now[1, 0, :2]) \
+            if index else 0.5 * (self.feet0[0, :2] + self.feet0[1, :2])
+        feet = np.zeros((2, 2, 3, 3))
+        feet[:, :, 0] = self._feet_now[:, 0]
+        feet[:, :, 0, 2] = 0.0
+        landing = np.c_[feet[0, :, 0, :2], self.feet0[:, 2]]
+        stiffness = np.array([GRAVITY_M_S2 / self.h0])
+        seg = _Segment(
+            kind="stand", index=index, start_tick=start_tick, n=1, support=-1,
+            z=np.array([[self.h0, 0.0, 0.0]]), stiffness=stiffness,
+            zmp=rest[None, :].copy(), masks=np.zeros((1, 0)), feet=feet,
+            contact=np.ones((1, 2), bool), phase=["stand"], landing=landing,
+            target=np.c_[rest, np.zeros(2)], target_rows=np.array([1.0, 1.0 / self.omega0]),
+            full_state=False, limits=np.zeros((0, 2)), params=np.zeros((0, 2)))
+        seg.A, seg.b = _zoh(stiffness, self.dt)
+        return seg
+
+    def _launch_segment(self, index: int, start_tick: int, support: int) -> _Segment:
+        p, cmd, dt = self.p, self._command, self.dt
+        n_ds = round(p.launch_double_support_s / dt)
+        n_ss = round(cmd.support_s / dt)
+        n_f = round(cmd.flight_s / dt)
+        n = n_ds + n_ss + n_f
+        swing = 1 - support
+        v_lift = 0.5 * GRAVITY_M_S2 * cmd.flight_s
+        z_td = p.touchdown_height_m
+        z = np.empty((n, 3))
+        z[:n_ds] = (self.h0, 0.0, 0.0)
+        z[n_ds:n_ds + n_ss] = self._quintic_height((self.h0, 0.0, 0.0),
+                                                   (z_td, v_lift, -GRAVITY_M_S2), n_ss)
+        z[n_ds + n_ss:] = self._ballistic(z_td, v_lift, n_f)
+        rest = 0.5 * (self._feet_now[0, 0, :2] + self._feet_now[1, 0, :2])
+        f_support = self._feet_now[support, 0, :2].copy()
+        u = (np.arange(n_ds) + 0.5) / n_ds
+        zmp = np.empty((n, 2))
+        zmp[:n_ds] = rest + u[:, None] * (f_support - rest)
+        zmp[n_ds:n_ds + n_ss] = f_support
+        masks = np.zeros((n, 2))
+        masks[:n_ds, 0] = np.sin(math.pi * u)  # the double support's bulge
+        masks[:n_ds, 1] = u  # the support's shift, reached at the end of the double support
+        masks[n_ds:n_ds + n_ss, 1] = 1.0
+        # the swing foot lands one step ahead (its first step: half a stride of the cycle's)
+        first_speed = min(cmd.speed_m_s, p.max_speed_change_m_s)
+        centre = self._centre(f_support, support)
+        land_swing = self._foot_point(centre, swing, first_speed * cmd.step_s)
+        land_support = self._foot_point(centre, support, 2.0 * first_speed * cmd.step_s)
+        zmp[n_ds + n_ss:] = self._flight_zmp(f_support, land_swing[:2], n_f)
+        feet = self._feet_samples(n)
+        feet[:, support, 0] = self._feet_now[support, 0]
+        feet[:, swing, 0] = self._feet_now[swing, 0]
+        self._swing(feet, swing, n_ds, n, self._rest_state(swing), land_swing, n - n_ds)
+        self._swing(feet, support, n_ds + n_ss, n, self._rest_state(support), land_support,
+                    n_f + n_ss + n_f)
+        contact = np.zeros((n, 2), bool)
+        contact[:n_ds] = True
+        contact[n_ds:n_ds + n_ss, support] = True
+        phase = ["double"] * n_ds + ["single"] * n_ss + ["flight"] * n_f
+        cycle = self._cycle(first_speed)
+        target, rows = self._cyclic_target(cycle, land_swing, swing)
+        landing = np.array([self._pose(self._feet_now[0, 0]), self._pose(self._feet_now[1, 0])])
+        landing[swing] = land_swing
+        limits = np.array([p.ds_shift_max_m, p.zmp_shift_max_m])
+        self._speed = first_speed
+        return _Segment("launch", index, start_tick, n, support, z, self._stiffness(z), zmp,
+                        masks, feet, contact, phase, landing, target, rows, True, limits,
+                        np.zeros((2, 2)))
+
+    def _run_segment(self, index: int, start_tick: int, support: int, speed: float) -> _Segment:
+        p, cmd, dt = self.p, self._command, self.dt
+        cycle = self._cycle(speed)
+        n_ss, n = cycle.support_ticks, cycle.step_ticks
+        n_f = n - n_ss
+        swing = 1 - support
+        vertical = RunningVerticalMotion(self.m, cmd.support_s, cmd.flight_s,
+                                         p.touchdown_height_m)
+        t = np.arange(n) * dt
+        z = np.stack([vertical.height_m(t), vertical.velocity_m_s(t),
+                      vertical.acceleration_m_s2(t)], axis=1)
+        # the last support ends a little later in flight than the grid: the ticks' midpoints
+        z[n_ss:, 2] = -GRAVITY_M_S2
+        f_support = self._feet_now[support, 0, :2].copy()
+        centre = self._centre(f_support, support)
+        length = speed * cmd.step_s
+        next_speed = min(max(0.0 if self._stopping else cmd.speed_m_s, speed - p.max_speed_change_m_s),
+                         speed + p.max_speed_change_m_s)
+        land_swing = self._foot_point(centre, swing, length)
+        land_support = self._foot_point(centre, support, length + next_speed * cmd.step_s)
+        heel_toe = self._heel_toe(length)
+        s = (np.arange(n_ss) + 0.5) / n_ss
+        zmp = np.empty((n, 2))
+        zmp[:n_ss] = f_support + ((-heel_toe + 2.0 * heel_toe * s)[:, None] * self.heading)
+        zmp[n_ss:] = self._flight_zmp(f_support + heel_toe * self.heading,
+                                      land_swing[:2] - self._heel_toe(next_speed * cmd.step_s)
+                                      * self.heading, n_f)
+        masks = np.zeros((n, 1))
+        masks[:n_ss, 0] = 1.0
+        feet = self._feet_samples(n)
+        feet[:, support, 0] = self._feet_now[support, 0]
+        self._swing(feet, swing, 0, n, self._feet_now[swing], land_swing, n,
+                    apex_s=0.5 * (cmd.flight_s + n * dt) - cmd.flight_s)
+        stopping_next = self._stopping and next_speed == 0.0 and speed == 0.0
+        if not stopping_next:
+            self._swing(feet, support, n_ss, n, self._rest_state(support), land_support,
+                        n_f + n)
+        else:  # the next support lands: this foot then comes down beside it, no flight after
+            land_support = self._foot_point(self._centre(land_swing[:2], swing), support, 0.0)
+            self._swing(feet, support, n_ss, n, self._rest_state(support), land_support,
+                        n_f + n_ss)
+        contact = np.zeros((n, 2), bool)
+        contact[:n_ss, support] = True
+        phase = ["single"] * n_ss + ["flight"] * n_f
+        next_cycle = self._cycle(next_speed)
+        target, rows = self._cyclic_target(next_cycle, land_swing, swing)
+        landing = np.array([self._pose(self._feet_now[0, 0]), self._pose(self._feet_now[1, 0])])
+        landing[swing] = land_swing
+        self._speed = speed
+        return _Segment("run", index, start_tick, n, support, z, self._stiffness(z), zmp, masks,
+                        feet, contact, phase, landing, target, rows, False,
+                        np.array([p.zmp_shift_max_m]), np.zeros((1, 2)))
+
+    def _land_segment(self, index: int, start_tick: int, support: int) -> _Segment:
+        p, cmd, dt = self.p, self._command, self.dt
+        n_ss = round(cmd.support_s / dt)
+        n_ds = round(p.terminal_double_support_s / dt)
+        n = n_ss + n_ds
+        swing = 1 - support
+        v_td = -0.5 * GRAVITY_M_S2 * cmd.flight_s
+        z = np.empty((n, 3))
+        z[:n_ss] = self._quintic_height((p.touchdown_height_m, v_td, -GRAVITY_M_S2),
+                                        (self.h0, 0.0, 0.0), n_ss)
+        z[n_ss:] = (self.h0, 0.0, 0.0)
+        f_support = self._feet_now[support, 0, :2].copy()
+        land_swing = self._foot_point(self._centre(f_support, support), swing, 0.0)
+        middle = 0.5 * (f_support + land_swing[:2])
+        u = (np.arange(n_ds) + 0.5) / n_ds
+        zmp = np.empty((n, 2))
+        zmp[:n_ss] = f_support
+        zmp[n_ss:] = f_support + u[:, None] * (middle - f_support)
+        masks = np.zeros((n, 1))
+        masks[:n_ss, 0] = 1.0
+        masks[n_ss:, 0] = 1.0 - u
+        feet = self._feet_samples(n)
+        feet[:, support, 0] = self._feet_now[support, 0]
+        self._swing(feet, swing, 0, n_ss, self._feet_now[swing], land_swing, n_ss,
+                    apex_s=0.5 * (cmd.flight_s + n_ss * dt) - cmd.flight_s)
+        feet[n_ss:, swing, 0] = (land_swing[0], land_swing[1], 0.0)
+        contact = np.zeros((n, 2), bool)
+        contact[:n_ss, support] = True
+        contact[n_ss:] = True
+        phase = ["single"] * n_ss + ["terminal"] * n_ds
+        landing = np.array([self._pose(self._feet_now[0, 0]), self._pose(self._feet_now[1, 0])])
+        landing[swing] = land_swing
+        rows = np.array([1.0, 1.0 / self.omega0])  # the standing pendulum's divergent component
+        target = np.c_[middle, np.zeros(2)]
+        return _Segment("land", index, start_tick, n, support, z, self._stiffness(z), zmp, masks,
+                        feet, contact, phase, landing, target, rows, False,
+                        np.array([p.zmp_shift_max_m]), np.zeros((1, 2)))
+
+    # -- the boundary condition ------------------------------------------------------------
+
+    def _solve_boundary(self, seg: _Segment, i0: int) -> None:
+        """The segment's boundary parameters for its ticks from ``i0`` on, with the pendulum
+        as it is now: the end state is affine in them (one sweep per parameter); with two
+        acting they are solved for the whole state (``full_state``), with one for the
+        divergent component; then clipped."""
+        if i0 > 0:
+            self._last_replan_tick = self.tick
+        k = seg.params.shape[0]
+        if k == 0:
+            return
+        base = self._sweep(seg, i0, seg.zmp[i0:], self.x, self.xdot)
+        acting = [j for j in range(k) if np.any(seg.masks[i0:, j] != 0.0)]
+        cols = {j: self._sweep(seg, i0, np.outer(seg.masks[i0:, j], np.ones(2)), np.zeros(2),
+                               np.zeros(2)) for j in acting}
+        out = np.zeros((k, 2))
+        for axis in range(2):
+            r = seg.target[axis] - base[axis]
+            if seg.full_state and len(acting) == 2:
+                g = np.stack([cols[j][axis] for j in acting], axis=1)  # (2 states, 2)
+                out[acting, axis] = np.linalg.solve(g, r)
+            elif acting:  # the divergent component, by the last acting parameter
+                j = acting[-1]
+                denominator = seg.target_rows @ cols[j][axis]
+                if abs(denominator) > 1e-12:
+                    out[j, axis] = (seg.target_rows @ r) / denominator
+        seg.params = np.clip(out, -seg.limits, seg.limits)
+
+    def _sweep(self, seg: _Segment, i0: int, zmp: np.ndarray, x0: np.ndarray,
+               v0: np.ndarray) -> np.ndarray:
+        """(2 axes, 2) the state at the segment's end from ``(x0, v0)`` at tick ``i0`` under
+        the ZMP samples ``zmp`` (ticks ``i0..n-1``): ``Phi(n, i0) s + sum_k w_k p_k`` with the
+        segment's transition products (:meth:`_products`)."""
+        suffix, w = seg.products
+        start = suffix[i0] @ np.stack([x0, v0])  # (2 states, 2 axes)
+        return (start + w[i0:].T @ zmp).T
+
+    @staticmethod
+    def _products(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``Phi(n, k) = A(n-1) ... A(k)`` for every k (``Phi(n, n) = I``; (n + 1, 2, 2)) and
+        each tick's ZMP column carried to the end, ``w_k = Phi(n, k+1) b_k`` ((n, 2))."""
+        n = A.shape[0]
+        suffix = np.empty((n + 1, 2, 2))
+        p00, p01, p10, p11 = 1.0, 0.0, 0.0, 1.0
+        suffix[n] = np.eye(2)
+        for k, ((a00, a01), (a10, a11)) in zip(range(n - 1, -1, -1), A[::-1].tolist()):
+            p00, p01, p10, p11 = (p00 * a00 + p01 * a10, p00 * a01 + p01 * a11,
+                                  p10 * a00 + p11 * a10, p10 * a01 + p11 * a11)
+            suffix[k] = ((p00, p01), (p10, p11))
+        w = np.einsum("kij,kj->ki", suffix[1:], b)
+        return suffix, w
+
+    # -- samples -------------------------------------------------------------------------
+
+    def _stiffness(self, z: np.ndarray) -> np.ndarray:
+        """``a = (g + z'') / z`` at each tick's midpoint (1/s^2): the tick's own samples and
+        the next one averaged; 0 in flight."""
+        a = (GRAVITY_M_S2 + z[:, 2]) / z[:, 0]
+        mid = a.copy()
+        mid[:-1] = 0.5 * (a[:-1] + a[1:])
+        mid[np.abs(GRAVITY_M_S2 + z[:, 2]) < 1e-9] = 0.0
+        return mid
+
+    def _quintic_height(self, start, end, n: int) -> np.ndarray:
+        coeffs = quintic_between([start[0]], [start[1]], [start[2]], [end[0]], [end[1]],
+                                 [end[2]], n * self.dt)
+        pos, vel, acc = eval_quintic(coeffs, np.arange(n) * self.dt)
+        return np.stack([pos[:, 0], vel[:, 0], acc[:, 0]], axis=1)
+
+    def _ballistic(self, z0: float, v0: float, n: int) -> np.ndarray:
+        t = np.arange(n) * self.dt
+        return np.stack([z0 + v0 * t - 0.5 * GRAVITY_M_S2 * t**2, v0 - GRAVITY_M_S2 * t,
+                         np.full(n, -GRAVITY_M_S2)], axis=1)
+
+    @staticmethod
+    def _flight_zmp(start: np.ndarray, end: np.ndarray, n: int) -> np.ndarray:
+        """The desired ZMP in flight: the straight line from where the support's ends to
+        where the next one starts (no force: the moment about it is zero)."""
+        u = (np.arange(n) + 0.5)[:, None] / max(n, 1)
+        return start + u * (np.asarray(end, float) - start)
+
+    def _feet_samples(self, n: int) -> np.ndarray:
+        return np.zeros((n + 1, 2, 3, 3))
+
+    def _rest_state(self, foot: int) -> np.ndarray:
+        state = np.zeros((3, 3))
+        state[0] = self._feet_now[foot, 0]
+        state[0, 2] = 0.0
+        return state
+
+    def _pose(self, pos: np.ndarray) -> np.ndarray:
+        return np.array([pos[0], pos[1], self.yaw0])
+
+    def _swing(self, feet: np.ndarray, foot: int, i_from: int, i_to: int, state: np.ndarray,
+               landing: np.ndarray, n_total: int, apex_s: float | None = None) -> None:
+        """Sample into ``feet[i_from:i_to + 1, foot]`` a swing from ``state`` (position,
+        velocity, acceleration at tick ``i_from``) to ``landing`` at rest ``n_total`` ticks
+        later: a quintic horizontally; vertically a quintic up to the apex at ``apex_s``
+        (default: mid-swing) and one down to the ground (none up once past the apex)."""
+        dt, h, v_land = self.dt, self.p.swing_height_m, self.p.touchdown_speed_m_s
+        duration = n_total * dt
+        t = np.arange(i_to + 1 - i_from) * dt
+        i_to += 1
+        horizontal = quintic_coefficients(state[0, :2], state[1, :2], state[2, :2],
+                                          np.asarray(landing, float)[:2], duration)
+        pos, vel, acc = eval_quintic(horizontal, t)
+        feet[i_from:i_to, foot, 0, :2], feet[i_from:i_to, foot, 1, :2] = pos, vel
+        feet[i_from:i_to, foot, 2, :2] = acc
+        apex = 0.5 * duration if apex_s is None else apex_s
+        z = np.empty((t.size, 3))
+        if apex > dt:
+            up = quintic_between([state[0, 2]], [state[1, 2]], [state[2, 2]], [h], [0.0], [0.0],
+                                 apex)
+            down = quintic_between([h], [0.0], [0.0], [0.0], [-v_land], [0.0], duration - apex)
+            early = t < apex
+            for sel, coeffs, t0 in ((early, up, 0.0), (~early, down, apex)):
+                if sel.any():
+                    zp, zv, za = eval_quintic(coeffs, t[sel] - t0)
+                    z[sel] = np.c_[zp, zv, za]
+        else:
+            down = quintic_between([state[0, 2]], [state[1, 2]], [state[2, 2]], [0.0],
+                                   [-v_land], [0.0], duration)
+            zp, zv, za = eval_quintic(down, t)
+            z[:] = np.c_[zp, zv, za]
+        feet[i_from:i_to, foot, :, 2] = z

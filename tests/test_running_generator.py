@@ -1,0 +1,168 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The running pattern generator (gait.running_generator): ballistic flights, the vertical
+impulse, the cyclic gait it settles on, its return after a push, the swing feet's landings,
+and the way back to standing, each against a computation of its own."""
+
+import math
+
+import numpy as np
+import pytest
+
+from gait.lipm import GRAVITY_M_S2
+from gait.running_generator import RunCommand, RunningParams, RunningPatternGenerator
+
+MASS, HEIGHT, DT = 50.0, 0.62, 0.001
+FEET = np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]])
+
+
+def _generator(**params):
+    return RunningPatternGenerator(RunningParams(total_mass_kg=MASS, com_height_m=HEIGHT,
+                                                 **params), DT, FEET, np.zeros(2))
+
+
+def _record(gen, ticks, stop_at=None, push=None):
+    """Every tick's reference (and the generator's segment kind) over ``ticks`` ticks; a
+    ``push`` (first tick, last tick, moment) acts as ``M_virtual``."""
+    out = []
+    for k in range(ticks):
+        if k == stop_at:
+            gen.stop()
+        ref = gen.reference()
+        out.append((ref, gen._seg.kind, gen.x.copy(), gen.xdot.copy()))
+        moment = push[2] if push is not None and push[0] <= k < push[1] else None
+        gen.step(moment)
+    return out
+
+
+def _touchdowns(rows, foot):
+    """Indices where ``foot`` comes into contact."""
+    return [k for k in range(1, len(rows))
+            if rows[k][0].contact[foot] and not rows[k - 1][0].contact[foot]]
+
+
+@pytest.fixture(scope="module")
+def in_place():
+    gen = _generator()
+    gen.start(RunCommand(0.0, 0.36, 0.06))
+    return gen, _record(gen, 9000, stop_at=6000)
+
+
+def test_flight_is_ballistic(in_place):
+    """Every planned flight tick has the CoM's vertical acceleration at exactly -g, no foot in
+    contact, and heights whose second difference is -g dT^2."""
+    _, rows = in_place
+    flight = [k for k, r in enumerate(rows) if r[0].phase == "flight"]
+    assert len(flight) > 15 * 60
+    for k in flight:
+        assert rows[k][0].com_acc_m_s2[2] == -GRAVITY_M_S2
+        assert not rows[k][0].contact.any()
+    inner = [k for k in flight if k - 1 in flight and k + 1 in flight]
+    z = np.array([r[0].com_m[2] for r in rows])
+    second = z[np.array(inner) + 1] - 2 * z[inner] + z[np.array(inner) - 1]
+    np.testing.assert_allclose(second, -GRAVITY_M_S2 * DT**2, atol=1e-12)
+
+
+def test_vertical_impulse_of_a_running_step_is_its_weight_times_its_period(in_place):
+    """Over one running step (support and flight) the planned vertical ground reaction's
+    impulse sum m (g + z'') dT equals m g T, and the force is never negative."""
+    _, rows = in_place
+    run = [k for k, r in enumerate(rows) if r[1] == "run"]
+    starts = [k for k in run if rows[k - 1][0].step_index != rows[k][0].step_index]
+    a, b = starts[3], starts[4]
+    force = np.array([MASS * (GRAVITY_M_S2 + rows[k][0].com_acc_m_s2[2]) for k in range(a, b)])
+    assert force.sum() * DT == pytest.approx(MASS * GRAVITY_M_S2 * (b - a) * DT, rel=1e-3)
+    every = np.array([GRAVITY_M_S2 + r[0].com_acc_m_s2[2] for r in rows])
+    assert every.min() >= -1e-9
+
+
+def test_the_gait_settles_on_its_cycle(in_place):
+    """Running in place, the pendulum's state relative to the support foot at each touchdown
+    of the left foot repeats itself: the boundary condition has put it on the periodic orbit
+    (its convergent part decays by about 0.25 per step)."""
+    _, rows = in_place
+    states = []
+    for k in _touchdowns(rows, 0)[4:9]:
+        ref, _, x, xdot = rows[k]
+        states.append(np.r_[x - ref.feet_pos_m[0, :2], xdot])
+    np.testing.assert_allclose(np.diff(states, axis=0), 0.0, atol=1e-6)
+    # and it sways toward the support foot and back, within the feet
+    y = np.array([r[2][1] for r in rows])
+    assert 0.01 < y.max() < 0.08 and -0.08 < y.min() < -0.01
+
+
+def test_a_perturbed_run_returns_to_its_cycle():
+    """A virtual moment for 100 ms (a push of the model, Sec. VI-B) displaces the pendulum;
+    the replans hold its divergent component on the cycle, so at each touchdown after it the
+    deviation from the unperturbed run shrinks by the cycle's convergent eigenvalue (about
+    0.25), and three steps on it is below 0.5 mm."""
+    calm, pushed = _generator(), _generator()
+    calm.start(RunCommand(0.0, 0.36, 0.06))
+    pushed.start(RunCommand(0.0, 0.36, 0.06))
+    push = (2450, 2550, np.array([40.0, 20.0]))
+    rows_calm = _record(calm, 5000)
+    rows_pushed = _record(pushed, 5000, push=push)
+    assert any(reason == "virtual" for reason, _ in pushed.replan_log)
+    td = sorted(k for k in _touchdowns(rows_pushed, 0) + _touchdowns(rows_pushed, 1)
+                if k > push[1])
+    deviation = [np.linalg.norm(rows_pushed[k][2] - rows_calm[k][2]) for k in td[:6]]
+    assert max(deviation) > 0.004  # the push did move it
+    eigenvalue = pushed._cycle(0.0).convergence_per_step
+    for before, after in zip(deviation[1:], deviation[2:]):
+        assert after < 1.05 * eigenvalue * before
+    assert deviation[3] < 5e-4
+
+
+def test_swing_feet_land_on_their_planned_points():
+    """Running forward, at every touchdown the foot is on the point the plan gave it the tick
+    before, horizontally at rest, having come down at ``touchdown_speed_m_s``; the steps grow to
+    the commanded length."""
+    gen = _generator()
+    gen.start(RunCommand(0.5, 0.36, 0.06))
+    rows = _record(gen, 6000)
+    for foot in (0, 1):
+        tds = _touchdowns(rows, foot)
+        assert len(tds) >= 6
+        for k in tds:
+            ref, before = rows[k][0], rows[k - 1][0]
+            np.testing.assert_allclose(ref.feet_pos_m[foot, :2], before.landing_m[foot, :2],
+                                       atol=1e-9)
+            assert ref.feet_pos_m[foot, 2] == pytest.approx(0.0, abs=1e-9)
+            np.testing.assert_allclose(ref.feet_vel_m_s[foot, :2], 0.0, atol=1e-9)
+            if before.phase == "flight":  # the tick before: coming down at the set speed
+                assert before.feet_vel_m_s[foot, 2] == pytest.approx(
+                    -gen.p.touchdown_speed_m_s, rel=0.02)
+    left = [rows[k][0].feet_pos_m[0, 0] for k in _touchdowns(rows, 0)]
+    assert np.diff(left)[-1] == pytest.approx(2 * 0.5 * 0.36, abs=1e-9)
+
+
+def test_feet_trajectories_are_continuous(in_place):
+    """Through every replan the feet move continuously: no jump beyond what their speed
+    covers in a tick."""
+    _, rows = in_place
+    pos = np.array([r[0].feet_pos_m for r in rows])
+    vel = np.array([r[0].feet_vel_m_s for r in rows])
+    jump = np.abs(np.diff(pos, axis=0))
+    assert np.all(jump <= np.abs(vel[:-1]) * DT + np.abs(vel[1:]) * DT + 1e-6)
+
+
+def test_it_lands_and_stands_again_with_the_feet_side_by_side(in_place):
+    gen, rows = in_place
+    assert rows[-1][1] == "stand" and not gen.running
+    ref = rows[-1][0]
+    middle = 0.5 * (ref.feet_pos_m[0, :2] + ref.feet_pos_m[1, :2])
+    np.testing.assert_allclose(gen.x, middle, atol=1e-3)
+    np.testing.assert_allclose(gen.xdot, 0.0, atol=1e-3)
+    assert ref.com_m[2] == pytest.approx(HEIGHT)
+    np.testing.assert_allclose(ref.feet_pos_m[:, 2], 0.0)
+    assert abs(ref.feet_pos_m[0, 1] - ref.feet_pos_m[1, 1]) == pytest.approx(0.16, abs=1e-9)
+
+
+@pytest.mark.parametrize("command, message", [
+    (RunCommand(-0.1, 0.36, 0.06), "speed_m_s"),
+    (RunCommand(0.0, 0.36, 0.0), "flight_s"),
+    (RunCommand(0.0, 0.36, 0.4), "flight_s"),
+    (RunCommand(1.5, 0.36, 0.06), "step-length limit"),
+])
+def test_a_bad_command_names_the_bad_value(command, message):
+    with pytest.raises(ValueError, match=message):
+        _generator().start(command)
