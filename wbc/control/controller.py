@@ -27,6 +27,7 @@ import pinocchio as pin
 from gait.generator import GaitReference, PatternParams, WalkingPatternGenerator
 from gait.lipm import GRAVITY_M_S2, critical_damping_gains, natural_frequency
 from gait.phases import PHASES
+from gait.running_generator import RunCommand, RunningParams, RunningPatternGenerator
 from gait.step_plan import MoveCommand, StepLimits
 from wbc.control.balance_params import BalanceParams
 from wbc.control.dynamics import RobotDynamics
@@ -53,17 +54,20 @@ log = logging.getLogger(__name__)
 _GAIT_KEYS = {f.name for f in fields(PatternParams)} - {
     "total_mass_kg", "foot_mass_kg", "com_height_m", "width_m", "limits"}
 _LIMIT_KEYS = {f.name for f in fields(StepLimits)}
+_RUN_KEYS = {f.name for f in fields(RunningParams)} - {
+    "total_mass_kg", "com_height_m", "width_m", "max_length_m"}
 _PHASE_INDEX = {name: i for i, name in enumerate(PHASES)}
 
 
 def _pattern_options(options: dict) -> dict:
-    """Pattern-generator settings from a scenario's ``gait`` table (robot facts excluded:
-    the controller takes those from its model); raises :class:`ConfigError` naming an
-    unknown key."""
-    unknown = sorted(set(options) - _GAIT_KEYS - _LIMIT_KEYS)
+    """Walking pattern-generator settings from a scenario's ``gait`` table (robot facts
+    excluded: the controller takes those from its model); raises :class:`ConfigError` naming
+    an unknown key (the running generator's keys are known: :func:`_running_options`)."""
+    unknown = sorted(set(options) - _GAIT_KEYS - _LIMIT_KEYS - _RUN_KEYS)
     if unknown:
         raise ConfigError(f"unknown gait generator settings {unknown}; valid: "
-                          f"{sorted(_GAIT_KEYS | _LIMIT_KEYS)}")
+                          f"{sorted(_GAIT_KEYS | _LIMIT_KEYS | _RUN_KEYS)}")
+    options = {k: v for k, v in options.items() if k in _GAIT_KEYS | _LIMIT_KEYS}
 
     def typed(value):
         if isinstance(value, bool):
@@ -75,6 +79,12 @@ def _pattern_options(options: dict) -> dict:
     if limits:
         out["limits"] = StepLimits(**limits)
     return out
+
+
+def _running_options(options: dict) -> dict:
+    """Running pattern-generator settings from a scenario's ``gait`` table."""
+    return {k: tuple(float(x) for x in v) if isinstance(v, (list, tuple)) else float(v)
+            for k, v in options.items() if k in _RUN_KEYS}
 
 
 def _flat_pose(pose: pin.SE3) -> pin.SE3:
@@ -106,6 +116,7 @@ class BalanceController:
                  gait_options: dict | None = None):
         self.robot, self.p = robot, params
         self.gait_options = _pattern_options(gait_options or {})
+        self.running_options = _running_options(gait_options or {})
         self.dt = control_period_s
         self.weights = weights or QpWeights()
         self.solver = make_solver(solver)
@@ -173,6 +184,25 @@ class BalanceController:
         self.gait.start(command, first_swing, com_shift_m=self.pendulum.x,
                         com_vel_shift_m_s=self.pendulum.xdot)
         self.pendulum.reset()
+
+    def start_running(self, command: RunCommand, first_support: str = "left") -> None:
+        """Start running from standing: the running generator takes over from the walking
+        one, from the feet where they stand and the pendulum where it is (the standing
+        model pendulum's displacement included, as :meth:`start_walking` does)."""
+        if self.gait.phase.kind != "stand":
+            raise RuntimeError("start_running() needs the robot standing")
+        feet = np.array([[t.translation[0], t.translation[1], yaw_of(t.rotation)]
+                         for t in self.foot_targets])
+        params = RunningParams(total_mass_kg=self.mass, com_height_m=self.gait.p.com_height_m,
+                               width_m=float(np.linalg.norm(feet[0, :2] - feet[1, :2])),
+                               max_length_m=self.gait.p.limits.max_length_m,
+                               **self.running_options)
+        walking = self.gait
+        self.gait = RunningPatternGenerator(
+            params, self.dt, feet, walking.x + self.pendulum.x, walking.xdot + self.pendulum.xdot,
+            time_s=walking.time_s)
+        self.pendulum.reset()
+        self.gait.start(command, first_support)
 
     def set_move_command(self, command: MoveCommand) -> None:
         """Change the walking command mid-walk."""
@@ -483,10 +513,14 @@ class BalanceController:
         xdot_err = dyn.com_vel[:2] - (ref.com_vel_m_s[:2] + self.pendulum.xdot)
         m_stab = stabilizing_moment(self.stab_gains, x_err, xdot_err)
 
-        # the support polygon's bound on M_cmpl (Sec. IV): vertical force x distance to the edge
+        # the support polygon's bound on M_cmpl (Sec. IV): vertical force x distance to the edge;
+        # in flight there is none (no force, no moment)
         support = dyn.corner_points[self._corner_active, :2]
-        lo_xy = support.min(axis=0) + p.zmp_margin_m - self.zmp_des
-        hi_xy = support.max(axis=0) - p.zmp_margin_m - self.zmp_des
+        if support.shape[0]:
+            lo_xy = support.min(axis=0) + p.zmp_margin_m - self.zmp_des
+            hi_xy = support.max(axis=0) - p.zmp_margin_m - self.zmp_des
+        else:
+            lo_xy = hi_xy = np.zeros(2)
         if p.cmpl_limit_m > 0:
             lo_xy = np.maximum(lo_xy, -p.cmpl_limit_m)
             hi_xy = np.minimum(hi_xy, p.cmpl_limit_m)
@@ -505,6 +539,13 @@ class BalanceController:
         wheel_lo = np.minimum(wheel_lo, m_wheel_return)
         wheel_hi = np.maximum(wheel_hi, m_wheel_return)
 
+        # the model pendulum's horizontal force stays within friction of the planned vertical
+        # force: running, it shrinks with it and is zero in flight, where the flywheel alone
+        # can take what the ground does not
+        force_ratio = getattr(self.gait, "vertical_force_ratio", None)
+        if force_ratio is not None and p.model_zmp:
+            pend_bound = self._pend_limit * max(force_ratio(), 0.0)
+            qp.bounds["pendulum"].update(-pend_bound, pend_bound)
         m_pend_stab = self.pendulum.stabilizing_moment()
         split_target = m_stab
         if p.model_zmp:

@@ -22,7 +22,9 @@ with the six-axis sensors telling which feet are on the ground.
   (about 1 mm at 1.55 km/h with the 45 degree stance), and holding it from the first tick put
   that slide into the base's estimate at every step. With compliant soles (rubber bushes of
   known vertical stiffness) the foot above the bush sits lower than its anchor by the
-  measured vertical force over the stiffness.
+  measured vertical force over the stiffness. In flight (no foot loaded) the centre of mass
+  is integrated under gravity alone from lift-off, and the base put where the legs hold it
+  relative to the CoM.
 """
 
 from __future__ import annotations
@@ -352,6 +354,7 @@ class KinematicInertialEstimator:
         self._q_rel = pin.neutral(robot.model)
         self._v_rel = np.zeros(robot.nv)
         self._rot_base = np.eye(3)
+        self._com_flight = None  # in flight: the CoM's (position, velocity), world
 
     def reset(self, measurement: Measurement, q_initial: np.ndarray) -> BaseEstimate:
         """Start from a known initial configuration (the robot's pose at power-on)."""
@@ -369,6 +372,7 @@ class KinematicInertialEstimator:
         self._v = np.zeros(self.robot.nv)
         self._vel_imu_world = None
         self._acc_imu_world = np.zeros(3)
+        self._com_flight = None
         return self.update(measurement)
 
     def update(self, measurement: Measurement) -> BaseEstimate:
@@ -437,6 +441,10 @@ class KinematicInertialEstimator:
             q[:3] = position / anchored
         else:  # no foot held since the last tick: the base moves on at its last velocity
             q[:3] = self._q[:3] + coasting * dt
+        if total == 0.0 and dt > 0:  # in flight: the CoM is ballistic, the base follows it
+            q[:3], lin_world = self._ballistic_base(rot_base, omega_world, lin_world, dt)
+        else:
+            self._com_flight = None
         for k, r in landed:  # touchdown or settling: anchor where this tick's base puts it
             self._anchor_pos[k] = q[:3] + r
             self._anchor_pos[k, 2] = 0.0
@@ -454,6 +462,25 @@ class KinematicInertialEstimator:
             q=q, v=v, contact=np.array(contact), imu_rotation_world=rot_imu,
             upper_body_tilt_rad=tilt_of(rot_base @ data.oMf[robot.upper_body_frame].rotation),
             gyro_bias_rad_s=filt.gyro_bias_rad_s.copy())
+
+    def _ballistic_base(self, rot_base: np.ndarray, omega_world: np.ndarray,
+                        coasting_m_s: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """In flight no foot tells where the base is, but the centre of mass falls freely:
+        from the last estimate at lift-off it is integrated under gravity alone, and the base
+        (position and world velocity, m and m/s) is where the legs put it relative to the
+        CoM (the joints' share of the CoM's position and velocity, with the base fixed)."""
+        model, data = self.robot.model, self.data
+        pin.centerOfMass(model, data, self._q_rel, self._v_rel)
+        c_rel, cdot_rel = rot_base @ data.com[0], rot_base @ data.vcom[0]
+        joint_share = cross3(omega_world, c_rel) + cdot_rel
+        if self._com_flight is None:  # lift-off: the CoM where the last estimate puts it
+            self._com_flight = (self._q[:3] + c_rel,
+                                coasting_m_s + joint_share)
+        com, com_vel = self._com_flight
+        com_vel = com_vel + np.array([0.0, 0.0, -GRAVITY_M_S2 * dt])
+        com = com + com_vel * dt
+        self._com_flight = (com, com_vel)
+        return com - c_rel, com_vel - joint_share
 
     def _stance_imu_rate(self, rot_imu_rel: np.ndarray, omega_imu_rel: np.ndarray,
                          fz: np.ndarray, contact: np.ndarray) -> np.ndarray | None:
