@@ -47,8 +47,8 @@ class TickObserver(Protocol):
 
 
 class GaitDriver:
-    """Gives a controller the walking commands of a scenario's gait schedule as time passes:
-    start at ``start_s``, stop at ``stop_s`` (if set)."""
+    """Gives a controller the walking (or running) commands of a scenario's gait schedule as
+    time passes: start at ``start_s``, stop at ``stop_s`` (if set)."""
 
     def __init__(self, schedule: GaitSchedule | None):
         self.schedule = schedule
@@ -59,7 +59,11 @@ class GaitDriver:
         if s is None:
             return
         if not self.started and time_s >= s.start_s - 1e-9:
-            controller.start_walking(s.command, s.first_swing)
+            if s.run_command is not None:
+                controller.start_running(s.run_command, "left" if s.first_swing == "right"
+                                         else "right")
+            else:
+                controller.start_walking(s.command, s.first_swing)
             self.started = True
         if self.started and not self.stopped and s.stop_s and time_s >= s.stop_s - 1e-9:
             controller.stop_walking()

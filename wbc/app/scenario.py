@@ -18,6 +18,7 @@ from typing import Any
 
 from gait.cadence import stance_knee_for_step, step_duration_for_speed
 from gait.generator import PatternParams
+from gait.running_generator import RunCommand, RunningParams
 from gait.step_plan import MoveCommand, StepLimits
 from models import RobotSpec, get_robot_spec
 from wbc.control.balance_params import BalanceParams
@@ -34,12 +35,16 @@ _TABLES = {"sim", "push", "criteria", "controller_params", "gait"}
 
 _PATTERN_KEYS = (set(PatternParams.__dataclass_fields__) - {
     "total_mass_kg", "foot_mass_kg", "com_height_m", "width_m", "limits"}) | set(
-    StepLimits.__dataclass_fields__)
+    StepLimits.__dataclass_fields__) | (set(RunningParams.__dataclass_fields__) - {
+        "total_mass_kg", "com_height_m", "width_m", "max_length_m"})
 
 SCHEDULE_KEYS = ("speed_kmh", "lateral_kmh", "turn_deg_s", "step_s", "double_support_s",
-                 "start_s", "stop_s", "first_swing", "min_knee_deg")
+                 "start_s", "stop_s", "first_swing", "min_knee_deg", "mode", "flight_s")
 """Keys of a scenario's ``gait`` table that say when and how to walk; the table's other keys
-are settings of the pattern generator (:class:`gait.generator.PatternParams`). ``step_s = 0``
+are settings of the pattern generator (:class:`gait.generator.PatternParams`, and
+:class:`gait.running_generator.RunningParams` when running). ``mode`` is ``"walk"`` (the
+default) or ``"run"``: running, ``step_s`` is one support plus one flight of ``flight_s``,
+straight ahead at ``speed_kmh``. ``step_s = 0``
 schedules the step duration by speed (:func:`gait.cadence.step_duration_for_speed`), and the
 stance is lowered for long steps to keep the knees bent by ``min_knee_deg``
 (:func:`gait.cadence.stance_knee_for_step`)."""
@@ -52,14 +57,15 @@ scenarios up to that step length keep their stance."""
 
 @dataclass(frozen=True)
 class GaitSchedule:
-    """When the robot walks in a scenario: start at ``start_s`` with ``command``, stop at
-    ``stop_s`` (never if 0)."""
+    """When the robot walks or runs in a scenario: start at ``start_s`` with ``command``
+    (``run_command`` when running), stop at ``stop_s`` (never if 0)."""
 
     command: MoveCommand
     start_s: float
     stop_s: float
     first_swing: str
     min_knee_rad: float
+    run_command: RunCommand | None = None
 
     @classmethod
     def from_table(cls, table: dict[str, Any], source: str) -> GaitSchedule:
@@ -77,8 +83,10 @@ class GaitSchedule:
         min_knee_deg = get("min_knee_deg", MIN_KNEE_DEG)
         if not 0.0 <= min_knee_deg < 90.0:
             raise ConfigError(f"{source}: gait.min_knee_deg={min_knee_deg} must be in [0, 90)")
+        running = str(table.get("mode", "walk")) == "run"
         try:
-            command.validate(limits)
+            if not running:  # a running command is checked below
+                command.validate(limits)
         except ValueError as exc:
             given = ", ".join(f"{k}={table[k]}" for k in SCHEDULE_KEYS[:5] if k in table)
             if scheduled:
@@ -92,7 +100,22 @@ class GaitSchedule:
         if start_s < 0 or stop_s < 0 or (stop_s and stop_s <= start_s):
             raise ConfigError(f"{source}: gait.stop_s={stop_s} must be 0 (never) or after "
                               f"gait.start_s={start_s} >= 0")
-        return cls(command, start_s, stop_s, first_swing, math.radians(min_knee_deg))
+        mode = str(table.get("mode", "walk"))
+        if mode not in ("walk", "run"):
+            raise ConfigError(f"{source}: gait.mode must be 'walk' or 'run', got {mode!r}")
+        run_command = None
+        if mode == "run":
+            run_command = RunCommand(speed_m_s=speed, step_s=get("step_s", 0.36),
+                                     flight_s=get("flight_s", 0.06))
+            try:
+                run_command.validate(limits.max_length_m)
+            except ValueError as exc:
+                raise ConfigError(f"{source}: gait (running): {exc}") from None
+        elif "flight_s" in table:
+            raise ConfigError(f"{source}: gait.flight_s is a running setting: set gait.mode = "
+                              "'run' or leave it out")
+        return cls(command, start_s, stop_s, first_swing, math.radians(min_knee_deg),
+                   run_command)
 
     @property
     def step_length_m(self) -> float:
@@ -272,7 +295,7 @@ def _settable_defaults(scenario: Scenario) -> dict[str, Any]:
         for f in fields(BalanceParams):
             out[f"controller_params.{f.name}"] = f.default
     if scenario.gait:
-        for cls in (PatternParams, StepLimits):
+        for cls in (PatternParams, StepLimits, RunningParams):
             for f in fields(cls):
                 if f.name in _PATTERN_KEYS and f.default is not MISSING:
                     default = f.default

@@ -13,6 +13,7 @@ import numpy as np
 from gait.lipm import GRAVITY_M_S2
 
 __all__ = ["criteria_lines", "detect_steps", "gait_step_changes", "response_order",
+           "running_statistics",
            "split_statistics", "summarize", "walking_statistics"]
 
 CONTACT_FZ_N = 20.0
@@ -96,6 +97,8 @@ def summarize(log: dict[str, np.ndarray], fell: bool, params: dict[str, Any],
     }
     if "m_stab" in log:
         summary["split"] = split_statistics(log)
+    if "gait_phase" in log and np.any(log["gait_phase"] == FLIGHT_PHASE):
+        summary["running"] = running_statistics(log, params)
     if "landing_plan" in log and np.any(log["gait_phase"] > 0):
         walking = summary["walking"] = walking_statistics(log, summary["steps"], step_changes)
         push_s = float(params.get("push.start_s", math.nan))
@@ -103,6 +106,69 @@ def summarize(log: dict[str, np.ndarray], fell: bool, params: dict[str, Any],
             walking["response_order_s"] = response_order(log, push_s,
                                                          step_changes=walking.get("step_changes"))
     return summary
+
+
+FLIGHT_PHASE = 4
+"""The gait phase code of a planned flight (:data:`gait.phases.PHASES`)."""
+
+
+def _intervals(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(start, end) index pairs of the runs of True in ``mask`` (end exclusive)."""
+    edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(np.int8), 0]))
+    return list(zip(edges[::2].tolist(), edges[1::2].tolist()))
+
+
+def running_statistics(log: dict[str, np.ndarray], params: dict[str, Any]) -> dict[str, Any]:
+    """How a run with flight phases went (paper Sec. VIII-B, Fig. 15).
+
+    A flight is a stretch of ticks with both soles below ``CONTACT_FZ_N`` that overlaps a
+    planned flight; the supports are the stretches between two flights. The inclination
+    error is the upper body's inclination (true: the simulator's; estimated: the
+    controller's tilt) against upright, the desired one, over the running ticks (from the
+    first planned flight's support to the last flight's landing); the flywheel angle is the
+    upper body's pitch. Forces in body weights; ``speed_kmh_max`` the largest forward speed
+    of the true CoM averaged over one step."""
+    time_s = log["time_s"]
+    dt = float(np.median(np.diff(time_s))) if time_s.size > 1 else 0.0
+    fz = log["contact_force_world"][:, :, 2]
+    planned = log["gait_phase"] == FLIGHT_PHASE
+    air = np.all(fz < CONTACT_FZ_N, axis=1)
+    flights = [(a, b) for a, b in _intervals(air) if planned[a:b].any() and b < time_s.size]
+    out: dict[str, Any] = {"flights": len(flights)}
+    if not flights:
+        return out
+    flight_s = np.array([(b - a) * dt for a, b in flights])
+    support_s = np.array([(flights[i + 1][0] - flights[i][1]) * dt
+                          for i in range(len(flights) - 1)])
+    plan = _intervals(planned)
+    rows = slice(max(plan[0][0] - round(float(params.get("gait.step_s", 0.36)) / dt), 0),
+                 flights[-1][1])
+    weight = float(np.median(fz.sum(axis=1)[:round(0.3 / dt)]))  # standing still first
+    incl_true = log["inclination_deg"][rows]
+    out.update({
+        "flight_s_min": float(flight_s.min()),
+        "flight_s_mean": float(flight_s.mean()),
+        "support_s_mean": float(support_s.mean()) if support_s.size else math.nan,
+        "peak_vertical_force_bw": float(np.max(fz.sum(axis=1)[rows]) / weight),
+        "inclination_error_deg_max": float(np.max(incl_true)),
+        "inclination_error_deg_rms": float(np.sqrt(np.mean(incl_true**2))),
+    })
+    if "upper_body_tilt_rad" in log:
+        tilt = log["upper_body_tilt_rad"][rows]
+        est = np.degrees(np.linalg.norm(tilt, axis=1))
+        pitch = np.degrees(tilt[:, 1])
+        out.update({
+            "inclination_error_deg_max_estimated": float(np.max(est)),
+            "inclination_error_deg_rms_estimated": float(np.sqrt(np.mean(est**2))),
+            "flywheel_angle_deg_range": [float(pitch.min()), float(pitch.max())],
+        })
+    step = max(round(float(params.get("gait.step_s", 0.36)) / dt), 1)
+    com_x = log["com_world"][rows, 0]
+    if com_x.size > step:
+        out["speed_kmh_max"] = float(np.max(np.abs(com_x[step:] - com_x[:-step])) / (step * dt)
+                                     * 3.6)
+    out["gains"] = str(params.get("controller_params.gains", "critical"))
+    return out
 
 
 def walking_statistics(log: dict[str, np.ndarray], steps: list[dict[str, Any]],
