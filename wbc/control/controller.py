@@ -538,20 +538,34 @@ class BalanceController:
             p.wheel_moment_max_nm)
         wheel_lo = np.minimum(wheel_lo, m_wheel_return)
         wheel_hi = np.maximum(wheel_hi, m_wheel_return)
+        if not support.shape[0]:
+            # in flight the upper body's turning is the legs' reaction (the angular momentum
+            # is conserved): a hard range would make it fight them and swing the feet off
+            # their landing points (80 mm/s backward at every touchdown, measured)
+            wheel_lo, wheel_hi = np.full(2, -np.inf), np.full(2, np.inf)
 
         # the model pendulum's horizontal force stays within friction of the planned vertical
         # force: running, it shrinks with it and is zero in flight, where the flywheel alone
         # can take what the ground does not
         force_ratio = getattr(self.gait, "vertical_force_ratio", None)
+        pend_limit = self._pend_limit
         if force_ratio is not None and p.model_zmp:
-            pend_bound = self._pend_limit * max(force_ratio(), 0.0)
-            qp.bounds["pendulum"].update(-pend_bound, pend_bound)
+            pend_limit = self._pend_limit * max(force_ratio(), 0.0)
+            qp.bounds["pendulum"].update(-pend_limit, pend_limit)
         m_pend_stab = self.pendulum.stabilizing_moment()
         split_target = m_stab
-        if p.model_zmp:
+        if not support.shape[0]:
+            # in flight nothing moves the CoM: no ground force, and a flywheel moment only
+            # turns the upper body against the legs (the whole body's angular momentum is
+            # conserved), which would swing the feet off their landing points; the upper
+            # body only returns to upright, and M_stab waits for the next support
+            pend_ref, wheel_ref = np.zeros(2), m_wheel_return
+            predicted = m_stab
+            split_target = np.zeros(2)
+        elif p.model_zmp:
             refs = moment_split_references(m_stab, cmpl_lower, cmpl_upper, m_pend_stab,
                                            m_wheel_return, self._lowpass,
-                                           self.dt / p.split_lowpass_s, self._pend_limit)
+                                           self.dt / p.split_lowpass_s, pend_limit)
             self._lowpass = refs.m_model_zmp_lowpass
             pend_ref, wheel_ref = refs.m_pend_ref, refs.m_wheel_ref
             predicted = refs.m_model_zmp_predicted
