@@ -50,7 +50,7 @@ from gait.lipm import GRAVITY_M_S2, natural_frequency
 from gait.running import RunningVerticalMotion
 from gait.running_cycle import RunningCycle
 from gait.trajectories import eval_quintic, quintic_between, quintic_coefficients
-from gait.variable_gains import transition_matrices
+from gait.variable_gains import fixed_gains, gait_variable_gains, transition_matrices
 
 __all__ = ["RunCommand", "RunningParams", "RunningPatternGenerator"]
 
@@ -165,6 +165,7 @@ class _Segment:
     A: np.ndarray | None = None
     b: np.ndarray | None = None
     products: tuple[np.ndarray, np.ndarray] | None = None  # see _products
+    gains: tuple | None = None  # ((design, rate), (k_x, k_v)) per tick, when asked for
 
     @property
     def end_tick(self) -> int:
@@ -281,6 +282,39 @@ class RunningPatternGenerator:
             feet_acc_m_s2=feet[:, 2].copy(), feet_yaw_rad=yaw, feet_yaw_rate_rad_s=np.zeros(2),
             feet_yaw_acc_rad_s2=np.zeros(2), contact=seg.contact[i].copy(),
             landing_m=seg.landing.copy(), body_yaw_rad=self.yaw0, body_yaw_rate_rad_s=0.0)
+
+    def stabilizing_gains(self, design: str, rate_rad_s: float) -> tuple[float, float] | None:
+        """Eq. 1's gains at this tick (k_x in N, k_v in N s, the controller's sign: ``M_stab =
+        k_x x_err + k_v x'_err`` pushes the CoM back) for ``design`` ``variable`` (Eq. 27)
+        or ``fixed`` (Eq. 28), from the current segment's vertical acceleration with the
+        divergent component (or the critically damped error) decaying at ``rate_rad_s``;
+        ``None`` for ``critical`` or while standing (the controller's constant gains).
+        Recomputed whenever a segment is planned (:meth:`_segment_gains`)."""
+        if design == "critical" or self._seg.kind == "stand":
+            return None
+        key = (design, rate_rad_s)
+        if self._seg.gains is None or self._seg.gains[0] != key:
+            self._seg.gains = (key, self._segment_gains(self._seg, design, rate_rad_s))
+        k_x, k_v = self._seg.gains[1]
+        i = self._row()
+        return float(k_x[i]), float(k_v[i])
+
+    def _segment_gains(self, seg: _Segment, design: str, rate_rad_s: float
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. 27 or Eq. 28 over the segment's ticks (the cyclic gait of Eq. 27: the
+        segment's next step's cycle; the pendulum height: the running touchdown height), in
+        the controller's sign (Eq. 15's gains are negative)."""
+        h = self.p.touchdown_height_m
+        if design == "variable":
+            cycle = self._cycle(self._speed)
+            gains = gait_variable_gains(seg.z[:, 2], h, self.m, self.dt, rate_rad_s,
+                                        zdd_cyclic_m_s2=cycle.vertical.acceleration_m_s2(
+                                            (np.arange(cycle.step_ticks) + 0.5) * self.dt))
+        elif design == "fixed":
+            gains = fixed_gains(seg.z[:, 2], self.m, h, rate_rad_s)
+        else:
+            raise ValueError(f"design must be 'critical', 'variable' or 'fixed', got {design!r}")
+        return -np.asarray(gains.k_x), -np.asarray(gains.k_v)
 
     def vertical_force_ratio(self) -> float:
         """The planned vertical ground reaction over the weight at this tick (0 in flight)."""

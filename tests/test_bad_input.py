@@ -89,6 +89,19 @@ def test_bad_controller_parameters_are_named():
         BalanceParams.from_dict({"fallback_hold_ticks": 2.5})
     with pytest.raises(ConfigError, match="nope"):
         BalanceParams.from_dict({"nope": 1.0})
+    with pytest.raises(ConfigError, match="gains .*'adaptive'"):
+        BalanceParams.from_dict({"gains": "adaptive"})
+
+
+def test_bad_running_settings_are_named():
+    from wbc.app.scenario import apply_overrides, load_scenario
+
+    with pytest.raises(ConfigError, match="gait.mode .*'hop'"):
+        apply_overrides(load_scenario("run-in-place"), ["gait.mode=hop"])
+    with pytest.raises(ConfigError, match="flight_s=0.5"):
+        apply_overrides(load_scenario("run-in-place"), ["gait.flight_s=0.5"])
+    with pytest.raises(ConfigError, match="step-length limit"):
+        apply_overrides(load_scenario("run-in-place"), ["gait.speed_kmh=6"])
 
 
 def test_cli_bad_control_rate_exits_2(capsys):

@@ -2,6 +2,8 @@
 """The full humanoid runs in place in MuJoCo through the whole-body QP, with flight phases:
 a short version of the run-in-place scenario."""
 
+import numpy as np
+
 from wbc.app.runner import run_scenario
 from wbc.app.scenario import apply_overrides, load_scenario
 
@@ -22,3 +24,27 @@ def test_run_in_place_short_has_flights_and_lands_on_its_plan():
     assert running["peak_vertical_force_bw"] > 1.5  # a running gait's, not a walk's
     for step in s["steps"]:
         assert step["landing_error_m"] < 0.02
+
+
+def test_variable_gains_in_the_loop_drop_k_v_in_flight():
+    """With ``gains = variable`` (Eq. 27 from the running gait's vertical acceleration) the
+    controller's |K_v| in flight is below half its value in support, as in Fig. 16, and the
+    robot runs on; with ``fixed`` (Eq. 28) K_v stays constant and K_x drops in flight."""
+    logs = {}
+    for design in ("variable", "fixed"):
+        scenario = apply_overrides(load_scenario("run-in-place"),
+                                   ["duration_s=2.2", f"controller_params.gains={design}"])
+        result = run_scenario(scenario)
+        assert not result.summary["fell"] and result.summary["qp_failures"] == 0
+        logs[design] = result.log
+    for design, log in logs.items():
+        running = log["time_s"] > 1.6  # past the launch
+        flight = running & (log["gait_phase"] == 4)
+        support = running & (log["gait_phase"] == 2)
+        assert flight.sum() >= 50 and support.sum() >= 250
+        k_v = np.abs(log["stab_k_v"])
+        if design == "variable":
+            assert k_v[flight].mean() < 0.6 * k_v[support].mean()
+        else:
+            np.testing.assert_allclose(k_v[flight], k_v[support].mean(), rtol=1e-9)
+            assert log["stab_k_x"][flight].mean() < 0.7 * log["stab_k_x"][support].mean()

@@ -31,7 +31,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
 from wbc.app.log import load_log
-from wbc.app.summary import CONTACT_FZ_N, detect_steps
+from wbc.app.summary import CONTACT_FZ_N, FLIGHT_PHASE, detect_steps
 from wbc.errors import ConfigError
 
 __all__ = ["balance_figure", "footprints_figure", "jumping_pendulum_figure",
@@ -52,6 +52,7 @@ JUMPING_KEYS = ("time_s", "fz_over_m", "in_flight",
 SPLIT_KEYS = ("m_stab", "m_cmpl", "m_pend", "m_wheel", "m_model_zmp", "cmpl_lower",
               "cmpl_upper")
 FOOTPRINT_KEYS = ("contact_force_world", "sole_center_world")
+RUNNING_KEYS = ("gait_phase", "contact_force_world", "upper_body_tilt_rad", "m_wheel")
 
 
 # --- entry point ------------------------------------------------------------------------------
@@ -80,6 +81,8 @@ def write_plots(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
             figures["moment_split.png"] = moment_split_figure(log, summary)
         if all(k in log for k in FOOTPRINT_KEYS):
             figures["footprints.png"] = footprints_figure(log, summary)
+        if all(k in log for k in RUNNING_KEYS) and np.any(log["gait_phase"] == FLIGHT_PHASE):
+            figures["running.png"] = running_figure(log, summary)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     for name, fig in figures.items():
@@ -333,6 +336,36 @@ def balance_figure(log: dict[str, np.ndarray], summary: dict[str, Any]) -> Figur
     axes[-1].set_xlim(log["time_s"][0], log["time_s"][-1])
     what = "balance (paper Fig. 10, 12)" + ("; push shaded" if pushes else "")
     fig.suptitle(_title(summary, what))
+    return fig
+
+
+# --- running.png (Fig. 15) ----------------------------------------------------------------------
+
+def _plot_wheel_model_zmp_moment(ax: Axes, log: dict[str, np.ndarray]) -> None:
+    """The flywheel moment of model ZMP control (Nm): the QP's M_wheel, what the support
+    polygon left to the flywheel (Fig. 15's bottom trace)."""
+    _xy(ax, log["time_s"], log["m_wheel"], "M_wheel")
+    _finish(ax, f"{_sym('M_wheel')}\n(Nm)")
+
+
+def running_figure(log: dict[str, np.ndarray], summary: dict[str, Any]) -> Figure:
+    """Fig. 15's traces of a run with flight phases, over time (s): the upper body's
+    inclination error against upright (deg; true and estimated), the flywheel angle (deg,
+    the upper body's pitch and minus its roll) and the flywheel moment from model ZMP
+    control (Nm); the measured flights (both soles unloaded) shaded."""
+    rows = (_plot_inclination, _plot_flywheel_angle, _plot_wheel_model_zmp_moment)
+    fig = Figure(figsize=(11, 1.6 * len(rows) + 1.2), dpi=DPI, layout="constrained")
+    axes = fig.subplots(len(rows), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, row in zip(axes, rows):
+        row(ax, log)
+    fz = log["contact_force_world"][:, :, 2]
+    flights = _intervals(log["time_s"], np.all(fz < CONTACT_FZ_N, axis=1))
+    _shade(axes, flights, FLIGHT_COLOR, "flight")
+    axes[0].legend(loc="center left", bbox_to_anchor=(1.005, 0.5), fontsize="small",
+                   frameon=False)
+    axes[-1].set_xlabel("time (s)")
+    axes[-1].set_xlim(log["time_s"][0], log["time_s"][-1])
+    fig.suptitle(_title(summary, "running (paper Fig. 15); flights shaded"))
     return fig
 
 

@@ -111,6 +111,9 @@ def summarize(log: dict[str, np.ndarray], fell: bool, params: dict[str, Any],
 FLIGHT_PHASE = 4
 """The gait phase code of a planned flight (:data:`gait.phases.PHASES`)."""
 
+MIN_FLIGHT_S = 0.01
+"""Both soles unloaded for less than this (s) is a bounce, not a flight."""
+
 
 def _intervals(mask: np.ndarray) -> list[tuple[int, int]]:
     """(start, end) index pairs of the runs of True in ``mask`` (end exclusive)."""
@@ -121,8 +124,8 @@ def _intervals(mask: np.ndarray) -> list[tuple[int, int]]:
 def running_statistics(log: dict[str, np.ndarray], params: dict[str, Any]) -> dict[str, Any]:
     """How a run with flight phases went (paper Sec. VIII-B, Fig. 15).
 
-    A flight is a stretch of ticks with both soles below ``CONTACT_FZ_N`` that overlaps a
-    planned flight; the supports are the stretches between two flights. The inclination
+    A flight is a stretch of at least ``MIN_FLIGHT_S`` with both soles below ``CONTACT_FZ_N``
+    that overlaps a planned flight; the supports are the stretches between two flights. The inclination
     error is the upper body's inclination (true: the simulator's; estimated: the
     controller's tilt) against upright, the desired one, over the running ticks (from the
     first planned flight's support to the last flight's landing); the flywheel angle is the
@@ -133,7 +136,10 @@ def running_statistics(log: dict[str, np.ndarray], params: dict[str, Any]) -> di
     fz = log["contact_force_world"][:, :, 2]
     planned = log["gait_phase"] == FLIGHT_PHASE
     air = np.all(fz < CONTACT_FZ_N, axis=1)
-    flights = [(a, b) for a, b in _intervals(air) if planned[a:b].any() and b < time_s.size]
+    # a bounce of a landing foot or the last flicker of a lifting one is not a flight
+    min_ticks = max(round(MIN_FLIGHT_S / dt), 1) if dt > 0 else 1
+    flights = [(a, b) for a, b in _intervals(air)
+               if planned[a:b].any() and b < time_s.size and b - a >= min_ticks]
     out: dict[str, Any] = {"flights": len(flights)}
     if not flights:
         return out

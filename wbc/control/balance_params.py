@@ -11,7 +11,10 @@ from dataclasses import dataclass, fields
 
 from wbc.errors import ConfigError
 
-__all__ = ["BalanceParams"]
+__all__ = ["GAIN_DESIGNS", "BalanceParams"]
+
+GAIN_DESIGNS = ("critical", "variable", "fixed")
+"""Eq. 1's gain designs (:attr:`BalanceParams.gains`)."""
 
 
 @dataclass(frozen=True)
@@ -56,6 +59,11 @@ class BalanceParams:
             depth below its planned landing (m), until it is loaded or for at most this
             long (s); 0 s: the plan's touchdown is taken as it is.
         tilt_time_constant_s: how slowly the estimated tilt follows the accelerometer (s).
+        gains: Eq. 1's gain design while running: ``critical`` (Eq. 1's constant critical
+            damping at ``stab_omega_rad_s``, blind to the vertical motion), ``variable``
+            (Eq. 27, from the running gait's vertical acceleration, the divergent component
+            decaying at ``stab_omega_rad_s``) or ``fixed`` (Eq. 28); walking and standing
+            always use ``critical``.
     """
 
     mu: float = 0.7
@@ -95,6 +103,7 @@ class BalanceParams:
     touchdown_height_m: float = 0.01
     late_touchdown_max_s: float = 0.1
     late_touchdown_depth_m: float = 0.02
+    gains: str = "critical"
 
     @classmethod
     def from_dict(cls, values: dict) -> BalanceParams:
@@ -120,6 +129,9 @@ class BalanceParams:
 
     def validate(self) -> None:
         """Raise :class:`ConfigError` naming a value that would break the loop."""
+        if self.gains not in GAIN_DESIGNS:
+            raise ConfigError(f"controller parameter gains must be one of {list(GAIN_DESIGNS)}, "
+                              f"got {self.gains!r}")
         positive = ("mu", "stab_omega_rad_s", "pend_omega_rad_s", "split_lowpass_s",
                     "wheel_angle_max_rad", "wheel_rate_max_rad_s", "wheel_moment_max_nm",
                     "bush_vertical_stiffness_n_m", "bush_tilt_stiffness_nm_rad",

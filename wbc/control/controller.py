@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from gait.generator import GaitReference, PatternParams, WalkingPatternGenerator
-from gait.lipm import GRAVITY_M_S2, critical_damping_gains, natural_frequency
+from gait.lipm import GRAVITY_M_S2, PdGains, critical_damping_gains, natural_frequency
 from gait.phases import PHASES
 from gait.running_generator import RunCommand, RunningParams, RunningPatternGenerator
 from gait.step_plan import MoveCommand, StepLimits
@@ -139,6 +139,7 @@ class BalanceController:
         self.height = float(self.com_nominal[2])
         self.omega0 = natural_frequency(self.height)
         self.stab_gains = critical_damping_gains(self.mass, self.height, params.stab_omega_rad_s)
+        self._gains_now = self.stab_gains
         self.pendulum = ModelPendulum(self.mass, self.height, self.omega0,
                                       critical_damping_gains(self.mass, self.height,
                                                              params.pend_omega_rad_s))
@@ -358,6 +359,7 @@ class BalanceController:
             else math.nan, sensor_faults=self.sensor_faults, com_ref=self.com_ref,
             gait_com=ref.com_m, gait_dcm=ref.dcm_m, gait_dcm_target=self.gait.dcm_target.copy(),
             gait_phase=_PHASE_INDEX[ref.phase], gait_step=ref.step_index,
+            stab_k_x=self._gains_now.k_x, stab_k_v=self._gains_now.k_v,
             contact_plan=ref.contact, landing_plan=ref.landing_m, feet_ref=ref.feet_pos_m,
             active=active, time_estimate_s=t1 - t0, time_gait_s=(t2 - t1) + (t7 - t6),
             time_model_s=t3 - t2, time_build_s=t4 - t3, time_solve_s=t5 - t4,
@@ -511,7 +513,14 @@ class BalanceController:
         self.com_ref[:2] += self.pendulum.x
         x_err = dyn.com[:2] - self.com_ref[:2]
         xdot_err = dyn.com_vel[:2] - (ref.com_vel_m_s[:2] + self.pendulum.xdot)
-        m_stab = stabilizing_moment(self.stab_gains, x_err, xdot_err)
+        gains = self.stab_gains
+        schedule = getattr(self.gait, "stabilizing_gains", None)
+        if schedule is not None:  # running: Eq. 27 / 28 from the gait's vertical motion
+            scheduled = schedule(p.gains, p.stab_omega_rad_s)
+            if scheduled is not None:
+                gains = PdGains(*scheduled)
+        self._gains_now = gains
+        m_stab = stabilizing_moment(gains, x_err, xdot_err)
 
         # the support polygon's bound on M_cmpl (Sec. IV): vertical force x distance to the edge;
         # in flight there is none (no force, no moment)

@@ -8,6 +8,7 @@ turns it into a row of the run's log (:func:`report_row`). Moments in the ZMP co
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -32,6 +33,7 @@ class TickReport:
     ``x_err``/``xdot_err``: the pendulum's displacement error (m, m/s); ``x_pend``/``xdot_pend``
     the controller's standing model pendulum (Eq. 3; zero while walking, when the gait
     generator's pendulum takes the model ZMP's part: ``gait_com``, ``gait_dcm``). ``active``: which limits of the QP were active, by name.
+    ``stab_k_x``, ``stab_k_v``: Eq. 1's gains this tick (N, N s; :attr:`BalanceParams.gains`).
     """
 
     m_stab: np.ndarray
@@ -67,6 +69,8 @@ class TickReport:
     landing_plan: np.ndarray
     feet_ref: np.ndarray
     active: dict[str, bool]
+    stab_k_x: float = math.nan
+    stab_k_v: float = math.nan
     time_estimate_s: float = 0.0
     time_gait_s: float = 0.0
     time_model_s: float = 0.0

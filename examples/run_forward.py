@@ -1,0 +1,54 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Running forward (paper Sec. VIII-B, Fig. 15): from standing into running in place, then
+accelerating by 0.3 m/s a step to the scenario's speed (default 10 km/h, the paper's), 10 s
+at that speed, back to running in place, landing and standing. Prints the speed the CoM
+reached, the flights measured in the simulator, the peak vertical force and the upper body's
+inclination, and how closely the feet and the CoM followed the plan.
+
+Run:  python examples/run_forward.py [--speed KMH] [--duration S] [--out DIR] [--no-plots]
+"""
+
+import argparse
+from pathlib import Path
+
+from wbc.app.plots import write_plots
+from wbc.app.runner import run_scenario
+from wbc.app.scenario import apply_overrides, load_scenario
+from wbc.app.summary import criteria_lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description="run-forward: running at a speed")
+    parser.add_argument("--speed", type=float, help="km/h (default: the scenario's 10)")
+    parser.add_argument("--duration", type=float, help="simulated s (default: the scenario's 20)")
+    parser.add_argument("--out", type=Path, default=Path("runs/run-forward"))
+    parser.add_argument("--no-plots", action="store_true", help="do not write PNGs")
+    args = parser.parse_args()
+    overrides = [] if args.duration is None else [f"duration_s={args.duration}"]
+    if args.speed is not None:
+        overrides.append(f"gait.speed_kmh={args.speed}")
+    scenario = apply_overrides(load_scenario("run-forward"), overrides)
+    result = run_scenario(scenario, out_dir=args.out)  # writes log.npz and summary.json
+
+    s = result.summary
+    print(f"{s['duration_s']:.2f} s, {'fell' if s['fell'] else 'upright'}, {len(s['steps'])} steps")
+    running = s.get("running", {})  # none before the first flight
+    if running.get("flights"):
+        print(f"top speed {running.get('speed_kmh_max', float('nan')):.2f} km/h; "
+              f"{running['flights']} flights: {running['flight_s_min'] * 1e3:.0f} ms shortest, "
+              f"{running['flight_s_mean'] * 1e3:.0f} ms mean; peak vertical force "
+              f"{running['peak_vertical_force_bw']:.2f} x weight; inclination "
+              f"{running['inclination_error_deg_max']:.1f} deg max")
+    walking = s.get("walking", {})
+    if walking:
+        print(f"landing error max {walking['max_landing_error_m'] * 1e3:.1f} mm; CoM tracking "
+              f"error max {walking['com_tracking_max_m'] * 1e3:.1f} mm")
+    print(*criteria_lines(s), sep="\n")
+    print(f"criteria {'met' if result.passed else 'not all met'}; wrote {args.out}")
+    if not args.no_plots:
+        for png in write_plots(args.out):  # the paper-style figures of the run
+            print(f"plot  {png}")
+
+
+if __name__ == "__main__":
+    main()
