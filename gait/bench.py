@@ -15,10 +15,12 @@ import numpy as np
 from gait.generator import PatternParams, WalkingPatternGenerator
 from gait.lipm import natural_frequency
 from gait.running_cycle import RunningCycle
+from gait.running_generator import RunCommand, RunningParams, RunningPatternGenerator
 from gait.step_plan import MoveCommand
 from gait.step_search import StepSearch, double_support_ramp, step_offset_closed_form
 
-__all__ = ["benchmark_generator", "benchmark_running_cycle", "benchmark_step_search"]
+__all__ = ["benchmark_generator", "benchmark_running_cycle", "benchmark_running_generator",
+           "benchmark_step_search"]
 
 
 def benchmark_generator(walk_s: float = 20.0, dt_s: float = 0.001, memoize_cyclic: bool = True
@@ -106,3 +108,37 @@ def benchmark_running_cycle(n_speeds: int = 40, seed: int = 0) -> dict[str, np.n
             cycle.boundary_shift(state)
             boundary_s.append(time.perf_counter() - start)
     return {"cycle": np.array(cycle_s), "boundary": np.array(boundary_s)}
+
+
+def benchmark_running_generator(run_s: float = 12.0, dt_s: float = 0.001
+                                ) -> dict[str, np.ndarray]:
+    """Run forward with the running generator (0.36 s steps, 80 ms flights), accelerating
+    to 6 km/h, with a virtual moment of 30 Nm for 100 ms every 2 s (a push, which replans
+    every 20 ms), then stop and land; return the samples (s) of its replans at a step
+    (``replan_step``: the next segment planned, its cyclic gait for a new speed included,
+    and its boundary condition), under the virtual moment (``replan_virtual``) and of the
+    per-tick work (``reference()`` then ``step()``) on the ticks without a replan."""
+    params = RunningParams(total_mass_kg=49.9, com_height_m=0.743, max_length_m=1.0,
+                           max_speed_change_m_s=0.15)
+    feet = np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]])
+    gen = RunningPatternGenerator(params, dt_s, feet, np.zeros(2))
+    gen.start(RunCommand(6.0 / 3.6, 0.36, 0.08))
+    tick_s = []
+    n_run, push = int(run_s / dt_s), np.array([30.0, 0.0])
+    for tick in range(n_run + int(6.0 / dt_s)):
+        if tick == n_run:
+            gen.stop()
+        moment = push if tick % 2000 < 100 else None
+        replans = len(gen.replan_log)
+        start = time.perf_counter()
+        gen.reference()
+        gen.step(moment)
+        elapsed = time.perf_counter() - start
+        if len(gen.replan_log) == replans:
+            tick_s.append(elapsed)
+    by_reason: dict[str, list[float]] = {}
+    for reason, seconds in gen.replan_log:
+        by_reason.setdefault(reason, []).append(seconds)
+    out = {f"replan_{k}": np.array(v) for k, v in by_reason.items()}
+    out["tick"] = np.array(tick_s)
+    return out

@@ -113,6 +113,13 @@ class RunningParams:
         virtual_moment_deadband_nm: a smaller virtual moment starts no replans (Nm).
         virtual_moment_hold_s: replans go on this long after the last larger one (s).
         stand_dcm_rate_rad_s: standing, the divergent component returns at this rate.
+        step_changes: move the landing point when the ZMP's shift, clipped to the sole,
+            leaves the divergent component off the cycle (Sec. VI-A: the step position
+            change); off = ZMP modulation only.
+        step_change_threshold_m: divergent residual above which the landing point moves (m).
+        min_replan_swing_s: no landing change later than this before touchdown (s).
+        min_width_m, max_width_m: the landing foot's lateral distance from the support foot
+            stays within these (m): no crossed legs.
     """
 
     total_mass_kg: float
@@ -133,6 +140,11 @@ class RunningParams:
     virtual_moment_deadband_nm: float = 1.0
     virtual_moment_hold_s: float = 1.0
     stand_dcm_rate_rad_s: float = 3.0
+    step_changes: bool = True
+    step_change_threshold_m: float = 0.002
+    min_replan_swing_s: float = 0.1
+    min_width_m: float = 0.1
+    max_width_m: float = 0.35
 
     @property
     def touchdown_height_m(self) -> float:
@@ -165,6 +177,9 @@ class _Segment:
     A: np.ndarray | None = None
     b: np.ndarray | None = None
     products: tuple[np.ndarray, np.ndarray] | None = None  # see _products
+    swing: int = -1  # the foot that lands at the segment's end (-1: none that can move)
+    swing_apex_s: float = 0.0  # its apex, from the segment's start (s)
+    support_end: int = 0  # ticks of the segment's support
     gains: tuple | None = None  # ((design, rate), (k_x, k_v)) per tick, when asked for
 
     @property
@@ -204,6 +219,7 @@ class RunningPatternGenerator:
         self.xdot = (np.zeros(2) if com_vel_m_s is None else np.asarray(com_vel_m_s, float)[:2].copy())
         self.t0, self.tick = time_s, 0
         self.replan_log: list[tuple[str, float]] = []
+        self.landing_changes: list[dict] = []  # one record per moved landing point
         self.steps: list[dict] = []  # one record per planned support: foot, times, speed
         self._command: RunCommand | None = None
         self._speed = 0.0
@@ -557,7 +573,9 @@ class RunningPatternGenerator:
         self._speed = speed
         return _Segment("run", index, start_tick, n, support, z, self._stiffness(z), zmp, masks,
                         feet, contact, phase, landing, target, rows, False,
-                        np.array([p.zmp_shift_max_m]), np.zeros((1, 2)))
+                        np.array([p.zmp_shift_max_m]), np.zeros((1, 2)), swing=swing,
+                        swing_apex_s=0.5 * (cmd.flight_s + n * dt) - cmd.flight_s,
+                        support_end=n_ss)
 
     def _land_segment(self, index: int, start_tick: int, support: int) -> _Segment:
         p, cmd, dt = self.p, self._command, self.dt
@@ -625,6 +643,45 @@ class RunningPatternGenerator:
                 if abs(denominator) > 1e-12:
                     out[j, axis] = (seg.target_rows @ r) / denominator
         seg.params = np.clip(out, -seg.limits, seg.limits)
+        if seg.swing >= 0 and self.p.step_changes and not seg.full_state and acting:
+            end = base + sum(cols[j] * seg.params[j][:, None] for j in acting)
+            residual = (end - seg.target) @ seg.target_rows  # (2,) divergent, per axis
+            if (np.max(np.abs(residual)) > self.p.step_change_threshold_m
+                    and (seg.n - i0) * self.dt >= self.p.min_replan_swing_s - 1e-9):
+                self._move_landing(seg, i0, residual)
+
+    def _move_landing(self, seg: _Segment, i0: int, shift_m: np.ndarray) -> None:
+        """Move the swing foot's landing point by ``shift_m`` (world x, y; m), what the
+        clipped ZMP shift left of the divergent component: the cyclic gait's next touchdown
+        state moves with the foot, so the divergent condition holds again (its row's
+        position entry is 1). Kept within the step limits (no crossed legs), and the swing
+        replanned from where the foot is at tick ``i0``."""
+        p, swing = self.p, seg.swing
+        support_xy = seg.feet[0, seg.support, 0, :2]
+        old = seg.landing[swing, :2].copy()
+        new = old + shift_m
+        rel = new - support_xy
+        ahead, side = rel @ self.heading, rel @ self.left_dir
+        sign = 1.0 if swing == 0 else -1.0  # the swing foot's side of the support foot
+        ahead = float(np.clip(ahead, -p.max_length_m, p.max_length_m))
+        side = sign * float(np.clip(sign * side, p.min_width_m, p.max_width_m))
+        new = support_xy + ahead * self.heading + side * self.left_dir
+        moved = new - old
+        if not np.any(np.abs(moved) > 1e-6):
+            return
+        seg.landing[swing, :2] = new
+        seg.target[:, 0] += moved
+        state = seg.feet[i0, swing].copy()
+        apex = seg.swing_apex_s - i0 * self.dt
+        self._swing(seg.feet, swing, i0, seg.n, state, seg.landing[swing], seg.n - i0,
+                    apex_s=apex if apex > self.dt else 0.0)
+        flight = slice(max(seg.support_end, i0), seg.n)
+        if flight.stop > flight.start:  # the flight's ZMP line ends where the foot lands
+            start = seg.zmp[flight.start]
+            seg.zmp[flight] = self._flight_zmp(start, seg.zmp[-1] + moved, flight.stop - flight.start)
+        self.landing_changes.append({"step_index": seg.index, "time_s": self.time_s,
+                                     "foot": ("left", "right")[swing],
+                                     "shift_m": moved.tolist()})
 
     def _sweep(self, seg: _Segment, i0: int, zmp: np.ndarray, x0: np.ndarray,
                v0: np.ndarray) -> np.ndarray:
@@ -639,14 +696,13 @@ class RunningPatternGenerator:
     def _products(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``Phi(n, k) = A(n-1) ... A(k)`` for every k (``Phi(n, n) = I``; (n + 1, 2, 2)) and
         each tick's ZMP column carried to the end, ``w_k = Phi(n, k+1) b_k`` ((n, 2))."""
-        n = A.shape[0]
-        suffix = np.empty((n + 1, 2, 2))
         p00, p01, p10, p11 = 1.0, 0.0, 0.0, 1.0
-        suffix[n] = np.eye(2)
-        for k, ((a00, a01), (a10, a11)) in zip(range(n - 1, -1, -1), A[::-1].tolist()):
+        products = [(p00, p01, p10, p11)]  # Phi(n, n), Phi(n, n-1), ..., Phi(n, 0)
+        for (a00, a01), (a10, a11) in reversed(A.tolist()):
             p00, p01, p10, p11 = (p00 * a00 + p01 * a10, p00 * a01 + p01 * a11,
                                   p10 * a00 + p11 * a10, p10 * a01 + p11 * a11)
-            suffix[k] = ((p00, p01), (p10, p11))
+            products.append((p00, p01, p10, p11))
+        suffix = np.array(products[::-1]).reshape(-1, 2, 2)
         w = np.einsum("kij,kj->ki", suffix[1:], b)
         return suffix, w
 

@@ -81,10 +81,12 @@ def test_a_landing_foot_is_anchored_where_it_lands(robot):
     np.testing.assert_allclose(est._q[:3], q[:3], atol=1e-6)
 
 
-@pytest.mark.parametrize("ticks_in_air", [5])
-def test_a_landing_after_flight_is_anchored_from_the_coasting_base(robot, ticks_in_air):
-    """No foot held: the base coasts at its last velocity, and the landing feet are anchored
-    from that base."""
+@pytest.mark.parametrize("ticks_in_air", [5, 60])
+def test_a_landing_after_flight_is_anchored_from_the_ballistic_com(robot, ticks_in_air):
+    """No foot loaded: the CoM flies on at its lift-off velocity (gravity alone), the base
+    with it where the still joints hold it, and the landing feet are anchored from that
+    base. The truth: single support at a constant base velocity, then a flight whose CoM
+    keeps the lift-off CoM velocity (the leg's share of it included) horizontally."""
     model, data = robot.model, robot.model.createData()
     q0 = robot.nominal_configuration()
     est = _odometry_only(robot)
@@ -97,16 +99,21 @@ def test_a_landing_after_flight_is_anchored_from_the_coasting_base(robot, ticks_
         q[:3] = q0[:3] + SPEED * i * DT
         q = _hold_foot(model, data, robot, q, 1, stance)
         est.update(_measurement(i * DT, q, q_prev, (False, True)))
+        q_last_stance, q_prev = q_prev, q
+    # the CoM velocity at lift-off: the base's and the leg's share (the joints' rates)
+    v = np.zeros(model.nv)
+    v[:3] = SPEED
+    v[6:] = (q_prev[7:] - q_last_stance[7:]) / DT
+    pin.centerOfMass(model, data, q_prev, v)
+    com_vel = data.vcom[0].copy()
+    q_lift = q_prev.copy()
+    for j in range(1, ticks_in_air + 2):  # both feet in the air, joints still; then landing
+        q = q_lift.copy()
+        q[:2] = q_lift[:2] + com_vel[:2] * j * DT
+        q[2] = q_lift[2] + com_vel[2] * j * DT - 0.5 * 9.81 * (j * DT) ** 2
+        loaded = (True, True) if j == ticks_in_air + 1 else (False, False)
+        est.update(_measurement((20 + j) * DT, q, q_prev, loaded))
         q_prev = q
-    for i in range(21, 21 + ticks_in_air):  # both feet in the air, joints still
-        q = q_prev.copy()
-        q[:3] = q0[:3] + SPEED * i * DT
-        est.update(_measurement(i * DT, q, q_prev, (False, False)))
-        q_prev = q
-    i = 21 + ticks_in_air
-    q = q_prev.copy()
-    q[:3] = q0[:3] + SPEED * i * DT
-    est.update(_measurement(i * DT, q, q_prev, (True, True)))
     pin.framesForwardKinematics(model, data, q)
     for k in range(2):
         sole = data.oMf[robot.feet[k].sole_center].translation

@@ -166,3 +166,23 @@ def test_it_lands_and_stands_again_with_the_feet_side_by_side(in_place):
 def test_a_bad_command_names_the_bad_value(command, message):
     with pytest.raises(ValueError, match=message):
         _generator().start(command)
+
+
+def test_a_push_beyond_the_soles_reach_changes_the_landing_point():
+    """Running at 1 m/s, a virtual moment of 150 Nm (x) and 75 Nm (y) for 100 ms needs more
+    than the ZMP's shift within the sole: with step changes the landing points move (Sec.
+    VI-A) and 2.5 s later the pendulum is back at the commanded speed over its feet;
+    without them the same push makes it diverge."""
+    ends = {}
+    for step_changes in (True, False):
+        gen = _generator(max_length_m=1.0, step_changes=step_changes)
+        gen.start(RunCommand(1.0, 0.36, 0.08))
+        _record(gen, 7000, push=(4000, 4100, np.array([150.0, 75.0])))
+        support = gen._seg.feet[0, gen._seg.support, 0, :2]
+        ends[step_changes] = (gen.x - support, gen.xdot, len(gen.landing_changes))
+    offset, velocity, changes = ends[True]
+    assert changes >= 2
+    assert np.all(np.abs(offset) < 0.1)
+    assert velocity[0] == pytest.approx(1.0, abs=0.1) and abs(velocity[1]) < 0.2
+    offset, velocity, changes = ends[False]
+    assert changes == 0 and np.linalg.norm(velocity) > 10.0

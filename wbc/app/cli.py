@@ -275,7 +275,8 @@ def _cmd_bench_qp(args: argparse.Namespace) -> int:
 def _cmd_bench_gait(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from gait.bench import benchmark_generator, benchmark_running_cycle, benchmark_step_search
+    from gait.bench import (benchmark_generator, benchmark_running_cycle,
+                            benchmark_running_generator, benchmark_step_search)
 
     def row(name: str, samples: np.ndarray, goal_us: float) -> str:
         median, p99 = np.median(samples) * 1e6, np.percentile(samples, 99) * 1e6
@@ -298,6 +299,10 @@ def _cmd_bench_gait(args: argparse.Namespace) -> int:
     running = benchmark_running_cycle()
     print(row("running: cyclic gait for a new speed (replan)", running["cycle"], 1000.0))
     print(row("running: two-step boundary condition", running["boundary"], 200.0))
+    generator = benchmark_running_generator()
+    print(row("running generator: replan at a step", generator["replan_step"], 1000.0))
+    print(row("running generator: replan under M_virtual", generator["replan_virtual"], 1000.0))
+    print(row("running generator: reference + step, per tick", generator["tick"], 30.0))
     return 0
 
 

@@ -119,7 +119,12 @@ class GaitSchedule:
 
     @property
     def step_length_m(self) -> float:
-        """The longest forward step of the command (m)."""
+        """The longest forward step of the command (m): the length the stance's reach bound
+        (:func:`gait.cadence.stance_knee_for_step`) takes. Running, no two feet are down at
+        once: a leg reaches half of what the body travels over one support forward and back,
+        so the bound takes ``speed * support_s``, not the stride."""
+        if self.run_command is not None:
+            return abs(self.run_command.speed_m_s) * self.run_command.support_s
         return abs(self.command.forward_speed_m_s) * self.command.step_s
 
 

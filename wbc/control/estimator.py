@@ -325,9 +325,10 @@ class KinematicInertialEstimator:
                  gyro_bias_max_rad_s: float = 0.1,
                  gyro_calibration_s: float = DEFAULT_GYRO_CALIBRATION_S,
                  gyro_bias_stand_s: float = 0.5,
-                 touchdown_settle_s: float = 0.02):
+                 touchdown_settle_s: float = 0.02, flat_load_ratio: float = 0.6):
         self.robot = robot
         self.touchdown_settle_s = touchdown_settle_s
+        self.flat_load_ratio = flat_load_ratio
         self._touchdown_s = np.full(len(robot.feet), -math.inf)
         self.acceleration_time_constant_s = acceleration_time_constant_s
         self.bush_stiffness_n_m = bush_stiffness_n_m
@@ -347,7 +348,7 @@ class KinematicInertialEstimator:
         self._last_time = None
         self._q = pin.neutral(robot.model)
         self._frames = ([robot.imu_frame, robot.upper_body_frame]
-                        + [f.sole_center for f in robot.feet])
+                        + [f.sole_center for f in robot.feet] + [f.ft_sensor for f in robot.feet])
         self._v = np.zeros(robot.nv)
         self._vel_imu_world = None
         self._acc_imu_world = np.zeros(3)
@@ -355,6 +356,9 @@ class KinematicInertialEstimator:
         self._v_rel = np.zeros(robot.nv)
         self._rot_base = np.eye(3)
         self._com_flight = None  # in flight: the CoM's (position, velocity), world
+        self._com_vel_forces = None  # the CoM velocity carried by the measured forces, world
+        self._flat_state = None  # the last loaded tick's base rotation, rates and joints
+        self._weight_n = robot.mass_kg * GRAVITY_M_S2
 
     def reset(self, measurement: Measurement, q_initial: np.ndarray) -> BaseEstimate:
         """Start from a known initial configuration (the robot's pose at power-on)."""
@@ -373,6 +377,8 @@ class KinematicInertialEstimator:
         self._vel_imu_world = None
         self._acc_imu_world = np.zeros(3)
         self._com_flight = None
+        self._com_vel_forces = None
+        self._flat_state = None
         return self.update(measurement)
 
     def update(self, measurement: Measurement) -> BaseEstimate:
@@ -441,6 +447,8 @@ class KinematicInertialEstimator:
             q[:3] = position / anchored
         else:  # no foot held since the last tick: the base moves on at its last velocity
             q[:3] = self._q[:3] + coasting * dt
+        if dt > 0:
+            self._carry_com_velocity(measurement, rot_base, omega_world, lin_world, total, dt)
         if total == 0.0 and dt > 0:  # in flight: the CoM is ballistic, the base follows it
             q[:3], lin_world = self._ballistic_base(rot_base, omega_world, lin_world, dt)
         else:
@@ -463,6 +471,33 @@ class KinematicInertialEstimator:
             upper_body_tilt_rad=tilt_of(rot_base @ data.oMf[robot.upper_body_frame].rotation),
             gyro_bias_rad_s=filt.gyro_bias_rad_s.copy())
 
+    def _carry_com_velocity(self, measurement: Measurement, rot_base: np.ndarray,
+                            omega_world: np.ndarray, base_vel_world: np.ndarray,
+                            total_fz_n: float, dt: float) -> None:
+        """The CoM's world velocity as the six-axis sensors' forces carry it (m a = F + m g):
+        taken from the leg kinematics while the feet carry more than ``flat_load_ratio`` of
+        the weight (the soles flat and loaded: the kinematics hold), carried by the
+        measured forces from there, through a lift-off whose rolling sole the kinematics
+        take for a moving base (50 mm/s at 6 km/h, measured: 4 mm of drift per flight)."""
+        if total_fz_n >= self.flat_load_ratio * self._weight_n:
+            # remembered, and turned into a CoM velocity only when the load drops
+            self._flat_state = (rot_base, omega_world, base_vel_world, self._q_rel.copy(),
+                                self._v_rel.copy())
+            self._com_vel_forces = None
+            return
+        if self._com_vel_forces is None and self._flat_state is not None:
+            rot, omega, base_vel, q_rel, v_rel = self._flat_state
+            pin.centerOfMass(self.robot.model, self.data, q_rel, v_rel)
+            c_rel = rot @ self.data.com[0]
+            self._com_vel_forces = base_vel + cross3(omega, c_rel) + rot @ self.data.vcom[0]
+        if self._com_vel_forces is None:
+            return
+        force = np.zeros(3)
+        for foot, ft in zip(self.robot.feet, (measurement.ft_left, measurement.ft_right)):
+            force += rot_base @ (self.data.oMf[foot.ft_sensor].rotation @ ft.force_n)
+        self._com_vel_forces = self._com_vel_forces + dt * (
+            force / self.robot.mass_kg + np.array([0.0, 0.0, -GRAVITY_M_S2]))
+
     def _ballistic_base(self, rot_base: np.ndarray, omega_world: np.ndarray,
                         coasting_m_s: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """In flight no foot tells where the base is, but the centre of mass falls freely:
@@ -473,9 +508,11 @@ class KinematicInertialEstimator:
         pin.centerOfMass(model, data, self._q_rel, self._v_rel)
         c_rel, cdot_rel = rot_base @ data.com[0], rot_base @ data.vcom[0]
         joint_share = cross3(omega_world, c_rel) + cdot_rel
-        if self._com_flight is None:  # lift-off: the CoM where the last estimate puts it
-            self._com_flight = (self._q[:3] + c_rel,
-                                coasting_m_s + joint_share)
+        if self._com_flight is None:  # lift-off: the CoM where the last estimate puts it,
+            # moving as the measured forces carried it since the foot was last flat
+            velocity = (self._com_vel_forces if self._com_vel_forces is not None
+                        else coasting_m_s + joint_share)
+            self._com_flight = (self._q[:3] + c_rel, velocity)
         com, com_vel = self._com_flight
         com_vel = com_vel + np.array([0.0, 0.0, -GRAVITY_M_S2 * dt])
         com = com + com_vel * dt
