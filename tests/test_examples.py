@@ -23,7 +23,7 @@ DURATIONS_S = {
     "stand-push": 1.3, "stand-push-saturate": 1.3, "stand-push-bush": 1.3,
     "walk-in-place": 1.3, "walk-forward": 1.3, "walk-turn": 1.3,
     "push-in-place": 3.5, "push-walking": 1.3, "push-slow-steps": 1.3,
-    "run-in-place": 1.3, "run-forward": 1.3,
+    "run-in-place": 1.3, "run-forward": 1.3, "push-running": 1.3,
     "jumping-pendulum": 3.0,  # the full run: a reduced model, well under a second
 }
 WITH_PLOTS = {"pd-stand", "jumping-pendulum"}  # the others skip the PNGs (about 1 s each)

@@ -195,7 +195,8 @@ def finish_run(scenario: Scenario, log: TickLog, fell: bool, out_dir: Path | Non
     arrays = log.arrays()
     gait = getattr(controller, "gait", None)
     summary = summarize(arrays, fell, flat_keys(scenario.tree),
-                        step_changes=getattr(gait, "step_changes", None))
+                        step_changes=getattr(gait, "step_changes", None),
+                        landing_changes=getattr(gait, "landing_changes", None))
     summary["scenario"] = scenario.name
     if solver is not None:
         summary["solver"] = solver

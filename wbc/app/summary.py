@@ -75,12 +75,15 @@ def timing_us(samples_s) -> dict[str, float]:
 
 
 def summarize(log: dict[str, np.ndarray], fell: bool, params: dict[str, Any],
-              step_changes: Sequence[dict[str, Any]] | None = None) -> dict[str, Any]:
+              step_changes: Sequence[dict[str, Any]] | None = None,
+              landing_changes: Sequence[dict[str, Any]] | None = None) -> dict[str, Any]:
     """The run summary: the keys every scenario reports, then the parameters as run.
 
     ``step_changes``: the gait generator's record of its step changes
     (``WalkingPatternGenerator.step_changes``); without it a walking summary has no
-    ``step_changes`` and its response order no step change."""
+    ``step_changes`` and its response order no step change. ``landing_changes``: the
+    running generator's moved landing points (``RunningPatternGenerator.landing_changes``),
+    listed in the running table."""
     time_s = log["time_s"]
     com = log["com_world"]
     incl = log["inclination_deg"]
@@ -99,6 +102,8 @@ def summarize(log: dict[str, np.ndarray], fell: bool, params: dict[str, Any],
         summary["split"] = split_statistics(log)
     if "gait_phase" in log and np.any(log["gait_phase"] == FLIGHT_PHASE):
         summary["running"] = running_statistics(log, params)
+        if landing_changes is not None:
+            summary["running"]["landing_changes"] = [dict(c) for c in landing_changes]
     if "landing_plan" in log and np.any(log["gait_phase"] > 0):
         walking = summary["walking"] = walking_statistics(log, summary["steps"], step_changes)
         push_s = float(params.get("push.start_s", math.nan))
