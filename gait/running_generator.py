@@ -47,7 +47,6 @@ import numpy as np
 
 from gait.generator import GaitReference
 from gait.lipm import GRAVITY_M_S2, natural_frequency
-from gait.running import RunningVerticalMotion
 from gait.running_cycle import RunningCycle
 from gait.trajectories import eval_quintic, quintic_between, quintic_coefficients
 from gait.variable_gains import fixed_gains, gait_variable_gains, transition_matrices
@@ -230,6 +229,8 @@ class RunningPatternGenerator:
         self._feet_now = np.zeros((2, 3, 3))  # the feet's position, velocity, acceleration
         self._feet_now[:, 0, :2] = self.feet0[:, :2]
         self._cycles: dict[tuple[float, float, float], RunningCycle] = {}
+        self._transitions: dict[bytes, tuple] = {}
+        self._heights: dict[tuple, np.ndarray] = {}
         self._seg = self._stand_segment(0, 0)
 
     # -- commands --------------------------------------------------------------------------
@@ -396,8 +397,11 @@ class RunningPatternGenerator:
             self._begin(self._run_segment(seg.index + 1, self.tick, support, self._speed))
 
     def _begin(self, seg: _Segment) -> None:
-        seg.A, seg.b = _zoh(seg.stiffness, self.dt)
-        seg.products = self._products(seg.A, seg.b)
+        key = seg.stiffness.tobytes()  # run steps of one timing share their transitions
+        if key not in self._transitions:
+            A, b = _zoh(seg.stiffness, self.dt)
+            self._transitions = {key: (A, b, self._products(A, b))}  # the latest timing only
+        seg.A, seg.b, seg.products = self._transitions[key]
         self._seg = seg
         self._solve_boundary(seg, 0)
         self._m_virtual_acted = False
@@ -420,10 +424,36 @@ class RunningPatternGenerator:
     def _new_cycle(self, speed: float) -> RunningCycle:
         cmd = self._command
         length = speed * cmd.step_s
+        cycle = self._build_cycle(speed, length)
+        # the transitions and their eigenbasis depend on the vertical motion alone: a cycle
+        # of the same timing at another speed already has them (cached properties)
+        for other in self._cycles.values():
+            if (other.support_s, other.flight_s) == (cmd.support_s, cmd.flight_s):
+                for name in ("stiffness", "transitions", "basis", "vertical"):
+                    if name in other.__dict__:
+                        cycle.__dict__[name] = other.__dict__[name]
+                break
+        return cycle
+
+    def _build_cycle(self, speed: float, length: float) -> RunningCycle:
+        cmd = self._command
         return RunningCycle(speed_m_s=speed, support_s=cmd.support_s, flight_s=cmd.flight_s,
                             width_m=self.p.width_m, touchdown_height_m=self.p.touchdown_height_m,
                             mass_kg=self.m, heel_toe_m=self._heel_toe(length),
                             zmp_shift_max_m=self.p.zmp_shift_max_m, dt_s=self.dt)
+
+    def _run_heights(self, cycle: RunningCycle) -> np.ndarray:
+        """(n, 3) height, vertical velocity and acceleration of a running step's ticks (the
+        cycle's vertical motion, the same for every step of one timing: kept)."""
+        key = (cycle.support_s, cycle.flight_s, cycle.touchdown_height_m)
+        if key not in self._heights:
+            t = np.arange(cycle.step_ticks) * self.dt
+            vertical = cycle.vertical
+            z = np.stack([vertical.height_m(t), vertical.velocity_m_s(t),
+                          vertical.acceleration_m_s2(t)], axis=1)
+            z[cycle.support_ticks:, 2] = -GRAVITY_M_S2  # flight from the support's last tick
+            self._heights = {key: z}
+        return self._heights[key].copy()
 
     def _heel_toe(self, length_m: float) -> float:
         return self.p.heel_toe_m * min(1.0, length_m / self.p.heel_toe_full_length_m)
@@ -528,13 +558,7 @@ class RunningPatternGenerator:
         n_ss, n = cycle.support_ticks, cycle.step_ticks
         n_f = n - n_ss
         swing = 1 - support
-        vertical = RunningVerticalMotion(self.m, cmd.support_s, cmd.flight_s,
-                                         p.touchdown_height_m)
-        t = np.arange(n) * dt
-        z = np.stack([vertical.height_m(t), vertical.velocity_m_s(t),
-                      vertical.acceleration_m_s2(t)], axis=1)
-        # the last support ends a little later in flight than the grid: the ticks' midpoints
-        z[n_ss:, 2] = -GRAVITY_M_S2
+        z = self._run_heights(cycle)
         f_support = self._feet_now[support, 0, :2].copy()
         centre = self._centre(f_support, support)
         length = speed * cmd.step_s
