@@ -3,7 +3,6 @@
 impulse, the cyclic gait it settles on, its return after a push, the swing feet's landings,
 and the way back to standing, each against a computation of its own."""
 
-
 import numpy as np
 import pytest
 
