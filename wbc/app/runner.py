@@ -344,6 +344,15 @@ def check_criteria(criteria: dict[str, Any], summary: dict[str, Any],
             value = summary.get("walking", {}).get("com_tracking_max_m", math.inf)
         elif name == "max_cmpl_tracking_rms_nm":
             value = max(summary["split"]["cmpl_tracking_rms_nm"])
+        elif name == "min_flight_s":  # every running step's flight (0 if one had none)
+            running = summary.get("running", {})
+            value = (running.get("flight_s_min", 0.0)
+                     if running.get("flights") and not running.get("steps_without_flight")
+                     else 0.0)
+        elif name == "min_speed_ratio":  # the fastest step's CoM speed over the command's
+            command = float(summary["params"].get("gait.speed_kmh", 0.0))
+            reached = summary.get("running", {}).get("speed_kmh_max", 0.0)
+            value = reached / command if command > 0 else math.inf
         else:
             raise ConfigError(f"unknown criterion {name!r}")
         ok = value >= limit if name.startswith("min_") else value <= limit

@@ -119,6 +119,9 @@ FLIGHT_PHASE = 4
 MIN_FLIGHT_S = 0.01
 """Both soles unloaded for less than this (s) is a bounce, not a flight."""
 
+FLIGHT_MATCH_S = 0.05
+"""A measured flight belongs to a planned one it overlaps within this (s) either side."""
+
 
 def _intervals(mask: np.ndarray) -> list[tuple[int, int]]:
     """(start, end) index pairs of the runs of True in ``mask`` (end exclusive)."""
@@ -129,8 +132,12 @@ def _intervals(mask: np.ndarray) -> list[tuple[int, int]]:
 def running_statistics(log: dict[str, np.ndarray], params: dict[str, Any]) -> dict[str, Any]:
     """How a run with flight phases went (paper Sec. VIII-B, Fig. 15).
 
-    A flight is a stretch of at least ``MIN_FLIGHT_S`` with both soles below ``CONTACT_FZ_N``
-    that overlaps a planned flight; the supports are the stretches between two flights. The inclination
+    Each planned flight (a running step's) gets the longest stretch with both soles below
+    ``CONTACT_FZ_N`` that overlaps it, extended by ``FLIGHT_MATCH_S`` either side (a foot
+    that scuffs the ground mid-flight splits the stretch: the step keeps the longer part;
+    none: the step had no flight, 0 s); stretches shorter than ``MIN_FLIGHT_S`` are bounces,
+    not flights. ``flights`` counts the steps with one, ``steps_without_flight`` those without;
+    the supports are the stretches between two flights. The inclination
     error is the upper body's inclination (true: the simulator's; estimated: the
     controller's tilt) against upright, the desired one, over the running ticks (from the
     first planned flight's support to the last flight's landing); the flywheel angle is the
@@ -143,9 +150,16 @@ def running_statistics(log: dict[str, np.ndarray], params: dict[str, Any]) -> di
     air = np.all(fz < CONTACT_FZ_N, axis=1)
     # a bounce of a landing foot or the last flicker of a lifting one is not a flight
     min_ticks = max(round(MIN_FLIGHT_S / dt), 1) if dt > 0 else 1
-    flights = [(a, b) for a, b in _intervals(air)
-               if planned[a:b].any() and b < time_s.size and b - a >= min_ticks]
-    out: dict[str, Any] = {"flights": len(flights)}
+    stretches = [(a, b) for a, b in _intervals(air) if b < time_s.size and b - a >= min_ticks]
+    margin = round(FLIGHT_MATCH_S / dt) if dt > 0 else 0
+    flights, missing = [], 0
+    for a, b in _intervals(planned):
+        overlapping = [(c, e) for c, e in stretches if c < b + margin and e > a - margin]
+        if overlapping:
+            flights.append(max(overlapping, key=lambda ce: ce[1] - ce[0]))
+        elif b < time_s.size:  # a running step whose flight the robot did not make
+            missing += 1
+    out: dict[str, Any] = {"flights": len(flights), "steps_without_flight": missing}
     if not flights:
         return out
     flight_s = np.array([(b - a) * dt for a, b in flights])
