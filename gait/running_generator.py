@@ -219,6 +219,7 @@ class RunningPatternGenerator:
         self.t0, self.tick = time_s, 0
         self.replan_log: list[tuple[str, float]] = []
         self.landing_changes: list[dict] = []  # one record per moved landing point
+        self.landing_corrections: list[dict] = []  # touchdowns off the plan, as reported
         self.steps: list[dict] = []  # one record per planned support: foot, times, speed
         self._command: RunCommand | None = None
         self._speed = 0.0
@@ -332,6 +333,30 @@ class RunningPatternGenerator:
         else:
             raise ValueError(f"design must be 'critical', 'variable' or 'fixed', got {design!r}")
         return -np.asarray(gains.k_x), -np.asarray(gains.k_v)
+
+    def foot_landed(self, foot: int, position_m: np.ndarray) -> None:
+        """Foot ``foot`` touched down at ``position_m`` (world x, y; m), early, late or off its
+        point: the plan goes on from there. Its position is taken for the segments planned
+        from now on and, if it supports the current segment, that segment's support ZMP and
+        foot move with it and its boundary condition is solved again from this tick (the
+        landing points ahead keep their places)."""
+        position = np.asarray(position_m, float)[:2]
+        seg, i = self._seg, self._row()
+        if seg.kind == "stand":
+            return
+        delta = position - seg.feet[min(i, seg.n), foot, 0, :2]
+        if not np.any(np.abs(delta) > 1e-4):
+            return
+        if seg.support == foot and i < seg.support_end:  # the support came down late
+            seg.feet[:, foot, 0, :2] += delta  # the next segment replans its swing from here
+            seg.zmp[:seg.support_end] += delta
+            self._timed("landed", self._solve_boundary, seg, i)
+        else:  # down before its planned touchdown (early, in the flight): it stays there
+            seg.feet[i:, foot, 0, :2] = position
+            seg.feet[i:, foot, 0, 2] = 0.0
+            seg.feet[i:, foot, 1:] = 0.0
+        self.landing_corrections.append({"time_s": self.time_s, "foot": ("left", "right")[foot],
+                                         "delta_m": delta.tolist()})
 
     def vertical_force_ratio(self) -> float:
         """The planned vertical ground reaction over the weight at this tick (0 in flight)."""

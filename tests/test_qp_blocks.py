@@ -141,6 +141,7 @@ SOLVERS = available_solvers()
 # cases hypothesis found: ProxQP needs ~100 iterations; OSQP stalls at tight tolerances
 @example(mu=1.0, f_min=1e-5, target=[0.0, 0.0, 0.0, 0.0, 132.0, 0.0], seed=0)
 @example(mu=1.0, f_min=1.0, target=[166.0, 230.0, 1.0, 1.0, 6.0, -8.0], seed=300)
+@example(mu=0.5, f_min=1e-06, target=[0.0, 0.0, 0.0, 120.0, 0.0, 0.0], seed=0)  # ProxQP: 874
 def test_any_solution_satisfies_friction_unilateral_and_polygon(solver, mu, f_min, target, seed):
     rng = np.random.default_rng(seed)
     points = np.c_[rng.uniform(-0.15, 0.15, (4, 2)), np.zeros(4)]

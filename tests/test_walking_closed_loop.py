@@ -61,3 +61,16 @@ def test_a_standing_model_pendulum_is_handed_to_the_gait_when_walking_starts(spe
     np.testing.assert_allclose(ctrl.pendulum.x, 0.0)
     # one tick later the reference has moved by at most that tick's motion
     assert np.linalg.norm(ctrl.com_ref[:2] - before) < 1e-3
+
+
+def test_walk_forward_at_3_kmh_then_stop():
+    """3.0 km/h (the issue's walking speed): 0.30 m steps of 0.36 s once the speed has
+    ramped up, feet and CoM within 2 cm of the plan, then a stop with the feet side by side."""
+    result = _run("walk-forward", "gait.speed_kmh=3.0", "duration_s=8.5", "gait.stop_s=5.0",
+                  "criteria.min_steps=12")
+    s, log = result.summary, result.log
+    assert result.passed, s["criteria"]
+    assert not s["fell"] and s["qp_failures"] == 0
+    lengths = [step["length_m"] for step in s["steps"]]
+    assert max(lengths) == pytest.approx(0.30, abs=0.01)
+    assert log["gait_phase"][-1] == 0  # standing again

@@ -460,6 +460,9 @@ class BalanceController:
                 self._late_s[k] = np.nan
             if contact and not self._contact_plan[k]:  # touchdown: hold where it landed
                 self.foot_targets[k] = _flat_pose(self.dynamics.foot_pose[k])
+                landed = getattr(self.gait, "foot_landed", None)
+                if landed is not None:  # the running plan goes on from where it landed
+                    landed(k, self.foot_targets[k].translation[:2])
             self._contact_plan[k] = contact
             self._corner_active[rows] = contact
         return self._contact_plan

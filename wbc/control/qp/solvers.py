@@ -110,7 +110,7 @@ class ProxQpSolver:
 
     name = "proxqp"
 
-    def __init__(self, eps_abs: float = 1e-8, max_iter: int = 50, retry_max_iter: int = 300,
+    def __init__(self, eps_abs: float = 1e-8, max_iter: int = 50, retry_max_iter: int = 1000,
                  rho: float = 1e-8):
         from proxsuite import proxqp
 
@@ -144,7 +144,9 @@ class ProxQpSolver:
         try:
             result = self._solve(dims, args, t0, self.max_iter)
             if result.status == "PROXQP_MAX_ITER_REACHED":
-                # a hard tick: one cold retry with a larger (still bounded) budget
+                # a hard tick: one cold retry with a larger (still bounded) budget; a contact
+                # QP that hypothesis found (a 120 Nm moment asked of 100 N on a 0.3 m foot)
+                # needs 874 iterations (4 ms here), which 300 did not allow
                 result = self._solve(dims, args, t0, self.retry_max_iter)
         except (RuntimeError, ValueError) as exc:  # a bad problem must not end the loop
             self._qp = None
