@@ -3,7 +3,10 @@
 a short version of the run-in-place scenario."""
 
 import numpy as np
+from conftest import balance_loop
 
+from gait.running_generator import RunCommand
+from gait.step_plan import MoveCommand
 from wbc.app.runner import run_scenario
 from wbc.app.scenario import apply_overrides, load_scenario
 
@@ -48,3 +51,32 @@ def test_variable_gains_in_the_loop_drop_k_v_in_flight():
         else:
             np.testing.assert_allclose(k_v[flight], k_v[support].mean(), rtol=1e-9)
             assert log["stab_k_x"][flight].mean() < 0.7 * log["stab_k_x"][support].mean()
+
+
+def test_run_then_walk_from_where_the_run_came_to_stand(spec, robot):
+    """Running in place, stopped: the run lands and stands, and walking starts from there
+    (a new walking generator on the feet as they are held): two runs of steps on the full
+    robot, no fall, no QP failure, and walking steps after the running ones."""
+    sim, controller = balance_loop(spec, robot)
+    run_started = walk_started = False
+    stood_s = None
+    lowest_com = float("inf")
+    for _ in range(round(5.5 / sim.control_period_s)):
+        t = sim.time_s
+        if not run_started and t >= 0.3:
+            controller.start_running(RunCommand(0.0, 0.36, 0.06))
+            run_started = True
+        elif run_started and not walk_started and t >= 1.5 and controller.gait.running:
+            controller.stop_walking()  # lands after the step in progress
+        if run_started and not walk_started and t > 1.5 and not controller.gait.running:
+            stood_s = stood_s if stood_s is not None else t
+            if t >= stood_s + 0.3:
+                controller.start_walking(MoveCommand(step_s=0.5, double_support_s=0.1))
+                walk_started = True
+        sim.step(controller.compute(sim.measure()).torque_nm)
+        lowest_com = min(lowest_com, sim.truth().com_world[2])
+    assert walk_started and controller.qp_failures == 0
+    assert type(controller.gait).__name__ == "WalkingPatternGenerator"
+    assert controller.gait.phase.index >= 4  # it walked several steps
+    assert sim.truth().upper_body_inclination_rad < 0.1
+    assert lowest_com > 0.8 * robot.com_world(robot.nominal_configuration())[2]

@@ -176,12 +176,19 @@ class BalanceController:
     # -- walking commands ------------------------------------------------------------------
 
     def start_walking(self, command: MoveCommand, first_swing: str = "right") -> None:
-        """Start walking from standing (the gait generator plans from the next tick).
+        """Start walking from standing (the gait generator plans from the next tick); after
+        a run, from where the run came to stand.
 
         The standing model pendulum's displacement (Eq. 3) is handed to the gait generator's
         pendulum: walking, the pendulum part of the split goes to the generator as M_virtual
         and the controller's own model pendulum no longer moves, so a displacement left in it
         would offset the CoM reference for the whole walk."""
+        if isinstance(self.gait, RunningPatternGenerator):
+            if self.gait.running:
+                raise RuntimeError("start_walking() while running: stop_walking() first, "
+                                   "and walk once the run has come to stand")
+            self.gait = self._walking_generator(self.gait.x, self.gait.time_s,
+                                                self.gait.xdot)
         self.gait.start(command, first_swing, com_shift_m=self.pendulum.x,
                         com_vel_shift_m_s=self.pendulum.xdot)
         self.pendulum.reset()
@@ -190,24 +197,57 @@ class BalanceController:
         """Start running from standing: the running generator takes over from the walking
         one, from the feet where they stand and the pendulum where it is (the standing
         model pendulum's displacement included, as :meth:`start_walking` does)."""
-        if self.gait.phase.kind != "stand":
+        standing = (not self.gait.running if isinstance(self.gait, RunningPatternGenerator)
+                    else self.gait.phase.kind == "stand")
+        if not standing:
             raise RuntimeError("start_running() needs the robot standing")
-        feet = np.array([[t.translation[0], t.translation[1], yaw_of(t.rotation)]
-                         for t in self.foot_targets])
-        params = RunningParams(total_mass_kg=self.mass, com_height_m=self.gait.p.com_height_m,
+        feet = self._feet_standing()
+        params = RunningParams(total_mass_kg=self.mass, com_height_m=self._standing_height,
                                width_m=float(np.linalg.norm(feet[0, :2] - feet[1, :2])),
-                               max_length_m=self.gait.p.limits.max_length_m,
+                               max_length_m=self._step_limits().max_length_m,
                                **self.running_options)
-        walking = self.gait
+        before = self.gait
         self.gait = RunningPatternGenerator(
-            params, self.dt, feet, walking.x + self.pendulum.x, walking.xdot + self.pendulum.xdot,
-            time_s=walking.time_s)
+            params, self.dt, feet, before.x + self.pendulum.x, before.xdot + self.pendulum.xdot,
+            time_s=before.time_s)
         self.pendulum.reset()
         self.gait.start(command, first_support)
 
     def set_move_command(self, command: MoveCommand) -> None:
         """Change the walking command mid-walk."""
+        if isinstance(self.gait, RunningPatternGenerator):
+            raise RuntimeError("set_move_command() while running: use set_run_command()")
         self.gait.set_command(command)
+
+    def set_run_command(self, command: RunCommand) -> None:
+        """Change the running command mid-run (from the next step on)."""
+        if not isinstance(self.gait, RunningPatternGenerator):
+            raise RuntimeError("set_run_command() while not running: use start_running()")
+        self.gait.set_command(command)
+
+    def _feet_standing(self) -> np.ndarray:
+        """(2, 3) the feet where they are held, as (x, y, yaw)."""
+        return np.array([[t.translation[0], t.translation[1], yaw_of(t.rotation)]
+                         for t in self.foot_targets])
+
+    def _step_limits(self) -> StepLimits:
+        return self.gait_options.get("limits", StepLimits())
+
+    def _walking_generator(self, com_xy: np.ndarray, time_s: float,
+                           com_vel_xy: np.ndarray | None = None) -> WalkingPatternGenerator:
+        """A walking pattern generator standing on the feet as they are held, its pendulum
+        at ``com_xy`` (moving at ``com_vel_xy``, default at rest)."""
+        feet = self._feet_standing()
+        foot_mass, foot_height = self._swing_leg
+        params = PatternParams(total_mass_kg=self.mass, foot_mass_kg=foot_mass,
+                               foot_com_height_m=foot_height, com_height_m=self._standing_height,
+                               width_m=float(np.linalg.norm(feet[0, :2] - feet[1, :2])),
+                               **self.gait_options)
+        gait = WalkingPatternGenerator(params, self.dt, feet, np.asarray(com_xy, float)[:2],
+                                       time_s=time_s)
+        if com_vel_xy is not None and np.any(com_vel_xy):
+            gait.displace_pendulum(np.zeros(2), np.asarray(com_vel_xy, float)[:2])
+        return gait
 
     def stop_walking(self) -> None:
         """Slow to walking in place, then stand with the feet side by side."""
@@ -250,15 +290,8 @@ class BalanceController:
             for target, ft in zip(self.foot_targets, (measurement.ft_left, measurement.ft_right)):
                 target.translation = target.translation + np.array(
                     [0.0, 0.0, max(ft.force_n[2], 0.0) / self.p.bush_vertical_stiffness_n_m])
-        feet = np.array([[t.translation[0], t.translation[1], yaw_of(t.rotation)]
-                         for t in self.foot_targets])
-        foot_mass, foot_height = self._swing_leg
-        params = PatternParams(total_mass_kg=self.mass, foot_mass_kg=foot_mass,
-                               foot_com_height_m=foot_height, com_height_m=float(self.com_ref[2]),
-                               width_m=float(np.linalg.norm(feet[0, :2] - feet[1, :2])),
-                               **self.gait_options)
-        self.gait = WalkingPatternGenerator(params, self.dt, feet, self.com_ref[:2],
-                                            time_s=measurement.time_s)
+        self._standing_height = float(self.com_ref[2])
+        self.gait = self._walking_generator(self.com_ref[:2], measurement.time_s)
         self._contact_plan = np.ones(len(self.robot.feet), bool)
         self._early_touchdown = np.zeros(len(self.robot.feet), bool)
         self._late_s = np.full(len(self.robot.feet), np.nan)  # how long late, NaN: not late
