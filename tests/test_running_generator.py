@@ -184,3 +184,28 @@ def test_a_push_beyond_the_soles_reach_changes_the_landing_point():
     assert velocity[0] == pytest.approx(1.0, abs=0.1) and abs(velocity[1]) < 0.2
     offset, velocity, changes = ends[False]
     assert changes == 0 and np.linalg.norm(velocity) > 10.0
+
+
+def test_a_foot_that_lands_off_its_point_moves_the_plan_with_it():
+    """Told that the support foot came down 15 mm behind and 5 mm outside its point (a late
+    touchdown), the generator moves that support's ZMP and foot by as much and solves the
+    boundary condition again at once, and the foot's next swing starts from there."""
+    gen = _generator()
+    gen.start(RunCommand(0.0, 0.36, 0.06))
+    while gen._seg.kind != "run" or gen.tick - gen._seg.start_tick != 5:
+        gen.step()
+    seg, support = gen._seg, gen._seg.support
+    zmp_before = seg.zmp[:seg.support_end].copy()
+    planned = seg.feet[0, support, 0, :2].copy()
+    offset = np.array([-0.015, 0.005 if support == 0 else -0.005])
+    replans = len(gen.replan_log)
+    gen.foot_landed(support, planned + offset)
+    np.testing.assert_allclose(seg.zmp[:seg.support_end] - zmp_before,
+                               np.tile(offset, (seg.support_end, 1)))
+    np.testing.assert_allclose(gen.reference().feet_pos_m[support, :2], planned + offset)
+    assert gen.replan_log[replans][0] == "landed"
+    while gen._seg is seg:
+        gen.step()
+    # the next step's swing of that foot starts where it landed, not where it was planned
+    assert gen._seg.support == 1 - support
+    np.testing.assert_allclose(gen._seg.feet[0, support, 0, :2], planned + offset, atol=1e-9)
