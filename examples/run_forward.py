@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 """Running forward (paper Sec. VIII-B, Fig. 15): from standing into running in place, then
-accelerating by 0.3 m/s a step to the scenario's speed (default 10 km/h, the paper's), 10 s
+accelerating by 0.15 m/s a step to the scenario's speed (default 10 km/h, the paper's), 10 s
 at that speed, back to running in place, landing and standing. Prints the speed the CoM
 reached, the flights measured in the simulator, the peak vertical force and the upper body's
 inclination, and how closely the feet and the CoM followed the plan.
@@ -14,13 +14,13 @@ from pathlib import Path
 from wbc.app.plots import write_plots
 from wbc.app.runner import run_scenario
 from wbc.app.scenario import apply_overrides, load_scenario
-from wbc.app.summary import criteria_lines
+from wbc.app.summary import criteria_lines, running_lines
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description="run-forward: running at a speed")
     parser.add_argument("--speed", type=float, help="km/h (default: the scenario's 10)")
-    parser.add_argument("--duration", type=float, help="simulated s (default: the scenario's 20)")
+    parser.add_argument("--duration", type=float, help="simulated s (default: the scenario's 26)")
     parser.add_argument("--out", type=Path, default=Path("runs/run-forward"))
     parser.add_argument("--no-plots", action="store_true", help="do not write PNGs")
     args = parser.parse_args()
@@ -32,13 +32,7 @@ def main() -> None:
 
     s = result.summary
     print(f"{s['duration_s']:.2f} s, {'fell' if s['fell'] else 'upright'}, {len(s['steps'])} steps")
-    running = s.get("running", {})  # none before the first flight
-    if running.get("flights"):
-        print(f"top speed {running.get('speed_kmh_max', float('nan')):.2f} km/h; "
-              f"{running['flights']} flights: {running['flight_s_min'] * 1e3:.0f} ms shortest, "
-              f"{running['flight_s_mean'] * 1e3:.0f} ms mean; peak vertical force "
-              f"{running['peak_vertical_force_bw']:.2f} x weight; inclination "
-              f"{running['inclination_error_deg_max']:.1f} deg max")
+    print(*running_lines(s), sep="\n")  # flights, speed, force, inclination
     walking = s.get("walking", {})
     if walking:
         print(f"landing error max {walking['max_landing_error_m'] * 1e3:.1f} mm; CoM tracking "

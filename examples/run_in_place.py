@@ -13,7 +13,7 @@ from pathlib import Path
 from wbc.app.plots import write_plots
 from wbc.app.runner import run_scenario
 from wbc.app.scenario import apply_overrides, load_scenario
-from wbc.app.summary import criteria_lines
+from wbc.app.summary import criteria_lines, running_lines
 
 
 def main() -> None:
@@ -28,13 +28,7 @@ def main() -> None:
 
     s = result.summary
     print(f"{s['duration_s']:.2f} s, {'fell' if s['fell'] else 'upright'}, {len(s['steps'])} steps")
-    running = s.get("running", {})  # none before the first flight
-    if running.get("flights"):
-        print(f"{running['flights']} flights: {running['flight_s_min'] * 1e3:.0f} ms shortest, "
-              f"{running['flight_s_mean'] * 1e3:.0f} ms mean; peak vertical force "
-              f"{running['peak_vertical_force_bw']:.2f} x weight; inclination "
-              f"{running['inclination_error_deg_max']:.1f} deg max, "
-              f"{running['inclination_error_deg_rms']:.1f} deg rms")
+    print(*running_lines(s), sep="\n")  # flights, speed, force, inclination
     walking = s.get("walking", {})
     if walking:
         print(f"landing error max {walking['max_landing_error_m'] * 1e3:.1f} mm; CoM tracking "

@@ -51,8 +51,14 @@ def benchmark_generator(walk_s: float = 20.0, dt_s: float = 0.001, memoize_cycli
         elapsed = time.perf_counter() - start
         if len(gen.replan_log) == replans:
             tick_s.append(elapsed)
+    return _samples(gen.replan_log, tick_s)
+
+
+def _samples(replan_log: list[tuple[str, float]], tick_s: list[float]) -> dict[str, np.ndarray]:
+    """A generator's replan times grouped by reason (``replan_<reason>``) and the per-tick
+    times (``tick``), in s."""
     by_reason: dict[str, list[float]] = {}
-    for reason, seconds in gen.replan_log:
+    for reason, seconds in replan_log:
         by_reason.setdefault(reason, []).append(seconds)
     out = {f"replan_{k}": np.array(v) for k, v in by_reason.items()}
     out["tick"] = np.array(tick_s)
@@ -136,9 +142,4 @@ def benchmark_running_generator(run_s: float = 12.0, dt_s: float = 0.001
         elapsed = time.perf_counter() - start
         if len(gen.replan_log) == replans:
             tick_s.append(elapsed)
-    by_reason: dict[str, list[float]] = {}
-    for reason, seconds in gen.replan_log:
-        by_reason.setdefault(reason, []).append(seconds)
-    out = {f"replan_{k}": np.array(v) for k, v in by_reason.items()}
-    out["tick"] = np.array(tick_s)
-    return out
+    return _samples(gen.replan_log, tick_s)

@@ -178,7 +178,8 @@ class _Segment:
     products: tuple[np.ndarray, np.ndarray] | None = None  # see _products
     swing: int = -1  # the foot that lands at the segment's end (-1: none that can move)
     swing_apex_s: float = 0.0  # its apex, from the segment's start (s)
-    support_end: int = 0  # ticks of the segment's support
+    speed: float = 0.0  # the segment's running speed (m/s)
+    support_end: int = 0  # ticks of the shifted support ZMP (set by _begin from the masks)
     gains: tuple | None = None  # ((design, rate), (k_x, k_v)) per tick, when asked for
 
     @property
@@ -219,15 +220,14 @@ class RunningPatternGenerator:
         self.t0, self.tick = time_s, 0
         self.replan_log: list[tuple[str, float]] = []
         self.landing_changes: list[dict] = []  # one record per moved landing point
-        self.landing_corrections: list[dict] = []  # touchdowns off the plan, as reported
-        self.steps: list[dict] = []  # one record per planned support: foot, times, speed
         self._command: RunCommand | None = None
         self._speed = 0.0
         self._stopping = False
         self._m_virtual_acted = False
         self._hold_until_tick = -1
         self._last_replan_tick = 0
-        self._feet_now = np.zeros((2, 3, 3))  # the feet's position, velocity, acceleration
+        # the feet's position, velocity and acceleration where the next segment starts
+        self._feet_now = np.zeros((2, 3, 3))
         self._feet_now[:, 0, :2] = self.feet0[:, :2]
         self._cycles: dict[tuple[float, float, float], RunningCycle] = {}
         self._transitions: dict[bytes, tuple] = {}
@@ -355,8 +355,6 @@ class RunningPatternGenerator:
             seg.feet[i:, foot, 0, :2] = position
             seg.feet[i:, foot, 0, 2] = 0.0
             seg.feet[i:, foot, 1:] = 0.0
-        self.landing_corrections.append({"time_s": self.time_s, "foot": ("left", "right")[foot],
-                                         "delta_m": delta.tolist()})
 
     def vertical_force_ratio(self) -> float:
         """The planned vertical ground reaction over the weight at this tick (0 in flight)."""
@@ -383,13 +381,12 @@ class RunningPatternGenerator:
         e = self.x - p
         self.x, self.xdot = (p + A[0, 0] * e + A[0, 1] * self.xdot,
                              A[1, 0] * e + A[1, 1] * self.xdot)
-        self._feet_now = seg.feet[min(i + 1, seg.n)].copy()
         self.tick += 1
         if seg.kind != "stand" and self.tick >= seg.end_tick:
             self._timed("step", self._next_segment)
         elif (self._m_virtual_acted and seg.kind != "stand"
               and (self.tick - self._last_replan_tick) * self.dt >= self.p.replan_period_s
-              and self.tick - seg.start_tick < self._support_end(seg)):
+              and self.tick - seg.start_tick < seg.support_end):
             self._timed("virtual", self._solve_boundary, seg, self.tick - seg.start_tick)
             self._m_virtual_acted = False
 
@@ -400,13 +397,9 @@ class RunningPatternGenerator:
 
     # -- segments ----------------------------------------------------------------------------
 
-    def _support_end(self, seg: _Segment) -> int:
-        """The tick (from the segment's start) where the shifted support's ZMP ends."""
-        active = np.flatnonzero(np.any(seg.masks != 0.0, axis=1))
-        return int(active[-1]) + 1 if active.size else 0
-
     def _next_segment(self) -> None:
         seg = self._seg
+        self._feet_now = seg.feet[seg.n].copy()  # the segment's end: where the next starts
         if seg.kind == "land":
             self._seg = self._stand_segment(seg.index + 1, self.tick)
             self._command = None
@@ -416,7 +409,7 @@ class RunningPatternGenerator:
         target = 0.0 if self._stopping else cmd.speed_m_s
         step = self.p.max_speed_change_m_s
         self._speed = min(max(target, self._speed - step), self._speed + step)
-        if self._stopping and self._speed == 0.0 and seg.kind == "run" and self._was_in_place:
+        if self._stopping and self._speed == 0.0 and seg.kind == "run" and seg.speed == 0.0:
             self._begin(self._land_segment(seg.index + 1, self.tick, support))
         else:
             self._begin(self._run_segment(seg.index + 1, self.tick, support, self._speed))
@@ -427,15 +420,11 @@ class RunningPatternGenerator:
             A, b = _zoh(seg.stiffness, self.dt)
             self._transitions = {key: (A, b, self._products(A, b))}  # the latest timing only
         seg.A, seg.b, seg.products = self._transitions[key]
+        active = np.flatnonzero(np.any(seg.masks != 0.0, axis=1))  # the shifted support
+        seg.support_end = int(active[-1]) + 1 if active.size else 0
         self._seg = seg
         self._solve_boundary(seg, 0)
         self._m_virtual_acted = False
-        self.steps.append({"foot": ("left", "right")[seg.support], "kind": seg.kind,
-                           "start_s": self.time_s, "speed_m_s": self._speed})
-
-    @property
-    def _was_in_place(self) -> bool:
-        return self.steps[-1]["speed_m_s"] == 0.0 if self.steps else True
 
     def _cycle(self, speed: float) -> RunningCycle:
         """The cyclic gait at ``speed`` with the command's timing (built once per speed and
@@ -624,7 +613,7 @@ class RunningPatternGenerator:
                         feet, contact, phase, landing, target, rows, False,
                         np.array([p.zmp_shift_max_m]), np.zeros((1, 2)), swing=swing,
                         swing_apex_s=0.5 * (cmd.flight_s + n * dt) - cmd.flight_s,
-                        support_end=n_ss)
+                        speed=speed)
 
     def _land_segment(self, index: int, start_tick: int, support: int) -> _Segment:
         p, cmd, dt = self.p, self._command, self.dt

@@ -7,17 +7,18 @@ from conftest import balance_loop
 
 from gait.running_generator import RunCommand
 from gait.step_plan import MoveCommand
+from wbc.app.plots import write_plots
 from wbc.app.runner import run_scenario
 from wbc.app.scenario import apply_overrides, load_scenario
 
 
-def test_run_in_place_short_has_flights_and_lands_on_its_plan():
+def test_run_in_place_short_has_flights_and_lands_on_its_plan(tmp_path):
     """4 s: the launch and 8 running steps, each with a flight of at least 50 ms (both
     soles unloaded in the simulator), no fall, no QP failure, the feet within 2 cm of their
     planned landing points and the CoM within 2 cm of the gait's."""
     scenario = apply_overrides(load_scenario("run-in-place"),
                                ["duration_s=4.0", "criteria.min_steps=8"])
-    result = run_scenario(scenario)
+    result = run_scenario(scenario, out_dir=tmp_path)
     s = result.summary
     assert result.passed, s["criteria"]
     assert not s["fell"] and s["qp_failures"] == 0
@@ -27,6 +28,8 @@ def test_run_in_place_short_has_flights_and_lands_on_its_plan():
     assert running["peak_vertical_force_bw"] > 1.5  # a running gait's, not a walk's
     for step in s["steps"]:
         assert step["landing_error_m"] < 0.02
+    # Fig. 15's traces: written for a run with flights
+    assert tmp_path / "running.png" in write_plots(tmp_path)
 
 
 def test_variable_gains_in_the_loop_drop_k_v_in_flight():

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from models import ModelError
-from wbc.app.summary import criteria_lines
+from wbc.app.summary import criteria_lines, running_lines
 from wbc.errors import WbcError
 
 __all__ = ["main"]
@@ -127,6 +127,8 @@ def _print_summary(summary: dict[str, Any]) -> None:
             print("responded       " + ", then ".join(
                 f"{name} {t * 1000:.0f} ms" for name, t in walking["response_order_s"])
                   + " after the push")
+    for k, line in enumerate(running_lines(summary)):
+        print(f"{'running' if k == 0 else '':16s}{line}")
     for line in criteria_lines(summary):
         print(f"  {line}")
 

@@ -31,7 +31,8 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
 from wbc.app.log import load_log
-from wbc.app.summary import CONTACT_FZ_N, FLIGHT_PHASE, detect_steps
+from wbc.app.summary import (CONTACT_FZ_N, FLIGHT_PHASE, detect_steps, measured_flights,
+                             true_runs)
 from wbc.errors import ConfigError
 
 __all__ = ["balance_figure", "footprints_figure", "jumping_pendulum_figure",
@@ -187,10 +188,13 @@ def _push_intervals(log: dict[str, np.ndarray]) -> list[tuple[float, float]]:
 
 def _intervals(time_s: np.ndarray, on: np.ndarray) -> list[tuple[float, float]]:
     """(start, end) times of the runs of True in ``on``; a run ends one sample later."""
-    on = np.asarray(on, dtype=bool)
-    edges = np.flatnonzero(np.diff(np.r_[False, on, False].astype(int)))
+    return _times(time_s, true_runs(on))
+
+
+def _times(time_s: np.ndarray, runs: list[tuple[int, int]]) -> list[tuple[float, float]]:
+    """(start, end) times of tick runs (end exclusive); a run ends one sample later."""
     dt = float(time_s[1] - time_s[0]) if time_s.size > 1 else 0.0
-    return [(float(time_s[a]), float(time_s[b - 1]) + dt) for a, b in zip(edges[::2], edges[1::2])]
+    return [(float(time_s[a]), float(time_s[b - 1]) + dt) for a, b in runs]
 
 
 def _shade(axes, intervals: list[tuple[float, float]], color: str, label: str | None) -> None:
@@ -341,26 +345,17 @@ def balance_figure(log: dict[str, np.ndarray], summary: dict[str, Any]) -> Figur
 
 # --- running.png (Fig. 15) ----------------------------------------------------------------------
 
-def _plot_wheel_model_zmp_moment(ax: Axes, log: dict[str, np.ndarray]) -> None:
-    """The flywheel moment of model ZMP control (Nm): the QP's M_wheel, what the support
-    polygon left to the flywheel (Fig. 15's bottom trace)."""
-    _xy(ax, log["time_s"], log["m_wheel"], "M_wheel")
-    _finish(ax, f"{_sym('M_wheel')}\n(Nm)")
-
-
 def running_figure(log: dict[str, np.ndarray], summary: dict[str, Any]) -> Figure:
     """Fig. 15's traces of a run with flight phases, over time (s): the upper body's
     inclination error against upright (deg; true and estimated), the flywheel angle (deg,
     the upper body's pitch and minus its roll) and the flywheel moment from model ZMP
-    control (Nm); the measured flights (both soles unloaded) shaded."""
-    rows = (_plot_inclination, _plot_flywheel_angle, _plot_wheel_model_zmp_moment)
+    control (Nm); the measured flights (:func:`wbc.app.summary.measured_flights`) shaded."""
+    rows = (_plot_inclination, _plot_flywheel_angle, _plot_wheel_moment)  # Fig. 15's rows
     fig = Figure(figsize=(11, 1.6 * len(rows) + 1.2), dpi=DPI, layout="constrained")
     axes = fig.subplots(len(rows), 1, sharex=True, squeeze=False)[:, 0]
     for ax, row in zip(axes, rows):
         row(ax, log)
-    fz = log["contact_force_world"][:, :, 2]
-    flights = _intervals(log["time_s"], np.all(fz < CONTACT_FZ_N, axis=1))
-    _shade(axes, flights, FLIGHT_COLOR, "flight")
+    _shade(axes, _times(log["time_s"], measured_flights(log)[0]), FLIGHT_COLOR, "flight")
     axes[0].legend(loc="center left", bbox_to_anchor=(1.005, 0.5), fontsize="small",
                    frameon=False)
     axes[-1].set_xlabel("time (s)")

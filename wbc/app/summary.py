@@ -11,9 +11,10 @@ from typing import Any
 import numpy as np
 
 from gait.lipm import GRAVITY_M_S2
+from gait.phases import PHASES
 
 __all__ = ["criteria_lines", "detect_steps", "gait_step_changes", "response_order",
-           "running_statistics",
+           "measured_flights", "running_lines", "running_statistics", "true_runs",
            "split_statistics", "summarize", "walking_statistics"]
 
 CONTACT_FZ_N = 20.0
@@ -113,8 +114,8 @@ def summarize(log: dict[str, np.ndarray], fell: bool, params: dict[str, Any],
     return summary
 
 
-FLIGHT_PHASE = 4
-"""The gait phase code of a planned flight (:data:`gait.phases.PHASES`)."""
+FLIGHT_PHASE = PHASES.index("flight")
+"""The gait phase code of a planned flight (the log's ``gait_phase``)."""
 
 MIN_FLIGHT_S = 0.01
 """Both soles unloaded for less than this (s) is a bounce, not a flight."""
@@ -123,21 +124,40 @@ FLIGHT_MATCH_S = 0.05
 """A measured flight belongs to a planned one it overlaps within this (s) either side."""
 
 
-def _intervals(mask: np.ndarray) -> list[tuple[int, int]]:
+def true_runs(mask: np.ndarray) -> list[tuple[int, int]]:
     """(start, end) index pairs of the runs of True in ``mask`` (end exclusive)."""
-    edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(np.int8), 0]))
+    edges = np.flatnonzero(np.diff(np.r_[0, np.asarray(mask).astype(np.int8), 0]))
     return list(zip(edges[::2].tolist(), edges[1::2].tolist()))
+
+
+def measured_flights(log: dict[str, np.ndarray]) -> tuple[list[tuple[int, int]], int]:
+    """The flight each planned flight (a running step's) got: the longest stretch with both
+    soles below ``CONTACT_FZ_N`` that overlaps it, extended by ``FLIGHT_MATCH_S`` either side
+    (a foot that scuffs the ground mid-flight splits the stretch: the step keeps the longer
+    part), stretches shorter than ``MIN_FLIGHT_S`` being bounces, not flights. Returns their
+    (start, end) ticks and how many finished running steps had none."""
+    time_s = log["time_s"]
+    dt = float(np.median(np.diff(time_s))) if time_s.size > 1 else 0.0
+    air = np.all(log["contact_force_world"][:, :, 2] < CONTACT_FZ_N, axis=1)
+    min_ticks = max(round(MIN_FLIGHT_S / dt), 1) if dt > 0 else 1
+    stretches = [(a, b) for a, b in true_runs(air) if b < time_s.size and b - a >= min_ticks]
+    margin = round(FLIGHT_MATCH_S / dt) if dt > 0 else 0
+    flights, missing = [], 0
+    for a, b in true_runs(log["gait_phase"] == FLIGHT_PHASE):
+        overlapping = [(c, e) for c, e in stretches if c < b + margin and e > a - margin]
+        if overlapping:
+            flights.append(max(overlapping, key=lambda ce: ce[1] - ce[0]))
+        elif b < time_s.size:  # a running step whose flight the robot did not make
+            missing += 1
+    return flights, missing
 
 
 def running_statistics(log: dict[str, np.ndarray], params: dict[str, Any]) -> dict[str, Any]:
     """How a run with flight phases went (paper Sec. VIII-B, Fig. 15).
 
-    Each planned flight (a running step's) gets the longest stretch with both soles below
-    ``CONTACT_FZ_N`` that overlaps it, extended by ``FLIGHT_MATCH_S`` either side (a foot
-    that scuffs the ground mid-flight splits the stretch: the step keeps the longer part;
-    none: the step had no flight, 0 s); stretches shorter than ``MIN_FLIGHT_S`` are bounces,
-    not flights. ``flights`` counts the steps with one, ``steps_without_flight`` those without;
-    the supports are the stretches between two flights. The inclination
+    The flights are :func:`measured_flights`: ``flights`` counts the running steps with one,
+    ``steps_without_flight`` those without; the supports are the stretches between two
+    flights. The inclination
     error is the upper body's inclination (true: the simulator's; estimated: the
     controller's tilt) against upright, the desired one, over the running ticks (from the
     first planned flight's support to the last flight's landing); the flywheel angle is the
@@ -146,26 +166,14 @@ def running_statistics(log: dict[str, np.ndarray], params: dict[str, Any]) -> di
     time_s = log["time_s"]
     dt = float(np.median(np.diff(time_s))) if time_s.size > 1 else 0.0
     fz = log["contact_force_world"][:, :, 2]
-    planned = log["gait_phase"] == FLIGHT_PHASE
-    air = np.all(fz < CONTACT_FZ_N, axis=1)
-    # a bounce of a landing foot or the last flicker of a lifting one is not a flight
-    min_ticks = max(round(MIN_FLIGHT_S / dt), 1) if dt > 0 else 1
-    stretches = [(a, b) for a, b in _intervals(air) if b < time_s.size and b - a >= min_ticks]
-    margin = round(FLIGHT_MATCH_S / dt) if dt > 0 else 0
-    flights, missing = [], 0
-    for a, b in _intervals(planned):
-        overlapping = [(c, e) for c, e in stretches if c < b + margin and e > a - margin]
-        if overlapping:
-            flights.append(max(overlapping, key=lambda ce: ce[1] - ce[0]))
-        elif b < time_s.size:  # a running step whose flight the robot did not make
-            missing += 1
+    flights, missing = measured_flights(log)
     out: dict[str, Any] = {"flights": len(flights), "steps_without_flight": missing}
     if not flights:
         return out
     flight_s = np.array([(b - a) * dt for a, b in flights])
     support_s = np.array([(flights[i + 1][0] - flights[i][1]) * dt
                           for i in range(len(flights) - 1)])
-    plan = _intervals(planned)
+    plan = true_runs(log["gait_phase"] == FLIGHT_PHASE)
     rows = slice(max(plan[0][0] - round(float(params.get("gait.step_s", 0.36)) / dt), 0),
                  flights[-1][1])
     weight = float(np.median(fz.sum(axis=1)[:round(0.3 / dt)]))  # standing still first
@@ -334,6 +342,22 @@ def split_statistics(log: dict[str, np.ndarray]) -> dict[str, Any]:
         err = log["m_act"] - log["m_cmpl"]
         stats["cmpl_tracking_rms_nm"] = [float(v) for v in np.sqrt(np.nanmean(err**2, axis=0))]
     return stats
+
+
+def running_lines(summary: dict) -> list[str]:
+    """The running table of a run's summary (:func:`running_statistics`) as text: none
+    without a flight."""
+    r = summary.get("running", {})
+    if not r.get("flights"):
+        return []
+    line = (f"{r['flights']} flights ({r['steps_without_flight']} steps without): "
+            f"{r['flight_s_min'] * 1e3:.0f} ms shortest, {r['flight_s_mean'] * 1e3:.0f} ms mean; "
+            f"top speed {r.get('speed_kmh_max', math.nan):.2f} km/h; peak vertical force "
+            f"{r['peak_vertical_force_bw']:.2f} x weight")
+    incline = (f"inclination {r['inclination_error_deg_max']:.1f} deg max, "
+               f"{r['inclination_error_deg_rms']:.1f} deg rms; gains {r['gains']}; "
+               f"{len(r.get('landing_changes', []))} landing changes")
+    return [line, incline]
 
 
 def criteria_lines(summary: dict) -> list[str]:

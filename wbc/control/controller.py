@@ -59,6 +59,14 @@ _RUN_KEYS = {f.name for f in fields(RunningParams)} - {
 _PHASE_INDEX = {name: i for i, name in enumerate(PHASES)}
 
 
+def _typed(value):
+    """A scenario value as a generator setting: a bool as it is, a list as a tuple of floats,
+    anything else as a float."""
+    if isinstance(value, bool):
+        return value
+    return tuple(float(x) for x in value) if isinstance(value, (list, tuple)) else float(value)
+
+
 def _pattern_options(options: dict) -> dict:
     """Walking pattern-generator settings from a scenario's ``gait`` table (robot facts
     excluded: the controller takes those from its model); raises :class:`ConfigError` naming
@@ -67,14 +75,7 @@ def _pattern_options(options: dict) -> dict:
     if unknown:
         raise ConfigError(f"unknown gait generator settings {unknown}; valid: "
                           f"{sorted(_GAIT_KEYS | _LIMIT_KEYS | _RUN_KEYS)}")
-    options = {k: v for k, v in options.items() if k in _GAIT_KEYS | _LIMIT_KEYS}
-
-    def typed(value):
-        if isinstance(value, bool):
-            return value
-        return tuple(float(x) for x in value) if isinstance(value, (list, tuple)) else float(value)
-
-    out = {k: typed(v) for k, v in options.items() if k in _GAIT_KEYS}
+    out = {k: _typed(v) for k, v in options.items() if k in _GAIT_KEYS}
     limits = {k: float(v) for k, v in options.items() if k in _LIMIT_KEYS}
     if limits:
         out["limits"] = StepLimits(**limits)
@@ -83,8 +84,7 @@ def _pattern_options(options: dict) -> dict:
 
 def _running_options(options: dict) -> dict:
     """Running pattern-generator settings from a scenario's ``gait`` table."""
-    return {k: tuple(float(x) for x in v) if isinstance(v, (list, tuple)) else float(v)
-            for k, v in options.items() if k in _RUN_KEYS}
+    return {k: _typed(v) for k, v in options.items() if k in _RUN_KEYS}
 
 
 def _flat_pose(pose: pin.SE3) -> pin.SE3:
@@ -187,8 +187,8 @@ class BalanceController:
             if self.gait.running:
                 raise RuntimeError("start_walking() while running: stop_walking() first, "
                                    "and walk once the run has come to stand")
-            self.gait = self._walking_generator(self.gait.x, self.gait.time_s,
-                                                self.gait.xdot)
+            ref = self.gait.reference()
+            self.gait = self._walking_generator(ref.com_m[:2], ref.time_s, ref.com_vel_m_s[:2])
         self.gait.start(command, first_swing, com_shift_m=self.pendulum.x,
                         com_vel_shift_m_s=self.pendulum.xdot)
         self.pendulum.reset()
@@ -206,10 +206,10 @@ class BalanceController:
                                width_m=float(np.linalg.norm(feet[0, :2] - feet[1, :2])),
                                max_length_m=self._step_limits().max_length_m,
                                **self.running_options)
-        before = self.gait
+        before = self.gait.reference()  # its model's CoM (the walking one's is not its pendulum)
         self.gait = RunningPatternGenerator(
-            params, self.dt, feet, before.x + self.pendulum.x, before.xdot + self.pendulum.xdot,
-            time_s=before.time_s)
+            params, self.dt, feet, before.com_m[:2] + self.pendulum.x,
+            before.com_vel_m_s[:2] + self.pendulum.xdot, time_s=before.time_s)
         self.pendulum.reset()
         self.gait.start(command, first_support)
 
@@ -561,7 +561,8 @@ class BalanceController:
         # the support polygon's bound on M_cmpl (Sec. IV): vertical force x distance to the edge;
         # in flight there is none (no force, no moment)
         support = dyn.corner_points[self._corner_active, :2]
-        if support.shape[0]:
+        airborne = not support.shape[0]
+        if not airborne:
             lo_xy = support.min(axis=0) + p.zmp_margin_m - self.zmp_des
             hi_xy = support.max(axis=0) - p.zmp_margin_m - self.zmp_des
         else:
@@ -583,15 +584,14 @@ class BalanceController:
             p.wheel_moment_max_nm)
         wheel_lo = np.minimum(wheel_lo, m_wheel_return)
         wheel_hi = np.maximum(wheel_hi, m_wheel_return)
-        if not support.shape[0]:
+        if airborne:
             # in flight the upper body's turning is the legs' reaction (the angular momentum
             # is conserved): a hard range would make it fight them and swing the feet off
             # their landing points (80 mm/s backward at every touchdown, measured)
             wheel_lo, wheel_hi = np.full(2, -np.inf), np.full(2, np.inf)
 
         # the model pendulum's horizontal force stays within friction of the planned vertical
-        # force: running, it shrinks with it and is zero in flight, where the flywheel alone
-        # can take what the ground does not
+        # force: running, it shrinks with it and is zero in flight
         force_ratio = getattr(self.gait, "vertical_force_ratio", None)
         pend_limit = self._pend_limit
         if force_ratio is not None and p.model_zmp:
@@ -599,7 +599,7 @@ class BalanceController:
             qp.bounds["pendulum"].update(-pend_limit, pend_limit)
         m_pend_stab = self.pendulum.stabilizing_moment()
         split_target = m_stab
-        if not support.shape[0]:
+        if airborne:
             # in flight nothing moves the CoM: no ground force, and a flywheel moment only
             # turns the upper body against the legs (the whole body's angular momentum is
             # conserved), which would swing the feet off their landing points; the upper

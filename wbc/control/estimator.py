@@ -348,14 +348,14 @@ class KinematicInertialEstimator:
         self._last_time = None
         self._q = pin.neutral(robot.model)
         self._frames = ([robot.imu_frame, robot.upper_body_frame]
-                        + [f.sole_center for f in robot.feet] + [f.ft_sensor for f in robot.feet])
+                        + [f.sole_center for f in robot.feet])
         self._v = np.zeros(robot.nv)
         self._vel_imu_world = None
         self._acc_imu_world = np.zeros(3)
         self._q_rel = pin.neutral(robot.model)
         self._v_rel = np.zeros(robot.nv)
         self._rot_base = np.eye(3)
-        self._com_flight = None  # in flight: the CoM's (position, velocity), world
+        self._com_flight = None  # in flight: the CoM's position, world
         self._com_vel_forces = None  # the CoM velocity carried by the measured forces, world
         self._flat_state = None  # the last loaded tick's base rotation, rates and joints
         self._weight_n = robot.mass_kg * GRAVITY_M_S2
@@ -450,7 +450,7 @@ class KinematicInertialEstimator:
         if dt > 0:
             self._carry_com_velocity(measurement, rot_base, omega_world, lin_world, total, dt)
         if total == 0.0 and dt > 0:  # in flight: the CoM is ballistic, the base follows it
-            q[:3], lin_world = self._ballistic_base(rot_base, omega_world, lin_world, dt)
+            q[:3], lin_world = self._ballistic_base(rot_base, omega_world, dt)
         else:
             self._com_flight = None
         for k, r in landed:  # touchdown or settling: anchor where this tick's base puts it
@@ -478,46 +478,47 @@ class KinematicInertialEstimator:
         taken from the leg kinematics while the feet carry more than ``flat_load_ratio`` of
         the weight (the soles flat and loaded: the kinematics hold), carried by the
         measured forces from there, through a lift-off whose rolling sole the kinematics
-        take for a moving base (50 mm/s at 6 km/h, measured: 4 mm of drift per flight)."""
+        take for a moving base (at 6 km/h the base's velocity just after lift-off was 60 mm/s
+        off, 1.2 mm of drift a flight; carried, 42 mm/s and 0.8 mm)."""
         if total_fz_n >= self.flat_load_ratio * self._weight_n:
             # remembered, and turned into a CoM velocity only when the load drops
             self._flat_state = (rot_base, omega_world, base_vel_world, self._q_rel.copy(),
                                 self._v_rel.copy())
             self._com_vel_forces = None
             return
-        if self._com_vel_forces is None and self._flat_state is not None:
-            rot, omega, base_vel, q_rel, v_rel = self._flat_state
-            pin.centerOfMass(self.robot.model, self.data, q_rel, v_rel)
-            c_rel = rot @ self.data.com[0]
-            self._com_vel_forces = base_vel + cross3(omega, c_rel) + rot @ self.data.vcom[0]
+        model, data = self.robot.model, self.data
+        force = np.zeros(3)  # in flight none (the sensors read only their soles' inertia)
+        if total_fz_n > 0.0:  # this tick's joints, before the flat tick's are put in data
+            for foot, ft in zip(self.robot.feet, (measurement.ft_left, measurement.ft_right)):
+                pin.updateFramePlacement(model, data, foot.ft_sensor)
+                force += rot_base @ (data.oMf[foot.ft_sensor].rotation @ ft.force_n)
         if self._com_vel_forces is None:
-            return
-        force = np.zeros(3)
-        for foot, ft in zip(self.robot.feet, (measurement.ft_left, measurement.ft_right)):
-            force += rot_base @ (self.data.oMf[foot.ft_sensor].rotation @ ft.force_n)
+            if self._flat_state is None:  # never flat and loaded yet: the kinematics as they are
+                pin.centerOfMass(model, data, self._q_rel, self._v_rel)
+                rot, omega, base_vel = rot_base, omega_world, base_vel_world
+            else:
+                rot, omega, base_vel, q_rel, v_rel = self._flat_state
+                pin.centerOfMass(model, data, q_rel, v_rel)
+            c_rel = rot @ data.com[0]
+            self._com_vel_forces = base_vel + cross3(omega, c_rel) + rot @ data.vcom[0]
         self._com_vel_forces = self._com_vel_forces + dt * (
             force / self.robot.mass_kg + np.array([0.0, 0.0, -GRAVITY_M_S2]))
 
-    def _ballistic_base(self, rot_base: np.ndarray, omega_world: np.ndarray,
-                        coasting_m_s: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """In flight no foot tells where the base is, but the centre of mass falls freely:
-        from the last estimate at lift-off it is integrated under gravity alone, and the base
-        (position and world velocity, m and m/s) is where the legs put it relative to the
-        CoM (the joints' share of the CoM's position and velocity, with the base fixed)."""
+    def _ballistic_base(self, rot_base: np.ndarray, omega_world: np.ndarray, dt: float
+                        ) -> tuple[np.ndarray, np.ndarray]:
+        """In flight no foot tells where the base is, but the centre of mass falls freely at
+        the velocity :meth:`_carry_com_velocity` carries (gravity alone now), from where the
+        last estimate put it at lift-off; the base (position and world velocity, m and m/s)
+        is where the legs put it relative to the CoM (the joints' share of the CoM's position
+        and velocity, with the base fixed)."""
         model, data = self.robot.model, self.data
         pin.centerOfMass(model, data, self._q_rel, self._v_rel)
         c_rel, cdot_rel = rot_base @ data.com[0], rot_base @ data.vcom[0]
-        joint_share = cross3(omega_world, c_rel) + cdot_rel
-        if self._com_flight is None:  # lift-off: the CoM where the last estimate puts it,
-            # moving as the measured forces carried it since the foot was last flat
-            velocity = (self._com_vel_forces if self._com_vel_forces is not None
-                        else coasting_m_s + joint_share)
-            self._com_flight = (self._q[:3] + c_rel, velocity)
-        com, com_vel = self._com_flight
-        com_vel = com_vel + np.array([0.0, 0.0, -GRAVITY_M_S2 * dt])
-        com = com + com_vel * dt
-        self._com_flight = (com, com_vel)
-        return com - c_rel, com_vel - joint_share
+        com_vel = self._com_vel_forces
+        if self._com_flight is None:  # lift-off: the CoM where the last estimate puts it
+            self._com_flight = self._q[:3] + c_rel
+        self._com_flight = self._com_flight + com_vel * dt
+        return self._com_flight - c_rel, com_vel - (cross3(omega_world, c_rel) + cdot_rel)
 
     def _stance_imu_rate(self, rot_imu_rel: np.ndarray, omega_imu_rel: np.ndarray,
                          fz: np.ndarray, contact: np.ndarray) -> np.ndarray | None:
