@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections import deque
 from dataclasses import dataclass
 
 import mujoco
@@ -20,6 +21,7 @@ from models import ModelError, ModelFileNotFoundError, RobotSpec, get_robot_spec
 from wbc.control.measurement import ForceTorque, GroundTruth, Measurement
 from wbc.control.robot_model import RobotModel
 from wbc.errors import ConfigError
+from wbc.sim.model_errors import ModelErrors, apply_model_errors
 from wbc.sim.push import Push
 from wbc.sim.state_map import StateMap
 
@@ -190,6 +192,8 @@ class Simulator:
         gravity: set to ``False`` for zero-gravity tests.
         imu_noise: errors added to the gyro and accelerometer readings, or ``None`` for the
             exact readings MuJoCo computes.
+        model_errors: how the simulated robot differs from the nominal one the controller
+            knows (masses, friction, torque limits, six-axis sensor bias, latency).
     """
 
     def __init__(
@@ -203,11 +207,19 @@ class Simulator:
         pushes: tuple[Push, ...] = (),
         gravity: bool = True,
         imu_noise: ImuNoise | None = None,
+        model_errors: ModelErrors | None = None,
     ):
         self.spec = spec
         self.imu_noise = imu_noise
         self._imu_rng = None if imu_noise is None else np.random.default_rng(imu_noise.seed)
         self.model = load_mujoco_model(spec, bush=bush, timestep_s=timestep_s)
+        self.model_errors = model_errors or ModelErrors()
+        if self.model_errors.changes_model:
+            apply_model_errors(self.model, self.model_errors)
+        self._ft_bias = (np.array(self.model_errors.ft_force_bias_n),
+                         np.array(self.model_errors.ft_torque_bias_nm))
+        self._pending_torques: deque[np.ndarray] = deque()  # the latency's queue
+        self.diverged = False  # the physics went non-finite (see step)
         if not gravity:
             self.model.opt.gravity[:] = 0.0
         self.data = mujoco.MjData(self.model)
@@ -271,6 +283,8 @@ class Simulator:
     def reset(self, q: np.ndarray, v: np.ndarray | None = None) -> None:
         """Put the robot in Pinocchio configuration ``q`` (velocity ``v``, default zero)."""
         mujoco.mj_resetData(self.model, self.data)
+        self._pending_torques.clear()
+        self.diverged = False
         if self.imu_noise is not None:
             self._imu_rng = np.random.default_rng(self.imu_noise.seed)
         self.data.qpos[:] = self.state_map.qpos_from_q(q, self.data.qpos)
@@ -294,7 +308,8 @@ class Simulator:
             # MuJoCo reports the force the sole exerts on its parent; the ground reaction
             # felt by the foot is its negative.
             f, t = ids[f"{side}_force"], ids[f"{side}_torque"]
-            return ForceTorque(force_n=-s[f : f + 3].copy(), torque_nm=-s[t : t + 3].copy())
+            return ForceTorque(force_n=self._ft_bias[0] - s[f : f + 3],
+                               torque_nm=self._ft_bias[1] - s[t : t + 3])
 
         return Measurement(
             time_s=float(d.time),
@@ -393,15 +408,34 @@ class Simulator:
 
     def step(self, torque_nm: np.ndarray, n_steps: int | None = None) -> None:
         """Hold ``torque_nm`` (controller joint order) for one control period (or ``n_steps``
-        physics steps). Non-finite torques are never sent: they are replaced by zero."""
+        physics steps). Non-finite torques are never sent: they are replaced by zero. With a
+        latency of k ticks (:class:`ModelErrors`) the torque sent is the one given k calls
+        earlier (the first one until then)."""
         ctrl = np.zeros(self.model.nu)
         torque = np.where(np.isfinite(torque_nm), torque_nm, 0.0)
+        if latency := self.model_errors.latency_ticks:
+            queue = self._pending_torques
+            while len(queue) < latency:
+                queue.append(torque)
+            queue.append(torque)
+            torque = queue.popleft()
         ctrl[self._actuator_dof] = torque
         self.data.ctrl[:] = ctrl
+        bad = self._instability_warnings()
         for _ in range(self.steps_per_tick if n_steps is None else n_steps):
             self._apply_pushes()
             mujoco.mj_step(self.model, self.data)
         mujoco.mj_forward(self.model, self.data)  # sensors at the new state
+        # MuJoCo resets a simulation whose state went non-finite or huge (and says so only
+        # in warning counters): the state after such a step is not the robot's
+        if self._instability_warnings() != bad or not np.isfinite(self.data.qpos).all():
+            self.diverged = True
+
+    _INSTABILITY = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                    mujoco.mjtWarning.mjWARN_BADQACC)
+
+    def _instability_warnings(self) -> int:
+        return sum(int(self.data.warning[w].number) for w in self._INSTABILITY)
 
     def actuator_torque_limits(self) -> np.ndarray:
         """Torque limit (Nm) per controller joint, as the simulator enforces it."""
