@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -23,13 +24,23 @@ class TickLog:
     Args:
         expected_rows: rows to reserve at the first append (the run's tick count, if known);
             the log grows beyond it when needed.
+        spill_dir: a directory to stream the log to: each key's full blocks are appended to
+            a raw file there (``KEY.f64``) and the block is reused, so the log's memory stays
+            at one block of :attr:`SPILL_BLOCK_ROWS` rows however long the run;
+            :meth:`arrays` then returns read-only memory maps of those files.
 
     ``units`` maps a key to its unit string; it is saved with the arrays under ``__units__``.
     """
 
     MIN_BLOCK_ROWS = 1024
+    SPILL_BLOCK_ROWS = 2000
 
-    def __init__(self, expected_rows: int | None = None) -> None:
+    def __init__(self, expected_rows: int | None = None, spill_dir: Path | None = None) -> None:
+        self.spill_dir = None if spill_dir is None else Path(spill_dir)
+        if self.spill_dir is not None:
+            self.spill_dir.mkdir(parents=True, exist_ok=True)
+            expected_rows = self.SPILL_BLOCK_ROWS
+        self._spilled_rows = 0  # rows already written to the spill files
         self.units: dict[str, str] = {}
         self.n_rows = 0
         self._expected = max(int(expected_rows), 1) if expected_rows else self.MIN_BLOCK_ROWS
@@ -84,6 +95,15 @@ class TickLog:
         raise ValueError(f"log row {self.n_rows} does not fit the log")  # not reached
 
     def _new_block(self) -> None:
+        if self.spill_dir is not None:
+            if self._block_rows:
+                self._spill()
+            else:
+                self._block = {key: np.empty((self.SPILL_BLOCK_ROWS, *self._shapes[key]))
+                               for key in self._block}
+                self._block_rows = self.SPILL_BLOCK_ROWS
+            self._row = 0
+            return
         if self._block_rows:
             for key, block in self._block.items():
                 self._done[key].append(block)
@@ -91,11 +111,25 @@ class TickLog:
         self._block = {key: np.empty((rows, *self._shapes[key])) for key in self._block}
         self._block_rows, self._row = rows, 0
 
+    def _spill(self) -> None:
+        """Append the current block's written rows to the spill files."""
+        for key, block in self._block.items():
+            with (self.spill_dir / f"{key}.f64").open("ab") as f:
+                block[:self._row].tofile(f)
+        self._spilled_rows += self._row
+        self._row = 0
+
     def arrays(self) -> dict[str, np.ndarray]:
         """The columns, ``(n_rows, *shape)`` float arrays, read-only (they share memory with
-        the log: copy one to change it)."""
+        the log, or map its spill files: copy one to change it)."""
         if not self.n_rows:
             return {}
+        if self.spill_dir is not None:
+            if self._row:
+                self._spill()
+            return {key: np.memmap(self.spill_dir / f"{key}.f64", dtype=np.float64, mode="r",
+                                   shape=(self.n_rows, *shape))
+                    for key, shape in self._shapes.items()}
         if self._done[next(iter(self._done))]:  # join the blocks into one, once
             n = self.n_rows
             self._block = {key: np.concatenate([*self._done[key], block[:self._row]])
@@ -110,8 +144,15 @@ class TickLog:
         return out
 
     def save(self, path: Path) -> None:
+        """Write the log as a compressed ``.npz`` (numpy writes each array in buffered
+        chunks: a streamed log is not read into memory whole)."""
         path.parent.mkdir(parents=True, exist_ok=True)
         np.savez_compressed(path, __units__=np.array(json.dumps(self.units)), **self.arrays())
+
+    def discard_spill(self) -> None:
+        """Remove the spill files (maps already returned by :meth:`arrays` stay valid)."""
+        if self.spill_dir is not None:
+            shutil.rmtree(self.spill_dir, ignore_errors=True)
 
 
 def load_log(path: Path) -> tuple[dict[str, np.ndarray], dict[str, str]]:

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["RunResult"]
+__all__ = ["RunInterrupted", "RunResult"]
 
 
 @dataclass
@@ -19,3 +19,12 @@ class RunResult:
     summary: dict[str, Any]
     log: dict[str, np.ndarray]
     passed: bool
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a run, raised once the run so far has been summarized (its summary says
+    ``"interrupted": true``) and, with an output directory, written; ``result`` holds it."""
+
+    def __init__(self, result: RunResult):
+        super().__init__("run interrupted")
+        self.result = result

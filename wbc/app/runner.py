@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -16,17 +17,18 @@ import numpy as np
 
 from wbc.app.jumping import run_jumping_pendulum
 from wbc.app.log import TickLog
-from wbc.app.result import RunResult
+from wbc.app.result import RunInterrupted, RunResult
 from wbc.app.scenario import SCHEDULE_KEYS, GaitSchedule, Scenario, flat_keys
 from wbc.app.summary import summarize
 from wbc.control.joint_pd import JointPdController
 from wbc.control.report import report_row
 from wbc.control.robot_model import RobotModel
 from wbc.errors import ConfigError
-from wbc.sim import ImuNoise, Simulator, SoleBush, VideoRecorder
+from wbc.sim import ImuNoise, ModelErrors, Simulator, SoleBush, VideoRecorder
+from wbc.sim.model_errors import SIM_KEYS
 
-__all__ = ["GaitDriver", "RunResult", "TickObserver", "check_criteria", "finish_run",
-           "has_fallen", "run_scenario", "tick_row"]
+__all__ = ["GaitDriver", "RunInterrupted", "RunResult", "TickObserver", "check_criteria",
+           "check_out_dir", "finish_run", "has_fallen", "run_scenario", "tick_row"]
 
 FALL_INCLINATION_DEG = 45.0
 FALL_COM_HEIGHT_RATIO = 0.6
@@ -124,6 +126,35 @@ def _imu_noise(sim_params: dict[str, Any]) -> ImuNoise | None:
     return ImuNoise(**{_IMU_KEYS[k]: v for k, v in given.items()})
 
 
+def _model_errors(sim_params: dict[str, Any]) -> ModelErrors | None:
+    """The simulated robot's errors from the ``[sim]`` table's keys of
+    :data:`wbc.sim.model_errors.SIM_KEYS` (``None`` without any: the nominal robot)."""
+    given = {k: v for k, v in sim_params.items() if k in SIM_KEYS}
+    if not given:
+        return None
+    for key, value in given.items():  # one at a time, so that the error names the key
+        try:
+            ModelErrors(**{SIM_KEYS[key]: value})
+        except ConfigError as exc:
+            raise ConfigError(f"sim.{key}={value!r}: {exc}") from None
+    return ModelErrors(**{SIM_KEYS[k]: v for k, v in given.items()})
+
+
+def check_out_dir(out_dir: Path) -> Path:
+    """``out_dir``, created and checked writable, or a :class:`ConfigError` naming it: a bad
+    output path is refused before anything is simulated."""
+    out_dir = Path(out_dir)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        probe = out_dir / f".write-test-{os.getpid()}"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError(f"cannot write to the output directory {str(out_dir)!r}: "
+                          f"{exc.strerror or exc}") from None
+    return out_dir
+
+
 def run_scenario(
     scenario: Scenario,
     out_dir: Path | None = None,
@@ -134,12 +165,19 @@ def run_scenario(
 ) -> RunResult:
     """Simulate ``scenario`` closed loop; write ``log.npz`` and ``summary.json`` to ``out_dir``.
 
+    With ``out_dir`` (checked writable before the simulation starts) the log streams to
+    disk as the run goes (:class:`TickLog`'s ``spill_dir``), so a long run's memory stays
+    flat. Ctrl-C ends the run at the tick it came in: what ran is summarized (``"interrupted":
+    true``), written, and :class:`RunInterrupted` raised with it.
+
     Args:
         solver: QP solver name for controllers that solve QPs (``None``: proxqp).
         progress: called as ``progress(time_s, duration_s)`` once per simulated 0.1 s.
         observers: each gets every tick's log row (a viewer draws from them).
         video: an ``.mp4`` file to render the run into (offscreen, MuJoCo's renderer).
     """
+    if out_dir is not None:
+        out_dir = check_out_dir(out_dir)
     if scenario.controller == "jumping-pendulum":  # a reduced model: no robot, no MuJoCo
         return run_jumping_pendulum(scenario, out_dir)
     spec = scenario.robot_spec()
@@ -152,6 +190,7 @@ def run_scenario(
         bush=_bush(sim_params),
         pushes=scenario.pushes(),
         imu_noise=_imu_noise(sim_params),
+        model_errors=_model_errors(sim_params),
     )
     schedule = scenario.gait_schedule
     controller = _make_controller(scenario, robot, sim, solver)
@@ -164,7 +203,8 @@ def run_scenario(
     controller.reset(sim.measure())
 
     n_ticks = round(scenario.duration_s / sim.control_period_s)
-    log = TickLog(expected_rows=n_ticks)
+    log = TickLog(expected_rows=n_ticks,
+                  spill_dir=None if out_dir is None else out_dir / ".log-stream")
     log.units.update(_UNITS)
     driver = GaitDriver(schedule)
     recorder = VideoRecorder(sim, video) if video is not None else None
@@ -175,13 +215,21 @@ def run_scenario(
         if recorder is not None:
             recorder.close()
 
-    return finish_run(scenario, log, loop.fell, out_dir, solver, controller=controller,
-                      real_time_factor=loop.real_time_factor)
+    try:
+        result = finish_run(scenario, log, loop.fell, out_dir, solver, controller=controller,
+                            real_time_factor=loop.real_time_factor,
+                            interrupted=loop.interrupted, diverged=loop.diverged)
+    finally:
+        log.discard_spill()
+    if loop.interrupted:
+        raise RunInterrupted(result)
+    return result
 
 
 def finish_run(scenario: Scenario, log: TickLog, fell: bool, out_dir: Path | None = None,
                solver: str | None = None, *, controller=None,
-               real_time_factor: float | None = None) -> RunResult:
+               real_time_factor: float | None = None, interrupted: bool = False,
+               diverged: bool = False) -> RunResult:
     """Summarize a run's log, check the scenario's criteria and, with ``out_dir``, write
     ``log.npz`` and ``summary.json`` there.
 
@@ -191,6 +239,8 @@ def finish_run(scenario: Scenario, log: TickLog, fell: bool, out_dir: Path | Non
             running summaries (without them the summary has none).
         real_time_factor: simulated seconds per wall-clock second of the closed loop, if
             measured (the summary's ``real_time_factor``).
+        interrupted: the run was stopped early (Ctrl-C): the summary says so and it has not
+            passed. diverged: the physics went non-finite (counted as a fall).
     """
     arrays = log.arrays()
     summary = summarize(arrays, fell, flat_keys(scenario.tree),
@@ -201,8 +251,13 @@ def finish_run(scenario: Scenario, log: TickLog, fell: bool, out_dir: Path | Non
         summary["solver"] = solver
     if real_time_factor is not None:
         summary["real_time_factor"] = real_time_factor
+    if interrupted:
+        summary["interrupted"] = True
+    if diverged:
+        summary["diverged"] = True
     summary["criteria"] = check_criteria(scenario.criteria, summary, arrays)
-    passed = (not fell) and all(c["passed"] for c in summary["criteria"].values())
+    passed = (not fell and not interrupted
+              and all(c["passed"] for c in summary["criteria"].values()))
     summary["passed"] = passed
     if out_dir is not None:
         out_dir = Path(out_dir)
@@ -238,9 +293,13 @@ def tick_row(sim: Simulator, meas, command, controller, controller_s: float) -> 
 
 
 def has_fallen(row: dict[str, Any], com_height0_m: float) -> bool:
-    """The upper body tilted past 45 deg, or the CoM sank below 60 % of its standing height."""
-    return (row["inclination_deg"] > FALL_INCLINATION_DEG
-            or row["com_world"][2] < FALL_COM_HEIGHT_RATIO * com_height0_m)
+    """The upper body tilted past 45 deg, or the CoM sank below 60 % of its standing height,
+    or the simulated state is not finite (the physics diverged: the robot is lost)."""
+    inclination, com = row["inclination_deg"], row["com_world"]
+    if not (math.isfinite(inclination) and np.isfinite(com).all()):
+        return True
+    return (inclination > FALL_INCLINATION_DEG
+            or com[2] < FALL_COM_HEIGHT_RATIO * com_height0_m)
 
 
 @dataclass(frozen=True)
@@ -248,6 +307,8 @@ class _LoopResult:
     fell: bool
     wall_s: float  # wall-clock time from the first tick's start to the last tick's end
     simulated_s: float  # simulated time over the same ticks
+    interrupted: bool = False  # Ctrl-C ended it
+    diverged: bool = False  # the physics went non-finite
 
     @property
     def real_time_factor(self) -> float | None:
@@ -261,9 +322,21 @@ def _loop(scenario: Scenario, sim: Simulator, controller, driver: GaitDriver, lo
     """The closed loop, tick by tick: whether the robot fell, and how long the loop took
     against the time it simulated (the ticks only: start-up and the summary excluded)."""
     report_every = max(1, round(0.1 / sim.control_period_s))
-    clock, append, fell = time.perf_counter, log.append, False
+    clock = time.perf_counter
     sim_start = sim.time_s
     start = clock()
+    try:
+        fell = _ticks(scenario, sim, controller, driver, log.append, n_ticks, com_height0,
+                      progress, observers, recorder, report_every)
+    except KeyboardInterrupt:
+        return _LoopResult(False, clock() - start, sim.time_s - sim_start, interrupted=True)
+    return _LoopResult(fell, clock() - start, sim.time_s - sim_start, diverged=sim.diverged)
+
+
+def _ticks(scenario, sim, controller, driver, append, n_ticks, com_height0, progress,
+           observers, recorder, report_every) -> bool:
+    """Run the ticks; whether the robot fell (the loop's last tick, then)."""
+    clock = time.perf_counter
     for tick in range(n_ticks):
         meas = sim.measure()
         driver.update(controller, meas.time_s)
@@ -275,13 +348,12 @@ def _loop(scenario: Scenario, sim: Simulator, controller, driver: GaitDriver, lo
             observer.on_tick(row)
         if recorder is not None:
             recorder.capture()
-        if has_fallen(row, com_height0):
-            fell = True  # the tick that fell is not stepped: it simulated nothing
-            break
+        if has_fallen(row, com_height0) or sim.diverged:
+            return True  # the tick that fell is not stepped: it simulated nothing
         sim.step(command.torque_nm)
         if progress is not None and tick % report_every == 0:
             progress(sim.time_s, scenario.duration_s)
-    return _LoopResult(fell, clock() - start, sim.time_s - sim_start)
+    return False
 
 
 def _recovery_time_s(log: dict[str, np.ndarray], threshold_deg: float, after_s: float) -> float:

@@ -14,6 +14,7 @@ import math
 import tomllib
 from dataclasses import MISSING, dataclass, fields
 from importlib import resources
+from pathlib import Path
 from typing import Any
 
 from gait.cadence import stance_knee_for_step, step_duration_for_speed
@@ -24,6 +25,8 @@ from models import RobotSpec, get_robot_spec
 from wbc.control.balance_params import BalanceParams
 from wbc.control.robot_model import RobotModel
 from wbc.errors import ConfigError, UnknownScenarioError
+from wbc.sim.model_errors import SIM_KEYS, ModelErrors
+from wbc.sim.simulator import ImuNoise
 from wbc.sim.push import Push
 
 __all__ = ["SCHEDULE_KEYS", "GaitSchedule", "Scenario", "apply_overrides", "available_scenarios",
@@ -239,14 +242,24 @@ def available_scenarios() -> dict[str, str]:
 
 
 def load_scenario(name: str) -> Scenario:
-    """The named scenario; raises :class:`UnknownScenarioError` listing the valid names."""
-    entry = resources.files("wbc.app.scenarios").joinpath(f"{name}.toml")
-    if not entry.is_file():
-        raise UnknownScenarioError(
-            f"unknown scenario {name!r}; available: {', '.join(available_scenarios())}"
-        )
-    tree = tomllib.loads(entry.read_text())
-    _validate(tree, entry.name)
+    """The named scenario, or the scenario file ``name`` if it ends in ``.toml`` (a user's
+    own, in the packaged ones' format); raises :class:`UnknownScenarioError` listing the
+    valid names, and a :class:`ConfigError` naming the file and line of malformed TOML."""
+    if name.endswith(".toml"):
+        entry = Path(name)
+        if not entry.is_file():
+            raise UnknownScenarioError(f"no scenario file {name!r}")
+    else:
+        entry = resources.files("wbc.app.scenarios").joinpath(f"{name}.toml")
+        if not entry.is_file():
+            raise UnknownScenarioError(
+                f"unknown scenario {name!r}; available: {', '.join(available_scenarios())}"
+            )
+    try:
+        tree = tomllib.loads(entry.read_text())
+    except tomllib.TOMLDecodeError as exc:  # its message gives the line and column
+        raise ConfigError(f"{entry}: malformed TOML: {exc}") from None
+    _validate(tree, str(entry) if name.endswith(".toml") else entry.name)
     return Scenario(tree)
 
 
@@ -257,6 +270,10 @@ def _validate(tree: dict[str, Any], source: str) -> None:
     for key in ("name", "controller", "duration_s"):
         if key not in tree:
             raise ConfigError(f"{source}: missing key {key!r}")
+    duration = tree["duration_s"]
+    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not (
+            math.isfinite(duration) and duration > 0):
+        raise ConfigError(f"{source}: duration_s={duration!r}: expected a number of seconds > 0")
     if "push" in tree:
         _push_from_table(tree["push"], source)
     if "gait" in tree:
@@ -314,6 +331,12 @@ def _settable_defaults(scenario: Scenario) -> dict[str, Any]:
             out[f"controller_params.{f.name}"] = f.default
         for f in fields(Push):  # any scenario can be pushed (force 0: no push)
             out[f"push.{f.name}"] = f.default
+        # and simulated with model errors and IMU errors
+        defaults = {key: ModelErrors.__dataclass_fields__[name].default
+                    for key, name in SIM_KEYS.items()}
+        defaults.update({f"imu_{f.name}": f.default for f in fields(ImuNoise)})
+        for key, default in defaults.items():
+            out[f"sim.{key}"] = list(default) if isinstance(default, tuple) else default
     if scenario.gait:
         for cls in (PatternParams, StepLimits, RunningParams):
             for f in fields(cls):
@@ -322,6 +345,8 @@ def _settable_defaults(scenario: Scenario) -> dict[str, Any]:
                     out[f"gait.{f.name}"] = list(default) if isinstance(default, tuple) else default
         out["gait.min_knee_deg"] = MIN_KNEE_DEG
         out["gait.double_support_s"] = MoveCommand.double_support_s
+        out["gait.lateral_kmh"] = 0.0
+        out["gait.turn_deg_s"] = 0.0
         if scenario.gait.get("mode") == "run":
             out["gait.walk_run_kmh"] = RunCommand.walk_run_speed_m_s
     return out

@@ -101,6 +101,10 @@ def summarize(log: dict[str, np.ndarray], fell: bool, params: dict[str, Any],
     }
     if "m_stab" in log:
         summary["split"] = split_statistics(log)
+    if "est_q" in log and time_s.size:
+        # the state estimate's base position against the truth (leg odometry drifts)
+        error = np.linalg.norm(log["est_q"][:, :3] - log["q"][:, :3], axis=1)
+        summary["estimate_drift_m"] = {"final": float(error[-1]), "max": float(np.max(error))}
     if "gait_phase" in log and np.any(log["gait_phase"] == FLIGHT_PHASE):
         summary["running"] = running_statistics(log, params)
         if landing_changes is not None:
