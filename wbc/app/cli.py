@@ -156,7 +156,7 @@ def _robot_option(p: argparse.ArgumentParser) -> None:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from wbc.app.runner import run_scenario
+    from wbc.app.runner import RunInterrupted, check_out_dir, run_scenario
     from wbc.app.scenario import apply_overrides, load_scenario
 
     scenario = apply_overrides(load_scenario(args.name), args.set or [])
@@ -165,15 +165,26 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         check_solver_name(args.solver)
     _check_output_paths(args, scenario)
-    out_dir = Path(args.out) if args.out else Path("runs") / scenario.name
+    out_dir = check_out_dir(Path(args.out) if args.out else Path("runs") / scenario.name)
     server = viewer = None
     try:
         if args.viewer == "meshcat" or args.record:
             server, viewer = _start_viewer(args, scenario, out_dir)
-        with _progress_bar(args, scenario) as progress:
-            result = run_scenario(scenario, out_dir=out_dir, solver=args.solver,
-                                  progress=progress, observers=[viewer] if viewer else [],
-                                  video=Path(args.video) if args.video else None)
+        try:
+            with _progress_bar(args, scenario) as progress:
+                result = run_scenario(scenario, out_dir=out_dir, solver=args.solver,
+                                      progress=progress, observers=[viewer] if viewer else [],
+                                      video=Path(args.video) if args.video else None)
+        except RunInterrupted as stop:
+            summary = stop.result.summary
+            if args.json:
+                print(json.dumps(summary))
+            else:
+                _print_summary(summary)
+            print(f"interrupted at t = {summary.get('duration_s', 0.0):.3f} s: wrote the run so "
+                  f"far to {out_dir / 'log.npz'} and {out_dir / 'summary.json'}",
+                  file=sys.stderr)
+            return 130
         if viewer is not None:
             viewer.close()
             if viewer.live:
@@ -330,27 +341,9 @@ def _cmd_bench_gait(args: argparse.Namespace) -> int:
     return 0
 
 
-def _capture_bound_for(scenario) -> Any:
-    """The N-step capture bound of the scenario's robot (feet, step limits, step times)."""
-    from gait.generator import PatternParams
-    from gait.step_plan import StepLimits
-    from wbc.app.ablation import capture_bound
-    from wbc.control.robot_model import RobotModel
-
-    robot = RobotModel(scenario.robot_spec())
-    gait = scenario.gait
-    default_ss = PatternParams.__dataclass_fields__["min_single_support_s"].default
-    limits = StepLimits(**{k: float(v) for k, v in gait.items()
-                           if k in StepLimits.__dataclass_fields__})
-    t_min = float(gait.get("min_single_support_s", default_ss)) + float(
-        gait.get("double_support_s", 0.1))
-    return capture_bound(robot.mass_kg, float(robot.com_world(robot.nominal_configuration())[2]),
-                         0.5 * float(robot.sole_size_m()[0]), limits.max_length_m, t_min,
-                         float(scenario.tree["push"]["duration_s"])), limits.max_length_m, t_min
-
-
 def _cmd_ablation(args: argparse.Namespace) -> int:
     from wbc.app.ablation import VARIANTS, run_variant, search_variant
+    from wbc.app.capture import scenario_capture_bound
     from wbc.app.scenario import apply_overrides, load_scenario
 
     scenario = apply_overrides(load_scenario(args.name), args.set or [])
@@ -379,7 +372,7 @@ def _cmd_ablation(args: argparse.Namespace) -> int:
                      f"({row['largest_recovered_n'] * duration:.1f} Ns), fails at "
                      f"{row['first_failed_n']:.0f} N after {len(row['runs'])} runs"
                      if "runs" in row else ""), flush=True)
-    bound, l_max, t_min = _capture_bound_for(scenario)
+    bound, l_max, t_min = scenario_capture_bound(scenario)
     if args.json:
         print(json.dumps({"scenario": scenario.name, "variants": rows,
                           "capture_bound": {"steps": bound.steps, "d_m": bound.d_m,
@@ -392,6 +385,42 @@ def _cmd_ablation(args: argparse.Namespace) -> int:
     print("|---|---|---|---|")
     for n, d, j, f in zip(bound.steps, bound.d_m, bound.impulse_ns, bound.force_n):
         print(f"| {n} | {d:.3f} | {j:.1f} | {f:.0f} |")
+    return 0
+
+
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from wbc.app.campaign import band_table, run_campaign
+
+    out_dir = Path(args.out) if args.out else Path("campaigns") / args.name
+    vary = args.vary.split(",") if args.vary else []
+    with tqdm(total=args.samples, desc=f"campaign {args.name}", unit="run",
+              disable=args.json or None, file=sys.stderr) as bar:
+        result = run_campaign(args.name, args.samples, args.seed, out_dir,
+                              assignments=args.set or [], vary=vary, workers=args.workers,
+                              scheduler=args.scheduler, max_bound_ratio=args.max_bound_ratio,
+                              progress=lambda n: bar.update(1))
+    counts = result.counts()
+    if args.json:
+        print(json.dumps({**counts, "interrupted": result.interrupted,
+                          "out": str(result.out_dir),
+                          "bands_0_step": band_table(result.rows, 0),
+                          "bands_1_step": band_table(result.rows, 1)}))
+    else:
+        print(f"{counts['samples']} runs in {result.out_dir / 'runs.csv'} ({counts['ran']} "
+              f"run now, {counts['reused']} reused): {counts['recovered']} recovered, "
+              f"{counts['fell']} fell, {counts['errors']} raised")
+        for steps in (0, 1):
+            print(f"recovered by push force over the direction's {steps}-step capture bound:")
+            for band in band_table(result.rows, steps):
+                print(f"  {band['from']:.1f}-{band['to']:.1f}: {band['recovered']} of "
+                      f"{band['runs']} ({100 * band['fraction']:.1f} %)" if band["runs"] else
+                      f"  {band['from']:.1f}-{band['to']:.1f}: no runs")
+    if result.interrupted:
+        print(f"interrupted: {counts['samples']} of {args.samples} runs kept; run the same "
+              "command again to finish", file=sys.stderr)
+        return 130
     return 0
 
 
@@ -468,6 +497,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-search", action="store_true", help="only the scenario's own force")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.set_defaults(func=_cmd_ablation)
+
+    p = sub.add_parser("campaign", help="many random pushes on a scenario, on a Dask cluster")
+    p.add_argument("name", help="a push scenario, e.g. push-in-place or stand-push")
+    p.add_argument("--samples", type=int, required=True, help="runs in the campaign")
+    p.add_argument("--seed", type=int, default=0, help="the draws' seed (default 0)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="a scenario setting for every run (repeatable)")
+    _robot_option(p)
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, help="LocalCluster worker processes "
+                       "(default: one per core)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="a running Dask scheduler, e.g. tcp://10.0.0.2:8786")
+    p.add_argument("--vary", metavar="LIST", help="also draw model and sensor errors: "
+                   "comma-separated of mass, com, friction, imu, ft, latency, torque, or model "
+                   "(all)")
+    p.add_argument("--max-bound-ratio", type=float, default=1.0, metavar="R",
+                   help="forces drawn up to R times the direction's 1-step capture bound "
+                        "(default 1)")
+    p.add_argument("--out", help="campaign directory (default campaigns/NAME); a rerun on it "
+                   "runs only what is missing")
+    p.add_argument("--json", action="store_true", help="print the counts as one JSON object")
+    p.set_defaults(func=_cmd_campaign)
     return parser
 
 
@@ -478,6 +530,9 @@ def main(argv: list[str] | None = None) -> int:
     except (WbcError, ModelError) as exc:
         print(f"wbc: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # before a run started or after it ended: nothing to keep
+        print("wbc: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -1,0 +1,124 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The capture bounds of a scenario's robot: how hard a push its feet and steps can take.
+
+:func:`scenario_capture_bound` is the N-step bound of the linear inverted pendulum
+(:func:`wbc.app.ablation.capture_bound`) for a push from behind, as the ablation prints it.
+:class:`DirectionalBound` generalizes it to a push from any direction: the centre of pressure
+reaches as far as the support polygon's edge in the push's direction (its support function)
+and a step as far as the step limits allow in that direction.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from gait.generator import PatternParams
+from gait.lipm import GRAVITY_M_S2
+from gait.step_plan import StepLimits
+from wbc.app.ablation import CaptureBound, capture_bound
+from wbc.app.scenario import Scenario
+from wbc.control.robot_model import RobotModel
+
+__all__ = ["DirectionalBound", "scenario_capture_bound", "support_distance"]
+
+
+def support_distance(points_xy: np.ndarray, center_xy: np.ndarray, direction_rad: float) -> float:
+    """How far (m) the convex hull of ``points_xy`` (k, 2) reaches from ``center_xy`` along
+    the unit vector at ``direction_rad``: its support function, ``max_i (p_i - c) . u``."""
+    u = np.array([math.cos(direction_rad), math.sin(direction_rad)])
+    return float(np.max((np.asarray(points_xy) - center_xy) @ u))
+
+
+def _step_setting(scenario: Scenario) -> tuple[StepLimits, float]:
+    """The scenario's step limits and shortest step (single support + double support, s)."""
+    gait = scenario.gait
+    default_ss = PatternParams.__dataclass_fields__["min_single_support_s"].default
+    limits = StepLimits(**{k: float(v) for k, v in gait.items()
+                           if k in StepLimits.__dataclass_fields__})
+    t_min = float(gait.get("min_single_support_s", default_ss)) + float(
+        gait.get("double_support_s", 0.1))
+    return limits, t_min
+
+
+def scenario_capture_bound(scenario: Scenario) -> tuple[CaptureBound, float, float]:
+    """The N-step capture bound of the scenario's robot for a push from behind (r_max the
+    sole's half-length), with the step length ``l_max`` (m) and shortest step ``t_min`` (s)
+    it used."""
+    robot = RobotModel(scenario.robot_spec())
+    limits, t_min = _step_setting(scenario)
+    bound = capture_bound(robot.mass_kg, float(robot.com_world(robot.nominal_configuration())[2]),
+                          0.5 * float(robot.sole_size_m()[0]), limits.max_length_m, t_min,
+                          float(scenario.tree["push"]["duration_s"]))
+    return bound, limits.max_length_m, t_min
+
+
+@dataclass(frozen=True)
+class DirectionalBound:
+    """The 0-step and 1-step capture bounds of a robot at rest for a push in any direction
+    (LIPM, Koolen et al., IJRR 2012, Eq. 26; the direction is where the push goes, 0 deg =
+    forward, +90 deg = to the robot's left).
+
+    The capture point may move ``d_0(u)`` from the CoM's ground point before the centre of
+    pressure can no longer hold it: the support function of the support polygon in direction
+    ``u`` (both soles standing; one sole, about its centre, walking, the single support being
+    the weaker stance). One step adds ``l(u) e^{-w t_min}``, ``l(u) = l_x |u_x| + l_y |u_y|``
+    the step limits' reach (the step length, and the lateral step beyond the nominal width),
+    from one sole: ``d_1 = max(d_0, r(u) + l(u) e^{-w t_min})`` with ``r(u)`` one sole's
+    reach. The push's impulse ``m w d`` over its duration gives the force.
+
+    Attributes:
+        mass_kg, omega_rad_s: the pendulum (``w = sqrt(g / z_CoM)``).
+        stance_xy: corners (k, 2) of the polygon behind ``d_0``, about the CoM's ground point.
+        sole_xy: one sole's corners (4, 2) about its centre.
+        step_reach_m: (l_x, l_y); step_decay: ``e^{-w t_min}``; push_duration_s.
+    """
+
+    mass_kg: float
+    omega_rad_s: float
+    stance_xy: np.ndarray
+    sole_xy: np.ndarray
+    step_reach_m: tuple[float, float]
+    step_decay: float
+    push_duration_s: float
+
+    @classmethod
+    def for_scenario(cls, scenario: Scenario, push_duration_s: float | None = None
+                     ) -> DirectionalBound:
+        """The bound of the scenario's robot in its nominal stance, with its step limits
+        (standing if it has no gait table, else walking)."""
+        robot = RobotModel(scenario.robot_spec())
+        q0 = robot.nominal_configuration()
+        com = robot.com_world(q0)
+        corners = robot.corner_positions_world(q0)[:, :2]
+        n = corners.shape[0] // 2
+        sole = corners[:n] - corners[:n].mean(axis=0)
+        stance = corners - com[:2] if not scenario.gait else sole
+        limits, t_min = _step_setting(scenario)
+        omega = math.sqrt(GRAVITY_M_S2 / float(com[2]))
+        duration = (float(scenario.tree.get("push", {}).get("duration_s", 0.1))
+                    if push_duration_s is None else push_duration_s)
+        return cls(robot.mass_kg, omega, stance, sole,
+                   (limits.max_length_m, limits.max_lateral_m), math.exp(-omega * t_min),
+                   duration)
+
+    def distance_m(self, direction_deg: float, steps: int) -> float:
+        """``d_0`` or ``d_1`` (m) for a push toward ``direction_deg``."""
+        a = math.radians(direction_deg)
+        d0 = support_distance(self.stance_xy, np.zeros(2), a)
+        if steps == 0:
+            return d0
+        if steps != 1:
+            raise ValueError(f"steps={steps}: only the 0-step and 1-step bounds are defined")
+        reach = (self.step_reach_m[0] * abs(math.cos(a))
+                 + self.step_reach_m[1] * abs(math.sin(a)))
+        return max(d0, support_distance(self.sole_xy, np.zeros(2), a)
+                   + reach * self.step_decay)
+
+    def force_n(self, direction_deg: float, steps: int) -> float:
+        """The push force (N) over ``push_duration_s`` whose impulse moves the capture point
+        of the robot at rest ``distance_m`` away."""
+        return (self.mass_kg * self.omega_rad_s * self.distance_m(direction_deg, steps)
+                / self.push_duration_s)
