@@ -90,3 +90,39 @@ def test_log_without_the_needed_keys_is_a_config_error_naming_it(tmp_path):
     with pytest.raises(ConfigError, match="inclination_deg") as info:
         write_plots(tmp_path)
     assert str(tmp_path / "log.npz") in str(info.value)
+
+
+def test_a_campaign_directory_gets_its_capability_map(tmp_path):
+    """A campaign of hand-made rows: the map's cells hold the fraction of their runs
+    recovered, and a directory without runs is refused naming it."""
+    import csv
+    import json
+
+    from wbc.app.campaign import COLUMNS
+    from wbc.app.campaign_plot import capability_map_figure, load_campaign
+
+    out = tmp_path / "camp"
+    out.mkdir()
+    (out / "campaign.json").write_text(json.dumps(
+        {"scenario": "stand-push", "robot": "biped130", "set": [], "seed": 0, "vary": []}))
+    with pytest.raises(ConfigError, match="no finished runs"):
+        load_campaign(out)
+    rows = []
+    for i, (force, direction, ok) in enumerate([(50, 10, True), (55, 12, False),
+                                                (300, 100, False), (20, 200, True)]):
+        row = dict.fromkeys(COLUMNS, "")
+        row.update(sample=i, force_n=force, direction_deg=direction, bound0_n=200,
+                   bound1_n=350, recovered=ok, fell=not ok)
+        rows.append(row)
+    with (out / "runs.csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=COLUMNS)
+        writer.writeheader()
+        writer.writerows(rows)
+    meta, loaded = load_campaign(out)
+    fig = capability_map_figure(meta, loaded)
+    cells = fig.axes[0].collections[0].get_array()
+    values = sorted(float(v) for v in cells.compressed())
+    assert values == [0.0, 0.5, 1.0]  # (50 N, 55 N) share a cell: one of two recovered
+    assert [p.name for p in write_plots(out)] == ["capability_map.png"]
+    with pytest.raises(ConfigError, match="not a campaign directory"):
+        load_campaign(tmp_path)

@@ -69,6 +69,11 @@ def write_plots(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
     """
     run_dir = Path(run_dir)
     out_dir = run_dir if out_dir is None else Path(out_dir)
+    if (run_dir / "campaign.json").is_file():  # a push campaign (wbc campaign)
+        from wbc.app.campaign_plot import capability_map_figure, load_campaign
+
+        figures = {"capability_map.png": capability_map_figure(*load_campaign(run_dir))}
+        return _write_figures(figures, out_dir)
     summary, log = _load_run(run_dir)
     log_path = run_dir / "log.npz"
     if _is_jumping_run(summary, log):
@@ -86,6 +91,10 @@ def write_plots(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
             figures["footprints.png"] = footprints_figure(log, summary)
         if all(k in log for k in RUNNING_KEYS) and np.any(log["gait_phase"] == FLIGHT_PHASE):
             figures["running.png"] = running_figure(log, summary)
+    return _write_figures(figures, out_dir)
+
+
+def _write_figures(figures: dict[str, Figure], out_dir: Path) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     for name, fig in figures.items():
