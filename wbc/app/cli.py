@@ -457,7 +457,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("plot", help="write the paper-style figures (PNG) of a run")
-    p.add_argument("dir", help="a run directory (log.npz and summary.json), e.g. runs/push-in-place")
+    p.add_argument("dir", help="a run directory (log.npz and summary.json), e.g. "
+                   "runs/push-in-place, or a campaign directory (its capability map)")
     p.add_argument("--out", help="where to write the PNGs (default: the run directory)")
     p.set_defaults(func=_cmd_plot)
 

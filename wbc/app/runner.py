@@ -24,7 +24,7 @@ from wbc.control.joint_pd import JointPdController
 from wbc.control.report import report_row
 from wbc.control.robot_model import RobotModel
 from wbc.errors import ConfigError
-from wbc.sim import ImuNoise, ModelErrors, Simulator, SoleBush, VideoRecorder
+from wbc.sim import FailingSolver, ImuNoise, ModelErrors, Simulator, SoleBush, VideoRecorder
 from wbc.sim.model_errors import SIM_KEYS
 
 __all__ = ["GaitDriver", "RunInterrupted", "RunResult", "TickObserver", "check_criteria",
@@ -191,9 +191,15 @@ def run_scenario(
         pushes=scenario.pushes(),
         imu_noise=_imu_noise(sim_params),
         model_errors=_model_errors(sim_params),
+        faults=(fault,) if (fault := scenario.fault()) is not None else (),
     )
     schedule = scenario.gait_schedule
     controller = _make_controller(scenario, robot, sim, solver)
+    if fault is not None and fault.kind == "qp_fail":
+        if not hasattr(controller, "solver"):
+            raise ConfigError(f"scenario {scenario.name!r}: fault.kind='qp_fail' needs a "
+                              "controller that solves QPs")
+        controller.solver = FailingSolver(controller.solver, fault, lambda: sim.time_s)
     if schedule is not None and not hasattr(controller, "start_walking"):
         raise ConfigError(f"scenario {scenario.name!r}: controller {scenario.controller!r} "
                           "cannot walk (its gait table needs the balance controller)")

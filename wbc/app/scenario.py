@@ -25,6 +25,7 @@ from models import RobotSpec, get_robot_spec
 from wbc.control.balance_params import BalanceParams
 from wbc.control.robot_model import RobotModel
 from wbc.errors import ConfigError, UnknownScenarioError
+from wbc.sim.faults import Fault
 from wbc.sim.model_errors import SIM_KEYS, ModelErrors
 from wbc.sim.simulator import ImuNoise
 from wbc.sim.push import Push
@@ -33,7 +34,7 @@ __all__ = ["SCHEDULE_KEYS", "GaitSchedule", "Scenario", "apply_overrides", "avai
            "flat_keys", "load_scenario"]
 
 _TOP_KEYS = {"name", "description", "robot", "controller", "duration_s"}
-_TABLES = {"sim", "push", "criteria", "controller_params", "gait"}
+_TABLES = {"sim", "push", "criteria", "controller_params", "gait", "fault"}
 ON_ROBOT = "on_robot"
 """A scenario's table of per-robot settings: ``[on_robot.g1]`` holds dotted keys (``"push.
 force_n" = 27.0``) applied when the scenario runs on that robot, before any ``--set``: how the
@@ -230,6 +231,13 @@ class Scenario:
             return ()
         return (_push_from_table(table, self.name),)
 
+    def fault(self) -> Fault | None:
+        """The ``[fault]`` table's fault, or ``None`` without one (or with an empty kind)."""
+        table = self.tree.get("fault")
+        if not table or not table.get("kind"):
+            return None
+        return fault_from_table(table, self.name)
+
 
 def available_scenarios() -> dict[str, str]:
     """Scenario names and their one-line descriptions."""
@@ -276,8 +284,22 @@ def _validate(tree: dict[str, Any], source: str) -> None:
         raise ConfigError(f"{source}: duration_s={duration!r}: expected a number of seconds > 0")
     if "push" in tree:
         _push_from_table(tree["push"], source)
+    if "fault" in tree:
+        fault_from_table(tree["fault"], source)
     if "gait" in tree:
         GaitSchedule.from_table(tree["gait"], source)
+
+
+def fault_from_table(table: dict[str, Any], source: str) -> Fault:
+    """The ``[fault]`` table as a :class:`Fault` (a :class:`ConfigError` naming ``source``)."""
+    valid = set(Fault.__dataclass_fields__)
+    unknown = sorted(set(table) - valid)
+    if unknown:
+        raise ConfigError(f"{source}: unknown fault keys {unknown}; valid: {sorted(valid)}")
+    try:
+        return Fault(**table)
+    except ConfigError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
 
 
 def _push_from_table(table: dict[str, Any], source: str) -> Push:
@@ -331,6 +353,8 @@ def _settable_defaults(scenario: Scenario) -> dict[str, Any]:
             out[f"controller_params.{f.name}"] = f.default
         for f in fields(Push):  # any scenario can be pushed (force 0: no push)
             out[f"push.{f.name}"] = f.default
+        for f in fields(Fault):  # and be given a fault (kind "": none)
+            out[f"fault.{f.name}"] = f.default
         # and simulated with model errors and IMU errors
         defaults = {key: ModelErrors.__dataclass_fields__[name].default
                     for key, name in SIM_KEYS.items()}

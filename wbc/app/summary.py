@@ -101,6 +101,8 @@ def summarize(log: dict[str, np.ndarray], fell: bool, params: dict[str, Any],
     }
     if "m_stab" in log:
         summary["split"] = split_statistics(log)
+    if "sensor_faults" in log and time_s.size:  # non-finite readings the controller replaced
+        summary["sensor_faults"] = int(np.nanmax(log["sensor_faults"]))
     if "est_q" in log and time_s.size:
         # the state estimate's base position against the truth (leg odometry drifts)
         error = np.linalg.norm(log["est_q"][:, :3] - log["q"][:, :3], axis=1)

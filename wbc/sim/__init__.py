@@ -11,6 +11,7 @@ import sys
 if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
     os.environ.setdefault("MUJOCO_GL", "egl")
 
+from wbc.sim.faults import FailingSolver, Fault
 from wbc.sim.model_errors import ModelErrors
 from wbc.sim.push import Push
 from wbc.sim.simulator import (
@@ -26,6 +27,7 @@ from wbc.sim.state_map import StateMap
 from wbc.sim.video import VideoError, VideoRecorder
 
 __all__ = [
-    "ImuNoise", "LoadedRobot", "ModelErrors", "Push", "Simulator", "SoleBush", "StateMap", "VideoError",
+    "FailingSolver", "Fault", "ImuNoise", "LoadedRobot", "ModelErrors", "Push", "Simulator",
+    "SoleBush", "StateMap", "VideoError",
     "VideoRecorder", "load_mujoco_model", "load_robot", "state_map_for",
 ]

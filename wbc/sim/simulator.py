@@ -21,6 +21,7 @@ from models import ModelError, ModelFileNotFoundError, RobotSpec, get_robot_spec
 from wbc.control.measurement import ForceTorque, GroundTruth, Measurement
 from wbc.control.robot_model import RobotModel
 from wbc.errors import ConfigError
+from wbc.sim.faults import Fault
 from wbc.sim.model_errors import ModelErrors, apply_model_errors
 from wbc.sim.push import Push
 from wbc.sim.state_map import StateMap
@@ -194,6 +195,7 @@ class Simulator:
             exact readings MuJoCo computes.
         model_errors: how the simulated robot differs from the nominal one the controller
             knows (masses, friction, torque limits, six-axis sensor bias, latency).
+        faults: sensor faults to inject into the measurements (:class:`wbc.sim.faults.Fault`).
     """
 
     def __init__(
@@ -208,6 +210,7 @@ class Simulator:
         gravity: bool = True,
         imu_noise: ImuNoise | None = None,
         model_errors: ModelErrors | None = None,
+        faults: tuple[Fault, ...] = (),
     ):
         self.spec = spec
         self.imu_noise = imu_noise
@@ -220,6 +223,7 @@ class Simulator:
                          np.array(self.model_errors.ft_torque_bias_nm))
         self._pending_torques: deque[np.ndarray] = deque()  # the latency's queue
         self.diverged = False  # the physics went non-finite (see step)
+        self.faults = tuple(faults)
         if not gravity:
             self.model.opt.gravity[:] = 0.0
         self.data = mujoco.MjData(self.model)
@@ -311,7 +315,7 @@ class Simulator:
             return ForceTorque(force_n=self._ft_bias[0] - s[f : f + 3],
                                torque_nm=self._ft_bias[1] - s[t : t + 3])
 
-        return Measurement(
+        measurement = Measurement(
             time_s=float(d.time),
             joint_pos_rad=d.qpos[sm.mj_qpos_index].copy(),
             joint_vel_rad_s=d.qvel[sm.mj_dof_index].copy(),
@@ -320,6 +324,9 @@ class Simulator:
             ft_left=ft("left"),
             ft_right=ft("right"),
         )
+        for fault in self.faults:
+            measurement = fault.corrupt(measurement)
+        return measurement
 
     def truth(self) -> GroundTruth:
         """Ground-truth state, for logging and checks only."""
