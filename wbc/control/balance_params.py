@@ -51,6 +51,11 @@ class BalanceParams:
         wheel_bound_horizon_s: horizon of the flywheel's angle and rate range as moment
             bounds (s).
         fallback_hold_ticks: failed ticks that reuse the last good torques before damping.
+        gyro_jump_max_rad_s, gyro_reject_max_ticks: a gyro reading that differs from the
+            last one accepted by more than this on an axis (rad/s in one tick: 1000 rad/s^2 at
+            1 kHz, four times the largest change seen running and landing) is a spike and the
+            last one accepted is used, for at most this many ticks in a row (a real change
+            that fast is then taken).
         fallback_kp_nm_rad, fallback_kd_nms_rad: the damped posture hold after that.
         touchdown_force_n, touchdown_height_m: a descending swing foot planned lower than
             this height whose sensor reads more than this vertical force has landed early.
@@ -96,6 +101,8 @@ class BalanceParams:
     joint_acc_max_rad_s2: float = 500.0
     wheel_bound_horizon_s: float = 0.2
     fallback_hold_ticks: int = 20
+    gyro_jump_max_rad_s: float = 1.0
+    gyro_reject_max_ticks: int = 20
     fallback_kp_nm_rad: float = 300.0
     fallback_kd_nms_rad: float = 20.0
     touchdown_force_n: float = 20.0
@@ -143,6 +150,7 @@ class BalanceParams:
                                   f"{getattr(self, name)!r}")
         for name in ("f_min_n", "yaw_gamma_m", "zmp_margin_m", "cmpl_limit_m",
                      "cmpl_feedback_gain", "cmpl_feedback_max_nm", "fallback_hold_ticks",
+                     "gyro_jump_max_rad_s", "gyro_reject_max_ticks",
                      "fallback_kp_nm_rad", "fallback_kd_nms_rad", "late_touchdown_max_s",
                      "late_touchdown_depth_m"):
             if getattr(self, name) < 0:

@@ -388,6 +388,7 @@ class BalanceController:
         self.qp_failures = 0
         self.sensor_faults = 0
         self._last_meas: Measurement | None = None
+        self._gyro_rejected = 0  # gyro readings rejected in a row as spikes
         self._foot_force_des = np.zeros((2, 3))
         self._foot_moment_des = np.zeros((2, 2))
         self._run_command: RunCommand | None = None  # walking toward this run
@@ -418,11 +419,13 @@ class BalanceController:
     def _sanitize(self, m: Measurement) -> Measurement:
         """``m``, or a copy of it with each non-finite reading replaced by the previous one
         (zero before there is one) and a non-finite time by the previous one plus the control
-        period; the fault is logged and counted."""
+        period, and a gyro spike by the last good rate (:class:`BalanceParams`
+        ``gyro_jump_max_rad_s``); the fault is logged and counted."""
         arrays = (m.joint_pos_rad, m.joint_vel_rad_s, m.gyro_rad_s, m.accel_m_s2,
                   m.ft_left.force_n, m.ft_left.torque_nm, m.ft_right.force_n, m.ft_right.torque_nm)
         # one check for all of them (a sum is finite only if every term is)
         if math.isfinite(sum(float(a.sum()) for a in arrays) + m.time_s):
+            m = self._without_gyro_spike(m)
             self._last_meas = m
             return m
         self.sensor_faults += 1
@@ -440,6 +443,23 @@ class BalanceController:
                             ForceTorque(fixed[6], fixed[7]))
         self._last_meas = clean
         return clean
+
+    def _without_gyro_spike(self, m: Measurement) -> Measurement:
+        prev = self._last_meas
+        if prev is None:
+            return m
+        jump = float(np.max(np.abs(m.gyro_rad_s - prev.gyro_rad_s)))
+        if (jump <= self.p.gyro_jump_max_rad_s
+                or self._gyro_rejected >= self.p.gyro_reject_max_ticks):
+            self._gyro_rejected = 0
+            return m
+        self._gyro_rejected += 1
+        self.sensor_faults += 1
+        if self._gyro_rejected == 1:
+            log.warning("gyro spike at t=%.3f s (%.2f rad/s in one tick): using the last "
+                        "good rate", m.time_s, jump)
+        return Measurement(m.time_s, m.joint_pos_rad, m.joint_vel_rad_s, prev.gyro_rad_s,
+                           m.accel_m_s2, m.ft_left, m.ft_right)
 
     def compute(self, measurement: Measurement) -> Command:
         """One tick: the joint torques (Nm) for ``measurement``; :attr:`report` describes it."""
