@@ -8,6 +8,7 @@ Run:  python examples/jumping_pendulum.py [--duration S] [--out DIR] [--no-plots
 """
 
 import argparse
+import sys
 from pathlib import Path
 
 from wbc.app.plots import write_plots
@@ -16,7 +17,7 @@ from wbc.app.scenario import apply_overrides, load_scenario
 from wbc.app.summary import criteria_lines
 
 
-def main() -> None:
+def main() -> int:
     parser = argparse.ArgumentParser(description="jumping-pendulum: paper Fig. 16")
     parser.add_argument("--duration", type=float, help="simulated s, whole 0.6 s jumps (default 3)")
     parser.add_argument("--out", type=Path, default=Path("runs/jumping-pendulum"))
@@ -39,7 +40,8 @@ def main() -> None:
     if not args.no_plots:
         for png in write_plots(args.out):  # the paper-style figures of the run
             print(f"plot  {png}")
+    return 0 if result.passed else 1  # as `wbc run`: 1 when a criterion failed or it fell
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -6,6 +6,7 @@ Run:  python examples/pd_stand.py [--duration S] [--out DIR] [--push N] [--no-pl
 """
 
 import argparse
+import sys
 from pathlib import Path
 
 from wbc.app.plots import write_plots
@@ -14,7 +15,7 @@ from wbc.app.scenario import apply_overrides, load_scenario
 from wbc.app.summary import criteria_lines
 
 
-def main() -> None:
+def main() -> int:
     parser = argparse.ArgumentParser(description="pd-stand: joint PD, no balance control")
     parser.add_argument("--duration", type=float, help="simulated s (default: the scenario's 5)")
     parser.add_argument("--out", type=Path, default=Path("runs/pd-stand"))
@@ -34,7 +35,8 @@ def main() -> None:
     if not args.no_plots:
         for png in write_plots(args.out):  # the paper-style figures of the run
             print(f"plot  {png}")
+    return 0 if result.passed else 1  # as `wbc run`: 1 when a criterion failed or it fell
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

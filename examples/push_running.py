@@ -8,6 +8,7 @@ Run:  python examples/push_running.py [--force N] [--duration S] [--out DIR] [--
 """
 
 import argparse
+import sys
 from pathlib import Path
 
 from wbc.app.plots import write_plots
@@ -16,7 +17,7 @@ from wbc.app.scenario import apply_overrides, load_scenario
 from wbc.app.summary import criteria_lines, running_lines, walking_lines
 
 
-def main() -> None:
+def main() -> int:
     parser = argparse.ArgumentParser(description="push-running: 40 N at 6 km/h")
     parser.add_argument("--force", type=float, help="push force (N; default: the scenario's 40)")
     parser.add_argument("--duration", type=float, help="simulated s (default: the scenario's 11)")
@@ -38,7 +39,8 @@ def main() -> None:
     if not args.no_plots:
         for png in write_plots(args.out):  # the paper-style figures of the run
             print(f"plot  {png}")
+    return 0 if result.passed else 1  # as `wbc run`: 1 when a criterion failed or it fell
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -8,6 +8,7 @@ Run:  python examples/push_slow_steps.py [--duration S] [--out DIR] [--force N] 
 """
 
 import argparse
+import sys
 from pathlib import Path
 
 from wbc.app.plots import write_plots
@@ -16,7 +17,7 @@ from wbc.app.scenario import apply_overrides, load_scenario
 from wbc.app.summary import criteria_lines
 
 
-def main() -> None:
+def main() -> int:
     parser = argparse.ArgumentParser(description="push-slow-steps: paper Fig. 14")
     parser.add_argument("--duration", type=float, help="simulated s (default: the scenario's 10)")
     parser.add_argument("--out", type=Path, default=Path("runs/push-slow-steps"))
@@ -49,7 +50,8 @@ def main() -> None:
     if not args.no_plots:
         for png in write_plots(args.out):  # the paper-style figures of the run
             print(f"plot  {png}")
+    return 0 if result.passed else 1  # as `wbc run`: 1 when a criterion failed or it fell
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

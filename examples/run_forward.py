@@ -10,6 +10,7 @@ Run:  python examples/run_forward.py [--speed KMH] [--duration S] [--out DIR] [-
 """
 
 import argparse
+import sys
 from pathlib import Path
 
 from wbc.app.plots import write_plots
@@ -18,7 +19,7 @@ from wbc.app.scenario import apply_overrides, load_scenario
 from wbc.app.summary import criteria_lines, running_lines, walking_lines
 
 
-def main() -> None:
+def main() -> int:
     parser = argparse.ArgumentParser(description="run-forward: running at a speed")
     parser.add_argument("--speed", type=float, help="km/h (default: the scenario's 10)")
     parser.add_argument("--duration", type=float, help="simulated s (default: the scenario's 26)")
@@ -40,7 +41,8 @@ def main() -> None:
     if not args.no_plots:
         for png in write_plots(args.out):  # the paper-style figures of the run
             print(f"plot  {png}")
+    return 0 if result.passed else 1  # as `wbc run`: 1 when a criterion failed or it fell
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

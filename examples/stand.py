@@ -7,6 +7,7 @@ Run:  python examples/stand.py [--duration S] [--out DIR] [--no-plots]
 """
 
 import argparse
+import sys
 from pathlib import Path
 
 from wbc.app.plots import write_plots
@@ -15,7 +16,7 @@ from wbc.app.scenario import apply_overrides, load_scenario
 from wbc.app.summary import criteria_lines
 
 
-def main() -> None:
+def main() -> int:
     parser = argparse.ArgumentParser(description="stand: 30 s under the balance controller")
     parser.add_argument("--duration", type=float, help="simulated s (default: the scenario's 30)")
     parser.add_argument("--out", type=Path, default=Path("runs/stand"))
@@ -36,7 +37,8 @@ def main() -> None:
     if not args.no_plots:
         for png in write_plots(args.out):  # the paper-style figures of the run
             print(f"plot  {png}")
+    return 0 if result.passed else 1  # as `wbc run`: 1 when a criterion failed or it fell
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

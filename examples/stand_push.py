@@ -9,6 +9,7 @@ Run:  python examples/stand_push.py [--duration S] [--out DIR] [--no-plots]
 """
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
@@ -21,7 +22,7 @@ from wbc.control.robot_model import RobotModel
 from wbc.sim import Simulator
 
 
-def main() -> None:
+def main() -> int:
     parser = argparse.ArgumentParser(description="stand-push, the control loop written out")
     parser.add_argument("--duration", type=float, help="simulated s (default: the scenario's 4)")
     parser.add_argument("--out", type=Path, default=Path("runs/stand-push"))
@@ -61,7 +62,8 @@ def main() -> None:
     if not args.no_plots:
         for png in write_plots(args.out):  # the paper-style figures of the run
             print(f"plot  {png}")
+    return 0 if result.passed else 1  # as `wbc run`: 1 when a criterion failed or it fell
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

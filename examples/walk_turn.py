@@ -7,6 +7,7 @@ Run:  python examples/walk_turn.py [--duration S] [--out DIR] [--turn DEG_S] [--
 """
 
 import argparse
+import sys
 import math
 from pathlib import Path
 
@@ -18,7 +19,7 @@ from wbc.app.scenario import apply_overrides, load_scenario
 from wbc.app.summary import criteria_lines, walking_lines
 
 
-def main() -> None:
+def main() -> int:
     parser = argparse.ArgumentParser(description="walk-turn: walking on a circle")
     parser.add_argument("--duration", type=float, help="simulated s (default: the scenario's 16)")
     parser.add_argument("--out", type=Path, default=Path("runs/walk-turn"))
@@ -41,7 +42,8 @@ def main() -> None:
     if not args.no_plots:
         for png in write_plots(args.out):  # the paper-style figures of the run
             print(f"plot  {png}")
+    return 0 if result.passed else 1  # as `wbc run`: 1 when a criterion failed or it fell
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

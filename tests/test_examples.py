@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """Every scenario has an example script under ``examples/``, and every script runs: shortened,
-as a user would start it, it exits 0 and writes its summary. A shortened run may miss its
-scenario's criteria; the scripts report that and still exit 0."""
+as a user would start it, the robot does not fall, the script writes its summary, and it
+exits as ``wbc run`` does: 0 when the criteria held, 1 when one failed (a shortened run may
+miss a criterion such as a step count) or the robot fell."""
 
 import json
 import os
@@ -43,8 +44,10 @@ def test_example_runs_and_writes_its_summary(scenario, tmp_path):
     env = {**os.environ, "MPLBACKEND": "Agg"}
     proc = subprocess.run(args, cwd=tmp_path, env=env, capture_output=True, text=True,
                           timeout=120, check=False)
-    assert proc.returncode == 0, f"{script.name} exited {proc.returncode}:\n{proc.stderr}"
+    assert proc.returncode in (0, 1), f"{script.name} exited {proc.returncode}:\n{proc.stderr}"
     summary = json.loads((out / "summary.json").read_text())
+    assert proc.returncode == (0 if summary["passed"] else 1), summary["criteria"]
+    assert not summary["fell"], f"{script.name}: the robot fell"
     assert summary["scenario"] == scenario
     assert (out / "log.npz").is_file()
     assert "criteria" in proc.stdout and str(out) in proc.stdout
@@ -53,3 +56,14 @@ def test_example_runs_and_writes_its_summary(scenario, tmp_path):
 def test_every_example_belongs_to_a_scenario():
     scripts = {p.stem for p in EXAMPLES.glob("*.py")}
     assert scripts == {script_for(s).stem for s in available_scenarios()}
+
+
+def test_an_example_whose_robot_falls_exits_1(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.run([sys.executable, str(script_for("push-in-place")), "--force", "450",
+                           "--duration", "4.0", "--out", str(out), "--no-plots"],
+                          cwd=tmp_path, env={**os.environ, "MPLBACKEND": "Agg"},
+                          capture_output=True, text=True, timeout=300, check=False)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["fell"]
+    assert proc.returncode == 1, proc.stderr
