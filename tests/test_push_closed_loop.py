@@ -17,6 +17,9 @@ def _run(*overrides):
 def test_the_papers_100_n_push_is_absorbed_while_walking_on():
     result = _run("duration_s=5.0")
     assert result.passed, result.summary["criteria"]
+    # as in the paper at 100 N: the ZMP within the sole and the pendulum take it, no step
+    # changes (README)
+    assert result.summary["walking"]["step_changes"] == []
 
 
 @pytest.fixture(scope="module")

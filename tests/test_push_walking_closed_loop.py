@@ -19,7 +19,7 @@ def test_the_papers_50_n_push_leaves_the_cyclic_gait_for_at_most_two_steps():
 def test_a_150_n_push_moves_the_landing_point_and_the_gait_returns_to_the_cyclic_one():
     result = _run("push.force_n=150")
     s = result.summary
-    assert not s["fell"]
+    assert result.passed, s["criteria"]
     changes = s["walking"]["step_changes"]
     assert changes and changes[0]["step_index"] >= 8
     backwards = sum(c["landing_change_m"][0] for c in changes)

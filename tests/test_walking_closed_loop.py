@@ -74,3 +74,19 @@ def test_walk_forward_at_3_kmh_then_stop():
     lengths = [step["length_m"] for step in s["steps"]]
     assert max(lengths) == pytest.approx(0.30, abs=0.01)
     assert log["gait_phase"][-1] == 0  # standing again
+
+
+def test_walk_turn_turns_at_the_commanded_rate():
+    """``walk-turn`` shortened to 7 s: 0.8 km/h turning at 15 deg/s; the base's heading turns
+    at that rate once walking (from the simulator's true orientation)."""
+    from scipy.spatial.transform import Rotation
+
+    result = _run("walk-turn", "duration_s=7.0", "criteria.min_steps=10")
+    s, log = result.summary, result.log
+    assert result.passed, s["criteria"]
+    yaw = np.unwrap(Rotation.from_quat(log["q"][:, 3:7]).as_euler("xyz")[:, 2])
+    t = log["time_s"]
+    i, j = np.searchsorted(t, 2.0), t.size - 1
+    rate = np.degrees(yaw[j] - yaw[i]) / (t[j] - t[i])
+    assert rate == pytest.approx(15.0, rel=0.05)
+    assert s["walking"]["max_landing_error_m"] < 0.02

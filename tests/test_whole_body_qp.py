@@ -118,7 +118,8 @@ def test_recovered_torques_reproduce_rnea(robot, recorded):
 
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_every_solver_returns_the_same_solution(recorded, solver):
-    reference = make_solver("daqp" if "daqp" in SOLVERS else "proxqp")
+    # against another solver (an active-set one, where it is not the one under test)
+    reference = make_solver("daqp" if "daqp" in SOLVERS and solver != "daqp" else "proxqp")
     other = make_solver(solver)
     for t in recorded:
         x_ref = reference.solve(t.problem).x
