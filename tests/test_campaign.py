@@ -166,3 +166,16 @@ def test_the_campaign_command_joins_a_scheduler_by_address(tmp_path):
     assert counts["samples"] == 2 and counts["ran"] == 2 and counts["reused"] == 0
     assert counts["errors"] == 0
     assert counts["recovered"] + counts["fell"] <= 2
+
+
+def test_recovery_is_measured_from_the_inclination_before_the_push():
+    from wbc.app.campaign import _recovery
+
+    t = np.arange(0.0, 3.0, 0.001)
+    # standing tilted by 2 deg (a robot unlike its model), pushed at 1.0-1.1 s, back by 1.6 s
+    incl = 2.0 + np.where((t >= 1.0) & (t < 1.6), 5.0 * np.sin(np.pi * (t - 1.0) / 0.6), 0.0)
+    log = {"time_s": t, "inclination_deg": incl}
+    expected = 1.6 - 1.1 - 0.6 / np.pi * np.arcsin(0.2 / 5.0)  # within 0.2 deg of 2 deg
+    assert _recovery(log, 1.0, 1.1, 0.2) == pytest.approx(expected, abs=2e-3)
+    # measured from zero, the same run would never count as upright again
+    assert _recovery({"time_s": t, "inclination_deg": incl}, 0.0, 1.1, 0.2) == math.inf

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from wbc.app.capture import DirectionalBound
-from wbc.app.runner import check_out_dir, run_scenario
+from wbc.app.runner import check_out_dir, recovery_time_s, run_scenario
 from wbc.app.scenario import Scenario, apply_overrides, load_scenario
 from wbc.errors import ConfigError
 
@@ -156,12 +156,8 @@ def _recovery(log: dict[str, np.ndarray], push_start_s: float, push_end_s: float
     t, incl = log["time_s"], log["inclination_deg"]
     before = (t >= push_start_s - _BASELINE_S) & (t < push_start_s)
     baseline = float(np.median(incl[before])) if before.any() else 0.0
-    away = np.flatnonzero((np.abs(incl - baseline) >= threshold_deg) & (t >= push_end_s))
-    if away.size == 0:
-        return 0.0
-    if away[-1] == t.size - 1:
-        return math.inf
-    return float(t[away[-1] + 1] - push_end_s)
+    off_baseline = {"time_s": t, "inclination_deg": np.abs(incl - baseline)}
+    return recovery_time_s(off_baseline, threshold_deg, push_end_s)
 
 
 def _gait_phase(log: dict[str, np.ndarray], at_s: float, step_s: float) -> float | str:

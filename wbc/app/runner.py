@@ -28,7 +28,8 @@ from wbc.sim import FailingSolver, ImuNoise, ModelErrors, Simulator, SoleBush, V
 from wbc.sim.model_errors import SIM_KEYS
 
 __all__ = ["GaitDriver", "RunInterrupted", "RunResult", "TickObserver", "check_criteria",
-           "check_out_dir", "finish_run", "has_fallen", "run_scenario", "tick_row"]
+           "check_out_dir", "finish_run", "has_fallen", "recovery_time_s", "run_scenario",
+           "tick_row"]
 
 FALL_INCLINATION_DEG = 45.0
 FALL_COM_HEIGHT_RATIO = 0.6
@@ -362,7 +363,7 @@ def _ticks(scenario, sim, controller, driver, append, n_ticks, com_height0, prog
     return False
 
 
-def _recovery_time_s(log: dict[str, np.ndarray], threshold_deg: float, after_s: float) -> float:
+def recovery_time_s(log: dict[str, np.ndarray], threshold_deg: float, after_s: float) -> float:
     """Time after ``after_s`` from which the inclination stays below ``threshold_deg``."""
     t, incl = log["time_s"], log["inclination_deg"]
     above = np.flatnonzero((incl >= threshold_deg) & (t >= after_s))
@@ -400,7 +401,7 @@ def check_criteria(criteria: dict[str, Any], summary: dict[str, Any],
             threshold = float(criteria.get("recover_below_deg", 0.2))
             after = float(summary["params"].get("push.start_s", 0.0)) + float(
                 summary["params"].get("push.duration_s", 0.0))
-            value = _recovery_time_s(log, threshold, after)
+            value = recovery_time_s(log, threshold, after)
         elif name == "recover_below_deg" or name == "dcm_settle_steps":
             continue
         elif name == "max_dcm_error_after_m":
