@@ -28,8 +28,11 @@ def _wbc(*args, timeout=300):
 
 def test_ctrl_c_writes_the_run_so_far_and_exits_130_without_a_traceback(tmp_path):
     out = tmp_path / "run"
+    # SIGINT at its default in the child even where this test runs with it ignored (a shell
+    # starts background jobs so, and Python then installs no KeyboardInterrupt handler)
     proc = subprocess.Popen([*WBC, "run", "walk-in-place", "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     stream = out / ".log-stream"
     deadline = time.monotonic() + 240
     # wait until the closed loop runs (its log streams to disk), then interrupt it
