@@ -40,7 +40,6 @@ class TickLog:
         if self.spill_dir is not None:
             self.spill_dir.mkdir(parents=True, exist_ok=True)
             expected_rows = self.SPILL_BLOCK_ROWS
-        self._spilled_rows = 0  # rows already written to the spill files
         self.units: dict[str, str] = {}
         self.n_rows = 0
         self._expected = max(int(expected_rows), 1) if expected_rows else self.MIN_BLOCK_ROWS
@@ -116,7 +115,6 @@ class TickLog:
         for key, block in self._block.items():
             with (self.spill_dir / f"{key}.f64").open("ab") as f:
                 block[:self._row].tofile(f)
-        self._spilled_rows += self._row
         self._row = 0
 
     def arrays(self) -> dict[str, np.ndarray]:

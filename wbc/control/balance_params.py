@@ -51,12 +51,12 @@ class BalanceParams:
         wheel_bound_horizon_s: horizon of the flywheel's angle and rate range as moment
             bounds (s).
         fallback_hold_ticks: failed ticks that reuse the last good torques before damping.
+        fallback_kp_nm_rad, fallback_kd_nms_rad: the damped posture hold after that.
         gyro_jump_max_rad_s, gyro_reject_max_ticks: a gyro reading that differs from the
             last one accepted by more than this on an axis (rad/s in one tick: 1000 rad/s^2 at
             1 kHz, four times the largest change seen running and landing) is a spike and the
             last one accepted is used, for at most this many ticks in a row (a real change
             that fast is then taken).
-        fallback_kp_nm_rad, fallback_kd_nms_rad: the damped posture hold after that.
         touchdown_force_n, touchdown_height_m: a descending swing foot planned lower than
             this height whose sensor reads more than this vertical force has landed early.
         late_touchdown_max_s, late_touchdown_depth_m: a foot the plan puts down while its
