@@ -262,11 +262,14 @@ class WalkingPatternGenerator:
 
     def start(self, command: MoveCommand, first_swing: str = "right",
               com_shift_m: np.ndarray | None = None,
-              com_vel_shift_m_s: np.ndarray | None = None) -> None:
+              com_vel_shift_m_s: np.ndarray | None = None,
+              first_double_support_s: float | None = None) -> None:
         """Start walking at the next tick (from standing). ``com_shift_m``, ``com_vel_shift_m_s``
         (x, y): a displacement of the model's CoM made elsewhere (the controller's standing
-        model pendulum, Eq. 3), handed over to the generator's pendulum before the first step
-        is planned (see :meth:`displace_pendulum`)."""
+        model pendulum, Eq. 3, or a push it measured), handed over to the generator's pendulum
+        before the first step is planned (see :meth:`displace_pendulum`).
+        ``first_double_support_s``: the first step's double support (s; default
+        ``start_double_support_s``), short when a step must come at once."""
         command.validate(self.p.limits)
         if first_swing not in SIDES:
             raise ValueError(f"first_swing must be 'left' or 'right', got {first_swing!r}")
@@ -282,8 +285,11 @@ class WalkingPatternGenerator:
         self._planned = self._ramped(command)
         self._step_search(command.double_support_s)  # built now, not on the tick of a push
         swing = SIDES.index(first_swing)
+        if first_double_support_s is not None and not first_double_support_s >= 0:
+            raise ValueError(f"first_double_support_s must be >= 0, got {first_double_support_s!r}")
         self._enter(self._walk_phase(self.phase.index + 1, self.tick, 1 - swing, self.phase.feet,
-                                     start_zmp=self._current_zmp(), first=True))
+                                     start_zmp=self._current_zmp(), first=True,
+                                     first_ds_s=first_double_support_s))
 
     def walk_on(self, command: MoveCommand, support: int, com_vel_m_s: np.ndarray,
                 start_zmp_m: np.ndarray, speed_m_s: float) -> None:
@@ -482,7 +488,8 @@ class WalkingPatternGenerator:
 
     def _walk_phase(self, index: int, start_tick: int, support: int, feet: np.ndarray,
                     start_zmp: np.ndarray | None = None, first: bool = False,
-                    landing: np.ndarray | None = None, command: MoveCommand | None = None) -> Phase:
+                    landing: np.ndarray | None = None, command: MoveCommand | None = None,
+                    first_ds_s: float | None = None) -> Phase:
         """A step: double support from the previous foot's toe (or ``start_zmp``) to the
         support foot's heel, then single support on ``support`` while the other foot swings to
         ``landing`` (planned from the command if not given)."""
@@ -491,7 +498,10 @@ class WalkingPatternGenerator:
         swing = 1 - support
         if landing is None:
             landing = self._footsteps(feet[support], support, command, 1)[0]
-        ds = self.p.start_double_support_s if first else command.double_support_s
+        if first:
+            ds = self.p.start_double_support_s if first_ds_s is None else first_ds_s
+        else:
+            ds = command.double_support_s
         ds = round(ds / self.dt) * self.dt
         ss = round((command.step_s - command.double_support_s) / self.dt) * self.dt
         sup = feet[support]

@@ -21,7 +21,7 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 # the run; push-walking's (4.2 s) and push-slow-steps' (3.94 s) would cost too much, those
 # two only walk a step. Scenarios not listed run for 1 s.
 DURATIONS_S = {
-    "stand-push": 1.3, "stand-push-saturate": 1.3, "stand-push-bush": 1.3,
+    "stand-push": 1.3, "stand-push-saturate": 1.3, "stand-push-bush": 1.3, "stand-step-out": 1.3,
     "walk-in-place": 1.3, "walk-forward": 1.3, "walk-turn": 1.3,
     "push-in-place": 3.5, "push-walking": 1.3, "push-slow-steps": 1.3,
     "run-in-place": 1.3, "run-forward": 1.3, "push-running": 1.3,

@@ -243,7 +243,8 @@ def finish_run(scenario: Scenario, log: TickLog, fell: bool, out_dir: Path | Non
     Args:
         controller: the controller that ran; a balance controller's ``step_changes`` and
             ``landing_changes`` (its gait generators' records) go into the walking and
-            running summaries (without them the summary has none).
+            running summaries (without them the summary has none), its ``step_outs`` (a
+            stand's steps, :meth:`BalanceController._step_out`) into ``step_outs``.
         real_time_factor: simulated seconds per wall-clock second of the closed loop, if
             measured (the summary's ``real_time_factor``).
         interrupted: the run was stopped early (Ctrl-C): the summary says so and it has not
@@ -254,6 +255,9 @@ def finish_run(scenario: Scenario, log: TickLog, fell: bool, out_dir: Path | Non
                         step_changes=getattr(controller, "step_changes", None),
                         landing_changes=getattr(controller, "landing_changes", None))
     summary["scenario"] = scenario.name
+    step_outs = getattr(controller, "step_outs", None)
+    if step_outs:  # a standing robot stepped (wbc.control.step_out)
+        summary["step_outs"] = [dict(s) for s in step_outs]
     if solver is not None:
         summary["solver"] = solver
     if real_time_factor is not None:

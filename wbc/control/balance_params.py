@@ -64,6 +64,12 @@ class BalanceParams:
             depth below its planned landing (m), until it is loaded or for at most this
             long (s); 0 s: the plan's touchdown is taken as it is.
         tilt_time_constant_s: how slowly the estimated tilt follows the accelerometer (s).
+        step_out: standing, step when the measured divergent component leaves the support
+            polygon (:mod:`wbc.control.step_out`); off = the stand holds or falls.
+        step_out_margin_m: how far beyond the polygon (m) the divergent component may go
+            before the robot steps: what the flywheel can still hold.
+        step_out_double_support_s: the weight shift to the stance foot before the swing foot
+            lifts (s), the first step's double support.
         gains: Eq. 1's gain design while running: ``critical`` (Eq. 1's constant critical
             damping at ``stab_omega_rad_s``, blind to the vertical motion), ``variable``
             (Eq. 27, from the running gait's vertical acceleration, the divergent component
@@ -110,6 +116,9 @@ class BalanceParams:
     touchdown_height_m: float = 0.01
     late_touchdown_max_s: float = 0.1
     late_touchdown_depth_m: float = 0.02
+    step_out: bool = True
+    step_out_margin_m: float = -0.03
+    step_out_double_support_s: float = 0.05
     gains: str = "critical"
 
     @classmethod
@@ -152,7 +161,7 @@ class BalanceParams:
                      "cmpl_feedback_gain", "cmpl_feedback_max_nm", "fallback_hold_ticks",
                      "gyro_jump_max_rad_s", "gyro_reject_max_ticks",
                      "fallback_kp_nm_rad", "fallback_kd_nms_rad", "late_touchdown_max_s",
-                     "late_touchdown_depth_m"):
+                     "late_touchdown_depth_m", "step_out_double_support_s"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"controller parameter {name} must be >= 0, got "
                                   f"{getattr(self, name)!r}")

@@ -39,6 +39,7 @@ from wbc.control.qp.solvers import QpProblem, make_solver
 from wbc.control.report import TickReport
 from wbc.control.robot_model import RobotModel
 from wbc.control.small_math import clamp, yaw_of, yaw_rotation
+from wbc.control.step_out import dcm_beyond_polygon_m, polygon_edges, swing_foot_for
 from wbc.control.stabilizer import (
     WHEEL_FROM_LDOT,
     ModelPendulum,
@@ -392,6 +393,9 @@ class BalanceController:
         self._foot_force_des = np.zeros((2, 3))
         self._foot_moment_des = np.zeros((2, 2))
         self._run_command: RunCommand | None = None  # walking toward this run
+        self._stand_edges: np.ndarray | None = None  # the standing polygon, for the step-out
+        self._stepping_out: int | None = None  # the step-out's first step index, while it steps
+        self.step_outs: list[dict] = []
 
     def reset(self, measurement: Measurement) -> None:
         self._reset_state()
@@ -516,6 +520,7 @@ class BalanceController:
         gait_step = ref.step_index + self._step_offset  # before a handover moves the offset
         self.gait.step(m_virtual)
         self._hand_over_gait()
+        self._step_out(meas, split)
         t7 = time.perf_counter()
         m_stab = split["m_stab"]
         self.report = TickReport(
@@ -536,6 +541,57 @@ class BalanceController:
             time_model_s=t3 - t2, time_build_s=t4 - t3, time_solve_s=t5 - t4,
             time_recover_s=t6 - t5, time_tick_s=time.perf_counter() - t0)
         return Command(torque_nm=tau.copy())
+
+    # -- stepping out of a stand -----------------------------------------------------------
+
+    def _step_out(self, meas: Measurement, split: dict[str, np.ndarray]) -> None:
+        """Standing, step when the measured divergent component is beyond the feet
+        (:mod:`wbc.control.step_out`): the walking generator starts in place from the robot's
+        measured CoM state (the push handed to its pendulum, so that the step search sees it
+        at once and moves the first landing, Sec. VI-A/B), its first double support cut to
+        ``step_out_double_support_s``; the step after the one that catches the push puts the
+        feet side by side again, and the robot stands."""
+        gait = self.gait
+        if not isinstance(gait, WalkingPatternGenerator):
+            return
+        dyn = self.dynamics
+        dcm = dyn.com[:2] + dyn.com_vel[:2] / self.omega0
+        if self._stepping_out is not None:
+            phase = gait.phase
+            if phase.kind == "walk" and phase.index > self._stepping_out:
+                # a step has landed: stop (this step puts the feet side by side) once the
+                # divergent component is within the feet, else step on
+                beyond = dcm_beyond_polygon_m(dcm, polygon_edges(dyn.corner_points[:, :2]))
+                if beyond <= self.p.step_out_margin_m or len(self.step_outs[-1]["steps"]) >= 4:
+                    gait.stop()
+                    self._stepping_out = None
+                else:
+                    self._stepping_out = phase.index
+                self.step_outs[-1]["steps"].append(phase.index)
+            return
+        if not (self.p.step_out and gait.phase.kind == "stand" and gait.command is None
+                and self._contact_plan.all()):
+            self._stand_edges = None
+            return
+        if self._stand_edges is None:
+            self._stand_edges = polygon_edges(dyn.corner_points[:, :2])
+        beyond = dcm_beyond_polygon_m(dcm, self._stand_edges)
+        if beyond <= self.p.step_out_margin_m:
+            return
+        feet = self._feet_standing()
+        fz = np.array([meas.ft_left.force_n[2], meas.ft_right.force_n[2]])
+        swing = swing_foot_for(dcm, feet, fz)
+        gait.start(MoveCommand(), ("left", "right")[swing],
+                   com_shift_m=self.pendulum.x + split["x_err"],
+                   com_vel_shift_m_s=self.pendulum.xdot + split["xdot_err"],
+                   first_double_support_s=self.p.step_out_double_support_s)
+        self.pendulum.reset()
+        self._stepping_out = gait.phase.index
+        self._stand_edges = None
+        self.step_outs.append({"time_s": meas.time_s, "foot": ("left", "right")[swing],
+                               "dcm_beyond_m": beyond, "steps": [gait.phase.index]})
+        log.info("stepping out at t=%.3f s: the divergent component %.0f mm beyond the feet, "
+                 "%s foot", meas.time_s, 1000 * beyond, ("left", "right")[swing])
 
     # -- pieces ----------------------------------------------------------------------------
 
