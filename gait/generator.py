@@ -338,6 +338,19 @@ class WalkingPatternGenerator:
         self.x = self.x + np.asarray(com_m, float)[:2] / share
         self.xdot = self.xdot + np.asarray(com_vel_m_s, float)[:2] / share
 
+    def absorb_push(self, com_m: np.ndarray, com_vel_m_s: np.ndarray) -> None:
+        """A push the robot measured, handed to the model at once: its CoM moves by ``com_m``
+        (m, x and y) and its velocity by ``com_vel_m_s`` (m/s), and, walking, the rest of the
+        step is replanned from there now, the step search free to cut the current double
+        support short (the swing foot lifts at once) as well as to move the landing and the
+        touchdown (Sec. VI-A/B) -- instead of learning of the push only through the virtual
+        moment, one replan period after another."""
+        share = self.m_p / self.m
+        self.x = self.x + np.asarray(com_m, float)[:2] / share
+        self.xdot = self.xdot + np.asarray(com_vel_m_s, float)[:2] / share
+        if self.phase.kind == "walk":
+            self._timed("push", self._replan_current, False, True)
+
     def set_command(self, command: MoveCommand) -> None:
         """Change the command now; the current swing foot is redirected if there is time."""
         command.validate(self.p.limits)
@@ -591,9 +604,10 @@ class WalkingPatternGenerator:
 
     # -- replanning ------------------------------------------------------------------------
 
-    def _replan_current(self, new_target: bool) -> None:
+    def _replan_current(self, new_target: bool, urgent: bool = False) -> None:
         """Redo the rest of the current step from this tick: the landing point (if the command
-        changed and there is time), the swing from where the foot is, the boundary shift."""
+        changed and there is time), the swing from where the foot is, the boundary shift;
+        ``urgent``: a step change may cut the double support short."""
         ph, i0 = self.phase, self._row()
         tau0 = i0 * self.dt
         if new_target:
@@ -604,7 +618,7 @@ class WalkingPatternGenerator:
                                                     self._planned, 1)[0]
                 self._redirect_swing(i0)
                 self._resample_from(i0)
-        self._solve_boundary(i0)
+        self._solve_boundary(i0, cut_double_support=urgent)
 
     def _redirect_swing(self, i0: int) -> None:
         """Replan the swing of the current phase from the foot's motion at row ``i0`` to its
@@ -694,7 +708,8 @@ class WalkingPatternGenerator:
         return pendulum_zmp(feet[:, :2].mean(axis=0)[None], self.m_p, self.m_f, pos,
                             np.zeros((1, 2, 3)))[0]
 
-    def _solve_boundary(self, i0: int, allow_step_change: bool = True) -> None:
+    def _solve_boundary(self, i0: int, allow_step_change: bool = True,
+                        cut_double_support: bool = False) -> None:
         """Shift the ZMP of the rest of the step so that its end meets the boundary condition
         (the CasADi program, in the support sole's frame): the single-support ZMP within the
         sole, and, if that is not enough, the double support's path within the feet."""
@@ -721,13 +736,15 @@ class WalkingPatternGenerator:
         if (allow_step_change and self.p.step_changes and ph.kind == "walk"
                 and float(np.linalg.norm(residual)) > self.p.step_change_threshold_m
                 and ph.duration_s - i0 * self.dt > self.p.min_replan_swing_s
-                and self._change_step(i0, rot, q_now)):
+                and self._change_step(i0, rot, q_now, cut_double_support)):
             self._solve_boundary(i0, allow_step_change=False)
 
-    def _change_step(self, i0: int, rot: np.ndarray, q_now: np.ndarray) -> bool:
+    def _change_step(self, i0: int, rot: np.ndarray, q_now: np.ndarray,
+                     cut_double_support: bool = False) -> bool:
         """The ZMP cannot meet the boundary within the sole: move the landing point and the
         touchdown time (:class:`gait.step_search.StepSearch`, Sec. VI-A/B), redirect the swing
-        and resample the rest of the step. Returns whether anything changed."""
+        and resample the rest of the step. With ``cut_double_support`` a double support in
+        progress ends now and the swing foot lifts at once. Returns whether anything changed."""
         ph, p = self.phase, self.p
         support, swing = ph.support, 1 - ph.support
         origin = ph.feet[support, :2]
@@ -735,10 +752,17 @@ class WalkingPatternGenerator:
         def local(v):
             return rot.T @ (np.asarray(v, float) - origin)
 
-        remaining = ph.duration_s - i0 * self.dt          # time to the touchdown
-        elapsed_ss = max(0.0, i0 * self.dt - ph.ds_s)
-        rest_ds = ph.ds_s - min(i0 * self.dt, ph.ds_s)  # the search's time runs to touchdown
-        ss_zmp = self._cache["zmp"][max(i0, round(ph.ds_s / self.dt)):].mean(axis=0)
+        tau0 = i0 * self.dt
+        cut = cut_double_support and tau0 < ph.ds_s
+        planned = (ph.ds_s, ph.ss_s)
+        if cut:  # the single support starts now: the search's time runs from here
+            ds = max(tau0, self.dt)
+            ph.ds_s, ph.ss_s = ds, ph.ss_s + ph.ds_s - ds
+        remaining = ph.duration_s - tau0          # time to the touchdown
+        elapsed_ss = max(0.0, tau0 - ph.ds_s)
+        rest_ds = ph.ds_s - min(tau0, ph.ds_s)  # the search's time runs to touchdown
+        # the single support's ZMP as planned (the cache still has a cut double support's)
+        ss_zmp = self._cache["zmp"][max(i0, round(planned[0] / self.dt)):].mean(axis=0)
         heading = _heading(float(ph.landing[swing, 2]))
         landing_nom = local(ph.landing[swing, :2])
         command = self.command or self._planned
@@ -761,6 +785,7 @@ class WalkingPatternGenerator:
             dl_min=lo - landing_nom, dl_max=hi - landing_nom)
         if not np.all(np.isfinite(result.dL)) or (
                 np.abs(result.dL).max() < 1e-3 and abs(result.t_ss - remaining) < self.dt):
+            ph.ds_s, ph.ss_s = planned  # nothing to change after all
             return False
         ph.landing[swing, :2] = origin + rot @ (landing_nom + result.dL)
         ph.ss_s = max(ph.ss_s + (result.t_ss - remaining), self.dt)

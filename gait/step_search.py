@@ -14,6 +14,9 @@ when walking on).
 * :class:`StepSearch` is a small CasADi NLP over ``dL`` and ``t_ss`` within the step limits,
   in continuous time, with the same boundary as a soft equality; it reduces to Eq. 34 when the
   duration is held. A failed solve falls back to the closed form at the nominal duration.
+* :class:`TwoStepSearch` looks two steps ahead: the current step and the next one (its
+  landing, single support and ZMP) together meet the boundary at the next step's end, for a
+  push one step cannot catch.
 """
 
 from __future__ import annotations
@@ -26,8 +29,8 @@ import numpy as np
 
 from gait.lipm import GRAVITY_M_S2
 
-__all__ = ["StepSearch", "StepSearchResult", "dcm_after_step", "double_support_ramp",
-           "step_offset_closed_form"]
+__all__ = ["StepSearch", "StepSearchResult", "TwoStepResult", "TwoStepSearch", "dcm_after_step",
+           "double_support_ramp", "step_offset_closed_form"]
 
 
 def step_offset_closed_form(q0, m_pend_nm, mass_kg: float, omega0: float, dt_s: float,
@@ -167,3 +170,100 @@ class StepSearch:
         # e q_land - a (e - 1) - (L + b_off - a) ramp = L + q_off, solved for L
         landing = (e * q_land - a * (e - 1.0) + a * ramp - b_offset * ramp - q_offset) / (1.0 + ramp)
         return landing - l_nom
+
+
+@dataclass
+class TwoStepResult:
+    """The two-step search's answer: the current step's landing change ``dL`` (m) and
+    remaining time to touchdown ``t_ss`` (s) as in :class:`StepSearchResult`; the next step's
+    landing change ``dL_next`` (m, from its nominal place beside the first landing), its
+    single support ``t_next`` (s) and its ZMP ``p_next`` (m, from the first landing point);
+    the boundary residual left at the end of the next step (m) and whether the NLP solved."""
+
+    dL: np.ndarray
+    t_ss: float
+    dL_next: np.ndarray
+    t_next: float
+    p_next: np.ndarray
+    residual_m: float
+    solved: bool
+
+
+class TwoStepSearch:
+    """The step search two steps ahead (the N-step form of Sec. VI-A, N = 2): when no single
+    step within the limits meets the boundary condition, the current step and the next one
+    together may (a capture in two steps).
+
+    Per horizontal axis, in the support foot's frame (as :class:`StepSearch`): the ZMP stays
+    at ``p_ss`` for ``t_ss``, moves from ``a`` to ``L1 + b_offset`` over the double support
+    ``t_db``; then, standing on the first landing ``L1``, it stays at ``L1 + p_next`` for
+    ``t_next`` and moves to the second landing's heel ``L2 + b_offset_next`` over ``t_db``; at
+    the end the divergent component must be ``L2 + q_offset_next``. ``L1 = L_nom + dL``,
+    ``L2 = L1 + L_next_nom + dL_next``.
+
+    ``min w_L (|dL|^2 + |dL_next|^2) + w_t ((t_ss - t_nom)^2 + (t_next - t_next_nom)^2)
+    + w_p |p_next|^2 + W |e^{-w T} residual|^2`` within box limits on each (CasADi
+    ``sqpmethod``), ``T`` the time to the next step's end: the residual as it would be seen
+    now, which keeps the NLP scaled whatever the durations.
+    """
+
+    def __init__(self, omega0: float, t_db: float, dt_s: float | None = 0.001,
+                 weight_step: float = 1.0, weight_time: float = 1.0, weight_zmp: float = 1.0,
+                 weight_boundary: float = 1e6):
+        self.omega0, self.t_db, self.dt_s = omega0, t_db, dt_s
+        self._ramp = double_support_ramp(omega0, t_db, dt_s)
+        x = ca.SX.sym("x", 8)  # dL (2), t_ss, dL_next (2), t_next, p_next (2)
+        # parameters: q0, p_ss, a, L_nom, b_offset, L_next_nom, b_offset_next, q_offset_next
+        # (2 each), t_nom, t_next_nom
+        p = ca.SX.sym("p", 18)
+        q0, p_ss, a, l_nom, b_off, l_next, b_off_next, q_off_next = (
+            p[2 * k : 2 * k + 2] for k in range(8))
+        t_nom, t_next_nom = p[16], p[17]
+        first = l_nom + x[0:2]
+        second = first + l_next + x[3:5]
+        q1 = dcm_after_step(q0, p_ss, x[2], a, first + b_off, t_db, omega0, ramp=self._ramp)
+        zmp_next = first + x[6:8]
+        q2 = dcm_after_step(q1, zmp_next, x[5], zmp_next, second + b_off_next, t_db, omega0,
+                            ramp=self._ramp)
+        residual = q2 - (second + q_off_next)
+        # the residual seen from now: discounted by the divergence over both steps, the
+        # boundary is the same zero set but the NLP well scaled (the end residual grows
+        # e^{w T} with the durations)
+        discounted = residual * ca.exp(-omega0 * (x[2] + x[5] + 2.0 * t_db))
+        cost = (weight_step * (ca.dot(x[0:2], x[0:2]) + ca.dot(x[3:5], x[3:5]))
+                + weight_time * ((x[2] - t_nom) ** 2 + (x[5] - t_next_nom) ** 2)
+                + weight_zmp * ca.dot(x[6:8], x[6:8])
+                + weight_boundary * ca.dot(discounted, discounted))
+        # Ipopt: sqpmethod with qrqp stalls on this one (the exact Hessian is indefinite,
+        # the durations entering through exponentials; a quasi-Newton one converged only where
+        # every limit is active). It runs only when one step cannot catch a push.
+        opts = {"ipopt": {"print_level": 0, "sb": "yes", "max_iter": 200, "tol": 1e-10},
+                "print_time": False, "error_on_fail": False}
+        self._solver = ca.nlpsol("two_step_search", "ipopt", {"x": x, "p": p, "f": cost}, opts)
+        self._residual = ca.Function("residual", [x, p], [residual])
+        self.failures = 0
+
+    def solve(self, q0, p_ss, a, l_nom, b_offset, l_next_nom, b_offset_next, q_offset_next,
+              t_nom: float, t_range: tuple[float, float], t_next_nom: float,
+              t_next_range: tuple[float, float], dl_range, dl_next_range, p_next_max
+              ) -> TwoStepResult:
+        """All positions (m) in the current support foot's frame, x and y; ``*_range`` are
+        ``(low, high)`` pairs (of 2-vectors for the landing changes); ``p_next_max`` (m, x and
+        y) bounds the next support's ZMP about its sole centre."""
+        vectors = [np.asarray(v, float).reshape(2) for v in
+                   (q0, p_ss, a, l_nom, b_offset, l_next_nom, b_offset_next, q_offset_next)]
+        params = np.concatenate(vectors + [np.array([t_nom, t_next_nom], float)])
+        p_max = np.asarray(p_next_max, float).reshape(2)
+        lbx = np.concatenate((dl_range[0], [t_range[0]], dl_next_range[0], [t_next_range[0]],
+                              -p_max))
+        ubx = np.concatenate((dl_range[1], [t_range[1]], dl_next_range[1], [t_next_range[1]],
+                              p_max))
+        x0 = np.clip(np.r_[0.0, 0.0, t_nom, 0.0, 0.0, t_next_nom, 0.0, 0.0], lbx, ubx)
+        x = self._solver(x0=x0, p=params, lbx=lbx, ubx=ubx)["x"].full().ravel()
+        solved = bool(self._solver.stats()["success"]) and bool(np.all(np.isfinite(x)))
+        if not solved:
+            self.failures += 1
+            if not np.all(np.isfinite(x)):
+                x = x0
+        residual = float(np.linalg.norm(self._residual(x, params).full()))
+        return TwoStepResult(x[0:2], float(x[2]), x[3:5], float(x[5]), x[6:8], residual, solved)

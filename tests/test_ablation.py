@@ -83,3 +83,28 @@ def test_a_standing_scenario_runs_every_variant():
         out = run_variant(scenario, variant)
         assert not out["fell"]
     assert out["summary"]["params"]["controller_params.model_zmp"] is False
+
+
+def test_the_ablation_by_direction_runs_each_search_on_a_cluster_beside_its_bounds():
+    """Two directions x two variants on a 2-worker LocalCluster, one force each (a 40 N push
+    on stand-push: recovered within its 2 s), beside the directional bounds."""
+    from wbc.app.ablation_directions import ablation_by_direction, direction_table
+    from wbc.app.capture import DirectionalBound
+
+    rows = ablation_by_direction("stand-push", [0.0, 90.0], assignments=["duration_s=3.2"],
+                                 variants=["integrated", "ground-reaction"], step_n=40.0,
+                                 max_n=40.0, workers=2)
+    bound = DirectionalBound.for_scenario(load_scenario("stand-push"))
+    assert [r["direction_deg"] for r in rows] == [0.0, 90.0]
+    for row in rows:
+        assert row["bound_n"] == pytest.approx([bound.force_n(row["direction_deg"], n)
+                                                for n in (0, 1, 2)])
+        assert row["bound_n"][0] <= row["bound_n"][1] <= row["bound_n"][2]
+        for variant in ("integrated", "ground-reaction"):
+            found = row["variants"][variant]
+            assert found["runs"] == [(40.0, True)] and found["largest_recovered_n"] == 40.0
+    table = direction_table(rows)
+    assert len(table) == 4 and table[2].startswith("| 0 |") and table[3].startswith("| 90 |")
+    assert table[2].rstrip().endswith("| 1.00 |")  # 40 N both: the ratio of the variants
+    with pytest.raises(ConfigError, match="unknown variants"):
+        ablation_by_direction("stand-push", [0.0], variants=["flywheel-only"])

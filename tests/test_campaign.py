@@ -80,6 +80,7 @@ def test_the_directional_bound_from_behind_is_the_ablations_bound(walking):
     ablation, _, _ = scenario_capture_bound(scenario)
     assert bound.force_n(0.0, 0) == pytest.approx(ablation.force_n[0], rel=1e-6)
     assert bound.force_n(0.0, 1) == pytest.approx(ablation.force_n[1], rel=1e-6)
+    assert bound.force_n(0.0, 2) == pytest.approx(ablation.force_n[2], rel=1e-6)
     # sideways: the sole's half-width, and the lateral step beyond the nominal width
     length, width = bound.sole_xy.max(axis=0) - bound.sole_xy.min(axis=0)
     side = capture_bound(bound.mass_kg, 9.81 / bound.omega_rad_s**2, width / 2,
@@ -87,6 +88,9 @@ def test_the_directional_bound_from_behind_is_the_ablations_bound(walking):
                          bound.push_duration_s)
     assert bound.force_n(90.0, 0) == pytest.approx(side.force_n[0], rel=1e-3)
     assert bound.force_n(90.0, 1) == pytest.approx(side.force_n[1], rel=1e-3)
+    assert bound.force_n(90.0, 2) == pytest.approx(side.force_n[2], rel=1e-3)
+    with pytest.raises(ValueError, match="steps=3"):
+        bound.distance_m(0.0, 3)
 
 
 def test_standing_the_zero_step_bound_is_the_two_feet_polygon():

@@ -61,7 +61,7 @@ def test_every_example_belongs_to_a_scenario():
 def test_an_example_whose_robot_falls_exits_1(tmp_path):
     out = tmp_path / "run"
     proc = subprocess.run([sys.executable, str(script_for("push-in-place")), "--force", "450",
-                           "--duration", "4.0", "--out", str(out), "--no-plots"],
+                           "--duration", "5.0", "--out", str(out), "--no-plots"],
                           cwd=tmp_path, env={**os.environ, "MPLBACKEND": "Agg"},
                           capture_output=True, text=True, timeout=300, check=False)
     summary = json.loads((out / "summary.json").read_text())

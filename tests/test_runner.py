@@ -176,7 +176,7 @@ def test_the_walking_summary_takes_its_step_changes_from_the_gait_generator(push
     assert all(np.abs(later["landing_change_m"]).max() < 0.01 for later in changes[1:])
     assert set(change) == {"step_index", "foot", "time_s", "landing_change_m",
                            "single_support_s"}
-    assert change["landing_change_m"][0] > 0.1 and change["single_support_s"] < 0.4
+    assert change["landing_change_m"][0] > 0.1
     assert change["time_s"] == record[0]["time_s"]
     # the record is what the log shows: the plan moves at that tick, by that much in all
     log = result.log
@@ -188,6 +188,10 @@ def test_the_walking_summary_takes_its_step_changes_from_the_gait_generator(push
     np.testing.assert_allclose(plan[-1] - plan[0], change["landing_change_m"], atol=1e-9)
     single = np.sum(log["gait_phase"][rows] == 2.0) * 0.001  # gait.phases: 2 = single support
     assert single == pytest.approx(change["single_support_s"], abs=1e-6)
+    # handed to the gait at once, the push cut the step's double support (0.1 s planned)
+    # and the step ends no later than its planned 0.5 s
+    double = np.sum(log["gait_phase"][rows] == 1.0) * 0.001
+    assert double < 0.1 and double + single <= 0.5 + 1e-6
     order = [name for name, _ in result.summary["walking"]["response_order_s"]]
     assert order.index("pendulum") < order.index("step change")
 

@@ -20,12 +20,10 @@ over the 0.3 s before it: a robot with model errors may stand a little tilted) w
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import json
 import logging
 import math
-import os
 import time
 import traceback
 from collections.abc import Callable, Iterable, Sequence
@@ -36,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from wbc.app.capture import DirectionalBound
+from wbc.app.cluster import dask_client
 from wbc.app.runner import check_out_dir, recovery_time_s, run_scenario
 from wbc.app.scenario import Scenario, apply_overrides, load_scenario
 from wbc.errors import ConfigError
@@ -262,21 +261,6 @@ def _check_meta(out_dir: Path, meta: dict[str, Any]) -> None:
     path.write_text(json.dumps(meta, indent=2) + "\n")
 
 
-@contextlib.contextmanager
-def _dask_client(workers: int | None, scheduler: str | None):
-    from distributed import Client, LocalCluster
-
-    if scheduler:
-        with Client(scheduler, timeout="20s") as client:
-            yield client
-        return
-    n = workers or os.cpu_count() or 1
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                      dashboard_address=":0", silence_logs=40) as cluster, \
-            Client(cluster) as client:
-        yield client
-
-
 def run_campaign(name: str, samples: int, seed: int, out_dir: Path, *,
                  assignments: Sequence[str] = (), vary: Iterable[str] = (),
                  workers: int | None = None, scheduler: str | None = None,
@@ -320,7 +304,7 @@ def run_campaign(name: str, samples: int, seed: int, out_dir: Path, *,
         writer.writerows(rows)
     reused, ran, interrupted = len(rows), 0, False
     if todo:
-        with path.open("a", newline="") as f, _dask_client(workers, scheduler) as client:
+        with path.open("a", newline="") as f, dask_client(workers, scheduler) as client:
             from distributed import as_completed
 
             writer = csv.DictWriter(f, fieldnames=COLUMNS)

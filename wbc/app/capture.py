@@ -67,7 +67,7 @@ class DirectionalBound:
     the weaker stance). One step adds ``l(u) e^{-w t_min}``, ``l(u) = l_x |u_x| + l_y |u_y|``
     the step limits' reach (the step length, and the lateral step beyond the nominal width),
     from one sole: ``d_1 = max(d_0, r(u) + l(u) e^{-w t_min})`` with ``r(u)`` one sole's
-    reach. The push's impulse ``m w d`` over its duration gives the force.
+    reach; two steps ``d_2 = max(d_0, r(u) + l(u) (e^{-w t_min} + e^{-2 w t_min}))``. The push's impulse ``m w d`` over its duration gives the force.
 
     Attributes:
         mass_kg, omega_rad_s: the pendulum (``w = sqrt(g / z_CoM)``).
@@ -105,17 +105,17 @@ class DirectionalBound:
                    duration)
 
     def distance_m(self, direction_deg: float, steps: int) -> float:
-        """``d_0`` or ``d_1`` (m) for a push toward ``direction_deg``."""
+        """``d_0``, ``d_1`` or ``d_2`` (m) for a push toward ``direction_deg``."""
         a = math.radians(direction_deg)
         d0 = support_distance(self.stance_xy, np.zeros(2), a)
         if steps == 0:
             return d0
-        if steps != 1:
-            raise ValueError(f"steps={steps}: only the 0-step and 1-step bounds are defined")
+        if steps not in (1, 2):
+            raise ValueError(f"steps={steps}: the 0-, 1- and 2-step bounds are defined")
         reach = (self.step_reach_m[0] * abs(math.cos(a))
                  + self.step_reach_m[1] * abs(math.sin(a)))
-        return max(d0, support_distance(self.sole_xy, np.zeros(2), a)
-                   + reach * self.step_decay)
+        decay = sum(self.step_decay ** i for i in range(1, steps + 1))
+        return max(d0, support_distance(self.sole_xy, np.zeros(2), a) + reach * decay)
 
     def force_n(self, direction_deg: float, steps: int) -> float:
         """The push force (N) over ``push_duration_s`` whose impulse moves the capture point

@@ -343,13 +343,15 @@ def _cmd_bench_gait(args: argparse.Namespace) -> int:
 
 def _cmd_ablation(args: argparse.Namespace) -> int:
     from wbc.app.ablation import VARIANTS, run_variant, search_variant
-    from wbc.app.capture import scenario_capture_bound
+    from wbc.app.capture import DirectionalBound, scenario_capture_bound
     from wbc.app.scenario import apply_overrides, load_scenario
 
     scenario = apply_overrides(load_scenario(args.name), args.set or [])
     if "push" not in scenario.tree:
         raise WbcError(f"scenario {scenario.name!r} has no push to vary")
     variants = args.variants.split(",") if args.variants else list(VARIANTS)
+    if args.directions:
+        return _ablation_by_direction(args, variants)
     force = float(scenario.tree["push"]["force_n"])
     duration = float(scenario.tree["push"]["duration_s"])
     rows = []
@@ -385,6 +387,30 @@ def _cmd_ablation(args: argparse.Namespace) -> int:
     print("|---|---|---|---|")
     for n, d, j, f in zip(bound.steps, bound.d_m, bound.impulse_ns, bound.force_n):
         print(f"| {n} | {d:.3f} | {j:.1f} | {f:.0f} |")
+    direction = float(scenario.tree["push"].get("direction_deg", 0.0))
+    directional = DirectionalBound.for_scenario(scenario)
+    print(f"toward {direction:g} deg ({'both feet' if not scenario.gait else 'one sole'}, "
+          "wbc/app/capture.py): 0-, 1-, 2-step bounds "
+          + ", ".join(f"{directional.force_n(direction, n):.0f}" for n in (0, 1, 2)) + " N")
+    return 0
+
+
+def _ablation_by_direction(args: argparse.Namespace, variants: list[str]) -> int:
+    from wbc.app.ablation_directions import ablation_by_direction, direction_table
+
+    try:
+        directions = [float(d) for d in args.directions.split(",")]
+    except ValueError:
+        raise WbcError(f"--directions {args.directions!r}: expected degrees such as "
+                       "0,45,90") from None
+    rows = ablation_by_direction(args.name, directions, assignments=args.set or [],
+                                 variants=variants, step_n=args.step, max_n=args.max,
+                                 tolerance_n=args.tol, workers=args.workers,
+                                 scheduler=args.scheduler)
+    if args.json:
+        print(json.dumps({"scenario": args.name, "directions": rows}))
+    else:
+        print("\n".join(direction_table(rows)))
     return 0
 
 
@@ -496,6 +522,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max", type=float, default=400.0, help="largest force tried (N)")
     p.add_argument("--tol", type=float, default=5.0, help="bisection tolerance (N, default 5)")
     p.add_argument("--no-search", action="store_true", help="only the scenario's own force")
+    p.add_argument("--directions", metavar="DEGREES",
+                   help="search in each of these push directions (comma-separated, e.g. "
+                   "0,45,90,135,180,225,270,315) on a Dask cluster, and print one table")
+    cluster = p.add_mutually_exclusive_group()
+    cluster.add_argument("--workers", type=int, help="with --directions: LocalCluster "
+                         "worker processes (default: one per core)")
+    cluster.add_argument("--scheduler", metavar="ADDRESS",
+                         help="with --directions: a running Dask scheduler")
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.set_defaults(func=_cmd_ablation)
 

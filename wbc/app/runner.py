@@ -244,7 +244,8 @@ def finish_run(scenario: Scenario, log: TickLog, fell: bool, out_dir: Path | Non
         controller: the controller that ran; a balance controller's ``step_changes`` and
             ``landing_changes`` (its gait generators' records) go into the walking and
             running summaries (without them the summary has none), its ``step_outs`` (a
-            stand's steps, :meth:`BalanceController._step_out`) into ``step_outs``.
+            stand's steps, :meth:`BalanceController._step_out`) and ``pushes_absorbed`` (the
+            walking pushes handed to the gait at once) into the summary's keys of those names.
         real_time_factor: simulated seconds per wall-clock second of the closed loop, if
             measured (the summary's ``real_time_factor``).
         interrupted: the run was stopped early (Ctrl-C): the summary says so and it has not
@@ -258,6 +259,9 @@ def finish_run(scenario: Scenario, log: TickLog, fell: bool, out_dir: Path | Non
     step_outs = getattr(controller, "step_outs", None)
     if step_outs:  # a standing robot stepped (wbc.control.step_out)
         summary["step_outs"] = [dict(s) for s in step_outs]
+    absorbed = getattr(controller, "pushes_absorbed", None)
+    if absorbed:  # walking pushes handed to the gait at once
+        summary["pushes_absorbed"] = [dict(a) for a in absorbed]
     if solver is not None:
         summary["solver"] = solver
     if real_time_factor is not None:

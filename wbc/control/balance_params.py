@@ -70,6 +70,12 @@ class BalanceParams:
             before the robot steps: what the flywheel can still hold.
         step_out_double_support_s: the weight shift to the stance foot before the swing foot
             lifts (s), the first step's double support.
+        step_at_once: walking, hand a push to the gait generator's model at once when the
+            divergent component measured is ``step_at_once_dcm_error_m`` (m) off the model's:
+            the step search then moves the landing and the touchdown, and may cut the double
+            support short, on that tick (:meth:`gait.generator.WalkingPatternGenerator.
+            absorb_push`); off, or without model ZMP control or step changes, the push
+            reaches the model only through M_virtual.
         gains: Eq. 1's gain design while running: ``critical`` (Eq. 1's constant critical
             damping at ``stab_omega_rad_s``, blind to the vertical motion), ``variable``
             (Eq. 27, from the running gait's vertical acceleration, the divergent component
@@ -119,6 +125,8 @@ class BalanceParams:
     step_out: bool = True
     step_out_margin_m: float = -0.03
     step_out_double_support_s: float = 0.05
+    step_at_once: bool = True
+    step_at_once_dcm_error_m: float = 0.08
     gains: str = "critical"
 
     @classmethod
@@ -152,7 +160,7 @@ class BalanceParams:
                     "wheel_angle_max_rad", "wheel_rate_max_rad_s", "wheel_moment_max_nm",
                     "bush_vertical_stiffness_n_m", "bush_tilt_stiffness_nm_rad",
                     "joint_limit_horizon_s", "joint_acc_max_rad_s2", "wheel_bound_horizon_s",
-                    "touchdown_force_n", "tilt_time_constant_s")
+                    "touchdown_force_n", "tilt_time_constant_s", "step_at_once_dcm_error_m")
         for name in positive:
             if not getattr(self, name) > 0:
                 raise ConfigError(f"controller parameter {name} must be > 0, got "

@@ -396,6 +396,7 @@ class BalanceController:
         self._stand_edges: np.ndarray | None = None  # the standing polygon, for the step-out
         self._stepping_out: int | None = None  # the step-out's first step index, while it steps
         self.step_outs: list[dict] = []
+        self.pushes_absorbed: list[dict] = []  # walking pushes handed to the gait at once
 
     def reset(self, measurement: Measurement) -> None:
         self._reset_state()
@@ -521,6 +522,7 @@ class BalanceController:
         self.gait.step(m_virtual)
         self._hand_over_gait()
         self._step_out(meas, split)
+        self._step_at_once(meas, split)
         t7 = time.perf_counter()
         m_stab = split["m_stab"]
         self.report = TickReport(
@@ -592,6 +594,26 @@ class BalanceController:
                                "dcm_beyond_m": beyond, "steps": [gait.phase.index]})
         log.info("stepping out at t=%.3f s: the divergent component %.0f mm beyond the feet, "
                  "%s foot", meas.time_s, 1000 * beyond, ("left", "right")[swing])
+
+    def _step_at_once(self, meas: Measurement, split: dict[str, np.ndarray]) -> None:
+        """Walking, a push that moved the measured divergent component more than
+        ``step_at_once_dcm_error_m`` off the model's goes into the model at once
+        (:meth:`WalkingPatternGenerator.absorb_push`): the step search answers it on this
+        tick instead of after the virtual moment has moved the model's pendulum."""
+        gait = self.gait
+        # a step change's (and so model ZMP control's): the ablation's variants without them
+        # learn of a push as before
+        if not (self.p.step_at_once and self.p.model_zmp
+                and isinstance(gait, WalkingPatternGenerator) and gait.p.step_changes
+                and gait.phase.kind == "walk"):
+            return
+        error = split["x_err"] + split["xdot_err"] / self.omega0
+        if math.hypot(error[0], error[1]) <= self.p.step_at_once_dcm_error_m:
+            return
+        gait.absorb_push(split["x_err"], split["xdot_err"])
+        self.pushes_absorbed.append({"time_s": meas.time_s, "dcm_error_m": error.tolist()})
+        log.info("push handed to the gait at t=%.3f s: divergent component %.0f mm off",
+                 meas.time_s, 1000 * math.hypot(error[0], error[1]))
 
     # -- pieces ----------------------------------------------------------------------------
 

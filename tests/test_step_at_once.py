@@ -1,0 +1,90 @@
+# SPDX-License-Identifier: Apache-2.0
+"""A push handed to the walking generator at once (``absorb_push``): with a divergent
+component far off its gait the step search answers on that tick -- the double support in
+progress ends, the swing foot lifts, the landing moves with the push -- and with a small one
+nothing about the step changes (the ZMP within the sole takes it). In closed loop it is the
+integrated controller's quicker step, and a push it does not need (100 N) is not handed over."""
+
+import numpy as np
+import pytest
+
+from gait.generator import PatternParams, WalkingPatternGenerator
+from gait.lipm import natural_frequency
+from gait.step_plan import MoveCommand
+from wbc.app.runner import run_scenario
+from wbc.app.scenario import apply_overrides, load_scenario
+
+DT = 0.001
+PARAMS = PatternParams(total_mass_kg=49.9, foot_mass_kg=1.6, com_height_m=0.743)
+FEET = np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]])
+
+
+def _walking_in_place_at_a_double_support():
+    """A generator walking in place, two ticks into a double support (after a few steps)."""
+    gen = WalkingPatternGenerator(PARAMS, DT, FEET, np.zeros(2))
+    gen.start(MoveCommand(step_s=0.5, double_support_s=0.1))
+    while not (gen.phase.index >= 4 and gen.tick - gen.phase.start_tick == 2):
+        gen.step()
+    return gen
+
+
+def _push(gen, speed_m_s):
+    """Hand over a push from behind that left the CoM moving ``speed_m_s`` faster (m/s)."""
+    phase = gen.phase
+    before = (phase.ds_s, phase.ss_s, phase.landing.copy())
+    gen.absorb_push(np.zeros(2), np.array([speed_m_s, 0.0]))
+    return before
+
+
+def test_a_large_push_cuts_the_double_support_and_moves_the_landing_on_that_tick():
+    gen = _walking_in_place_at_a_double_support()
+    ds, ss, landing = _push(gen, 0.5)  # 0.14 m of divergent component
+    phase, swing = gen.phase, 1 - gen.phase.support
+    assert len(gen.step_changes) >= 1 and gen.step_changes[0]["time_s"] == pytest.approx(gen.time_s)
+    assert phase.ds_s == pytest.approx(2 * DT)  # the double support ends now
+    assert phase.ds_s < ds
+    assert phase.ss_s >= PARAMS.min_single_support_s - DT / 2
+    assert phase.duration_s < ds + ss  # and the touchdown comes sooner
+    assert phase.landing[swing, 0] - landing[swing, 0] > 0.1  # forward, with the push
+    # the swing foot is off the ground from the next tick on
+    gen.step()
+    ref = gen.reference()
+    assert not ref.contact[swing] and ref.phase == "single"
+
+
+def test_a_small_push_leaves_the_step_as_it_was():
+    gen = _walking_in_place_at_a_double_support()
+    ds, ss, landing = _push(gen, 0.05)  # 14 mm: the ZMP within the sole takes it
+    assert gen.step_changes == []
+    assert (gen.phase.ds_s, gen.phase.ss_s) == (ds, ss)
+    np.testing.assert_array_equal(gen.phase.landing, landing)
+
+
+def test_the_pushed_model_carries_the_push():
+    """The model's CoM velocity changes by what was handed over (its pendulum's share)."""
+    gen = _walking_in_place_at_a_double_support()
+    before = gen.reference().com_vel_m_s[:2].copy()
+    gen.absorb_push(np.zeros(2), np.array([0.3, -0.1]))
+    np.testing.assert_allclose(gen.reference().com_vel_m_s[:2] - before, [0.3, -0.1], atol=1e-12)
+    assert natural_frequency(gen.h_p) == pytest.approx(gen.omega)
+
+
+def _push_in_place(force_n, *overrides):
+    scenario = apply_overrides(load_scenario("push-in-place"),
+                               ["duration_s=5.2", f"push.force_n={force_n}", *overrides])
+    return run_scenario(scenario)
+
+
+def test_in_closed_loop_the_step_changes_sooner_and_a_small_push_is_not_handed_over():
+    """280 N from behind at the start of a double support: handed over, the step changes
+    within 70 ms of the push (148 ms without: the README's ablation), and the robot recovers;
+    100 N is not handed over."""
+    now = _push_in_place(280.0)
+    s = now.summary
+    assert not s["fell"] and s["criteria"]["recover_within_s"]["passed"], s["criteria"]
+    first = s["walking"]["step_changes"][0]
+    assert first["time_s"] - 3.2 < 0.07
+    late = _push_in_place(280.0, "controller_params.step_at_once=false")
+    assert late.summary["walking"]["step_changes"][0]["time_s"] - 3.2 > 0.1
+    calm = _push_in_place(100.0)
+    assert not calm.summary["walking"].get("step_changes")

@@ -1,0 +1,91 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The ablation in every direction: for each push direction and each variant of the
+balance control, the largest push recovered (:func:`wbc.app.ablation.search_variant`),
+beside the direction's 0-, 1- and 2-step capture bounds (:class:`wbc.app.capture.
+DirectionalBound`). The (direction, variant) searches run on Dask
+(:func:`wbc.app.cluster.dask_client`), each a chain of closed-loop runs.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from typing import Any
+
+from wbc.app.ablation import VARIANTS, search_variant
+from wbc.app.capture import DirectionalBound
+from wbc.app.cluster import dask_client
+from wbc.app.scenario import apply_overrides, load_scenario
+from wbc.errors import ConfigError
+
+__all__ = ["ablation_by_direction", "direction_table", "search_direction"]
+
+
+def search_direction(name: str, assignments: Sequence[str], direction_deg: float,
+                     variant: str, search: dict[str, float]) -> dict[str, Any]:
+    """One search (what a Dask worker executes): scenario ``name`` with ``assignments``,
+    the push toward ``direction_deg``, run as ``variant``; ``search`` the keyword arguments
+    of :func:`wbc.app.ablation.largest_recovered_force`."""
+    logging.getLogger("wbc").setLevel(logging.ERROR)
+    scenario = apply_overrides(load_scenario(name),
+                               [*assignments, f"push.direction_deg={direction_deg}"])
+    found = search_variant(scenario, variant, **search)
+    return {"direction_deg": direction_deg, "variant": variant,
+            "largest_recovered_n": found.largest_recovered_n,
+            "first_failed_n": found.first_failed_n, "runs": found.runs}
+
+
+def ablation_by_direction(name: str, directions_deg: Sequence[float], *,
+                          assignments: Sequence[str] = (), variants: Sequence[str] | None = None,
+                          step_n: float = 25.0, max_n: float = 400.0, tolerance_n: float = 5.0,
+                          workers: int | None = None, scheduler: str | None = None
+                          ) -> list[dict[str, Any]]:
+    """Each direction's bounds and each variant's search; one dict per direction:
+    ``direction_deg``, ``bound_n`` (0-, 1- and 2-step, N) and ``variants`` (name ->
+    ``largest_recovered_n``, ``first_failed_n``, ``runs``)."""
+    variants = list(variants or VARIANTS)
+    unknown = sorted(set(variants) - set(VARIANTS))
+    if unknown:
+        raise ConfigError(f"unknown variants {unknown}; valid: {sorted(VARIANTS)}")
+    if not directions_deg:
+        raise ConfigError("no directions given")
+    scenario = apply_overrides(load_scenario(name), list(assignments))
+    if "push" not in scenario.tree:
+        raise ConfigError(f"scenario {name!r} has no push to vary")
+    bound = DirectionalBound.for_scenario(scenario)
+    search = {"step_n": step_n, "max_n": max_n, "tolerance_n": tolerance_n}
+    with dask_client(workers, scheduler) as client:
+        futures = [client.submit(search_direction, name, list(assignments), float(d), v,
+                                 search, pure=False)
+                   for d in directions_deg for v in variants]
+        results = client.gather(futures)
+    rows = []
+    for d in directions_deg:
+        rows.append({"direction_deg": float(d),
+                     "bound_n": [bound.force_n(float(d), n) for n in (0, 1, 2)],
+                     "variants": {r["variant"]: {k: r[k] for k in
+                                                 ("largest_recovered_n", "first_failed_n", "runs")}
+                                  for r in results if r["direction_deg"] == float(d)}})
+    return rows
+
+
+def direction_table(rows: Sequence[dict[str, Any]]) -> list[str]:
+    """The rows of :func:`ablation_by_direction` as a Markdown table."""
+    variants = list(rows[0]["variants"])
+    head = ("| push toward (deg) | 0-step bound (N) | 1-step | 2-step | "
+            + " | ".join(f"{v} (N, of 1-step)" for v in variants)
+            + (" | integrated / ground reaction |" if {"integrated", "ground-reaction"}
+               <= set(variants) else " |"))
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for row in rows:
+        b0, b1, b2 = row["bound_n"]
+        cells = [f"{row['direction_deg']:g}", f"{b0:.0f}", f"{b1:.0f}", f"{b2:.0f}"]
+        for v in variants:
+            largest = row["variants"][v]["largest_recovered_n"]
+            cells.append(f"{largest:.0f} ({100 * largest / b1:.0f} %)")
+        if {"integrated", "ground-reaction"} <= set(variants):
+            grf = row["variants"]["ground-reaction"]["largest_recovered_n"]
+            ratio = row["variants"]["integrated"]["largest_recovered_n"] / grf if grf else float("inf")
+            cells.append(f"{ratio:.2f}")
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
