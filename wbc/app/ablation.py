@@ -5,9 +5,10 @@ Three variants of the same controller take the same push; a push is recovered wh
 does not fall and its upper body is back upright in time (:data:`RECOVERY_CRITERIA`):
 
 * ``integrated``: ground reaction force control, model ZMP control (pendulum and flywheel)
-  and the step position and duration search;
-* ``model-zmp``: the same without step changes (the gait's ZMP alone meets the boundary);
-* ``ground-reaction``: ground reaction force control only (no model ZMP, no step change).
+  and the step position and duration search (standing: stepping out of the stand);
+* ``model-zmp``: the same without step changes (the gait's ZMP alone meets the boundary;
+  standing: no step);
+* ``ground-reaction``: ground reaction force control only (no model ZMP, no step).
 
 For each variant, :func:`largest_recovered_force` scans the push force upwards and then bisects
 between the last force recovered and the first not. The result sits
@@ -31,8 +32,9 @@ __all__ = ["RECOVERY_CRITERIA", "VARIANTS", "CaptureBound", "ForceSearch", "capt
 
 VARIANTS: dict[str, tuple[str, ...]] = {
     "integrated": (),
-    "model-zmp": ("gait.step_changes=false",),
-    "ground-reaction": ("controller_params.model_zmp=false", "gait.step_changes=false"),
+    "model-zmp": ("gait.step_changes=false", "controller_params.step_out=false"),
+    "ground-reaction": ("controller_params.model_zmp=false", "gait.step_changes=false",
+                        "controller_params.step_out=false"),
 }
 
 

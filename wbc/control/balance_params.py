@@ -126,7 +126,7 @@ class BalanceParams:
     step_out_margin_m: float = -0.03
     step_out_double_support_s: float = 0.05
     step_at_once: bool = True
-    step_at_once_dcm_error_m: float = 0.08
+    step_at_once_dcm_error_m: float = 0.06
     gains: str = "critical"
 
     @classmethod
