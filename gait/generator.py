@@ -753,7 +753,11 @@ class WalkingPatternGenerator:
             return rot.T @ (np.asarray(v, float) - origin)
 
         tau0 = i0 * self.dt
-        cut = cut_double_support and tau0 < ph.ds_s
+        side = 1.0 if swing == 0 else -1.0  # the swing foot lands to this side (support y)
+        # the double support ends at once only if the weight can leave the swing foot: a push
+        # that drives the divergent component toward it (sideways) needs the support first
+        cut = (cut_double_support and tau0 < ph.ds_s
+               and side * float(local(q_now)[1]) < 0.5 * p.width_m)
         planned = (ph.ds_s, ph.ss_s)
         if cut:  # the single support starts now: the search's time runs from here
             ds = max(tau0, self.dt)
@@ -767,7 +771,6 @@ class WalkingPatternGenerator:
         landing_nom = local(ph.landing[swing, :2])
         command = self.command or self._planned
         limits = p.limits
-        side = 1.0 if swing == 0 else -1.0  # the swing foot lands to this side (support y)
         lo = np.array([-limits.max_length_m, side * p.width_m - limits.max_lateral_m])
         hi = np.array([limits.max_length_m, side * p.width_m + limits.max_lateral_m])
         if side > 0:
