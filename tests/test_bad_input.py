@@ -168,3 +168,10 @@ def test_a_scenarios_settings_for_another_robot_apply_before_the_users():
     assert again.pushes()[0].height_m == 1.0
     own = apply_overrides(load_scenario("stand-push"), [])
     assert own.pushes()[0].force_n == 40.0 and own.pushes()[0].height_m == 1.14
+
+
+def test_cli_ablation_directions_are_named_when_bad(capsys):
+    assert main(["ablation", "stand-push", "--directions", "0,north"]) == 2
+    assert "--directions '0,north'" in capsys.readouterr().err
+    assert main(["ablation", "stand-push", "--directions", "0", "--variants", "wheel"]) == 2
+    assert "unknown variants ['wheel']" in capsys.readouterr().err

@@ -9,7 +9,7 @@ DirectionalBound`). The (direction, variant) searches run on Dask
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from wbc.app.ablation import VARIANTS, search_variant
@@ -38,11 +38,13 @@ def search_direction(name: str, assignments: Sequence[str], direction_deg: float
 def ablation_by_direction(name: str, directions_deg: Sequence[float], *,
                           assignments: Sequence[str] = (), variants: Sequence[str] | None = None,
                           step_n: float = 25.0, max_n: float = 400.0, tolerance_n: float = 5.0,
-                          workers: int | None = None, scheduler: str | None = None
+                          workers: int | None = None, scheduler: str | None = None,
+                          progress: Callable[[dict[str, Any]], Any] | None = None
                           ) -> list[dict[str, Any]]:
     """Each direction's bounds and each variant's search; one dict per direction:
     ``direction_deg``, ``bound_n`` (0-, 1- and 2-step, N) and ``variants`` (name ->
-    ``largest_recovered_n``, ``first_failed_n``, ``runs``)."""
+    ``largest_recovered_n``, ``first_failed_n``, ``runs``). ``progress`` is called with each
+    search's result as it finishes."""
     variants = list(variants or VARIANTS)
     unknown = sorted(set(variants) - set(VARIANTS))
     if unknown:
@@ -58,7 +60,13 @@ def ablation_by_direction(name: str, directions_deg: Sequence[float], *,
         futures = [client.submit(search_direction, name, list(assignments), float(d), v,
                                  search, pure=False)
                    for d in directions_deg for v in variants]
-        results = client.gather(futures)
+        from distributed import as_completed
+
+        results = []
+        for future in as_completed(futures):
+            results.append(future.result())
+            if progress is not None:
+                progress(results[-1])
     rows = []
     for d in directions_deg:
         rows.append({"direction_deg": float(d),

@@ -403,10 +403,14 @@ def _ablation_by_direction(args: argparse.Namespace, variants: list[str]) -> int
     except ValueError:
         raise WbcError(f"--directions {args.directions!r}: expected degrees such as "
                        "0,45,90") from None
-    rows = ablation_by_direction(args.name, directions, assignments=args.set or [],
-                                 variants=variants, step_n=args.step, max_n=args.max,
-                                 tolerance_n=args.tol, workers=args.workers,
-                                 scheduler=args.scheduler)
+    from tqdm import tqdm
+
+    with tqdm(total=len(directions) * len(variants), desc=f"ablation {args.name}",
+              unit="search", file=sys.stderr) as bar:
+        rows = ablation_by_direction(
+            args.name, directions, assignments=args.set or [], variants=variants,
+            step_n=args.step, max_n=args.max, tolerance_n=args.tol, workers=args.workers,
+            scheduler=args.scheduler, progress=lambda r: bar.update(1))
     if args.json:
         print(json.dumps({"scenario": args.name, "directions": rows}))
     else:
