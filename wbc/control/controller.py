@@ -717,13 +717,23 @@ class BalanceController:
         return self._contact_plan
 
     def _write_feet(self, ref: GaitReference, contact: np.ndarray) -> None:
-        """The feet task: a PD on each sole's pose, stance feet to their targets, a swing foot
-        along the gait's trajectory with its velocity and acceleration as feed-forward."""
+        """The feet task: a stance foot's velocity damped (on compliant soles, a PD to its
+        target lowered and tilted by the bush), a swing foot along the gait's trajectory with
+        its velocity and acceleration as feed-forward.
+
+        A stance foot on rigid ground gets no pull to a target: it is off its touchdown pose by
+        a fraction of a millimetre as the contact settles, and a pull there asks every tick
+        for an acceleration the ground never lets happen, which the QP pays for elsewhere (the
+        upper body stood 0.26 deg tilted after a step-out with it, 0.008 deg without)."""
         p, dyn = self.p, self.dynamics
         acc = self._foot_acc.reshape(-1, 6)  # a view: (foot, [linear; angular])
         np.multiply(dyn.foot_velocity.reshape(-1, 6), -p.foot_kd, out=acc)
         target_pos = self._target_pos
+        hold_pose = p.bush and p.bush_compensation
         for k in range(acc.shape[0]):
+            if contact[k] and not hold_pose:
+                target_pos[k] = dyn.foot_position[k]
+                continue
             if contact[k]:
                 target = self._foot_target(k)
                 target_pos[k], target_rot = target.translation, target.rotation
