@@ -717,19 +717,20 @@ class BalanceController:
         return self._contact_plan
 
     def _write_feet(self, ref: GaitReference, contact: np.ndarray) -> None:
-        """The feet task: a stance foot's velocity damped (on compliant soles, a PD to its
-        target lowered and tilted by the bush), a swing foot along the gait's trajectory with
-        its velocity and acceleration as feed-forward.
+        """The feet task: a PD on each sole's pose, stance feet to their targets, a swing foot
+        along the gait's trajectory with its velocity and acceleration as feed-forward; while
+        the gait stands on rigid ground, the feet's velocity damped only.
 
-        A stance foot on rigid ground gets no pull to a target: it is off its touchdown pose by
-        a fraction of a millimetre as the contact settles, and a pull there asks every tick
-        for an acceleration the ground never lets happen, which the QP pays for elsewhere (the
-        upper body stood 0.26 deg tilted after a step-out with it, 0.008 deg without)."""
+        Standing, a pull to the targets asks every tick for an acceleration the ground never
+        lets happen (a foot is off its touchdown pose by a fraction of a millimetre as the
+        contact settles, or after it slid), which the QP pays for elsewhere: the upper body
+        stood 0.26 deg tilted after a step-out with it, 0.008 deg without. Walking keeps it:
+        without it the largest push recovered in place from behind fell from 312 to 278 N."""
         p, dyn = self.p, self.dynamics
         acc = self._foot_acc.reshape(-1, 6)  # a view: (foot, [linear; angular])
         np.multiply(dyn.foot_velocity.reshape(-1, 6), -p.foot_kd, out=acc)
         target_pos = self._target_pos
-        hold_pose = p.bush and p.bush_compensation
+        hold_pose = (p.bush and p.bush_compensation) or ref.phase != "stand"
         for k in range(acc.shape[0]):
             if contact[k] and not hold_pose:
                 target_pos[k] = dyn.foot_position[k]
