@@ -3,7 +3,6 @@
 brute-force simulation of the linear inverted pendulum under the ZMP it plans, a push one step
 cannot catch caught in two, and its answer against a brute-force grid over the same choices."""
 
-import itertools
 import math
 
 import numpy as np
