@@ -334,6 +334,11 @@ class WalkingPatternGenerator:
         next replan)."""
         if self.phase.kind != "stand":
             raise RuntimeError("displace_pendulum() while walking")
+        self._shift_pendulum(com_m, com_vel_m_s)
+
+    def _shift_pendulum(self, com_m: np.ndarray, com_vel_m_s: np.ndarray) -> None:
+        """Move the pendulum by what moves the model's CoM by ``com_m`` and its velocity by
+        ``com_vel_m_s`` (the pendulum carries ``m_p / m`` of the CoM)."""
         share = self.m_p / self.m
         self.x = self.x + np.asarray(com_m, float)[:2] / share
         self.xdot = self.xdot + np.asarray(com_vel_m_s, float)[:2] / share
@@ -345,9 +350,7 @@ class WalkingPatternGenerator:
         support short (the swing foot lifts at once) as well as to move the landing and the
         touchdown (Sec. VI-A/B) -- instead of learning of the push only through the virtual
         moment, one replan period after another."""
-        share = self.m_p / self.m
-        self.x = self.x + np.asarray(com_m, float)[:2] / share
-        self.xdot = self.xdot + np.asarray(com_vel_m_s, float)[:2] / share
+        self._shift_pendulum(com_m, com_vel_m_s)
         if self.phase.kind == "walk":
             self._timed("push", self._replan_current, False, True)
 

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from gait.generator import PatternParams, WalkingPatternGenerator
-from gait.lipm import natural_frequency
 from gait.step_plan import MoveCommand
 from wbc.app.runner import run_scenario
 from wbc.app.scenario import apply_overrides, load_scenario
@@ -61,12 +60,16 @@ def test_a_small_push_leaves_the_step_as_it_was():
 
 
 def test_the_pushed_model_carries_the_push():
-    """The model's CoM velocity changes by what was handed over (its pendulum's share)."""
+    """The model's CoM moves and its velocity changes by what was handed over (the pendulum
+    carries its share of them), the feet's part untouched."""
     gen = _walking_in_place_at_a_double_support()
-    before = gen.reference().com_vel_m_s[:2].copy()
-    gen.absorb_push(np.zeros(2), np.array([0.3, -0.1]))
-    np.testing.assert_allclose(gen.reference().com_vel_m_s[:2] - before, [0.3, -0.1], atol=1e-12)
-    assert natural_frequency(gen.h_p) == pytest.approx(gen.omega)
+    before = gen.reference()
+    gen.absorb_push(np.array([0.02, 0.01]), np.array([0.3, -0.1]))
+    after = gen.reference()
+    np.testing.assert_allclose(after.com_vel_m_s[:2] - before.com_vel_m_s[:2], [0.3, -0.1],
+                               atol=1e-12)
+    np.testing.assert_allclose(after.com_m[:2] - before.com_m[:2], [0.02, 0.01], atol=1e-12)
+    np.testing.assert_array_equal(after.feet_pos_m, before.feet_pos_m)
 
 
 def _push_in_place(force_n, *overrides):

@@ -183,14 +183,20 @@ class BalanceController:
 
     # -- walking commands ------------------------------------------------------------------
 
-    def start_walking(self, command: MoveCommand, first_swing: str = "right") -> None:
+    def start_walking(self, command: MoveCommand, first_swing: str = "right", *,
+                      com_error_m: np.ndarray | None = None,
+                      com_vel_error_m_s: np.ndarray | None = None,
+                      first_double_support_s: float | None = None) -> None:
         """Start walking from standing (the gait generator plans from the next tick); after
         a run, from where the run came to stand.
 
         The standing model pendulum's displacement (Eq. 3) is handed to the gait generator's
         pendulum: walking, the pendulum part of the split goes to the generator as M_virtual
         and the controller's own model pendulum no longer moves, so a displacement left in it
-        would offset the CoM reference for the whole walk."""
+        would offset the CoM reference for the whole walk. ``com_error_m``,
+        ``com_vel_error_m_s``: the measured CoM's offset from the reference (m, m/s; a push),
+        handed over too, so that the gait plans from the robot as it is;
+        ``first_double_support_s``: the first step's weight shift (s, default the gait's)."""
         if isinstance(self.gait, RunningPatternGenerator):
             if self.gait.running:
                 raise RuntimeError("start_walking() while running: stop_walking() first, "
@@ -198,8 +204,13 @@ class BalanceController:
             ref = self.gait.reference()
             self._replace_gait(self._walking_generator(ref.com_m[:2], ref.time_s,
                                                        ref.com_vel_m_s[:2]))
-        self.gait.start(command, first_swing, com_shift_m=self.pendulum.x,
-                        com_vel_shift_m_s=self.pendulum.xdot)
+        shift, vel_shift = self.pendulum.x, self.pendulum.xdot
+        if com_error_m is not None:
+            shift = shift + com_error_m
+        if com_vel_error_m_s is not None:
+            vel_shift = vel_shift + com_vel_error_m_s
+        self.gait.start(command, first_swing, com_shift_m=shift, com_vel_shift_m_s=vel_shift,
+                        first_double_support_s=first_double_support_s)
         self.pendulum.reset()
 
     def start_running(self, command: RunCommand, first_support: str = "left") -> None:
@@ -394,7 +405,7 @@ class BalanceController:
         self._foot_moment_des = np.zeros((2, 2))
         self._run_command: RunCommand | None = None  # walking toward this run
         self._stand_edges: np.ndarray | None = None  # the standing polygon, for the step-out
-        self._stepping_out: int | None = None  # the step-out's first step index, while it steps
+        self._stepping_out = False  # stepping out of a stand now (its steps: step_outs[-1])
         self.step_outs: list[dict] = []
         self.pushes_absorbed: list[dict] = []  # walking pushes handed to the gait at once
 
@@ -556,44 +567,40 @@ class BalanceController:
         gait = self.gait
         if not isinstance(gait, WalkingPatternGenerator):
             return
-        dyn = self.dynamics
-        dcm = dyn.com[:2] + dyn.com_vel[:2] / self.omega0
-        if self._stepping_out is not None:
-            phase = gait.phase
-            if phase.kind == "walk" and phase.index > self._stepping_out:
+        phase, dyn = gait.phase, self.dynamics
+        if self._stepping_out:
+            steps = self.step_outs[-1]["steps"]  # the step-out's steps so far (gait indices)
+            if phase.kind == "walk" and phase.index > steps[-1]:
                 # a step has landed: stop (this step puts the feet side by side) once the
                 # divergent component is within the feet, else step on
+                dcm = dyn.com[:2] + dyn.com_vel[:2] / self.omega0
                 beyond = dcm_beyond_polygon_m(dcm, polygon_edges(dyn.corner_points[:, :2]))
-                if beyond <= self.p.step_out_margin_m or len(self.step_outs[-1]["steps"]) >= 4:
+                steps.append(phase.index)
+                if beyond <= self.p.step_out_margin_m or len(steps) > 4:
                     gait.stop()
-                    self._stepping_out = None
-                else:
-                    self._stepping_out = phase.index
-                self.step_outs[-1]["steps"].append(phase.index)
+                    self._stepping_out = False
             return
-        if not (self.p.step_out and gait.phase.kind == "stand" and gait.command is None
+        if not (self.p.step_out and phase.kind == "stand" and gait.command is None
                 and self._contact_plan.all()):
             self._stand_edges = None
             return
-        if self._stand_edges is None:
+        if self._stand_edges is None:  # the feet stand still: their polygon once per stand
             self._stand_edges = polygon_edges(dyn.corner_points[:, :2])
+        dcm = dyn.com[:2] + dyn.com_vel[:2] / self.omega0
         beyond = dcm_beyond_polygon_m(dcm, self._stand_edges)
         if beyond <= self.p.step_out_margin_m:
             return
-        feet = self._feet_standing()
         fz = np.array([meas.ft_left.force_n[2], meas.ft_right.force_n[2]])
-        swing = swing_foot_for(dcm, feet, fz)
-        gait.start(MoveCommand(), ("left", "right")[swing],
-                   com_shift_m=self.pendulum.x + split["x_err"],
-                   com_vel_shift_m_s=self.pendulum.xdot + split["xdot_err"],
-                   first_double_support_s=self.p.step_out_double_support_s)
-        self.pendulum.reset()
-        self._stepping_out = gait.phase.index
+        swing = ("left", "right")[swing_foot_for(dcm, self._feet_standing(), fz)]
+        self.start_walking(MoveCommand(), swing, com_error_m=split["x_err"],
+                           com_vel_error_m_s=split["xdot_err"],
+                           first_double_support_s=self.p.step_out_double_support_s)
+        self._stepping_out = True
         self._stand_edges = None
-        self.step_outs.append({"time_s": meas.time_s, "foot": ("left", "right")[swing],
-                               "dcm_beyond_m": beyond, "steps": [gait.phase.index]})
+        self.step_outs.append({"time_s": meas.time_s, "foot": swing, "dcm_beyond_m": beyond,
+                               "steps": [gait.phase.index]})
         log.info("stepping out at t=%.3f s: the divergent component %.0f mm beyond the feet, "
-                 "%s foot", meas.time_s, 1000 * beyond, ("left", "right")[swing])
+                 "%s foot", meas.time_s, 1000 * beyond, swing)
 
     def _step_at_once(self, meas: Measurement, split: dict[str, np.ndarray]) -> None:
         """Walking, a push that moved the measured divergent component more than
