@@ -90,6 +90,8 @@ class PatternParams:
             cannot meet the boundary condition (Sec. VI-A/B); off = ZMP modulation only.
         step_change_threshold_m: boundary residual above which the step changes (m).
         min_single_support_s, max_single_support_s: range of a changed single support (s).
+        last_step_change_m: a step change larger than this (m) of the step that ends a walk
+            keeps the walk going one more step, which puts the feet side by side.
         min_width_m: the landing foot keeps at least this lateral distance (m).
         limits: kinematic step limits.
     """
@@ -118,6 +120,7 @@ class PatternParams:
     step_change_threshold_m: float = 0.005
     min_single_support_s: float = 0.25
     max_single_support_s: float = 0.7
+    last_step_change_m: float = 0.05
     min_width_m: float = 0.12
     limits: StepLimits = field(default_factory=StepLimits)
 
@@ -142,7 +145,7 @@ class PatternParams:
                 raise ValueError(f"gait parameter {name} must be > 0, got {getattr(self, name)!r}")
         for name in ("heel_toe_m", "swing_height_m", "max_speed_change_m_s",
                      "max_turn_change_rad_s", "min_replan_swing_s", "virtual_moment_deadband_nm",
-                     "virtual_moment_hold_s"):
+                     "virtual_moment_hold_s", "last_step_change_m"):
             if getattr(self, name) < 0:
                 raise ValueError(f"gait parameter {name} must be >= 0, got {getattr(self, name)!r}")
 
@@ -794,6 +797,10 @@ class WalkingPatternGenerator:
             ph.ds_s, ph.ss_s = planned  # nothing to change after all
             return False
         ph.landing[swing, :2] = origin + rot @ (landing_nom + result.dL)
+        if ph.ends_walk and float(np.linalg.norm(result.dL)) > p.last_step_change_m:
+            # the step that was to put the feet side by side catches a push instead: the walk
+            # goes on, and the next step (the walk still stopping) brings them together
+            ph.ends_walk = False
         ph.ss_s = max(ph.ss_s + (result.t_ss - remaining), self.dt)
         ph.ss_s = round(ph.ss_s / self.dt) * self.dt
         self._redirect_swing(i0)

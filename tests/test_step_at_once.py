@@ -72,6 +72,46 @@ def test_the_pushed_model_carries_the_push():
     np.testing.assert_array_equal(after.feet_pos_m, before.feet_pos_m)
 
 
+def _stopping_at_a_double_support():
+    """A generator walking in place told to stop: two ticks into the step that is to end
+    the walk (it puts the feet side by side)."""
+    gen = _walking_in_place_at_a_double_support()
+    gen.stop()
+    index = gen.phase.index
+    while not (gen.phase.index == index + 1 and gen.tick - gen.phase.start_tick == 2):
+        gen.step()
+    assert gen.phase.kind == "walk" and gen.phase.ends_walk
+    return gen
+
+
+def _walk_to_the_stand(gen):
+    kinds = [gen.phase.kind]
+    while gen.phase.kind != "stand":
+        gen.step()
+        if gen.phase.kind != kinds[-1] or gen.tick == gen.phase.start_tick:
+            kinds.append(gen.phase.kind)
+    return kinds, gen.phase.feet
+
+
+def test_a_push_on_the_last_step_of_a_walk_adds_a_step_that_puts_the_feet_side_by_side():
+    gen = _stopping_at_a_double_support()
+    _push(gen, 0.5)
+    swing = 1 - gen.phase.support
+    assert gen.phase.landing[swing, 0] - gen.phase.feet[gen.phase.support, 0] > 0.2
+    assert not gen.phase.ends_walk  # the caught step no longer ends the walk
+    kinds, feet = _walk_to_the_stand(gen)
+    assert kinds[:3] == ["walk", "walk", "terminal"]
+    assert abs(feet[0, 0] - feet[1, 0]) < 0.01  # side by side, the nominal width apart
+    assert abs(feet[0, 1] - feet[1, 1]) == pytest.approx(PARAMS.width_m, abs=0.01)
+
+
+def test_without_a_push_the_last_step_ends_the_walk():
+    gen = _stopping_at_a_double_support()
+    kinds, feet = _walk_to_the_stand(gen)
+    assert kinds[:2] == ["walk", "terminal"]
+    assert abs(feet[0, 0] - feet[1, 0]) < 0.01
+
+
 def _push_in_place(force_n, *overrides):
     scenario = apply_overrides(load_scenario("push-in-place"),
                                ["duration_s=5.2", f"push.force_n={force_n}", *overrides])
