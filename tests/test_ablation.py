@@ -108,3 +108,26 @@ def test_the_ablation_by_direction_runs_each_search_on_a_cluster_beside_its_boun
     assert table[2].rstrip().endswith("| 1.00 |")  # 40 N both: the ratio of the variants
     with pytest.raises(ConfigError, match="unknown variants"):
         ablation_by_direction("stand-push", [0.0], variants=["flywheel-only"])
+
+
+def test_a_search_that_raises_is_recorded_and_the_table_marks_its_cell():
+    """One (direction, variant) search raising on its worker costs only its own cell."""
+    from wbc.app.ablation_directions import _search_result, direction_table
+
+    class Raising:
+        def result(self):
+            raise RuntimeError("worker lost")
+
+    class Done:
+        def result(self):
+            return {"direction_deg": 0.0, "variant": "integrated", "largest_recovered_n": 200.0,
+                    "first_failed_n": 225.0, "runs": [(200.0, True), (225.0, False)]}
+
+    failed = _search_result(Raising(), 0.0, "ground-reaction")
+    assert failed["error"] == "RuntimeError: worker lost" and failed["runs"] == []
+    assert failed["largest_recovered_n"] is None
+    assert _search_result(Done(), 0.0, "integrated")["largest_recovered_n"] == 200.0
+    row = {"direction_deg": 0.0, "bound_n": [200.0, 352.0, 395.0],
+           "variants": {"integrated": Done().result(), "ground-reaction": failed}}
+    line = direction_table([row])[2]
+    assert "| 200 (57 %) | error | - |" in line

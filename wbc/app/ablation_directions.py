@@ -20,6 +20,8 @@ from wbc.errors import ConfigError
 
 __all__ = ["ablation_by_direction", "direction_table", "search_direction"]
 
+log = logging.getLogger(__name__)
+
 
 def search_direction(name: str, assignments: Sequence[str], direction_deg: float,
                      variant: str, search: dict[str, float]) -> dict[str, Any]:
@@ -57,14 +59,14 @@ def ablation_by_direction(name: str, directions_deg: Sequence[float], *,
     bound = DirectionalBound.for_scenario(scenario)
     search = {"step_n": step_n, "max_n": max_n, "tolerance_n": tolerance_n}
     with dask_client(workers, scheduler) as client:
-        futures = [client.submit(search_direction, name, list(assignments), float(d), v,
-                                 search, pure=False)
-                   for d in directions_deg for v in variants]
+        keys = {client.submit(search_direction, name, list(assignments), float(d), v,
+                              search, pure=False): (float(d), v)
+                for d in directions_deg for v in variants}
         from distributed import as_completed
 
         results = []
-        for future in as_completed(futures):
-            results.append(future.result())
+        for future in as_completed(list(keys)):
+            results.append(_search_result(future, *keys[future]))
             if progress is not None:
                 progress(results[-1])
     rows = []
@@ -72,9 +74,23 @@ def ablation_by_direction(name: str, directions_deg: Sequence[float], *,
         rows.append({"direction_deg": float(d),
                      "bound_n": [bound.force_n(float(d), n) for n in (0, 1, 2)],
                      "variants": {r["variant"]: {k: r[k] for k in
-                                                 ("largest_recovered_n", "first_failed_n", "runs")}
+                                                 ("largest_recovered_n", "first_failed_n", "runs",
+                                                  "error") if k in r}
                                   for r in results if r["direction_deg"] == float(d)}})
     return rows
+
+
+def _search_result(future, direction_deg: float, variant: str) -> dict[str, Any]:
+    """A finished search's result; a search that raised is recorded with its ``error``
+    (no forces, no runs) and the other searches go on."""
+    try:
+        return future.result()
+    except Exception as exc:  # one failed search must not lose the table's other cells
+        log.warning("search toward %g deg, %s, raised: %s: %s", direction_deg, variant,
+                    type(exc).__name__, exc)
+        return {"direction_deg": direction_deg, "variant": variant,
+                "largest_recovered_n": None, "first_failed_n": None, "runs": [],
+                "error": f"{type(exc).__name__}: {exc}"}
 
 
 def direction_table(rows: Sequence[dict[str, Any]]) -> list[str]:
@@ -89,11 +105,15 @@ def direction_table(rows: Sequence[dict[str, Any]]) -> list[str]:
         b0, b1, b2 = row["bound_n"]
         cells = [f"{row['direction_deg']:g}", f"{b0:.0f}", f"{b1:.0f}", f"{b2:.0f}"]
         for v in variants:
-            largest = row["variants"][v]["largest_recovered_n"]
-            cells.append(f"{largest:.0f} ({100 * largest / b1:.0f} %)")
+            entry = row["variants"][v]
+            largest = entry["largest_recovered_n"]
+            cells.append("error" if "error" in entry else f"{largest:.0f} ({100 * largest / b1:.0f} %)")
         if {"integrated", "ground-reaction"} <= set(variants):
             grf = row["variants"]["ground-reaction"]["largest_recovered_n"]
-            ratio = row["variants"]["integrated"]["largest_recovered_n"] / grf if grf else float("inf")
-            cells.append(f"{ratio:.2f}")
+            integrated = row["variants"]["integrated"]["largest_recovered_n"]
+            if grf is None or integrated is None:
+                cells.append("-")
+            else:
+                cells.append(f"{integrated / grf:.2f}" if grf else "inf")
         lines.append("| " + " | ".join(cells) + " |")
     return lines

@@ -415,6 +415,11 @@ def _ablation_by_direction(args: argparse.Namespace, variants: list[str]) -> int
         print(json.dumps({"scenario": args.name, "directions": rows}))
     else:
         print("\n".join(direction_table(rows)))
+    failed = [f"{row['direction_deg']:g} deg {variant}: {entry['error']}" for row in rows
+              for variant, entry in row["variants"].items() if "error" in entry]
+    if failed:
+        print(f"{len(failed)} search(es) raised: " + "; ".join(failed), file=sys.stderr)
+        return 1
     return 0
 
 
