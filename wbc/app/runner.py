@@ -256,12 +256,10 @@ def finish_run(scenario: Scenario, log: TickLog, fell: bool, out_dir: Path | Non
                         step_changes=getattr(controller, "step_changes", None),
                         landing_changes=getattr(controller, "landing_changes", None))
     summary["scenario"] = scenario.name
-    step_outs = getattr(controller, "step_outs", None)
-    if step_outs:  # a standing robot stepped (wbc.control.step_out)
-        summary["step_outs"] = [dict(s) for s in step_outs]
-    absorbed = getattr(controller, "pushes_absorbed", None)
-    if absorbed:  # walking pushes handed to the gait at once
-        summary["pushes_absorbed"] = [dict(a) for a in absorbed]
+    # a standing robot's steps out (wbc.control.step_out), walking pushes handed to the gait
+    for key in ("step_outs", "pushes_absorbed"):
+        if records := getattr(controller, key, None):
+            summary[key] = [dict(r) for r in records]
     if solver is not None:
         summary["solver"] = solver
     if real_time_factor is not None:
