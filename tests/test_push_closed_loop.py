@@ -70,3 +70,22 @@ def test_with_the_feet_limited_as_in_fig_14_the_papers_100_n_push_changes_the_st
     assert change["landing_change_m"][0] > 0.05
     order = [name for name, _ in s["walking"]["response_order_s"]]
     assert order.index("pendulum") < order.index("step change")
+
+
+def test_a_push_near_the_one_step_bound_is_caught_with_the_swing_foot_weighed_less(
+        monkeypatch):
+    """320 N, 91 % of the one-step capture bound (352 N): the rear foot's second recovery
+    step swings 0.6 m in a quarter of a second; weighed ten times less than a supporting foot
+    it lags and the robot recovers. Weighed as a supporting foot (1e4, as before), the QP
+    lifts the stance foot off the ground to follow it and the robot falls."""
+    import functools
+
+    import wbc.control.controller as controller
+    from wbc.control.qp.formulation import QpWeights
+
+    pushed = _run("duration_s=5.2", "push.force_n=320")
+    assert not pushed.summary["fell"]
+    assert pushed.summary["criteria"]["recover_within_s"]["passed"]
+    assert pushed.summary["criteria"]["max_landing_error_m"]["passed"]
+    monkeypatch.setattr(controller, "QpWeights", functools.partial(QpWeights, swing=1.0e4))
+    assert _run("duration_s=5.2", "push.force_n=320").summary["fell"]

@@ -149,3 +149,33 @@ def test_a_task_cost_is_its_weighted_squared_error(qp):
     x = rng.normal(size=qp.layout.n)
     expected = 0.5 * QpWeights().upper_body * np.sum((jac @ x[:NV] + drift - target) ** 2)
     assert task.cost(x) == pytest.approx(expected, rel=1e-12)
+
+
+def test_a_weight_set_per_tick_reaches_the_assembled_qp(qp):
+    """The feet task weighed per foot (a stance foot's rows 1e4, a swing foot's lower): the
+    assembled cost 1/2 x'Hx + g'x + const equals the sum of the tasks' own costs at any x,
+    before and after the change; a constant task refuses a new weight."""
+    rng = np.random.default_rng(4)
+    for task in qp.tasks.values():
+        if not task.constant:
+            task.update(rng.normal(size=(task.n_rows, NV)), rng.normal(size=task.n_rows),
+                        rng.normal(size=task.n_rows))
+    for name in ("split", "pendulum_ref"):
+        qp.tasks[name].update(rng.normal(size=qp.tasks[name].n_rows))
+    x, y = rng.normal(size=qp.layout.n), rng.normal(size=qp.layout.n)
+
+    def assembled_difference():  # cost(x) - cost(y) from H and g, and from the tasks
+        p = qp.problem()
+        quad = lambda z: 0.5 * z @ p.H @ z + p.g @ z
+        tasks = sum(t.cost(x) - t.cost(y) for t in qp.tasks.values())
+        return quad(x) - quad(y), tasks
+
+    before, tasks_before = assembled_difference()
+    assert before == pytest.approx(tasks_before, rel=1e-9)
+    feet = qp.tasks["feet"]
+    feet.set_weight(np.repeat([QpWeights().contact, QpWeights().swing], 6))
+    after, tasks_after = assembled_difference()
+    assert after == pytest.approx(tasks_after, rel=1e-9)
+    assert after != pytest.approx(before, rel=1e-6)  # the change did reach H and g
+    with pytest.raises(ValueError, match="constant"):
+        qp.tasks["posture"].set_weight(1.0)

@@ -725,8 +725,9 @@ class BalanceController:
 
     def _write_feet(self, ref: GaitReference, contact: np.ndarray) -> None:
         """The feet task: a PD on each sole's pose, stance feet to their targets, a swing foot
-        along the gait's trajectory with its velocity and acceleration as feed-forward; while
-        the gait stands on rigid ground, the feet's velocity damped only.
+        along the gait's trajectory with its velocity and acceleration as feed-forward (its
+        rows weighed ``QpWeights.swing``, a supporting foot's ``contact``); while the gait
+        stands on rigid ground, the feet's velocity damped only.
 
         Standing, a pull to the targets asks every tick for an acceleration the ground never
         lets happen (a foot is off its touchdown pose by a fraction of a millimetre as the
@@ -754,7 +755,9 @@ class BalanceController:
                 acc[k, 5] += ref.feet_yaw_acc_rad_s2[k] + p.foot_kd * ref.feet_yaw_rate_rad_s[k]
             acc[k, 3:] -= p.foot_kp * pin.log3(dyn.foot_pose[k].rotation @ target_rot.T)
         acc[:, :3] -= p.foot_kp * (dyn.foot_position - target_pos)
-        self.qp.tasks["feet"].update(dyn.foot_jacobian, dyn.foot_drift, self._foot_acc)
+        feet = self.qp.tasks["feet"]
+        feet.update(dyn.foot_jacobian, dyn.foot_drift, self._foot_acc)
+        feet.set_weight(np.repeat(np.where(contact, self.weights.contact, self.weights.swing), 6))
 
     def _write_upper_body(self, ref: GaitReference
                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

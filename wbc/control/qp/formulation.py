@@ -15,7 +15,8 @@ Equalities (:attr:`WholeBodyQp.equalities`)
     ``stance_feet`` (only with ``hard_contacts``): ``J qdd + Jdot v = a_des`` per foot. By
     default this is the task ``feet`` of weight ``QpWeights.contact`` (1e4, far above every
     other), which keeps the QP feasible when a hard push asks for a wrench outside the contact
-    cones - the feet then give way last instead of the solver failing.
+    cones - the feet then give way last instead of the solver failing; a swinging foot's rows
+    weigh ``QpWeights.swing`` instead.
 Inequalities
     ``friction`` (pyramids per corner), ``yaw_moment`` (per foot), ``torque`` (recovered
     torques within limits), ``flywheel_range`` (the flywheel moment of the body without its
@@ -51,9 +52,20 @@ __all__ = ["QpLayout", "QpWeights", "WholeBodyQp", "recover_torques"]
 
 @dataclass(frozen=True)
 class QpWeights:
-    """Cost weights; units make each term comparable (moments in Nm, accelerations in SI)."""
+    """Cost weights; units make each term comparable (moments in Nm, accelerations in SI).
+
+    ``contact`` weighs a supporting foot's rows of the task ``feet``, ``swing`` a swinging
+    foot's, ten times less, as much as the moment split: a swing the legs cannot follow (a
+    rear foot sent 0.6 m forward in 0.25 s by a second recovery step) lags behind its
+    trajectory instead of the QP lifting the stance foot off the ground to follow it
+    (measured with 1e4: 1.4 kN under the stance foot, then 120 ms with none). With 1e3 the
+    largest push recovered in place from behind rose from 300 to 325 N and standing from 253
+    to 262 N; with 3e2, 337 N in place, but the first step out of a stand lands 100 ms late
+    and the 230 N step-out falls.
+    """
 
     contact: float = 1.0e4
+    swing: float = 1.0e3
     split: float = 1.0e3
     pend_ref: float = 10.0
     wheel_ref: float = 10.0
@@ -373,6 +385,8 @@ class WholeBodyQp:
         self.C, self.l, self.u = self._stack(inequalities, n, ("C", "l", "u"))
         self.Q, self.r = self._stack(tasks, n, ("Q", "r"))
         self.task_weights = np.concatenate([t.weight for t in tasks])
+        for task in tasks:  # a task's weight is a view: set_weight reaches the assembly
+            task.weight = self.task_weights[task.rows]
         self.lb, self.ub = np.full(n, -np.inf), np.full(n, np.inf)
         for bound in bounds:
             bound.bind(bound.cols, lb=self.lb[bound.cols], ub=self.ub[bound.cols])

@@ -88,8 +88,9 @@ class Task(_Rows):
     """Cost rows ``1/2 w |Q x - r|^2`` (views ``Q``, ``r``; ``weight`` w per row).
 
     A task whose ``Q`` never changes sets ``constant = True``: its Hessian part is computed
-    once; only ``r`` is written per tick. The weight is fixed when the QP is built (the QP
-    folds it into its assembly then).
+    once; only ``r`` is written per tick, and its weight is fixed when the QP is built. Any
+    other task's weight may change from one tick to the next (:meth:`set_weight`: the QP
+    holds it as a view and applies it at every assembly).
     """
 
     constant = False
@@ -99,6 +100,13 @@ class Task(_Rows):
     def __init__(self, name: str, n_rows: int, weight: float | np.ndarray):
         super().__init__(name, n_rows)
         self.weight = np.broadcast_to(np.asarray(weight, float), (n_rows,)).copy()
+
+    def set_weight(self, weight: float | np.ndarray) -> None:
+        """Weigh the rows by ``weight`` (one number or one per row) from the next assembly."""
+        if self.constant:
+            raise ValueError(f"task {self.name!r} is constant: its weight is folded into the "
+                             "QP's Hessian when the QP is built")
+        self.weight[:] = weight
 
     def cost(self, x: np.ndarray) -> float:
         """The task's cost at ``x``."""
