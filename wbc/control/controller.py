@@ -733,7 +733,8 @@ class BalanceController:
         lets happen (a foot is off its touchdown pose by a fraction of a millimetre as the
         contact settles, or after it slid), which the QP pays for elsewhere: the upper body
         stood 0.26 deg tilted after a step-out with it, 0.008 deg without. Walking keeps it:
-        without it the largest push recovered in place from behind fell from 312 to 278 N."""
+        without it the largest push recovered in place from behind fell from 312 to 278 N
+        (measured before a swinging foot weighed less)."""
         p, dyn = self.p, self.dynamics
         acc = self._foot_acc.reshape(-1, 6)  # a view: (foot, [linear; angular])
         np.multiply(dyn.foot_velocity.reshape(-1, 6), -p.foot_kd, out=acc)
