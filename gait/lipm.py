@@ -30,8 +30,9 @@ def natural_frequency(height_m: float, gravity_m_s2: float = GRAVITY_M_S2) -> fl
 def dcm(x_m: np.ndarray | float, xdot_m_s: np.ndarray | float, omega0: float):
     """Divergent component q = x + xdot / w0 (m), Eq. 13's second row.
 
-    Reference form of Eq. 13's second row (used by the tests to read the divergent component
-    off an independently integrated state; the generator writes ``x + xdot / w0`` inline)."""
+    Used by the balance controller (the measured divergent component, and its error from the
+    model's) and by the tests to read it off an independently integrated state; the
+    generator writes ``x + xdot / w0`` inline in its per-sample loops."""
     return np.asarray(x_m) + np.asarray(xdot_m_s) / omega0
 
 

@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from gait.generator import GaitReference, PatternParams, WalkingPatternGenerator
-from gait.lipm import GRAVITY_M_S2, PdGains, critical_damping_gains, natural_frequency
+from gait.lipm import GRAVITY_M_S2, PdGains, critical_damping_gains, dcm, natural_frequency
 from gait.phases import PHASES
 from gait.running_generator import RunCommand, RunningParams, RunningPatternGenerator
 from gait.step_plan import MoveCommand, StepLimits
@@ -406,6 +406,7 @@ class BalanceController:
         self._run_command: RunCommand | None = None  # walking toward this run
         self._stand_edges: np.ndarray | None = None  # the standing polygon, for the step-out
         self._stepping_out = False  # stepping out of a stand now (its steps: step_outs[-1])
+        self._feet_weighted_for: np.ndarray | None = None  # the contacts the feet task weighs
         self.step_outs: list[dict] = []
         self.pushes_absorbed: list[dict] = []  # walking pushes handed to the gait at once
 
@@ -573,8 +574,8 @@ class BalanceController:
             if phase.kind == "walk" and phase.index > steps[-1]:
                 # a step has landed: stop (this step puts the feet side by side) once the
                 # divergent component is within the feet, else step on
-                dcm = dyn.com[:2] + dyn.com_vel[:2] / self.omega0
-                beyond = dcm_beyond_polygon_m(dcm, polygon_edges(dyn.corner_points[:, :2]))
+                beyond = dcm_beyond_polygon_m(dcm(dyn.com[:2], dyn.com_vel[:2], self.omega0),
+                                              polygon_edges(dyn.corner_points[:, :2]))
                 steps.append(phase.index)
                 if beyond <= self.p.step_out_margin_m or len(steps) > 4:
                     gait.stop()
@@ -586,12 +587,12 @@ class BalanceController:
             return
         if self._stand_edges is None:  # the feet stand still: their polygon once per stand
             self._stand_edges = polygon_edges(dyn.corner_points[:, :2])
-        dcm = dyn.com[:2] + dyn.com_vel[:2] / self.omega0
-        beyond = dcm_beyond_polygon_m(dcm, self._stand_edges)
+        q = dcm(dyn.com[:2], dyn.com_vel[:2], self.omega0)
+        beyond = dcm_beyond_polygon_m(q, self._stand_edges)
         if beyond <= self.p.step_out_margin_m:
             return
         fz = np.array([meas.ft_left.force_n[2], meas.ft_right.force_n[2]])
-        swing = ("left", "right")[swing_foot_for(dcm, self._feet_standing(), fz)]
+        swing = ("left", "right")[swing_foot_for(q, self._feet_standing(), fz)]
         self.start_walking(MoveCommand(), swing, com_error_m=split["x_err"],
                            com_vel_error_m_s=split["xdot_err"],
                            first_double_support_s=self.p.step_out_double_support_s)
@@ -614,7 +615,7 @@ class BalanceController:
                 and isinstance(gait, WalkingPatternGenerator) and gait.p.step_changes
                 and gait.phase.kind == "walk"):
             return
-        error = split["x_err"] + split["xdot_err"] / self.omega0
+        error = dcm(split["x_err"], split["xdot_err"], self.omega0)
         if math.hypot(error[0], error[1]) <= self.p.step_at_once_dcm_error_m:
             return
         gait.absorb_push(split["x_err"], split["xdot_err"])
@@ -758,7 +759,10 @@ class BalanceController:
         acc[:, :3] -= p.foot_kp * (dyn.foot_position - target_pos)
         feet = self.qp.tasks["feet"]
         feet.update(dyn.foot_jacobian, dyn.foot_drift, self._foot_acc)
-        feet.set_weight(np.repeat(np.where(contact, self.weights.contact, self.weights.swing), 6))
+        if not np.array_equal(contact, self._feet_weighted_for):  # only when a foot lands or lifts
+            feet.set_weight(np.repeat(np.where(contact, self.weights.contact,
+                                               self.weights.swing), 6))
+            self._feet_weighted_for = np.array(contact, bool)
 
     def _write_upper_body(self, ref: GaitReference
                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
