@@ -89,6 +89,10 @@ class PatternParams:
         step_changes: change the landing point and the touchdown time when the ZMP alone
             cannot meet the boundary condition (Sec. VI-A/B); off = ZMP modulation only.
         step_change_threshold_m: boundary residual above which the step changes (m).
+        step_change_cuts_double_support: a step that changes at its start (the one before
+            could not meet the boundary) starts with its single support: the swing foot
+            lifts as soon as the other has landed. The first step from rest keeps its weight
+            shift.
         min_single_support_s, max_single_support_s: range of a changed single support (s).
         last_step_change_m: a step change larger than this (m) of the step that ends a walk
             keeps the walk going one more step, which puts the feet side by side.
@@ -118,6 +122,7 @@ class PatternParams:
     min_replan_swing_s: float = 0.1
     step_changes: bool = True
     step_change_threshold_m: float = 0.005
+    step_change_cuts_double_support: bool = True
     min_single_support_s: float = 0.25
     max_single_support_s: float = 0.7
     last_step_change_m: float = 0.05
@@ -570,7 +575,9 @@ class WalkingPatternGenerator:
 
     # -- sampling --------------------------------------------------------------------------
 
-    def _enter(self, phase: Phase) -> None:
+    def _enter(self, phase: Phase, cut_double_support: bool = False) -> None:
+        """Make ``phase`` the current one and meet its boundary; ``cut_double_support``: a
+        step change it needs may start its single support at once."""
         phase.n_ticks = self._phase_ticks(phase)
         self.phase = phase
         n = 1 if phase.kind == "stand" else self._phase_ticks(phase)
@@ -579,7 +586,7 @@ class WalkingPatternGenerator:
         self._base_pend = self._cache["p_pend"].copy()
         self.shift = np.zeros((2, 2))
         if phase.kind in ("walk", "terminal"):
-            self._solve_boundary(0)
+            self._solve_boundary(0, cut_double_support=cut_double_support)
 
     def _next_phase(self) -> None:
         ph, tick = self.phase, self.tick
@@ -592,7 +599,8 @@ class WalkingPatternGenerator:
                 return
             self._planned = self._ramped(self.command)
             self._enter(self._walk_phase(ph.index + 1, tick, landed, feet,
-                                         start_zmp=self._cache["zmp"][-1]))
+                                         start_zmp=self._cache["zmp"][-1]),
+                        cut_double_support=self.p.step_change_cuts_double_support)
         elif ph.kind == "terminal":
             self.command, self._stopping = None, False
             self._enter(self._stand_phase(ph.index + 1, tick, feet, ph.zmp_q2))
@@ -808,6 +816,7 @@ class WalkingPatternGenerator:
         self.step_changes.append({
             "time_s": self.time_s, "step_index": ph.index, "foot": SIDES[swing],
             "landing_change_m": (rot @ result.dL).tolist(), "single_support_s": ph.ss_s,
+            "double_support_cut": bool(cut),
             "solved": result.solved, "residual_m": result.residual_m})
         return True
 

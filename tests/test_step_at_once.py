@@ -5,6 +5,8 @@ progress ends, the swing foot lifts, the landing moves with the push -- and with
 nothing about the step changes (the ZMP within the sole takes it). In closed loop it is the
 integrated controller's quicker step, and a push it does not need (100 N) is not handed over."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -70,6 +72,42 @@ def test_the_pushed_model_carries_the_push():
                                atol=1e-12)
     np.testing.assert_allclose(after.com_m[:2] - before.com_m[:2], [0.02, 0.01], atol=1e-12)
     np.testing.assert_array_equal(after.feet_pos_m, before.feet_pos_m)
+
+
+def _pushed_mid_swing(speed_m_s, **params):
+    """A generator walking in place pushed from behind in the middle of a single support
+    (``params``: PatternParams fields), run to the next step's second tick."""
+    gen = WalkingPatternGenerator(replace(PARAMS, **params), DT, FEET, np.zeros(2))
+    gen.start(MoveCommand(step_s=0.5, double_support_s=0.1))
+    while not (gen.phase.index >= 4 and gen.tick - gen.phase.start_tick == 250):
+        gen.step()
+    index = gen.phase.index
+    gen.absorb_push(np.zeros(2), np.array([speed_m_s, 0.0]))
+    while not (gen.phase.index == index + 1 and gen.tick - gen.phase.start_tick == 1):
+        gen.step()
+    return gen, index
+
+
+def test_a_step_that_cannot_catch_a_push_is_followed_by_one_without_double_support():
+    """Mid-swing the double support is gone; the pushed step lands at its limit and the
+    boundary is still missed, so the next step changes at its start and its swing foot lifts
+    as soon as the other has landed."""
+    gen, index = _pushed_mid_swing(1.0)  # 0.28 m of divergent component
+    changes = {c["step_index"]: c for c in gen.step_changes}
+    assert changes[index]["double_support_cut"] is False  # mid-swing: nothing to cut
+    assert changes[index + 1]["double_support_cut"] is True
+    phase = gen.phase
+    assert phase.ds_s == pytest.approx(DT)
+    assert not gen.reference().contact[1 - phase.support]  # the swing foot is off already
+    kept, _ = _pushed_mid_swing(1.0, step_change_cuts_double_support=False)
+    assert kept.phase.ds_s == pytest.approx(0.1)
+    assert kept.reference().contact.all()  # still in its double support
+
+
+def test_a_step_that_caught_its_push_leaves_the_next_double_support():
+    gen, index = _pushed_mid_swing(0.15)
+    assert {c["step_index"] for c in gen.step_changes} == {index}
+    assert gen.phase.ds_s == pytest.approx(0.1)
 
 
 def _stopping_at_a_double_support():

@@ -248,8 +248,9 @@ def gait_step_changes(records: Sequence[dict[str, Any]]) -> list[dict[str, Any]]
     under way (Sec. VI-A/B), one entry per step, from the generator's own record
     (``WalkingPatternGenerator.step_changes``, one entry per change): ``step_index``,
     ``foot`` (the one that swings), ``time_s`` (the first change), ``landing_change_m`` (world
-    x and y, m: all of the step's changes together) and ``single_support_s`` (the step's
-    single support after its last change, s)."""
+    x and y, m: all of the step's changes together), ``single_support_s`` (the step's
+    single support after its last change, s) and ``double_support_cut`` (a change made its
+    double support end at once)."""
     out: dict[int, dict[str, Any]] = {}
     for change in records:
         index = int(change["step_index"])
@@ -258,8 +259,10 @@ def gait_step_changes(records: Sequence[dict[str, Any]]) -> list[dict[str, Any]]
         if entry is None:
             out[index] = {"step_index": index, "foot": change["foot"],
                           "time_s": float(change["time_s"]), "landing_change_m": [dx, dy],
-                          "single_support_s": float(change["single_support_s"])}
+                          "single_support_s": float(change["single_support_s"]),
+                          "double_support_cut": bool(change.get("double_support_cut", False))}
         else:
+            entry["double_support_cut"] |= bool(change.get("double_support_cut", False))
             entry["landing_change_m"] = [entry["landing_change_m"][0] + dx,
                                          entry["landing_change_m"][1] + dy]
             entry["single_support_s"] = float(change["single_support_s"])
