@@ -33,6 +33,30 @@ def test_capture_bound_matches_the_recursion_of_koolen_et_al():
     assert bound.force_n[1] == pytest.approx(bound.impulse_ns[1] / 0.1)
 
 
+@pytest.mark.parametrize("steps", [1, 2, 3])
+def test_capture_bound_with_a_slower_first_step_matches_a_simulated_pendulum(steps):
+    """The first step slower than the later ones (standing: the weight shift before it): the
+    capture point integrated step by step (the centre of pressure at the sole's front edge,
+    each step as long and as quick as allowed) ends within the last sole's reach when it
+    started just inside ``d_N`` and beyond it when it started just outside."""
+    r, l, h, t1, t2 = 0.11, 0.3, 0.74, 0.30, 0.25
+    bound = capture_bound(50.0, h, r, l, t1, 0.1, t_next_s=t2)
+    w = math.sqrt(9.81 / h)
+
+    def end_beyond_reach(d0, dt=1e-5):
+        xi, ankle = d0, 0.0
+        for t in [t1] + [t2] * (steps - 1):
+            for _ in range(round(t / dt)):  # xi' = w (xi - cop), midpoint rule
+                half = xi + 0.5 * dt * w * (xi - ankle - r)
+                xi += dt * w * (half - ankle - r)
+            ankle += l
+        return xi - ankle - r
+
+    d = bound.d_m[steps]
+    assert end_beyond_reach(d - 1e-4) < 0 < end_beyond_reach(d + 1e-4)
+    assert bound.d_m[steps] < capture_bound(50.0, h, r, l, t2, 0.1).d_m[steps]
+
+
 def test_capture_bound_rejects_a_zero_step_time():
     with pytest.raises(ConfigError, match="0.0"):
         capture_bound(50.0, 0.74, 0.11, 0.3, 0.0, 0.1)

@@ -85,7 +85,8 @@ def test_the_directional_bound_from_behind_is_the_ablations_bound(walking):
     length, width = bound.sole_xy.max(axis=0) - bound.sole_xy.min(axis=0)
     side = capture_bound(bound.mass_kg, 9.81 / bound.omega_rad_s**2, width / 2,
                          bound.step_reach_m[1], -math.log(bound.step_decay) / bound.omega_rad_s,
-                         bound.push_duration_s)
+                         bound.push_duration_s,
+                         t_next_s=-math.log(bound.next_step_decay) / bound.omega_rad_s)
     assert bound.force_n(90.0, 0) == pytest.approx(side.force_n[0], rel=1e-3)
     assert bound.force_n(90.0, 1) == pytest.approx(side.force_n[1], rel=1e-3)
     assert bound.force_n(90.0, 2) == pytest.approx(side.force_n[2], rel=1e-3)

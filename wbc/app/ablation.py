@@ -144,23 +144,30 @@ class CaptureBound:
 
 def capture_bound(mass_kg: float, com_height_m: float, r_max_m: float, l_max_m: float,
                   t_min_s: float, push_duration_s: float, n_max: int = 3,
-                  gravity_m_s2: float = GRAVITY_M_S2) -> CaptureBound:
-    """``d_N = r_max + l_max sum_{i=1..N} e^{-i w t_min}`` and ``d_inf = r_max + l_max
-    e^{-w t_min} / (1 - e^{-w t_min})``, with ``w = sqrt(g / h)``.
+                  gravity_m_s2: float = GRAVITY_M_S2, t_next_s: float | None = None
+                  ) -> CaptureBound:
+    """``d_N = r_max + l_max e^{-w t_1} sum_{i=0..N-1} e^{-i w t_2}`` and ``d_inf = r_max +
+    l_max e^{-w t_1} / (1 - e^{-w t_2})``, with ``w = sqrt(g / h)``, ``t_1 = t_min_s`` the first
+    step's shortest time and ``t_2`` the later steps' (the same by default: then
+    ``d_N = r_max + l_max sum_{i=1..N} e^{-i w t_min}``, Koolen et al., IJRR 2012, Eq. 26).
 
     Args:
         mass_kg, com_height_m: the robot as a pendulum.
         r_max_m: largest CoP offset from the ankle to the sole's edge (m).
-        l_max_m: largest step length (m); t_min_s: shortest step time (s).
+        l_max_m: largest step length (m); t_min_s: shortest time of the first step (s).
         push_duration_s: duration over which the impulse is spread to give a force (s).
+        t_next_s: shortest time of each later step (s; default ``t_min_s``).
     """
-    if min(mass_kg, com_height_m, t_min_s, push_duration_s) <= 0 or r_max_m < 0 or l_max_m < 0:
-        raise ConfigError("capture_bound needs positive mass, height, step time and push "
-                          f"duration, got {mass_kg}, {com_height_m}, {t_min_s}, {push_duration_s}")
+    t_next_s = t_min_s if t_next_s is None else t_next_s
+    if (min(mass_kg, com_height_m, t_min_s, t_next_s, push_duration_s) <= 0 or r_max_m < 0
+            or l_max_m < 0):
+        raise ConfigError("capture_bound needs positive mass, height, step times and push "
+                          f"duration, got {mass_kg}, {com_height_m}, {t_min_s}, {t_next_s}, "
+                          f"{push_duration_s}")
     omega = math.sqrt(gravity_m_s2 / com_height_m)
-    decay = math.exp(-omega * t_min_s)
-    d = [r_max_m + l_max_m * sum(decay**i for i in range(1, n + 1)) for n in range(n_max + 1)]
-    d.append(r_max_m + l_max_m * decay / (1.0 - decay))
+    first, decay = math.exp(-omega * t_min_s), math.exp(-omega * t_next_s)
+    d = [r_max_m + l_max_m * first * sum(decay**i for i in range(n)) for n in range(n_max + 1)]
+    d.append(r_max_m + l_max_m * first / (1.0 - decay))
     impulse = [mass_kg * omega * x for x in d]
     return CaptureBound(omega, tuple(d), tuple(impulse),
                         tuple(j / push_duration_s for j in impulse),

@@ -20,6 +20,7 @@ from gait.lipm import GRAVITY_M_S2
 from gait.step_plan import StepLimits
 from wbc.app.ablation import CaptureBound, capture_bound
 from wbc.app.scenario import Scenario
+from wbc.control.balance_params import BalanceParams
 from wbc.control.robot_model import RobotModel
 
 __all__ = ["DirectionalBound", "scenario_capture_bound", "support_distance"]
@@ -32,27 +33,41 @@ def support_distance(points_xy: np.ndarray, center_xy: np.ndarray, direction_rad
     return float(np.max((np.asarray(points_xy) - center_xy) @ u))
 
 
-def _step_setting(scenario: Scenario) -> tuple[StepLimits, float]:
-    """The scenario's step limits and shortest step (single support + double support, s)."""
+def _step_setting(scenario: Scenario) -> tuple[StepLimits, float, float]:
+    """The scenario's step limits and the shortest times (s) of the first step after a push
+    and of each later one.
+
+    A step is its single support, plus its double support unless a step change may cut that
+    (``gait.step_change_cuts_double_support``, on by default: the step at once ends a double
+    support in progress, and a step that changes at its start has none). Standing, the first
+    step has the step-out's weight shift (``controller_params.step_out_double_support_s``)
+    before its single support."""
     gait = scenario.gait
-    default_ss = PatternParams.__dataclass_fields__["min_single_support_s"].default
+    defaults = PatternParams.__dataclass_fields__
     limits = StepLimits(**{k: float(v) for k, v in gait.items()
                            if k in StepLimits.__dataclass_fields__})
-    t_min = float(gait.get("min_single_support_s", default_ss)) + float(
-        gait.get("double_support_s", 0.1))
-    return limits, t_min
+    single = float(gait.get("min_single_support_s", defaults["min_single_support_s"].default))
+    cut = bool(gait.get("step_change_cuts_double_support",
+                        defaults["step_change_cuts_double_support"].default))
+    step = single + (0.0 if cut else float(gait.get("double_support_s", 0.1)))
+    if gait:
+        return limits, step, step
+    shift = float(scenario.tree.get("controller_params", {}).get(
+        "step_out_double_support_s",
+        BalanceParams.__dataclass_fields__["step_out_double_support_s"].default))
+    return limits, shift + single, step
 
 
-def scenario_capture_bound(scenario: Scenario) -> tuple[CaptureBound, float, float]:
+def scenario_capture_bound(scenario: Scenario) -> tuple[CaptureBound, float, tuple[float, float]]:
     """The N-step capture bound of the scenario's robot for a push from behind (r_max the
-    sole's half-length), with the step length ``l_max`` (m) and shortest step ``t_min`` (s)
-    it used."""
+    sole's half-length), with the step length ``l_max`` (m) and the shortest first and later
+    steps (s) it used."""
     robot = RobotModel(scenario.robot_spec())
-    limits, t_min = _step_setting(scenario)
+    limits, t_first, t_next = _step_setting(scenario)
     bound = capture_bound(robot.mass_kg, float(robot.com_world(robot.nominal_configuration())[2]),
-                          0.5 * float(robot.sole_size_m()[0]), limits.max_length_m, t_min,
-                          float(scenario.tree["push"]["duration_s"]))
-    return bound, limits.max_length_m, t_min
+                          0.5 * float(robot.sole_size_m()[0]), limits.max_length_m, t_first,
+                          float(scenario.tree["push"]["duration_s"]), t_next_s=t_next)
+    return bound, limits.max_length_m, (t_first, t_next)
 
 
 @dataclass(frozen=True)
@@ -64,16 +79,19 @@ class DirectionalBound:
     The capture point may move ``d_0(u)`` from the CoM's ground point before the centre of
     pressure can no longer hold it: the support function of the support polygon in direction
     ``u`` (both soles standing; one sole, about its centre, walking, the single support being
-    the weaker stance). One step adds ``l(u) e^{-w t_min}``, ``l(u) = l_x |u_x| + l_y |u_y|``
+    the weaker stance). One step adds ``l(u) e^{-w t_1}``, ``l(u) = l_x |u_x| + l_y |u_y|``
     the step limits' reach (the step length, and the lateral step beyond the nominal width),
-    from one sole: ``d_1 = max(d_0, r(u) + l(u) e^{-w t_min})`` with ``r(u)`` one sole's
-    reach; two steps ``d_2 = max(d_0, r(u) + l(u) (e^{-w t_min} + e^{-2 w t_min}))``. The push's impulse ``m w d`` over its duration gives the force.
+    from one sole: ``d_1 = max(d_0, r(u) + l(u) e^{-w t_1})`` with ``r(u)`` one sole's
+    reach and ``t_1`` the first step's shortest time; two steps
+    ``d_2 = max(d_0, r(u) + l(u) e^{-w t_1} (1 + e^{-w t_2}))``, ``t_2`` a later step's
+    (:func:`_step_setting`). The push's impulse ``m w d`` over its duration gives the force.
 
     Attributes:
         mass_kg, omega_rad_s: the pendulum (``w = sqrt(g / z_CoM)``).
         stance_xy: corners (k, 2) of the polygon behind ``d_0``, about the CoM's ground point.
         sole_xy: one sole's corners (4, 2) about its centre.
-        step_reach_m: (l_x, l_y); step_decay: ``e^{-w t_min}``; push_duration_s.
+        step_reach_m: (l_x, l_y); step_decay: ``e^{-w t_1}``; next_step_decay:
+            ``e^{-w t_2}``; push_duration_s.
     """
 
     mass_kg: float
@@ -82,6 +100,7 @@ class DirectionalBound:
     sole_xy: np.ndarray
     step_reach_m: tuple[float, float]
     step_decay: float
+    next_step_decay: float
     push_duration_s: float
 
     @classmethod
@@ -96,13 +115,13 @@ class DirectionalBound:
         n = corners.shape[0] // 2
         sole = corners[:n] - corners[:n].mean(axis=0)
         stance = corners - com[:2] if not scenario.gait else sole
-        limits, t_min = _step_setting(scenario)
+        limits, t_first, t_next = _step_setting(scenario)
         omega = math.sqrt(GRAVITY_M_S2 / float(com[2]))
         duration = (float(scenario.tree.get("push", {}).get("duration_s", 0.1))
                     if push_duration_s is None else push_duration_s)
         return cls(robot.mass_kg, omega, stance, sole,
-                   (limits.max_length_m, limits.max_lateral_m), math.exp(-omega * t_min),
-                   duration)
+                   (limits.max_length_m, limits.max_lateral_m), math.exp(-omega * t_first),
+                   math.exp(-omega * t_next), duration)
 
     def distance_m(self, direction_deg: float, steps: int) -> float:
         """``d_0``, ``d_1`` or ``d_2`` (m) for a push toward ``direction_deg``."""
@@ -114,7 +133,7 @@ class DirectionalBound:
             raise ValueError(f"steps={steps}: the 0-, 1- and 2-step bounds are defined")
         reach = (self.step_reach_m[0] * abs(math.cos(a))
                  + self.step_reach_m[1] * abs(math.sin(a)))
-        decay = sum(self.step_decay ** i for i in range(1, steps + 1))
+        decay = self.step_decay * sum(self.next_step_decay ** i for i in range(steps))
         return max(d0, support_distance(self.sole_xy, np.zeros(2), a) + reach * decay)
 
     def force_n(self, direction_deg: float, steps: int) -> float:

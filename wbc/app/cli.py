@@ -374,7 +374,7 @@ def _cmd_ablation(args: argparse.Namespace) -> int:
                      f"({row['largest_recovered_n'] * duration:.1f} Ns), fails at "
                      f"{row['first_failed_n']:.0f} N after {len(row['runs'])} runs"
                      if "runs" in row else ""), flush=True)
-    bound, l_max, t_min = scenario_capture_bound(scenario)
+    bound, l_max, (t_first, t_next) = scenario_capture_bound(scenario)
     if args.json:
         print(json.dumps({"scenario": scenario.name, "variants": rows,
                           "capture_bound": {"steps": bound.steps, "d_m": bound.d_m,
@@ -382,7 +382,8 @@ def _cmd_ablation(args: argparse.Namespace) -> int:
                                             "force_n": bound.force_n}}))
         return 0
     print(f"N-step capture bound (LIPM, w = {bound.omega_rad_s:.2f} rad/s, r_max = sole "
-          f"half-length, l_max = {l_max:g} m, t_min = {t_min:g} s), a robot at rest:")
+          f"half-length, l_max = {l_max:g} m, shortest steps {t_first:g} s then "
+          f"{t_next:g} s), a robot at rest:")
     print("| N | d_N (m) | impulse m w d_N (Ns) | force over the push's duration (N) |")
     print("|---|---|---|---|")
     for n, d, j, f in zip(bound.steps, bound.d_m, bound.impulse_ns, bound.force_n):
