@@ -74,18 +74,18 @@ def test_with_the_feet_limited_as_in_fig_14_the_papers_100_n_push_changes_the_st
 
 def test_a_push_near_the_one_step_bound_is_caught_with_the_swing_foot_weighed_less(
         monkeypatch):
-    """320 N, 91 % of the one-step capture bound (352 N): the rear foot's second recovery
-    step swings 0.6 m in a quarter of a second; weighed ten times less than a supporting foot
-    it lags and the robot recovers. Weighed as a supporting foot (1e4, as before), the QP
-    lifts the stance foot off the ground to follow it and the robot falls."""
+    """410 N, 98 % of the one-step capture bound (419 N): the recovery steps swing the feet
+    up to 0.6 m in a quarter of a second; weighed ten times less than a supporting foot a
+    swinging one lags and the robot recovers. Weighed as a supporting foot (1e4, as before),
+    the same push fells the robot (it recovers 375 N so; README, push recovery)."""
     import functools
 
     import wbc.control.controller as controller
     from wbc.control.qp.formulation import QpWeights
 
-    pushed = _run("duration_s=5.2", "push.force_n=320")
+    pushed = _run("duration_s=5.2", "push.force_n=410")
     assert not pushed.summary["fell"]
     assert pushed.summary["criteria"]["recover_within_s"]["passed"]
     assert pushed.summary["criteria"]["max_landing_error_m"]["passed"]
     monkeypatch.setattr(controller, "QpWeights", functools.partial(QpWeights, swing=1.0e4))
-    assert _run("duration_s=5.2", "push.force_n=320").summary["fell"]
+    assert _run("duration_s=5.2", "push.force_n=410").summary["fell"]

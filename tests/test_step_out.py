@@ -87,7 +87,7 @@ def _run(*overrides):
 
 
 def test_a_push_beyond_the_stand_is_caught_by_a_step_and_the_feet_end_side_by_side():
-    result = _run("duration_s=3.0")
+    result = _run("duration_s=3.5")  # 4 steps, standing from 3.2 s
     s, log = result.summary, result.log
     assert not s["fell"]
     assert len(s["step_outs"]) == 1
