@@ -12,6 +12,7 @@ from wbc.app.runner import run_scenario
 from wbc.app.scenario import apply_overrides, load_scenario
 from wbc.control.estimator import KinematicInertialEstimator
 from wbc.control.joint_pd import JointPdController
+from wbc.errors import ConfigError
 from wbc.control.qp.solvers import QpResult
 from wbc.sim import Simulator
 from wbc.sim.push import Push
@@ -40,6 +41,26 @@ def test_stand_push_recovers_without_a_step(direction_deg):
     assert s["max_inclination_deg"] > 0.3
     axis = 0 if direction_deg == 0.0 else 1
     assert s["split"]["peak_m_cmpl_nm"][axis] > 10.0
+
+
+def test_the_upper_bodys_pitch_return_has_gains_of_its_own():
+    """stand-push sets the forward and backward return (``wheel_pitch_kp``, ``wheel_pitch_kd``)
+    to 400 / 40 and the sideways one (``wheel_kp``, ``wheel_kd``) to 100 / 20: a push from
+    behind tilts the upper body 5 times less than with the pitch at 25 / 10, while a side push
+    does not see the pitch gains at all and does see the roll ones."""
+    def peak(*overrides):
+        result = _run("stand-push", "duration_s=3.2", *overrides)
+        assert result.passed, result.summary["criteria"]
+        return result.summary["max_inclination_deg"]
+
+    soft_pitch = ("controller_params.wheel_pitch_kp=25", "controller_params.wheel_pitch_kd=10")
+    assert peak() < 0.3 * peak(*soft_pitch)  # 0.68 against 3.48 deg
+    side = "push.direction_deg=90"
+    assert peak(side) == pytest.approx(peak(side, *soft_pitch), abs=1e-3)
+    assert peak(side, "controller_params.wheel_kp=25", "controller_params.wheel_kd=10") > (
+        1.5 * peak(side))  # 2.60 against 1.17 deg
+    with pytest.raises(ConfigError, match="wheel_pitch_kp"):
+        _run("stand-push", "controller_params.wheel_pitch_kp=stiff")
 
 
 def test_saturating_push_clips_m_cmpl_and_uses_pendulum_and_flywheel():

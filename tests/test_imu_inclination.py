@@ -309,7 +309,9 @@ def test_stand_push_on_a_noisy_biased_imu_recovers_and_tracks_the_inclination(ro
     np.testing.assert_allclose((log["gyro_rad_s"] - true_rate).mean(axis=0), GYRO_BIAS, atol=6e-4)
     assert result.passed, s["criteria"]
     assert not s["fell"] and s["steps"] == []
-    assert s["max_inclination_deg"] > 1.0  # the push really tilted the robot
+    # the push really tilted the robot (0.6-0.7 deg with the upper body returned as stiffly
+    # as walking's, 3.4 deg with the soft 25 / 10)
+    assert s["max_inclination_deg"] > 0.3
 
     err = _closed_loop_errors(robot, log)
     assert _rms(err) < CLOSED_LOOP_RMS_BOUND_RAD

@@ -175,7 +175,7 @@ def test_the_walking_summary_takes_its_step_changes_from_the_gait_generator(push
     change = changes[0]
     assert all(np.abs(later["landing_change_m"]).max() < 0.01 for later in changes[1:])
     assert set(change) == {"step_index", "foot", "time_s", "landing_change_m",
-                           "single_support_s"}
+                           "single_support_s", "double_support_cut"}
     assert change["landing_change_m"][0] > 0.1
     assert change["time_s"] == record[0]["time_s"]
     # the record is what the log shows: the plan moves at that tick, by that much in all

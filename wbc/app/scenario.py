@@ -322,6 +322,11 @@ def flat_keys(tree: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 
 
 def _parse_value(key: str, text: str, default: Any) -> Any:
+    if default is None:  # an optional setting: a number if it reads as one
+        try:
+            return float(text)
+        except ValueError:
+            return text
     try:
         if isinstance(default, bool):
             if text.lower() in ("true", "1", "yes", "on"):

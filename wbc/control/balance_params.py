@@ -37,6 +37,9 @@ class BalanceParams:
             reaction force control only.
         wheel_angle_max_rad, wheel_rate_max_rad_s, wheel_moment_max_nm: upper-body range.
         wheel_kp, wheel_kd: return of the upper body to upright (1/s^2, 1/s).
+        wheel_pitch_kp, wheel_pitch_kd: the return's gains about the pitch axis alone (forward
+            and backward lean; ``None``: ``wheel_kp``, ``wheel_kd``). A push from behind that
+            needs steps is recovered by a stiff pitch return, a side push by a soft roll one.
         com_height_kp, com_height_kd: CoM height PD (1/s^2, 1/s).
         foot_kp, foot_kd: stance-foot pose PD (1/s^2, 1/s).
         posture_kp, posture_kd: joint posture PD (1/s^2, 1/s).
@@ -97,6 +100,8 @@ class BalanceParams:
     wheel_moment_max_nm: float = 60.0
     wheel_kp: float = 25.0
     wheel_kd: float = 10.0
+    wheel_pitch_kp: float | None = None
+    wheel_pitch_kd: float | None = None
     com_height_kp: float = 100.0
     com_height_kd: float = 20.0
     foot_kp: float = 400.0
@@ -138,7 +143,12 @@ class BalanceParams:
         typed = {}
         for key, value in values.items():
             default = getattr(cls, key)
-            if isinstance(default, bool):
+            if default is None:  # an optional number (TOML has no null: a value is given)
+                if isinstance(value, bool) or not isinstance(value, (int, float)):
+                    raise ConfigError(f"controller parameter {key!r} must be a number, got "
+                                      f"{value!r}")
+                typed[key] = float(value)
+            elif isinstance(default, bool):
                 if not isinstance(value, bool):
                     raise ConfigError(f"controller parameter {key!r} must be true or false, "
                                       f"got {value!r}")

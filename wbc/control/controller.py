@@ -773,8 +773,10 @@ class BalanceController:
         rot, rate = dyn.upper_body_rotation, dyn.upper_body_rate
         tilt = tilt_of(rot)
         yaw_err = math.remainder(yaw_of(rot) - ref.body_yaw_rad, math.tau)
+        kp_pitch = p.wheel_kp if p.wheel_pitch_kp is None else p.wheel_pitch_kp
+        kd_pitch = p.wheel_kd if p.wheel_pitch_kd is None else p.wheel_pitch_kd
         acc = np.array([-p.wheel_kp * tilt[0] - p.wheel_kd * rate[0],
-                        -p.wheel_kp * tilt[1] - p.wheel_kd * rate[1],
+                        -kp_pitch * tilt[1] - kd_pitch * rate[1],
                         -p.wheel_kp * yaw_err - p.wheel_kd * (rate[2] - ref.body_yaw_rate_rad_s)])
         self.qp.tasks["upper_body"].update(dyn.upper_body_jacobian, dyn.upper_body_drift, acc)
         return tilt, rate, acc
