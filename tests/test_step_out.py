@@ -93,6 +93,8 @@ def test_a_push_beyond_the_stand_is_caught_by_a_step_and_the_feet_end_side_by_si
     assert len(s["step_outs"]) == 1
     out = s["step_outs"][0]
     assert 1.0 < out["time_s"] < 1.1  # during the push, not after it
+    # the step-out hands the push to the gait; the step at once does not hand it over again
+    assert all(p["time_s"] != out["time_s"] for p in s.get("pushes_absorbed", []))
     first, *rest = s["steps"]
     assert first["length_m"] > 0.2  # a long step forward, the step search's
     assert rest and abs(rest[-1]["length_m"]) < 0.03  # then the other foot beside it

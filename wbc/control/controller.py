@@ -533,8 +533,8 @@ class BalanceController:
         gait_step = ref.step_index + self._step_offset  # before a handover moves the offset
         self.gait.step(m_virtual)
         self._hand_over_gait()
-        self._step_out(meas, split)
-        self._step_at_once(meas, split)
+        if not self._step_out(meas, split):  # a step-out hands the push over itself
+            self._step_at_once(meas, split)
         t7 = time.perf_counter()
         m_stab = split["m_stab"]
         self.report = TickReport(
@@ -558,16 +558,17 @@ class BalanceController:
 
     # -- stepping out of a stand -----------------------------------------------------------
 
-    def _step_out(self, meas: Measurement, split: dict[str, np.ndarray]) -> None:
+    def _step_out(self, meas: Measurement, split: dict[str, np.ndarray]) -> bool:
         """Standing, step when the measured divergent component is beyond the feet
         (:mod:`wbc.control.step_out`): the walking generator starts in place from the robot's
         measured CoM state (the push handed to its pendulum, so that the step search sees it
         at once and moves the first landing, Sec. VI-A/B), its first double support cut to
         ``step_out_double_support_s``; the step after the one that catches the push puts the
-        feet side by side again, and the robot stands."""
+        feet side by side again, and the robot stands. Returns whether it started walking on
+        this tick (the measured CoM's offset then went to the gait generator already)."""
         gait = self.gait
         if not isinstance(gait, WalkingPatternGenerator):
-            return
+            return False
         phase, dyn = gait.phase, self.dynamics
         if self._stepping_out:
             steps = self.step_outs[-1]["steps"]  # the step-out's steps so far (gait indices)
@@ -580,17 +581,17 @@ class BalanceController:
                 if beyond <= self.p.step_out_margin_m or len(steps) > 4:
                     gait.stop()
                     self._stepping_out = False
-            return
+            return False
         if not (self.p.step_out and phase.kind == "stand" and gait.command is None
                 and self._contact_plan.all()):
             self._stand_edges = None
-            return
+            return False
         if self._stand_edges is None:  # the feet stand still: their polygon once per stand
             self._stand_edges = polygon_edges(dyn.corner_points[:, :2])
         q = dcm(dyn.com[:2], dyn.com_vel[:2], self.omega0)
         beyond = dcm_beyond_polygon_m(q, self._stand_edges)
         if beyond <= self.p.step_out_margin_m:
-            return
+            return False
         fz = np.array([meas.ft_left.force_n[2], meas.ft_right.force_n[2]])
         swing = ("left", "right")[swing_foot_for(q, self._feet_standing(), fz)]
         self.start_walking(MoveCommand(), swing, com_error_m=split["x_err"],
@@ -602,6 +603,7 @@ class BalanceController:
                                "steps": [gait.phase.index]})
         log.info("stepping out at t=%.3f s: the divergent component %.0f mm beyond the feet, "
                  "%s foot", meas.time_s, 1000 * beyond, swing)
+        return True
 
     def _step_at_once(self, meas: Measurement, split: dict[str, np.ndarray]) -> None:
         """Walking, a push that moved the measured divergent component more than
