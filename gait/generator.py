@@ -669,7 +669,8 @@ class WalkingPatternGenerator:
         if ph.kind == "terminal":
             return self._rest_point(feet)
         if self.tick == ph.start_tick:  # the decision to stop is taken at a step's start
-            ph.ends_walk = self._stopping and self._is_still(self._planned)
+            ph.ends_walk = (self._stopping and self._is_still(self._planned)
+                            and not ph.walks_on)
         if ph.ends_walk:
             term = self._terminal_phase(0, 0, feet, ph.zmp_toe + self.shift[0])
             tau = np.arange(round(term.duration_s / dt)) * dt
@@ -808,7 +809,7 @@ class WalkingPatternGenerator:
         if ph.ends_walk and float(np.linalg.norm(result.dL)) > p.last_step_change_m:
             # the step that was to put the feet side by side catches a push instead: the walk
             # goes on, and the next step (the walk still stopping) brings them together
-            ph.ends_walk = False
+            ph.ends_walk, ph.walks_on = False, True
         ph.ss_s = max(ph.ss_s + (result.t_ss - remaining), self.dt)
         ph.ss_s = round(ph.ss_s / self.dt) * self.dt
         self._redirect_swing(i0)

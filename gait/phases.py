@@ -76,6 +76,7 @@ class Phase:
     landing: np.ndarray       # (2, 3) where each foot stands or lands
     swing: SwingPlan | None = None
     ends_walk: bool = False   # the boundary condition was the terminal one: stop after it
+    walks_on: bool = False    # a step change caught a push on it: the walk goes on after it
     n_ticks: int = 0          # control ticks of the phase
 
     @property

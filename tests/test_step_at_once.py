@@ -143,6 +143,30 @@ def test_a_push_on_the_last_step_of_a_walk_adds_a_step_that_puts_the_feet_side_b
     assert abs(feet[0, 1] - feet[1, 1]) == pytest.approx(PARAMS.width_m, abs=0.01)
 
 
+def test_a_last_step_that_changes_at_its_start_adds_a_step_too():
+    """Told to stop, pushed mid-swing of the step before the last one: that step lands at
+    its limit, the last one changes at its start (its double support cut) by more than
+    ``last_step_change_m``, and the walk goes on one more step to put the feet side by side
+    (the start's second boundary solve must not make it the last step again)."""
+    gen = WalkingPatternGenerator(PARAMS, DT, FEET, np.zeros(2))
+    gen.start(MoveCommand(step_s=0.5, double_support_s=0.1))
+    while not (gen.phase.index >= 4 and gen.tick - gen.phase.start_tick == 250):
+        gen.step()
+    gen.stop()
+    index = gen.phase.index
+    gen.absorb_push(np.zeros(2), np.array([1.0, 0.0]))
+    while gen.phase.index == index:
+        gen.step()
+    changes = {c["step_index"]: c for c in gen.step_changes}
+    assert changes[index + 1]["double_support_cut"]
+    assert np.linalg.norm(changes[index + 1]["landing_change_m"]) > PARAMS.last_step_change_m
+    assert not gen.phase.ends_walk and gen.phase.walks_on
+    kinds, feet = _walk_to_the_stand(gen)
+    assert kinds[:3] == ["walk", "walk", "terminal"]
+    assert abs(feet[0, 0] - feet[1, 0]) < 0.01
+    assert abs(feet[0, 1] - feet[1, 1]) == pytest.approx(PARAMS.width_m, abs=0.01)
+
+
 def test_without_a_push_the_last_step_ends_the_walk():
     gen = _stopping_at_a_double_support()
     kinds, feet = _walk_to_the_stand(gen)
