@@ -1,9 +1,10 @@
 # SPDX-License-Identifier: Apache-2.0
-"""Standing, a 120 N push: the ground-reaction moment M_cmpl saturates at the support polygon
-and the rest of M_stab goes to the model's pendulum and the flywheel, without a step (no paper
-figure: the split of Sec. IV-VI). ``--ground-reaction-only`` turns model ZMP control off.
+"""Standing, a 230 N push from behind at 1.14 m, beyond what the feet and the flywheel hold:
+the robot steps out (the step search moves the first landing 0.3 m forward), steps until its
+feet stand side by side again, and stands (``wbc run stand-step-out``; README, stepping out of
+a stand). ``--no-step-out`` turns stepping off: the same push knocks the robot over.
 
-Run:  python examples/stand_push_saturate.py [--duration S] [--out DIR] [--ground-reaction-only]
+Run:  python examples/stand_step_out.py [--duration S] [--out DIR] [--no-step-out] [--no-plots]
 """
 
 import argparse
