@@ -17,7 +17,7 @@ import numpy as np
 
 from gait.generator import PatternParams
 from gait.lipm import GRAVITY_M_S2
-from gait.step_plan import StepLimits
+from gait.step_plan import MoveCommand, StepLimits
 from wbc.app.ablation import CaptureBound, capture_bound
 from wbc.app.scenario import Scenario
 from wbc.control.balance_params import BalanceParams
@@ -43,18 +43,17 @@ def _step_setting(scenario: Scenario) -> tuple[StepLimits, float, float]:
     step has the step-out's weight shift (``controller_params.step_out_double_support_s``)
     before its single support."""
     gait = scenario.gait
-    defaults = PatternParams.__dataclass_fields__
     limits = StepLimits(**{k: float(v) for k, v in gait.items()
                            if k in StepLimits.__dataclass_fields__})
-    single = float(gait.get("min_single_support_s", defaults["min_single_support_s"].default))
+    single = float(gait.get("min_single_support_s", PatternParams.min_single_support_s))
     cut = bool(gait.get("step_change_cuts_double_support",
-                        defaults["step_change_cuts_double_support"].default))
-    step = single + (0.0 if cut else float(gait.get("double_support_s", 0.1)))
+                        PatternParams.step_change_cuts_double_support))
+    step = single + (0.0 if cut else float(gait.get("double_support_s",
+                                                    MoveCommand.double_support_s)))
     if gait:
         return limits, step, step
     shift = float(scenario.tree.get("controller_params", {}).get(
-        "step_out_double_support_s",
-        BalanceParams.__dataclass_fields__["step_out_double_support_s"].default))
+        "step_out_double_support_s", BalanceParams.step_out_double_support_s))
     return limits, shift + single, step
 
 

@@ -260,9 +260,9 @@ def gait_step_changes(records: Sequence[dict[str, Any]]) -> list[dict[str, Any]]
             out[index] = {"step_index": index, "foot": change["foot"],
                           "time_s": float(change["time_s"]), "landing_change_m": [dx, dy],
                           "single_support_s": float(change["single_support_s"]),
-                          "double_support_cut": bool(change.get("double_support_cut", False))}
+                          "double_support_cut": bool(change["double_support_cut"])}
         else:
-            entry["double_support_cut"] |= bool(change.get("double_support_cut", False))
+            entry["double_support_cut"] |= bool(change["double_support_cut"])
             entry["landing_change_m"] = [entry["landing_change_m"][0] + dx,
                                          entry["landing_change_m"][1] + dy]
             entry["single_support_s"] = float(change["single_support_s"])

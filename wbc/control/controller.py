@@ -407,6 +407,10 @@ class BalanceController:
         self._stand_edges: np.ndarray | None = None  # the standing polygon, for the step-out
         self._stepping_out = False  # stepping out of a stand now (its steps: step_outs[-1])
         self._feet_weighted_for: np.ndarray | None = None  # the contacts the feet task weighs
+        # the upper body's pitch return (wheel_pitch_*, else the common wheel_kp / wheel_kd)
+        self._wheel_pitch_gains = (
+            self.p.wheel_kp if self.p.wheel_pitch_kp is None else self.p.wheel_pitch_kp,
+            self.p.wheel_kd if self.p.wheel_pitch_kd is None else self.p.wheel_pitch_kd)
         self.step_outs: list[dict] = []
         self.pushes_absorbed: list[dict] = []  # walking pushes handed to the gait at once
 
@@ -775,8 +779,7 @@ class BalanceController:
         rot, rate = dyn.upper_body_rotation, dyn.upper_body_rate
         tilt = tilt_of(rot)
         yaw_err = math.remainder(yaw_of(rot) - ref.body_yaw_rad, math.tau)
-        kp_pitch = p.wheel_kp if p.wheel_pitch_kp is None else p.wheel_pitch_kp
-        kd_pitch = p.wheel_kd if p.wheel_pitch_kd is None else p.wheel_pitch_kd
+        kp_pitch, kd_pitch = self._wheel_pitch_gains
         acc = np.array([-p.wheel_kp * tilt[0] - p.wheel_kd * rate[0],
                         -kp_pitch * tilt[1] - kd_pitch * rate[1],
                         -p.wheel_kp * yaw_err - p.wheel_kd * (rate[2] - ref.body_yaw_rate_rad_s)])
