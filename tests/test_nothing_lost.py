@@ -33,7 +33,7 @@ def test_ctrl_c_writes_the_run_so_far_and_exits_130_without_a_traceback(tmp_path
     proc = subprocess.Popen([*WBC, "run", "walk-in-place", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    stream = out / ".log-stream"
+    stream = out / f".log-stream-{proc.pid}"
     deadline = time.monotonic() + 240
     # wait until the closed loop runs (its log streams to disk), then interrupt it
     while not (stream.is_dir() and any(stream.iterdir())) and time.monotonic() < deadline:
@@ -136,3 +136,20 @@ def test_a_closed_loop_run_streams_its_log_and_its_memory_stays_one_block(tmp_pa
 def test_lateral_walking_speed_is_a_setting_of_the_walking_scenarios():
     scenario = apply_overrides(load_scenario("walk-forward"), ["gait.lateral_kmh=0.5"])
     assert scenario.gait_schedule.command.lateral_speed_m_s == pytest.approx(0.5 / 3.6)
+
+
+def test_two_runs_into_one_directory_at_once_both_finish(tmp_path):
+    """Each run streams its log to a directory of its own process (``.log-stream-PID``) and
+    writes its files whole (to a file of its own, then renamed): two at once into the same
+    ``--out`` do not append to, or delete, each other's stream, nor write into one file."""
+    out = tmp_path / "run"
+    args = [*WBC, "run", "stand", "--set", "duration_s=2.5", "--out", str(out)]
+    procs = [subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for _ in range(2)]
+    results = [p.communicate(timeout=300) for p in procs]
+    for proc, (_, stderr) in zip(procs, results):
+        assert proc.returncode == 0, stderr
+    log, _ = load_log(out / "log.npz")
+    assert log["time_s"].size == 2500  # one run's rows, not both interleaved
+    assert json.loads((out / "summary.json").read_text())["passed"] is True
+    assert not list(out.glob(".log-stream*")) and not list(out.glob(".*.partial"))

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 from pathlib import Path
 
@@ -143,9 +144,15 @@ class TickLog:
 
     def save(self, path: Path) -> None:
         """Write the log as a compressed ``.npz`` (numpy writes each array in buffered
-        chunks: a streamed log is not read into memory whole)."""
+        chunks: a streamed log is not read into memory whole), to a file of this process's
+        first and then renamed: a reader, or another run saving to the same path, never
+        sees half a file."""
+        path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(path, __units__=np.array(json.dumps(self.units)), **self.arrays())
+        partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
+        with partial.open("wb") as f:
+            np.savez_compressed(f, __units__=np.array(json.dumps(self.units)), **self.arrays())
+        os.replace(partial, path)
 
     def discard_spill(self) -> None:
         """Remove the spill files (maps already returned by :meth:`arrays` stay valid)."""

@@ -210,8 +210,9 @@ def run_scenario(
     controller.reset(sim.measure())
 
     n_ticks = round(scenario.duration_s / sim.control_period_s)
-    log = TickLog(expected_rows=n_ticks,
-                  spill_dir=None if out_dir is None else out_dir / ".log-stream")
+    # the process's own stream: two runs into one directory must not share (or delete) it
+    log = TickLog(expected_rows=n_ticks, spill_dir=None if out_dir is None
+                  else out_dir / f".log-stream-{os.getpid()}")
     log.units.update(_UNITS)
     driver = GaitDriver(schedule)
     recorder = VideoRecorder(sim, video) if video is not None else None
@@ -276,7 +277,9 @@ def finish_run(scenario: Scenario, log: TickLog, fell: bool, out_dir: Path | Non
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
         log.save(out_dir / "log.npz")
-        (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        partial = out_dir / f".summary.json.{os.getpid()}.partial"
+        partial.write_text(json.dumps(summary, indent=2) + "\n")
+        os.replace(partial, out_dir / "summary.json")  # whole, as log.save writes its file
     return RunResult(summary=summary, log=arrays, passed=passed)
 
 
