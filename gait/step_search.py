@@ -21,7 +21,12 @@ when walking on).
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import io
 import math
+import os
+import sys
 from dataclasses import dataclass
 
 import casadi as ca
@@ -95,7 +100,7 @@ class StepSearchResult:
 
 
 class StepSearch:
-    """The step position and duration search as a CasADi NLP (``sqpmethod`` + ``qrqp``).
+    """The step position and duration search as a CasADi NLP (``sqpmethod`` + qpOASES).
 
     ``min w_L |dL|^2 + w_t (t_ss - t_nom)^2 + W |residual|^2`` over ``dL`` (2) and ``t_ss``
     with ``dL_min <= dL <= dL_max`` and ``t_min <= t_ss <= t_max``, the residual being the
@@ -109,6 +114,13 @@ class StepSearch:
             generator plays it (``None``: continuous).
         weight_step, weight_time: w_L (1/m^2) and w_t (1/s^2).
         weight_boundary: W (1/m^2).
+
+    The QP solver inside the SQP is qpOASES, not CasADi's own ``qrqp``: with ``qrqp`` this
+    program corrupted the heap (glibc aborts, "munmap_chunk(): invalid pointer") on some
+    inputs: deterministically on a diverged state (``tests/test_gait_step_search.py``), and
+    in 4 of 8 closed-loop runs of a push it did not catch (push-in-place toward 270 deg,
+    150 N, the two-step search on); with qpOASES in 0 of 8, for the same answers (to 1e-12
+    on 72 recorded searches) at about the same cost. Non-finite inputs are not handed to it.
     """
 
     def __init__(self, omega0: float, t_db: float, dt_s: float | None = 0.001,
@@ -125,12 +137,13 @@ class StepSearch:
         residual = q_end - (landing + q_off)
         cost = (weight_step * ca.dot(x[0:2], x[0:2]) + weight_time * (x[2] - t_nom) ** 2
                 + weight_boundary * ca.dot(residual, residual))
-        opts = {"qpsol": "qrqp", "print_header": False, "print_iteration": False,
+        opts = {"qpsol": "qpoases", "print_header": False, "print_iteration": False,
                 "print_status": False, "print_time": False, "max_iter": 30,
-                "qpsol_options": {"print_iter": False, "print_header": False,
-                                  "error_on_fail": False},
+                "qpsol_options": {"printLevel": "none", "error_on_fail": False},
                 "error_on_fail": True}
-        self._solver = ca.nlpsol("step_search", "sqpmethod", {"x": x, "p": p, "f": cost}, opts)
+        with _c_stdout_to_devnull():  # qpOASES prints its licence notice as it is built
+            self._solver = ca.nlpsol("step_search", "sqpmethod",
+                                     {"x": x, "p": p, "f": cost}, opts)
         # for the boundary residual of an answer, in numpy (a CasADi call costs tens of us)
         self._ramp = double_support_ramp(omega0, t_db, dt_s)
         self.failures = 0
@@ -144,11 +157,13 @@ class StepSearch:
         lbx = np.append(np.asarray(dl_min, float), t_min)
         ubx = np.append(np.asarray(dl_max, float), t_max)
         x0 = np.array([0.0, 0.0, min(max(t_nom, t_min), t_max)])
-        try:
-            x = self._solver(x0=x0, p=params, lbx=lbx, ubx=ubx)["x"].full().ravel()
-            solved = bool(np.all(np.isfinite(x)))
-        except RuntimeError:
-            solved = False
+        solved = False
+        if np.all(np.isfinite(params)) and not (np.isnan(lbx).any() or np.isnan(ubx).any()):
+            try:
+                x = self._solver(x0=x0, p=params, lbx=lbx, ubx=ubx)["x"].full().ravel()
+                solved = bool(np.all(np.isfinite(x)))
+            except RuntimeError:
+                pass
         if not solved:  # the closed form at the nominal duration, within the limits
             self.failures += 1
             x = np.r_[self.landing_for_duration(q0, p_ss, a, l_nom, b_offset, q_offset, x0[2]), x0[2]]
@@ -267,3 +282,21 @@ class TwoStepSearch:
                 x = x0
         residual = float(np.linalg.norm(self._residual(x, params).full()))
         return TwoStepResult(x[0:2], float(x[2]), x[3:5], float(x[5]), x[6:8], residual, solved)
+
+
+@contextlib.contextmanager
+def _c_stdout_to_devnull():
+    """Discard what is printed for the duration, both ways it can go: through Python's
+    ``sys.stdout`` (CasADi's own printing, which its plugins use) and to the process's file
+    descriptor 1 (C and C++ libraries printing themselves)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 1)
+        with contextlib.redirect_stdout(io.StringIO()):
+            yield
+    finally:
+        ctypes.CDLL(None).fflush(None)  # what the C library still holds goes to /dev/null
+        os.dup2(saved, 1)
+        os.close(saved)

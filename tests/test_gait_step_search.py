@@ -137,3 +137,59 @@ def test_the_reported_residual_is_the_boundary_error_of_the_answer():
     assert result.residual_m == pytest.approx(float(np.linalg.norm(q_end - landing - q_off)),
                                               abs=1e-12)
     assert result.residual_m > 1e-3  # the limits bind: the boundary is not met
+
+
+# a search on a diverged state (walking in place, pushes the model did not catch, 0.9 s of
+# divergence and more): sqpmethod with CasADi's qrqp corrupted the heap on it, every time
+_DIVERGED = dict(
+    q0=[7.246197219028861e+26, 4.159951515906062e+30], p_ss=[-8.888888888947122e-05, 0.035],
+    a=[0.03999999999999915, 0.03500000000000014], l_nom=[0.29999999999999893, -0.12],
+    b_offset=[-0.04, -0.0], q_offset=[-0.041438221735015546, 0.037274214815416595], t_nom=0.55,
+    t_min=0.251, t_max=0.701, dl_min=[-0.599999999999999, -0.14000000000000035],
+    dl_max=[1.0547118733938987e-15, -3.3306690738754696e-16])
+_HEAP_CHECK = f"""
+import numpy as np
+from gait.step_search import StepSearch
+search = StepSearch(3.5197454174614635, 0.1, 0.001)
+for _ in range(3):
+    result = search.solve(**{_DIVERGED!r})
+    junk = [np.empty(50_000) for _ in range(20)]  # allocations and frees for glibc to check
+print("dL", result.dL.tolist())
+"""
+
+
+def test_a_search_on_a_diverged_state_leaves_the_heap_intact():
+    """Run in a subprocess under glibc's heap checks (``MALLOC_CHECK_=3``, freed memory
+    overwritten), so that an abort fails this test only: the search returns, within its
+    limits."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "MALLOC_CHECK_": "3", "MALLOC_PERTURB_": "165"}
+    done = subprocess.run([sys.executable, "-c", _HEAP_CHECK], env=env, capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    dl = np.array(eval(done.stdout.split("dL", 1)[1]))
+    assert np.all(dl >= np.array(_DIVERGED["dl_min"]) - 1e-9)
+    assert np.all(dl <= np.array(_DIVERGED["dl_max"]) + 1e-9)
+
+
+def test_building_a_search_prints_nothing(capfd):
+    """qpOASES prints a licence notice from C++ as a solver is built: not on our stdout
+    (``wbc run --json`` writes its JSON there)."""
+    StepSearch(W0, 0.1)
+    assert capfd.readouterr().out == ""
+
+
+def test_a_non_finite_state_is_not_handed_to_the_solver():
+    search = StepSearch(W0, 0.1)
+
+    def never(**_):
+        raise AssertionError("the NLP was called with a NaN")
+
+    search._solver = never
+    result = search.solve(np.array([np.nan, 0.0]), np.zeros(2), np.zeros(2), np.zeros(2),
+                          np.zeros(2), np.zeros(2), 0.3, 0.2, 0.5, np.full(2, -1.0),
+                          np.full(2, 1.0))
+    assert not result.solved and search.failures == 1
