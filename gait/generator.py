@@ -42,7 +42,7 @@ from gait.lipm import GRAVITY_M_S2, natural_frequency
 from gait.phases import PHASES, Phase, SwingPlan, ThreeMassModel, sample_phase
 from gait.reduced_models import angular_momentum_rate_point_masses, pendulum_zmp
 from gait.step_plan import MoveCommand, StepLimits, plan_steps
-from gait.step_search import StepSearch
+from gait.step_search import StepSearch, TwoStepSearch
 from gait.trajectories import quintic_coefficients
 
 __all__ = ["GaitReference", "PatternParams", "WalkingPatternGenerator"]
@@ -89,6 +89,13 @@ class PatternParams:
         step_changes: change the landing point and the touchdown time when the ZMP alone
             cannot meet the boundary condition (Sec. VI-A/B); off = ZMP modulation only.
         step_change_threshold_m: boundary residual above which the step changes (m).
+        two_step_search: when no single step within the limits meets the boundary, decide the
+            current step and the next one together (:class:`gait.step_search.TwoStepSearch`):
+            the next step then starts from that plan (landing and single support) instead of
+            the command's. Off by default, for what it pays: in closed loop it raised the
+            largest push recovered little (128 N toward 270 deg as without, 187.5 N instead
+            of 184 N toward 45 deg), and it costs about 1.5 ms more on a push's tick and on
+            each replan under the virtual moment (``wbc bench-gait``).
         step_change_cuts_double_support: a step that changes at its start (the one before
             could not meet the boundary) starts with its single support: the swing foot
             lifts as soon as the other has landed. The first step from rest keeps its weight
@@ -122,6 +129,7 @@ class PatternParams:
     min_replan_swing_s: float = 0.1
     step_changes: bool = True
     step_change_threshold_m: float = 0.005
+    two_step_search: bool = False
     step_change_cuts_double_support: bool = True
     min_single_support_s: float = 0.25
     max_single_support_s: float = 0.7
@@ -261,6 +269,8 @@ class WalkingPatternGenerator:
         self.replan_log: list[tuple[str, float]] = []  # (reason, seconds) of each replan
         self._cyclic_cache: dict | None = {} if memoize_cyclic else None
         self._step_searches: dict[int, StepSearch] = {}
+        self._two_step_searches: dict[int, TwoStepSearch] = {}
+        self._next_step_plan: dict | None = None  # the two-step search's plan of the next step
         self.step_changes: list[dict] = []  # each change of a landing point or duration
         self.replans = 0
         self.boundary_failures = 0
@@ -369,6 +379,7 @@ class WalkingPatternGenerator:
             raise RuntimeError(f"set_command() in phase {self.phase.kind!r}: call start() first")
         self.command = command
         self._step_search(command.double_support_s)
+        self._next_step_plan = None  # planned for the old command
         self._planned = self._ramped(command, from_planned=self._planned)
         self._timed("command", self._replan_current, True)
 
@@ -376,6 +387,7 @@ class WalkingPatternGenerator:
         """Slow down to walking in place, then stand still with the feet side by side."""
         if self.command is not None and not self._stopping:
             self._stopping = True
+            self._next_step_plan = None
             self.command = replace(self.command, forward_speed_m_s=0.0, lateral_speed_m_s=0.0,
                                    turn_rate_rad_s=0.0)
             if self.phase.kind == "walk":
@@ -513,10 +525,12 @@ class WalkingPatternGenerator:
     def _walk_phase(self, index: int, start_tick: int, support: int, feet: np.ndarray,
                     start_zmp: np.ndarray | None = None, first: bool = False,
                     landing: np.ndarray | None = None, command: MoveCommand | None = None,
-                    first_ds_s: float | None = None) -> Phase:
+                    first_ds_s: float | None = None, single_support_s: float | None = None
+                    ) -> Phase:
         """A step: double support from the previous foot's toe (or ``start_zmp``) to the
-        support foot's heel, then single support on ``support`` while the other foot swings to
-        ``landing`` (planned from the command if not given)."""
+        support foot's heel, then single support on ``support`` (``single_support_s``, or the
+        command's) while the other foot swings to ``landing`` (planned from the command if not
+        given)."""
         command = command or self._planned
         feet = np.array(feet, float)
         swing = 1 - support
@@ -527,7 +541,9 @@ class WalkingPatternGenerator:
         else:
             ds = command.double_support_s
         ds = round(ds / self.dt) * self.dt
-        ss = round((command.step_s - command.double_support_s) / self.dt) * self.dt
+        if single_support_s is None:
+            single_support_s = command.step_s - command.double_support_s
+        ss = round(single_support_s / self.dt) * self.dt
         sup = feet[support]
         d_sup = _heading(sup[2])
         ht_sup = self._heel_toe(float(d_sup @ (landing[:2] - feet[swing, :2])) / 2.0)
@@ -598,9 +614,20 @@ class WalkingPatternGenerator:
                 self._enter(self._terminal_phase(ph.index + 1, tick, feet, q1))
                 return
             self._planned = self._ramped(self.command)
-            self._enter(self._walk_phase(ph.index + 1, tick, landed, feet,
-                                         start_zmp=self._cache["zmp"][-1]),
-                        cut_double_support=self.p.step_change_cuts_double_support)
+            plan, self._next_step_plan = self._next_step_plan, None
+            if plan is None or plan["step_index"] != ph.index + 1:
+                step = self._walk_phase(ph.index + 1, tick, landed, feet,
+                                        start_zmp=self._cache["zmp"][-1])
+            else:  # the two-step search's plan of this step
+                step = self._walk_phase(ph.index + 1, tick, landed, feet,
+                                        start_zmp=self._cache["zmp"][-1], landing=plan["landing"],
+                                        single_support_s=plan["single_support_s"])
+                nominal = self._footsteps(feet[landed], landed, self._planned, 1)[0]
+                # as for a step change (_change_step): a plan that moves the step catches a
+                # push, and a walk told to stop goes on one more step after it
+                step.walks_on = (float(np.linalg.norm(plan["landing"][:2] - nominal[:2]))
+                                 > self.p.last_step_change_m)
+            self._enter(step, cut_double_support=self.p.step_change_cuts_double_support)
         elif ph.kind == "terminal":
             self.command, self._stopping = None, False
             self._enter(self._stand_phase(ph.index + 1, tick, feet, ph.zmp_q2))
@@ -793,14 +820,23 @@ class WalkingPatternGenerator:
         else:
             hi[1] = min(hi[1], -p.min_width_m)
         search = self._step_search(command.double_support_s)
-        result = search.solve(
+        first_step = dict(
             q0=local(q_now), p_ss=local(ss_zmp), a=local(ph.zmp_toe + self.shift[0]),
             l_nom=landing_nom,
-            b_offset=-self._heel_toe(float(landing_nom[0])) * (rot.T @ heading),  # its heel
-            q_offset=local(self.dcm_target) - landing_nom, t_nom=remaining,
-            t_min=max(p.min_replan_swing_s, p.min_single_support_s - elapsed_ss) + rest_ds,
-            t_max=max(p.min_replan_swing_s, p.max_single_support_s - elapsed_ss) + rest_ds,
-            dl_min=lo - landing_nom, dl_max=hi - landing_nom)
+            b_offset=-self._heel_toe(float(landing_nom[0])) * (rot.T @ heading))  # its heel
+        t_range = (max(p.min_replan_swing_s, p.min_single_support_s - elapsed_ss) + rest_ds,
+                   max(p.min_replan_swing_s, p.max_single_support_s - elapsed_ss) + rest_ds)
+        result = search.solve(**first_step, q_offset=local(self.dcm_target) - landing_nom,
+                              t_nom=remaining, t_min=t_range[0], t_max=t_range[1],
+                              dl_min=lo - landing_nom, dl_max=hi - landing_nom)
+        self._next_step_plan = None
+        next_landing = None
+        if (p.two_step_search and not ph.ends_walk and np.all(np.isfinite(result.dL))
+                and result.residual_m > p.step_change_threshold_m):
+            two = self._two_steps(first_step, origin, rot, command, remaining, t_range, (lo, hi),
+                                  side)
+            if two is not None:
+                result, next_landing = two
         if not np.all(np.isfinite(result.dL)) or (
                 np.abs(result.dL).max() < 1e-3 and abs(result.t_ss - remaining) < self.dt):
             ph.ds_s, ph.ss_s = planned  # nothing to change after all
@@ -818,12 +854,68 @@ class WalkingPatternGenerator:
             "time_s": self.time_s, "step_index": ph.index, "foot": SIDES[swing],
             "landing_change_m": (rot @ result.dL).tolist(), "single_support_s": ph.ss_s,
             "double_support_cut": bool(cut),
-            "solved": result.solved, "residual_m": result.residual_m})
+            "solved": result.solved, "residual_m": result.residual_m,
+            "steps_ahead": 1 if next_landing is None else 2})
+        if next_landing is not None:
+            self._next_step_plan = {"step_index": ph.index + 1, "landing": next_landing,
+                                    "single_support_s": result.t_next}
+            self.step_changes[-1].update({"next_landing_m": next_landing[:2].tolist(),
+                                          "next_single_support_s": result.t_next})
         return True
 
+    def _two_steps(self, first_step: dict, origin: np.ndarray, rot: np.ndarray,
+                   command: MoveCommand, t_nom: float, t_range: tuple[float, float],
+                   first_range: tuple[np.ndarray, np.ndarray], side: float):
+        """The two-step search for a push the current step alone cannot catch, in the support
+        foot's frame (``origin``, ``rot``): the step after the current one nominally the
+        command's from the current landing, the boundary at its end the cyclic gait's after
+        it. ``first_step``: the one-step search's arguments of the current step; ``side``: the
+        side the swing foot lands on (+1 left of the support). Returns the result and the
+        next step's landing (x, y, yaw; world), or ``None`` if the search did not solve."""
+        ph, p = self.phase, self.p
+        support, swing = ph.support, 1 - ph.support
+
+        def local(v):
+            return rot.T @ (np.asarray(v, float) - origin)
+
+        landing = ph.landing[swing]
+        landing_nom = first_step["l_nom"]
+        planned = self._ramped(command)  # as the next step will be planned
+        after = self._footsteps(landing, swing, planned, 1)[0]  # the support foot's next
+        l_next_nom = local(after[:2]) - landing_nom
+        feet = np.array([landing, after]) if swing == 0 else np.array([after, landing])
+        q_next = local(self._cyclic_target(feet, support, planned))
+        limits = p.limits
+        # the next landing beside the current one, on the other side, the feet kept apart
+        lo = np.array([-limits.max_length_m, -side * p.width_m - limits.max_lateral_m])
+        hi = np.array([limits.max_length_m, -side * p.width_m + limits.max_lateral_m])
+        if side < 0:
+            lo[1] = max(lo[1], p.min_width_m)
+        else:
+            hi[1] = min(hi[1], -p.min_width_m)
+        search = self._two_step_searches[round(command.double_support_s / self.dt)]
+        result = search.solve(
+            **first_step, l_next_nom=l_next_nom,
+            b_offset_next=-self._heel_toe(float(l_next_nom[0])) * (rot.T @ _heading(float(after[2]))),
+            q_offset_next=q_next - (landing_nom + l_next_nom), t_nom=t_nom, t_range=t_range,
+            t_next_nom=planned.step_s - planned.double_support_s,
+            t_next_range=(p.min_single_support_s, p.max_single_support_s),
+            dl_range=(first_range[0] - landing_nom, first_range[1] - landing_nom),
+            dl_next_range=(lo - l_next_nom, hi - l_next_nom),
+            p_next_max=np.asarray(p.zmp_shift_max_m, float))
+        if not result.solved:
+            return None
+        next_landing = after.copy()
+        next_landing[:2] = origin + rot @ (landing_nom + result.dL + l_next_nom + result.dL_next)
+        return result, next_landing
+
     def _step_search(self, t_db: float) -> StepSearch:
+        """The step searches (one and two steps) for a double support of ``t_db``, built on
+        first use."""
         key = round(t_db / self.dt)
         search = self._step_searches.get(key)
         if search is None:
             search = self._step_searches[key] = StepSearch(self.omega, key * self.dt, self.dt)
+            if self.p.two_step_search:
+                self._two_step_searches[key] = TwoStepSearch(self.omega, key * self.dt, self.dt)
         return search

@@ -16,7 +16,8 @@ when walking on).
   duration is held. A failed solve falls back to the closed form at the nominal duration.
 * :class:`TwoStepSearch` looks two steps ahead: the current step and the next one (its
   landing, single support and ZMP) together meet the boundary at the next step's end, for a
-  push one step cannot catch.
+  push one step cannot catch; exact in the positions, a refined lattice in the durations
+  (about 1.4 ms a solve).
 """
 
 from __future__ import annotations
@@ -34,8 +35,9 @@ import numpy as np
 
 from gait.lipm import GRAVITY_M_S2
 
-__all__ = ["StepSearch", "StepSearchResult", "TwoStepResult", "TwoStepSearch", "dcm_after_step",
-           "double_support_ramp", "step_offset_closed_form"]
+__all__ = ["StepSearch", "StepSearchResult", "TwoStepResult", "TwoStepSearch",
+           "box_least_squares", "dcm_after_step", "double_support_ramp",
+           "step_offset_closed_form"]
 
 
 def step_offset_closed_form(q0, m_pend_nm, mass_kg: float, omega0: float, dt_s: float,
@@ -193,7 +195,8 @@ class TwoStepResult:
     remaining time to touchdown ``t_ss`` (s) as in :class:`StepSearchResult`; the next step's
     landing change ``dL_next`` (m, from its nominal place beside the first landing), its
     single support ``t_next`` (s) and its ZMP ``p_next`` (m, from the first landing point);
-    the boundary residual left at the end of the next step (m) and whether the NLP solved."""
+    the boundary residual left at the end of the next step (m) and whether it solved (the
+    inputs finite and the limits consistent)."""
 
     dL: np.ndarray
     t_ss: float
@@ -217,45 +220,40 @@ class TwoStepSearch:
     ``L2 = L1 + L_next_nom + dL_next``.
 
     ``min w_L (|dL|^2 + |dL_next|^2) + w_t ((t_ss - t_nom)^2 + (t_next - t_next_nom)^2)
-    + w_p |p_next|^2 + W |e^{-w T} residual|^2`` within box limits on each (CasADi
-    ``sqpmethod``), ``T`` the time to the next step's end: the residual as it would be seen
-    now, which keeps the NLP scaled whatever the durations.
+    + w_p |p_next|^2 + W |e^{-w T} residual|^2`` within box limits on each, ``T`` the time to
+    the next step's end: the residual as it would be seen now, which keeps the problem scaled
+    whatever the durations.
+
+    How it is solved, in bounded time for the control loop: for given durations the residual
+    is affine in the positions (``dL``, ``dL_next``, ``p_next``) and the cost, per axis, a
+    box-constrained least squares solved exactly (:func:`box_least_squares`); the durations
+    are searched on a lattice refined level by level (``duration_steps_s``, the last the
+    generator's tick), every lattice point evaluated at once. Nonconvex in the durations (they
+    enter through exponentials), the problem has local minima a local NLP solver can stop in;
+    the lattice does not, down to the coarsest spacing.
+
+    Args:
+        omega0: the pendulum's natural frequency (rad/s).
+        t_db: each double support (s).
+        dt_s: the generator's tick (the double support's ZMP a staircase of it; ``None``:
+            continuous).
+        weight_step, weight_time, weight_zmp, weight_boundary: w_L (1/m^2), w_t (1/s^2),
+            w_p (1/m^2) and W (1/m^2).
+        duration_steps_s: the lattice spacing of each level (s); each level after the first
+            spans one spacing of the level before around its best point.
     """
 
     def __init__(self, omega0: float, t_db: float, dt_s: float | None = 0.001,
                  weight_step: float = 1.0, weight_time: float = 1.0, weight_zmp: float = 1.0,
-                 weight_boundary: float = 1e6):
+                 weight_boundary: float = 1e6,
+                 duration_steps_s: tuple[float, ...] = (0.03, 0.005, 0.001)):
+        if not duration_steps_s or min(duration_steps_s) <= 0:
+            raise ValueError(f"duration_steps_s must be positive spacings, got {duration_steps_s!r}")
         self.omega0, self.t_db, self.dt_s = omega0, t_db, dt_s
         self._ramp = double_support_ramp(omega0, t_db, dt_s)
-        x = ca.SX.sym("x", 8)  # dL (2), t_ss, dL_next (2), t_next, p_next (2)
-        # parameters: q0, p_ss, a, L_nom, b_offset, L_next_nom, b_offset_next, q_offset_next
-        # (2 each), t_nom, t_next_nom
-        p = ca.SX.sym("p", 18)
-        q0, p_ss, a, l_nom, b_off, l_next, b_off_next, q_off_next = (
-            p[2 * k : 2 * k + 2] for k in range(8))
-        t_nom, t_next_nom = p[16], p[17]
-        first = l_nom + x[0:2]
-        second = first + l_next + x[3:5]
-        q1 = dcm_after_step(q0, p_ss, x[2], a, first + b_off, t_db, omega0, ramp=self._ramp)
-        zmp_next = first + x[6:8]
-        q2 = dcm_after_step(q1, zmp_next, x[5], zmp_next, second + b_off_next, t_db, omega0,
-                            ramp=self._ramp)
-        residual = q2 - (second + q_off_next)
-        # the residual seen from now: discounted by the divergence over both steps, the
-        # boundary is the same zero set but the NLP well scaled (the end residual grows
-        # e^{w T} with the durations)
-        discounted = residual * ca.exp(-omega0 * (x[2] + x[5] + 2.0 * t_db))
-        cost = (weight_step * (ca.dot(x[0:2], x[0:2]) + ca.dot(x[3:5], x[3:5]))
-                + weight_time * ((x[2] - t_nom) ** 2 + (x[5] - t_next_nom) ** 2)
-                + weight_zmp * ca.dot(x[6:8], x[6:8])
-                + weight_boundary * ca.dot(discounted, discounted))
-        # Ipopt: sqpmethod with qrqp stalls on this one (the exact Hessian is indefinite,
-        # the durations entering through exponentials; a quasi-Newton one converged only where
-        # every limit is active). It runs only when one step cannot catch a push.
-        opts = {"ipopt": {"print_level": 0, "sb": "yes", "max_iter": 200, "tol": 1e-10},
-                "print_time": False, "error_on_fail": False}
-        self._solver = ca.nlpsol("two_step_search", "ipopt", {"x": x, "p": p, "f": cost}, opts)
-        self._residual = ca.Function("residual", [x, p], [residual])
+        self._weights = np.array([weight_step, weight_step, weight_zmp], float)
+        self.weight_time, self.weight_boundary = weight_time, weight_boundary
+        self.duration_steps_s = tuple(duration_steps_s)
         self.failures = 0
 
     def solve(self, q0, p_ss, a, l_nom, b_offset, l_next_nom, b_offset_next, q_offset_next,
@@ -265,23 +263,105 @@ class TwoStepSearch:
         """All positions (m) in the current support foot's frame, x and y; ``*_range`` are
         ``(low, high)`` pairs (of 2-vectors for the landing changes); ``p_next_max`` (m, x and
         y) bounds the next support's ZMP about its sole centre."""
-        vectors = [np.asarray(v, float).reshape(2) for v in
-                   (q0, p_ss, a, l_nom, b_offset, l_next_nom, b_offset_next, q_offset_next)]
-        params = np.concatenate(vectors + [np.array([t_nom, t_next_nom], float)])
+        prob = [np.asarray(v, float).reshape(2) for v in
+                (q0, p_ss, a, l_nom, b_offset, l_next_nom, b_offset_next, q_offset_next)]
         p_max = np.asarray(p_next_max, float).reshape(2)
-        lbx = np.concatenate((dl_range[0], [t_range[0]], dl_next_range[0], [t_next_range[0]],
-                              -p_max))
-        ubx = np.concatenate((dl_range[1], [t_range[1]], dl_next_range[1], [t_next_range[1]],
-                              p_max))
-        x0 = np.clip(np.r_[0.0, 0.0, t_nom, 0.0, 0.0, t_next_nom, 0.0, 0.0], lbx, ubx)
-        x = self._solver(x0=x0, p=params, lbx=lbx, ubx=ubx)["x"].full().ravel()
-        solved = bool(self._solver.stats()["success"]) and bool(np.all(np.isfinite(x)))
-        if not solved:
+        lo = np.stack([dl_range[0], dl_next_range[0], -p_max], axis=1).astype(float)  # (axis, var)
+        hi = np.stack([dl_range[1], dl_next_range[1], p_max], axis=1).astype(float)
+        if not (all(np.all(np.isfinite(v)) for v in prob) and np.all(lo <= hi)
+                and t_range[0] <= t_range[1] and t_next_range[0] <= t_next_range[1]):
             self.failures += 1
-            if not np.all(np.isfinite(x)):
-                x = x0
-        residual = float(np.linalg.norm(self._residual(x, params).full()))
-        return TwoStepResult(x[0:2], float(x[2]), x[3:5], float(x[5]), x[6:8], residual, solved)
+            nan = np.full(2, np.nan)
+            return TwoStepResult(nan, math.nan, nan, math.nan, nan, math.inf, False)
+        lows, highs = np.array([t_range[0], t_next_range[0]]), np.array([t_range[1], t_next_range[1]])
+        best = None
+        for level, step in enumerate(self.duration_steps_s):
+            if level == 0:
+                axes = [np.linspace(l, h, max(2, int(math.ceil((h - l) / step)) + 1))
+                        for l, h in zip(lows, highs)]
+            else:
+                span = self.duration_steps_s[level - 1]
+                axes = [np.unique(np.clip(c + np.arange(-span, span + 0.5 * step, step), l, h))
+                        for c, l, h in zip(best, lows, highs)]
+            t1, t2 = (g.ravel() for g in np.meshgrid(*axes, indexing="ij"))
+            cost, z = self._evaluate(t1, t2, prob, lo, hi, t_nom, t_next_nom)
+            k = int(np.argmin(cost))
+            best = (t1[k], t2[k])
+        z = z[k]  # (axis, var)
+        t_ss, t_next = float(best[0]), float(best[1])
+        dL, dL_next, p_next = z[:, 0].copy(), z[:, 1].copy(), z[:, 2].copy()
+        residual = self._residual(prob, dL, t_ss, dL_next, t_next, p_next)
+        return TwoStepResult(dL, t_ss, dL_next, t_next, p_next, float(np.linalg.norm(residual)),
+                             True)
+
+    def _evaluate(self, t1, t2, prob, lo, hi, t_nom, t_next_nom):
+        """The cost of each duration pair (N,) with the positions at their exact optimum;
+        returns the cost (N,) and the positions (N, axis, var)."""
+        q0, p_ss, a, l_nom, b_off, l_next, b_off_next, q_off_next = prob
+        w, rho, e = self.omega0, self._ramp, math.exp(self.omega0 * self.t_db)
+        tau1, tau2 = np.exp(w * t1)[:, None], np.exp(w * t2)[:, None]
+        # the residual c + g . (dL, dL_next, p_next), per axis (see dcm_after_step): the first
+        # step's end, q1 = A1 - rho dL; the second's, q2 = e tau2 q1 + (L1 + p_next)(1 + rho -
+        # e tau2) - (L2 + b_next) rho; the residual q2 - L2 - q_offset_next
+        a1 = e * (p_ss + (q0 - p_ss) * tau1) - a * (e - 1.0) - (l_nom + b_off - a) * rho
+        c = e * tau2 * (a1 - l_nom) - l_next * (1.0 + rho) - b_off_next * rho - q_off_next
+        g = np.concatenate([-e * tau2 * (1.0 + rho), np.full_like(tau2, -(1.0 + rho)),
+                            1.0 + rho - e * tau2], axis=1)
+        discount = np.exp(-w * (t1 + t2 + 2.0 * self.t_db))
+        n = t1.shape[0]
+        c = (c * discount[:, None]).reshape(-1)  # rows: (pair, axis)
+        g = np.repeat(g * discount[:, None], 2, axis=0)
+        z, cost = box_least_squares(c, g, self._weights, np.tile(lo, (n, 1)),
+                                    np.tile(hi, (n, 1)), self.weight_boundary)
+        cost = cost.reshape(n, 2).sum(axis=1) + self.weight_time * (
+            (t1 - t_nom) ** 2 + (t2 - t_next_nom) ** 2)
+        return cost, z.reshape(n, 2, 3)
+
+    def _residual(self, prob, dL, t_ss, dL_next, t_next, p_next):
+        """The boundary residual at the next step's end (m), from :func:`dcm_after_step`."""
+        q0, p_ss, a, l_nom, b_off, l_next, b_off_next, q_off_next = prob
+        first = l_nom + dL
+        second = first + l_next + dL_next
+        q1 = dcm_after_step(q0, p_ss, t_ss, a, first + b_off, self.t_db, self.omega0,
+                            ramp=self._ramp)
+        zmp = first + p_next
+        q2 = dcm_after_step(q1, zmp, t_next, zmp, second + b_off_next, self.t_db, self.omega0,
+                            ramp=self._ramp)
+        return q2 - (second + q_off_next)
+
+
+def box_least_squares(c, g, weights, lo, hi, weight_residual: float):
+    """``min sum_i w_i z_i^2 + W (c + g . z)^2`` over ``lo <= z <= hi``, row by row, exactly.
+
+    The optimum is ``z_i = clip(-W r g_i / w_i, lo_i, hi_i)`` with ``r = c + g . z`` its
+    residual (the KKT conditions); ``r`` is the root of ``phi(r) = c + g . z(r) - r``, piecewise
+    linear and strictly decreasing, found between its breakpoints (where a ``z_i`` meets a
+    bound) by linear interpolation: no iteration.
+
+    Args:
+        c: (N,) residual at ``z = 0``; g: (N, k) its gradient; weights: (k,) ``w_i > 0``;
+        lo, hi: (N, k) bounds (``lo <= hi``); weight_residual: ``W > 0``.
+    Returns:
+        ``z`` (N, k) and the cost (N,).
+    """
+    c, g = np.asarray(c, float), np.asarray(g, float)
+    scale = weight_residual * g / weights  # z_i(r) = clip(-r scale_i)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        breaks = np.concatenate([-lo / scale, -hi / scale], axis=1)
+    # beyond every breakpoint phi is linear with slope -1: outside [-s, s] it has the sign
+    # of -r, s bounding |c + g . z| over the box
+    s = np.abs(c) + np.sum(np.abs(g) * np.maximum(np.abs(lo), np.abs(hi)), axis=1) + 1.0
+    breaks = np.where(np.isfinite(breaks), breaks, s[:, None])
+    breaks = np.sort(np.concatenate([breaks, -s[:, None], s[:, None]], axis=1), axis=1)
+    z = np.clip(-breaks[:, :, None] * scale[:, None, :], lo[:, None, :], hi[:, None, :])
+    phi = c[:, None] + np.einsum("nbk,nk->nb", z, g) - breaks
+    k = np.maximum(np.argmax(phi <= 0.0, axis=1), 1)  # the first breakpoint past the root
+    rows = np.arange(c.shape[0])
+    r0, r1, p0, p1 = breaks[rows, k - 1], breaks[rows, k], phi[rows, k - 1], phi[rows, k]
+    r = r0 + p0 * (r1 - r0) / np.maximum(p0 - p1, np.finfo(float).tiny)
+    z = np.clip(-r[:, None] * scale, lo, hi)
+    residual = c + np.einsum("nk,nk->n", g, z)
+    return z, np.sum(weights * z * z, axis=1) + weight_residual * residual * residual
 
 
 @contextlib.contextmanager

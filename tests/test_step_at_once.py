@@ -143,12 +143,16 @@ def test_a_push_on_the_last_step_of_a_walk_adds_a_step_that_puts_the_feet_side_b
     assert abs(feet[0, 1] - feet[1, 1]) == pytest.approx(PARAMS.width_m, abs=0.01)
 
 
-def test_a_last_step_that_changes_at_its_start_adds_a_step_too():
+@pytest.mark.parametrize("two_step_search", [False, True])
+def test_a_last_step_that_changes_at_its_start_adds_a_step_too(two_step_search):
     """Told to stop, pushed mid-swing of the step before the last one: that step lands at
     its limit, the last one changes at its start (its double support cut) by more than
     ``last_step_change_m``, and the walk goes on one more step to put the feet side by side
-    (the start's second boundary solve must not make it the last step again)."""
-    gen = WalkingPatternGenerator(PARAMS, DT, FEET, np.zeros(2))
+    (the start's second boundary solve must not make it the last step again). With the
+    two-step search the last step starts from its plan instead, well ahead of the support
+    foot, and changes from there."""
+    gen = WalkingPatternGenerator(replace(PARAMS, two_step_search=two_step_search), DT, FEET,
+                                  np.zeros(2))
     gen.start(MoveCommand(step_s=0.5, double_support_s=0.1))
     while not (gen.phase.index >= 4 and gen.tick - gen.phase.start_tick == 250):
         gen.step()
@@ -159,7 +163,14 @@ def test_a_last_step_that_changes_at_its_start_adds_a_step_too():
         gen.step()
     changes = {c["step_index"]: c for c in gen.step_changes}
     assert changes[index + 1]["double_support_cut"]
-    assert np.linalg.norm(changes[index + 1]["landing_change_m"]) > PARAMS.last_step_change_m
+    if two_step_search:
+        assert changes[index]["steps_ahead"] == 2
+        support = gen.phase.support
+        assert (gen.phase.landing[1 - support, 0] - gen.phase.feet[support, 0]
+                > PARAMS.last_step_change_m)
+    else:
+        assert (np.linalg.norm(changes[index + 1]["landing_change_m"])
+                > PARAMS.last_step_change_m)
     assert not gen.phase.ends_walk and gen.phase.walks_on
     kinds, feet = _walk_to_the_stand(gen)
     assert kinds[:3] == ["walk", "walk", "terminal"]
