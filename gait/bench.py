@@ -17,10 +17,11 @@ from gait.lipm import natural_frequency
 from gait.running_cycle import RunningCycle
 from gait.running_generator import RunCommand, RunningParams, RunningPatternGenerator
 from gait.step_plan import MoveCommand
-from gait.step_search import StepSearch, double_support_ramp, step_offset_closed_form
+from gait.step_search import (StepSearch, TwoStepSearch, double_support_ramp,
+                              step_offset_closed_form)
 
-__all__ = ["benchmark_generator", "benchmark_running_cycle", "benchmark_running_generator",
-           "benchmark_step_search"]
+__all__ = ["benchmark_generator", "benchmark_push_replans", "benchmark_running_cycle",
+           "benchmark_running_generator", "benchmark_step_search"]
 
 
 def benchmark_generator(walk_s: float = 20.0, dt_s: float = 0.001, memoize_cyclic: bool = True
@@ -71,7 +72,10 @@ def benchmark_step_search(n_states: int = 200, seed: int = 0, t_db_s: float = 0.
     reachable states (each built from a landing change and a single-support time inside the
     limits, pendulum height 0.74 m): ``nlp`` the CasADi program with the duration free;
     ``closed_form`` Eq. 34 (the LIPM's step change for the same initial divergent component,
-    no pendulum moment, 0.3 s to the double support), for the cost of the closed form."""
+    no pendulum moment, 0.3 s to the double support), for the cost of the closed form;
+    ``two_step`` the two-step search from the same state, its divergent component pushed
+    0.1-0.25 m further (past what one step catches, as when it runs), the next step nominally
+    in place beside the first."""
     w0 = natural_frequency(0.74)
     rng = np.random.default_rng(seed)
     search = StepSearch(w0, t_db_s, dt_s)
@@ -79,7 +83,8 @@ def benchmark_step_search(n_states: int = 200, seed: int = 0, t_db_s: float = 0.
     dl_min, dl_max = np.array([-0.25, -0.1]), np.array([0.25, 0.1])
     ramp = double_support_ramp(w0, t_db_s, dt_s)
     grow = math.exp(w0 * t_db_s)
-    nlp, closed = [], []
+    two_step = TwoStepSearch(w0, t_db_s, dt_s)
+    nlp, closed, two = [], [], []
     for _ in range(n_states):
         l_nom, p_ss = np.array([0.0, -0.16]), rng.normal(size=2) * 0.01
         a, b_off, q_off = p_ss + np.array([0.04, 0.0]), np.array([-0.04, 0.0]), rng.normal(size=2) * 0.03
@@ -92,7 +97,64 @@ def benchmark_step_search(n_states: int = 200, seed: int = 0, t_db_s: float = 0.
         start = time.perf_counter()
         step_offset_closed_form(q0, np.zeros(2), 50.0, w0, dt_s, 300, round(t_db_s / dt_s))
         closed.append(time.perf_counter() - start)
-    return {"nlp": np.array(nlp), "closed_form": np.array(closed)}
+        pushed = q0 + rng.uniform(0.1, 0.25) * _unit(rng.uniform(0.0, 2.0 * math.pi))
+        start = time.perf_counter()
+        two_step.solve(pushed, p_ss, a, l_nom, b_off, -l_nom, b_off, -q_off, 0.4, (t_min, t_max),
+                       0.4, (t_min, t_max), (dl_min, dl_max), (dl_min, dl_max),
+                       np.array([0.07, 0.035]))
+        two.append(time.perf_counter() - start)
+    return {"nlp": np.array(nlp), "closed_form": np.array(closed), "two_step": np.array(two)}
+
+
+def _unit(angle_rad: float) -> np.ndarray:
+    return np.array([math.cos(angle_rad), math.sin(angle_rad)])
+
+
+def benchmark_push_replans(n_pushes: int = 24, seed: int = 0, dt_s: float = 0.001,
+                           two_step_search: bool = True) -> dict[str, np.ndarray]:
+    """Walking in place, pushes handed to the generator at once (``absorb_push``, as the
+    integrated controller does): 0.3-0.9 m/s from a random direction at a random point of
+    the step, each on a generator of its own (1-1.5 s into the walk, then 1.5 s on), so
+    that a push the model does not catch (its divergent component runs away, no controller
+    resetting it) does not carry into the next. Returns, over the pushes caught (the
+    divergent component within 0.3 m of the feet's midpoint at the end), the samples (s) of
+    the replans on the push's tick (``replan_push``), of the periodic ones while the virtual
+    moment acts (``replan_virtual``) and at the steps (``replan_step``); ``two_step`` (1 or
+    0) whether each caught push's tick ran the two-step search; ``caught`` (1 or 0) per push.
+    ``two_step_search`` on by default, as its cost is what this measures (the generator's
+    default is off)."""
+    params = PatternParams(total_mass_kg=49.9, foot_mass_kg=1.6, com_height_m=0.743,
+                           two_step_search=two_step_search)
+    feet = np.array([[0.0, 0.08, 0.0], [0.0, -0.08, 0.0]])
+    rng = np.random.default_rng(seed)
+    log: list[tuple[str, float]] = []
+    used_two, caught = [], []
+    for _ in range(n_pushes):
+        gen = WalkingPatternGenerator(params, dt_s, feet, np.zeros(2))
+        gen.start(MoveCommand(step_s=0.5, double_support_s=0.1))
+        push_tick = round(1.0 / dt_s) + int(rng.integers(0, 500))
+        direction = _unit(rng.uniform(0.0, 2.0 * math.pi))
+        speed = rng.uniform(0.3, 0.9)
+        for tick in range(push_tick):
+            gen.reference()
+            gen.step()
+        gen.replan_log.clear()  # the walk's start is not what this measures
+        changes = len(gen.step_changes)
+        gen.absorb_push(np.zeros(2), speed * direction)
+        two = float(any(c["steps_ahead"] == 2 for c in gen.step_changes[changes:]))
+        moment = 5.0 * direction  # the model ZMP control's virtual moment (Nm, Eq. 3), 100 ms
+        for tick in range(round(1.5 / dt_s)):
+            ref = gen.reference()
+            gen.step(moment if tick < round(0.1 / dt_s) else None)
+        ok = float(np.linalg.norm(ref.dcm_m - ref.feet_pos_m[:, :2].mean(axis=0)) < 0.3)
+        caught.append(ok)
+        if ok:
+            log += gen.replan_log
+            used_two.append(two)
+    out = _samples(log, [])
+    del out["tick"]
+    out["two_step"], out["caught"] = np.array(used_two), np.array(caught)
+    return out
 
 
 def benchmark_running_cycle(n_speeds: int = 40, seed: int = 0) -> dict[str, np.ndarray]:

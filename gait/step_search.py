@@ -122,7 +122,9 @@ class StepSearch:
     inputs: deterministically on a diverged state (``tests/test_gait_step_search.py``), and
     in 4 of 8 closed-loop runs of a push it did not catch (push-in-place toward 270 deg,
     150 N, the two-step search on); with qpOASES in 0 of 8, for the same answers (to 1e-12
-    on 72 recorded searches) at about the same cost. Non-finite inputs are not handed to it.
+    on 72 recorded searches) in 1.2-1.6x qrqp's time (medians, same process: 148 against
+    125 us on those searches, 1.6x on ``wbc bench-gait``'s random states). Non-finite
+    inputs are not handed to it.
     """
 
     def __init__(self, omega0: float, t_db: float, dt_s: float | None = 0.001,

@@ -235,3 +235,16 @@ def test_without_the_two_step_search_every_change_is_one_step():
     gen = _walking_in_place()
     gen.absorb_push(np.zeros(2), np.array([0.9, 0.0]))
     assert gen.step_changes and all(c["steps_ahead"] == 1 for c in gen.step_changes)
+
+
+def test_the_push_benchmark_counts_only_the_pushes_the_model_caught():
+    """``gait.bench.benchmark_push_replans``: one flag per push, the replan samples and the
+    two-step flags only from the caught ones."""
+    from gait.bench import benchmark_push_replans
+
+    out = benchmark_push_replans(n_pushes=3, seed=1)
+    assert out["caught"].shape == (3,) and set(out["caught"]) <= {0.0, 1.0}
+    assert out["two_step"].size == out["caught"].sum()
+    if out["caught"].any():
+        assert out["replan_push"].size == out["caught"].sum()  # one replan on each push's tick
+        assert np.all(np.isfinite(out["replan_push"])) and np.all(out["replan_push"] > 0)

@@ -310,8 +310,9 @@ def _cmd_bench_qp(args: argparse.Namespace) -> int:
 def _cmd_bench_gait(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from gait.bench import (benchmark_generator, benchmark_running_cycle,
-                            benchmark_running_generator, benchmark_step_search)
+    from gait.bench import (benchmark_generator, benchmark_push_replans,
+                            benchmark_running_cycle, benchmark_running_generator,
+                            benchmark_step_search)
 
     def row(name: str, samples: np.ndarray, goal_us: float) -> str:
         median, p99 = np.median(samples) * 1e6, np.percentile(samples, 99) * 1e6
@@ -331,6 +332,16 @@ def _cmd_bench_gait(args: argparse.Namespace) -> int:
     search = benchmark_step_search()
     print(row("step position and duration search (CasADi NLP)", search["nlp"], 200.0))
     print(row("step position change, closed form (Eq. 34)", search["closed_form"], 200.0))
+    print(row("two-step search (positions exact, durations on the 1 ms lattice)",
+              search["two_step"], 1000.0))
+    pushes = benchmark_push_replans()
+    print(row("walking in place, replan on a push's tick (two-step search on)",
+              pushes["replan_push"], 1000.0))
+    print(row("walking in place, replan under M_virtual after a push",
+              pushes["replan_virtual"], 1000.0))
+    print(f"(of {pushes['caught'].size} pushes of 0.3-0.9 m/s the model caught "
+          f"{pushes['caught'].sum():.0f}; the two-step search ran on the push's tick of "
+          f"{pushes['two_step'].sum():.0f} of them)")
     running = benchmark_running_cycle()
     print(row("running: cyclic gait for a new speed (replan)", running["cycle"], 1000.0))
     print(row("running: two-step boundary condition", running["boundary"], 200.0))
