@@ -14,7 +14,7 @@ import pytest
 
 from wbc.app.ablation import capture_bound
 from wbc.app.campaign import COLUMNS, band_table, draw_sample, read_rows, run_campaign, run_sample
-from wbc.app.capture import DirectionalBound, support_distance
+from wbc.app.capture import DirectionalBound, ray_distance
 from wbc.app.scenario import apply_overrides, load_scenario
 from wbc.errors import ConfigError
 
@@ -61,16 +61,54 @@ def test_draws_cover_the_stated_ranges(walking):
     assert scale.min() >= 0.8 and scale.max() <= 1.0
 
 
-def test_support_distance_is_the_farthest_point_of_the_hull_along_the_direction():
+def test_ray_distance_is_how_far_the_ray_stays_in_the_hull():
     rng = np.random.default_rng(0)
     corners = np.array([[0.1, 0.05], [0.1, -0.05], [-0.08, 0.05], [-0.08, -0.05]])
-    # brute force: points filling the rectangle, the farthest along u
-    fill = rng.uniform([-0.08, -0.05], [0.1, 0.05], (20000, 2))
-    for a in np.radians([0, 30, 90, 135, 200, 270]):
+    # brute force: points filling the rectangle, the farthest lying on the ray (within 1 mm)
+    fill = rng.uniform([-0.08, -0.05], [0.1, 0.05], (200_000, 2))
+    for a in np.radians([0, 30, 45, 90, 135, 200, 270]):
         u = np.array([math.cos(a), math.sin(a)])
-        assert support_distance(corners, np.zeros(2), a) == pytest.approx(
-            np.max(fill @ u), abs=2e-3)
-        assert support_distance(corners, np.zeros(2), a) >= np.max(fill @ u)
+        along = fill @ u
+        on_ray = np.abs(fill @ np.array([-u[1], u[0]])) < 1e-3
+        assert ray_distance(corners, np.zeros(2), a) == pytest.approx(
+            np.max(along[on_ray & (along > 0)]), abs=3e-3)
+    # on a diagonal, short of the support function (the corner is off the ray)
+    assert ray_distance(corners, np.zeros(2), math.radians(45)) == pytest.approx(
+        0.05 * math.sqrt(2), rel=1e-12)
+    with pytest.raises(ValueError, match="outside"):
+        ray_distance(corners, np.array([0.2, 0.0]), 0.0)
+
+
+@pytest.mark.parametrize("direction_deg", [0.0, 30.0, 45.0, 90.0, 135.0, 250.0])
+def test_the_one_step_bound_is_what_a_simulated_pendulum_catches(walking, direction_deg):
+    """The LIPM simulated from the push (the CoM at rest over the sole's centre, its
+    velocity the push's impulse over the mass) with the centre of pressure held anywhere in
+    the sole until the shortest touchdown, then the landing anywhere within the step limits:
+    the farthest capture point caught along the push (bisection) is ``distance_m(u, 1)``,
+    within the grids' resolution."""
+    _, bound = walking
+    w = bound.omega_rad_s
+    t1 = -math.log(bound.step_decay) / w
+    u = np.array([math.cos(math.radians(direction_deg)), math.sin(math.radians(direction_deg))])
+    lo, hi = bound.sole_xy.min(axis=0), bound.sole_xy.max(axis=0)
+    cops = np.stack(np.meshgrid(*(np.linspace(lo[k], hi[k], 11) for k in range(2)),
+                                indexing="ij"), axis=-1).reshape(-1, 2)
+    reach = np.asarray(bound.step_reach_m)
+    landings = np.stack(np.meshgrid(*(np.linspace(-reach[k], reach[k], 61) for k in range(2)),
+                                    indexing="ij"), axis=-1).reshape(-1, 2)
+
+    def caught(d: float) -> bool:
+        x, v = np.zeros_like(cops), np.tile(d * w * u, (cops.shape[0], 1))
+        dt = 1e-4
+        for _ in range(round(t1 / dt)):  # semi-implicit Euler of x'' = w^2 (x - p)
+            v = v + dt * w**2 * (x - cops)
+            x = x + dt * v
+        capture = x + v / w  # at touchdown, for each centre of pressure held
+        rel = capture[:, None, :] - landings[None, :, :]  # about each landing's sole centre
+        return bool(np.any(np.all((rel >= lo) & (rel <= hi), axis=-1)))
+
+    expected = bound.distance_m(direction_deg, 1)
+    assert caught(0.97 * expected) and not caught(1.03 * expected)
 
 
 def test_the_directional_bound_from_behind_is_the_ablations_bound(walking):

@@ -3,9 +3,11 @@
 
 :func:`scenario_capture_bound` is the N-step bound of the linear inverted pendulum
 (:func:`wbc.app.ablation.capture_bound`) for a push from behind, as the ablation prints it.
-:class:`DirectionalBound` generalizes it to a push from any direction: the centre of pressure
-reaches as far as the support polygon's edge in the push's direction (its support function)
-and a step as far as the step limits allow in that direction.
+:class:`DirectionalBound` generalizes it to a push from any direction: a push moves the
+capture point along its direction, and it is caught while the capture point stays inside the
+region the centre of pressure can reach, now (the support polygon) or after the steps (the
+polygon grown by the step limits): the bound is where the push's ray leaves that region
+(:func:`ray_distance`).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import ConvexHull
 
 from gait.generator import PatternParams
 from gait.lipm import GRAVITY_M_S2
@@ -23,14 +26,24 @@ from wbc.app.scenario import Scenario
 from wbc.control.balance_params import BalanceParams
 from wbc.control.robot_model import RobotModel
 
-__all__ = ["DirectionalBound", "scenario_capture_bound", "support_distance"]
+__all__ = ["DirectionalBound", "ray_distance", "scenario_capture_bound"]
 
 
-def support_distance(points_xy: np.ndarray, center_xy: np.ndarray, direction_rad: float) -> float:
-    """How far (m) the convex hull of ``points_xy`` (k, 2) reaches from ``center_xy`` along
-    the unit vector at ``direction_rad``: its support function, ``max_i (p_i - c) . u``."""
+def ray_distance(points_xy: np.ndarray, center_xy: np.ndarray, direction_rad: float) -> float:
+    """How far (m) the ray from ``center_xy`` along the unit vector at ``direction_rad`` runs
+    inside the convex hull of ``points_xy`` (k, 2) before it leaves it; ``center_xy`` inside.
+
+    Not the hull's support function ``max_i (p_i - c) . u``: a capture point must lie in the
+    region, not only project into its reach (for a diagonal push the support function of a
+    0.3 m x 0.1 m step box reaches twice as far as the box does along the ray)."""
     u = np.array([math.cos(direction_rad), math.sin(direction_rad)])
-    return float(np.max((np.asarray(points_xy) - center_xy) @ u))
+    # the hull's facets n . x + b <= 0 (unit outward normals n)
+    facets = ConvexHull(np.asarray(points_xy, float)).equations
+    slack = -(facets[:, :2] @ np.asarray(center_xy, float) + facets[:, 2])
+    if np.any(slack < -1e-12):
+        raise ValueError(f"the ray's origin {center_xy!r} is outside the hull")
+    along = facets[:, :2] @ u
+    return float(np.min(slack[along > 1e-12] / along[along > 1e-12]))
 
 
 def _step_setting(scenario: Scenario) -> tuple[StepLimits, float, float]:
@@ -71,19 +84,25 @@ def scenario_capture_bound(scenario: Scenario) -> tuple[CaptureBound, float, tup
 
 @dataclass(frozen=True)
 class DirectionalBound:
-    """The 0-step and 1-step capture bounds of a robot at rest for a push in any direction
+    """The 0-, 1- and 2-step capture bounds of a robot at rest for a push in any direction
     (LIPM, Koolen et al., IJRR 2012, Eq. 26; the direction is where the push goes, 0 deg =
     forward, +90 deg = to the robot's left).
 
-    The capture point may move ``d_0(u)`` from the CoM's ground point before the centre of
-    pressure can no longer hold it: the support function of the support polygon in direction
-    ``u`` (both soles standing; one sole, about its centre, walking, the single support being
-    the weaker stance). One step adds ``l(u) e^{-w t_1}``, ``l(u) = l_x |u_x| + l_y |u_y|``
-    the step limits' reach (the step length, and the lateral step beyond the nominal width),
-    from one sole: ``d_1 = max(d_0, r(u) + l(u) e^{-w t_1})`` with ``r(u)`` one sole's
-    reach and ``t_1`` the first step's shortest time; two steps
-    ``d_2 = max(d_0, r(u) + l(u) e^{-w t_1} (1 + e^{-w t_2}))``, ``t_2`` a later step's
-    (:func:`_step_setting`). The push's impulse ``m w d`` over its duration gives the force.
+    A push of impulse ``J`` along ``u`` puts the capture point at ``d u``, ``d = J / (m w)``,
+    from the CoM's ground point. Without a step it is caught while ``d u`` lies in the
+    support polygon ``P`` (both soles standing; one sole ``S``, about its centre, walking,
+    the single support being the weaker stance): ``d_0(u)`` is where the ray leaves ``P``.
+    With one step from the sole, the centre of pressure at ``p`` in ``S`` until the
+    shortest touchdown ``t_1`` and the landing ``L`` anywhere in the step limits' box ``B``
+    (the step length along, the lateral step beyond the nominal width across): the capture
+    point at touchdown, ``p + (d u - p) e^{w t_1}``, must lie in the landed sole ``L + S``;
+    so ``d u`` in ``(1 - e_1) S + e_1 (B + S) = S + e_1 B`` (Minkowski sums, ``S`` convex,
+    ``e_1 = e^{-w t_1}``). ``d_1(u)`` is where the ray leaves ``S + e_1 B`` (at least
+    ``d_0``), ``d_2(u)`` where it leaves ``S + e_1 (1 + e_2) B``, ``e_2 = e^{-w t_2}`` for
+    a later step (:func:`_step_setting`). Along the axes these are the ablation's bounds
+    (``r_max + l_max e_1 ...``); on a diagonal the box's corner does not lie on the ray, and
+    the step's reach is its side over ``|cos|`` or ``|sin|``. The push's impulse ``m w d``
+    over its duration gives the force.
 
     Attributes:
         mass_kg, omega_rad_s: the pendulum (``w = sqrt(g / z_CoM)``).
@@ -125,15 +144,16 @@ class DirectionalBound:
     def distance_m(self, direction_deg: float, steps: int) -> float:
         """``d_0``, ``d_1`` or ``d_2`` (m) for a push toward ``direction_deg``."""
         a = math.radians(direction_deg)
-        d0 = support_distance(self.stance_xy, np.zeros(2), a)
+        d0 = ray_distance(self.stance_xy, np.zeros(2), a)
         if steps == 0:
             return d0
         if steps not in (1, 2):
             raise ValueError(f"steps={steps}: the 0-, 1- and 2-step bounds are defined")
-        reach = (self.step_reach_m[0] * abs(math.cos(a))
-                 + self.step_reach_m[1] * abs(math.sin(a)))
         decay = self.step_decay * sum(self.next_step_decay ** i for i in range(steps))
-        return max(d0, support_distance(self.sole_xy, np.zeros(2), a) + reach * decay)
+        box = np.array([[sx, sy] for sx in (-1.0, 1.0) for sy in (-1.0, 1.0)]) * (
+            decay * np.asarray(self.step_reach_m, float))
+        region = (self.sole_xy[:, None, :] + box[None, :, :]).reshape(-1, 2)  # S + e B
+        return max(d0, ray_distance(region, np.zeros(2), a))
 
     def force_n(self, direction_deg: float, steps: int) -> float:
         """The push force (N) over ``push_duration_s`` whose impulse moves the capture point
