@@ -896,7 +896,8 @@ class WalkingPatternGenerator:
         search = self._two_step_searches[round(command.double_support_s / self.dt)]
         result = search.solve(
             **first_step, l_next_nom=l_next_nom,
-            b_offset_next=-self._heel_toe(float(l_next_nom[0])) * (rot.T @ _heading(float(after[2]))),
+            b_offset_next=(-self._heel_toe(float(l_next_nom[0]))
+                           * (rot.T @ _heading(float(after[2])))),
             q_offset_next=q_next - (landing_nom + l_next_nom), t_nom=t_nom, t_range=t_range,
             t_next_nom=planned.step_s - planned.double_support_s,
             t_next_range=(p.min_single_support_s, p.max_single_support_s),

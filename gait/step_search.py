@@ -250,7 +250,8 @@ class TwoStepSearch:
                  weight_boundary: float = 1e6,
                  duration_steps_s: tuple[float, ...] = (0.03, 0.005, 0.001)):
         if not duration_steps_s or min(duration_steps_s) <= 0:
-            raise ValueError(f"duration_steps_s must be positive spacings, got {duration_steps_s!r}")
+            raise ValueError("duration_steps_s must be positive spacings, got "
+                             f"{duration_steps_s!r}")
         self.omega0, self.t_db, self.dt_s = omega0, t_db, dt_s
         self._ramp = double_support_ramp(omega0, t_db, dt_s)
         self._weights = np.array([weight_step, weight_step, weight_zmp], float)
@@ -275,7 +276,8 @@ class TwoStepSearch:
             self.failures += 1
             nan = np.full(2, np.nan)
             return TwoStepResult(nan, math.nan, nan, math.nan, nan, math.inf, False)
-        lows, highs = np.array([t_range[0], t_next_range[0]]), np.array([t_range[1], t_next_range[1]])
+        lows = np.array([t_range[0], t_next_range[0]])
+        highs = np.array([t_range[1], t_next_range[1]])
         best = None
         for level, step in enumerate(self.duration_steps_s):
             if level == 0:
