@@ -97,16 +97,23 @@ def urdf_joint_limits(urdf_path: Path) -> dict[str, tuple[float, float, float, f
 
 
 def g1_mjcf_path() -> Path:
-    """The G1's MJCF, built from the installed URDF if the cache does not hold it yet."""
+    """The G1's MJCF, built from the installed URDF if the cache does not hold it yet.
+
+    The file names the meshes by their absolute paths in the installation it was built
+    from, so its digest covers that installation's folder too: another virtual environment
+    (or a reinstall elsewhere) gets a file of its own, not one whose meshes were deleted
+    with the environment that built it."""
     urdf_path = g1_urdf_path()
     text = urdf_path.read_text()
+    package_root = urdf_path.parents[1].resolve()
     builder = Path(__file__).read_bytes()
-    digest = hashlib.sha256(text.encode() + builder + _BUILD_VERSION.encode()).hexdigest()[:12]
+    digest = hashlib.sha256(text.encode() + builder + _BUILD_VERSION.encode()
+                            + str(package_root).encode()).hexdigest()[:12]
     path = cache_folder() / f"g1_29dof-{digest}.xml"
     if not path.is_file():
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(build_g1_mjcf(text, urdf_path.parents[1]))
+        tmp.write_text(build_g1_mjcf(text, package_root))
         tmp.replace(path)  # atomic: a parallel build writes the same file
     return path
 

@@ -128,3 +128,24 @@ def test_a_spec_that_does_not_fit_the_model_is_named(g1, change, message):
                                               spec.feet[1]))
     with pytest.raises(ModelError, match=message):
         RobotModel(bad)
+
+
+def test_each_installation_builds_its_own_mjcf(tmp_path, monkeypatch):
+    """The cached MJCF names the meshes of the installation that built it: a second one (here
+    the URDF in another folder, its meshes linked there) gets a file of its own whose meshes
+    are its own, and the first keeps its file."""
+    import models.g1 as g1_module
+
+    monkeypatch.setenv("WBC_MODEL_CACHE", str(tmp_path / "cache"))
+    installed = g1_urdf_path()
+    first = g1_module.g1_mjcf_path()
+    other = tmp_path / "elsewhere" / "robots" / "g1_description"
+    (other / "urdf").mkdir(parents=True)
+    (other / "urdf" / installed.name).write_text(installed.read_text())
+    (other / "meshes").symlink_to(installed.parents[1] / "meshes")
+    monkeypatch.setattr(g1_module, "g1_urdf_path", lambda: other / "urdf" / installed.name)
+    second = g1_module.g1_mjcf_path()
+    assert second != first and first.is_file()
+    assert str(other.resolve()) in second.read_text()
+    assert str(other.resolve()) not in first.read_text()
+    mujoco.MjModel.from_xml_path(str(second))  # its meshes are there
