@@ -615,13 +615,15 @@ class WalkingPatternGenerator:
                 return
             self._planned = self._ramped(self.command)
             plan, self._next_step_plan = self._next_step_plan, None
-            if plan is None or plan["step_index"] != ph.index + 1:
-                step = self._walk_phase(ph.index + 1, tick, landed, feet,
-                                        start_zmp=self._cache["zmp"][-1])
-            else:  # the two-step search's plan of this step
-                step = self._walk_phase(ph.index + 1, tick, landed, feet,
-                                        start_zmp=self._cache["zmp"][-1], landing=plan["landing"],
-                                        single_support_s=plan["single_support_s"])
+            if plan is not None and plan["step_index"] != ph.index + 1:
+                plan = None
+            # the two-step search's plan of this step if it has one, else the command's
+            step = self._walk_phase(ph.index + 1, tick, landed, feet,
+                                    start_zmp=self._cache["zmp"][-1],
+                                    landing=None if plan is None else plan["landing"],
+                                    single_support_s=None if plan is None
+                                    else plan["single_support_s"])
+            if plan is not None:
                 nominal = self._footsteps(feet[landed], landed, self._planned, 1)[0]
                 # as for a step change (_change_step): a plan that moves the step catches a
                 # push, and a walk told to stop goes on one more step after it
@@ -812,13 +814,7 @@ class WalkingPatternGenerator:
         heading = _heading(float(ph.landing[swing, 2]))
         landing_nom = local(ph.landing[swing, :2])
         command = self.command or self._planned
-        limits = p.limits
-        lo = np.array([-limits.max_length_m, side * p.width_m - limits.max_lateral_m])
-        hi = np.array([limits.max_length_m, side * p.width_m + limits.max_lateral_m])
-        if side > 0:
-            lo[1] = max(lo[1], p.min_width_m)
-        else:
-            hi[1] = min(hi[1], -p.min_width_m)
+        lo, hi = self._landing_box(side)
         search = self._step_search(command.double_support_s)
         first_step = dict(
             q0=local(q_now), p_ss=local(ss_zmp), a=local(ph.zmp_toe + self.shift[0]),
@@ -885,14 +881,7 @@ class WalkingPatternGenerator:
         l_next_nom = local(after[:2]) - landing_nom
         feet = np.array([landing, after]) if swing == 0 else np.array([after, landing])
         q_next = local(self._cyclic_target(feet, support, planned))
-        limits = p.limits
-        # the next landing beside the current one, on the other side, the feet kept apart
-        lo = np.array([-limits.max_length_m, -side * p.width_m - limits.max_lateral_m])
-        hi = np.array([limits.max_length_m, -side * p.width_m + limits.max_lateral_m])
-        if side < 0:
-            lo[1] = max(lo[1], p.min_width_m)
-        else:
-            hi[1] = min(hi[1], -p.min_width_m)
+        lo, hi = self._landing_box(-side)  # beside the current landing, on its other side
         search = self._two_step_searches[round(command.double_support_s / self.dt)]
         result = search.solve(
             **first_step, l_next_nom=l_next_nom,
@@ -909,6 +898,18 @@ class WalkingPatternGenerator:
         next_landing = after.copy()
         next_landing[:2] = origin + rot @ (landing_nom + result.dL + l_next_nom + result.dL_next)
         return result, next_landing
+
+    def _landing_box(self, side: float) -> tuple[np.ndarray, np.ndarray]:
+        """The step limits (low, high; m, x and y in the support foot's frame) of a landing
+        on ``side`` of the support foot (+1 its left), the feet kept ``min_width_m`` apart."""
+        p, limits = self.p, self.p.limits
+        lo = np.array([-limits.max_length_m, side * p.width_m - limits.max_lateral_m])
+        hi = np.array([limits.max_length_m, side * p.width_m + limits.max_lateral_m])
+        if side > 0:
+            lo[1] = max(lo[1], p.min_width_m)
+        else:
+            hi[1] = min(hi[1], -p.min_width_m)
+        return lo, hi
 
     def _step_search(self, t_db: float) -> StepSearch:
         """The step searches (one and two steps) for a double support of ``t_db``, built on

@@ -23,11 +23,8 @@ when walking on).
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import io
 import math
-import os
-import sys
 from dataclasses import dataclass
 
 import casadi as ca
@@ -145,7 +142,9 @@ class StepSearch:
                 "print_status": False, "print_time": False, "max_iter": 30,
                 "qpsol_options": {"printLevel": "none", "error_on_fail": False},
                 "error_on_fail": True}
-        with _c_stdout_to_devnull():  # qpOASES prints its licence notice as it is built
+        # qpOASES prints its licence notice as it is built, through CasADi's printing,
+        # which goes to Python's sys.stdout
+        with contextlib.redirect_stdout(io.StringIO()):
             self._solver = ca.nlpsol("step_search", "sqpmethod",
                                      {"x": x, "p": p, "f": cost}, opts)
         # for the boundary residual of an answer, in numpy (a CasADi call costs tens of us)
@@ -367,20 +366,3 @@ def box_least_squares(c, g, weights, lo, hi, weight_residual: float):
     residual = c + np.einsum("nk,nk->n", g, z)
     return z, np.sum(weights * z * z, axis=1) + weight_residual * residual * residual
 
-
-@contextlib.contextmanager
-def _c_stdout_to_devnull():
-    """Discard what is printed for the duration, both ways it can go: through Python's
-    ``sys.stdout`` (CasADi's own printing, which its plugins use) and to the process's file
-    descriptor 1 (C and C++ libraries printing themselves)."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        with open(os.devnull, "wb") as null:
-            os.dup2(null.fileno(), 1)
-        with contextlib.redirect_stdout(io.StringIO()):
-            yield
-    finally:
-        ctypes.CDLL(None).fflush(None)  # what the C library still holds goes to /dev/null
-        os.dup2(saved, 1)
-        os.close(saved)

@@ -245,6 +245,6 @@ def test_the_push_benchmark_counts_only_the_pushes_the_model_caught():
     out = benchmark_push_replans(n_pushes=3, seed=1)
     assert out["caught"].shape == (3,) and set(out["caught"]) <= {0.0, 1.0}
     assert out["two_step"].size == out["caught"].sum()
-    if out["caught"].any():
-        assert out["replan_push"].size == out["caught"].sum()  # one replan on each push's tick
-        assert np.all(np.isfinite(out["replan_push"])) and np.all(out["replan_push"] > 0)
+    assert out["caught"].any()  # (all three, for this seed)
+    assert out["replan_push"].size == out["caught"].sum()  # one replan on each push's tick
+    assert np.all(np.isfinite(out["replan_push"])) and np.all(out["replan_push"] > 0)

@@ -3,14 +3,16 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["TickLog", "load_log"]
+__all__ = ["TickLog", "load_log", "written_whole"]
 
 
 class TickLog:
@@ -149,15 +151,27 @@ class TickLog:
         sees half a file."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
-        with partial.open("wb") as f:
+        with written_whole(path) as partial, partial.open("wb") as f:
             np.savez_compressed(f, __units__=np.array(json.dumps(self.units)), **self.arrays())
-        os.replace(partial, path)
 
     def discard_spill(self) -> None:
         """Remove the spill files (maps already returned by :meth:`arrays` stay valid)."""
         if self.spill_dir is not None:
             shutil.rmtree(self.spill_dir, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def written_whole(path: Path) -> Iterator[Path]:
+    """A file of this process's to write ``path``'s contents to, renamed to ``path`` when the
+    block ends without an error: a reader, or another process writing the same path, never
+    sees half a file."""
+    path = Path(path)
+    partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
+    try:
+        yield partial
+        os.replace(partial, path)
+    finally:
+        partial.unlink(missing_ok=True)
 
 
 def load_log(path: Path) -> tuple[dict[str, np.ndarray], dict[str, str]]:

@@ -16,7 +16,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from wbc.app.jumping import run_jumping_pendulum
-from wbc.app.log import TickLog
+from wbc.app.log import TickLog, written_whole
 from wbc.app.result import RunInterrupted, RunResult
 from wbc.app.scenario import SCHEDULE_KEYS, GaitSchedule, Scenario, flat_keys
 from wbc.app.summary import summarize
@@ -277,9 +277,8 @@ def finish_run(scenario: Scenario, log: TickLog, fell: bool, out_dir: Path | Non
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
         log.save(out_dir / "log.npz")
-        partial = out_dir / f".summary.json.{os.getpid()}.partial"
-        partial.write_text(json.dumps(summary, indent=2) + "\n")
-        os.replace(partial, out_dir / "summary.json")  # whole, as log.save writes its file
+        with written_whole(out_dir / "summary.json") as partial:
+            partial.write_text(json.dumps(summary, indent=2) + "\n")
     return RunResult(summary=summary, log=arrays, passed=passed)
 
 
