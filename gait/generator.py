@@ -519,8 +519,12 @@ class WalkingPatternGenerator:
         return [np.array([s.x_m, s.y_m, s.yaw_rad]) for s in steps]
 
     def _heel_toe(self, length_m: float) -> float:
+        """How far (m) ahead of the sole centre the single-support ZMP ends, and behind it
+        it starts, on a step of ``length_m`` (m) along the foot's heading; negative on a step
+        backward, where the ZMP runs from the sole's front to its back (toward the travel)."""
         full = self.p.heel_toe_full_length_m
-        return self.p.heel_toe_m * min(1.0, abs(length_m) / full) if full > 0 else self.p.heel_toe_m
+        travel = self.p.heel_toe_m * min(1.0, abs(length_m) / full) if full > 0 else self.p.heel_toe_m
+        return travel if length_m >= 0 else -travel
 
     def _walk_phase(self, index: int, start_tick: int, support: int, feet: np.ndarray,
                     start_zmp: np.ndarray | None = None, first: bool = False,
@@ -554,7 +558,9 @@ class WalkingPatternGenerator:
         else:
             q1 = np.asarray(start_zmp, float)
         length_next = float(d_sup @ (landing[:2] - sup[:2]))
-        ht = self._heel_toe(max(length_next, ht_sup))
+        # heel to toe on a step forward, toe to heel on one backward
+        ht = self._heel_toe(max(length_next, ht_sup) if length_next >= 0
+                            else min(length_next, ht_sup))
         land = np.array(feet)
         land[swing] = landing
         phase = Phase("walk", index, start_tick, ds, ss, q1, sup[:2] - ht * d_sup,

@@ -111,7 +111,8 @@ def test_pendulum_is_integrated_exactly_tick_to_tick():
     FORWARD,
     MoveCommand(forward_speed_m_s=0.2, turn_rate_rad_s=math.radians(15), step_s=0.5,
                 double_support_s=0.1),
-], ids=["in-place", "forward", "turn"])
+    MoveCommand(forward_speed_m_s=-0.3, step_s=0.5, double_support_s=0.1),
+], ids=["in-place", "forward", "turn", "backward"])
 def test_from_rest_the_gait_lands_on_the_cyclic_gait(command):
     """No disturbance: every step ends with the divergent component its replan aimed for,
     the cyclic gait's (Eq. 6); and in place the motion repeats every two steps."""
@@ -146,6 +147,27 @@ def test_the_zmp_stays_on_the_support_and_the_walk_ends_standing():
     assert np.linalg.norm(last.feet_pos_m[0, :2] - last.feet_pos_m[1, :2]) == pytest.approx(0.16)
     np.testing.assert_allclose(last.com_vel_m_s, 0.0, atol=1e-3)
     np.testing.assert_allclose(last.com_m[:2], last.feet_pos_m[:, :2].mean(axis=0), atol=2e-3)
+
+
+@pytest.mark.parametrize("speed_m_s", [0.3, -0.3], ids=["forward", "backward"])
+def test_the_single_support_zmp_runs_the_way_the_robot_walks(speed_m_s):
+    """Heel to toe walking forward, toe to heel walking backward: the ZMP of each single
+    support ends on the side of the sole the body moves to, and each double support starts
+    where the single support before it ended."""
+    gen = _generator()
+    gen.start(MoveCommand(forward_speed_m_s=speed_m_s, step_s=0.5, double_support_s=0.1))
+    refs = _run(gen, 4000)
+    travel = []
+    for before, ref, after in zip(refs, refs[1:], refs[2:]):
+        if ref.phase == "single" and after.phase != "single":  # the last tick of a support
+            support = int(np.flatnonzero(ref.contact)[0])
+            travel.append(float(ref.zmp_m[0] - ref.feet_pos_m[support, 0]))
+        if ref.phase == "double" and before.phase == "single":
+            assert np.linalg.norm(ref.zmp_m - before.zmp_m) < 2e-3
+    steady = travel[2:]
+    assert len(steady) >= 4
+    assert all(math.copysign(1.0, x) == math.copysign(1.0, speed_m_s) for x in steady), travel
+    assert min(abs(x) for x in steady) > 0.02, travel
 
 
 def _largest_jumps(refs, key_pos, key_vel, key_acc):
