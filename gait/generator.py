@@ -704,8 +704,10 @@ class WalkingPatternGenerator:
         if ph.kind == "terminal":
             return self._rest_point(feet)
         if self.tick == ph.start_tick:  # the decision to stop is taken at a step's start
+            # a step whose landing a step change has already moved away from the feet side by
+            # side (a stop asked for on the tick the step changed) walks on, as below
             ph.ends_walk = (self._stopping and self._is_still(self._planned)
-                            and not ph.walks_on)
+                            and not ph.walks_on and not self._landing_moved(ph))
         if ph.ends_walk:
             term = self._terminal_phase(0, 0, feet, ph.zmp_toe + self.shift[0])
             tau = np.arange(round(term.duration_s / dt)) * dt
@@ -715,6 +717,13 @@ class WalkingPatternGenerator:
             c = dcm_end_of_samples(np.zeros(2), samples, self.omega, dt)
             return (rest - c) / a
         return self._cyclic_target(feet, landed, self._ramped(self.command))
+
+    def _landing_moved(self, ph: Phase) -> bool:
+        """Whether step ``ph`` lands more than ``last_step_change_m`` from where the planned
+        command puts its swing foot."""
+        nominal = self._footsteps(ph.feet[ph.support], ph.support, self._planned, 1)[0]
+        moved = ph.landing[1 - ph.support, :2] - nominal[:2]
+        return float(np.linalg.norm(moved)) > self.p.last_step_change_m
 
     def _cyclic_target(self, feet: np.ndarray, landed: int, command: MoveCommand) -> np.ndarray:
         """The cyclic gait's divergent component at the start of the next step (world).

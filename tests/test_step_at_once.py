@@ -178,6 +178,32 @@ def test_a_last_step_that_changes_at_its_start_adds_a_step_too(two_step_search):
     assert abs(feet[0, 1] - feet[1, 1]) == pytest.approx(PARAMS.width_m, abs=0.01)
 
 
+def test_a_stop_on_the_tick_a_step_changed_at_its_start_still_adds_a_step():
+    """Pushed mid-swing, not yet stopping: the next step changes at its start (its landing
+    moved by more than ``last_step_change_m``), and a stop asked for on that same tick (the
+    standing step-out asks for it as the walk's steps begin to catch the push) does not make
+    that step the last one: the feet would end a step length apart (``stand-step-out`` at
+    320 N ended its walk with them 0.3 m apart). The walk goes on and ends with the feet side
+    by side."""
+    gen = WalkingPatternGenerator(PARAMS, DT, FEET, np.zeros(2))
+    gen.start(MoveCommand(step_s=0.5, double_support_s=0.1))
+    while not (gen.phase.index >= 4 and gen.tick - gen.phase.start_tick == 250):
+        gen.step()
+    index = gen.phase.index
+    gen.absorb_push(np.zeros(2), np.array([1.2, 0.0]))
+    while gen.phase.index == index:  # to the next step's first tick
+        gen.step()
+    assert gen.tick == gen.phase.start_tick
+    changes = {c["step_index"]: c for c in gen.step_changes}
+    assert np.linalg.norm(changes[gen.phase.index]["landing_change_m"]) > PARAMS.last_step_change_m
+    gen.stop()
+    assert not gen.phase.ends_walk
+    kinds, feet = _walk_to_the_stand(gen)
+    assert kinds[:2] == ["walk", "walk"] and "terminal" in kinds  # a step more, at least
+    assert abs(feet[0, 0] - feet[1, 0]) < 0.01
+    assert abs(feet[0, 1] - feet[1, 1]) == pytest.approx(PARAMS.width_m, abs=0.01)
+
+
 def test_without_a_push_the_last_step_ends_the_walk():
     gen = _stopping_at_a_double_support()
     kinds, feet = _walk_to_the_stand(gen)
