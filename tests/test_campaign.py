@@ -79,9 +79,9 @@ def test_ray_distance_is_how_far_the_ray_stays_in_the_hull():
         ray_distance(corners, np.array([0.2, 0.0]), 0.0)
 
 
-@pytest.mark.parametrize("direction_deg", [0.0, 30.0, 45.0, 90.0, 135.0, 250.0])
+@pytest.mark.parametrize("direction_deg", [0.0, 30.0, 45.0, 90.0, 135.0, 180.0, 250.0])
 def test_the_one_step_bound_is_what_a_simulated_pendulum_catches(walking, direction_deg):
-    """The LIPM simulated from the push (the CoM at rest over the sole's centre, its
+    """The LIPM simulated from the push (the CoM at rest over the foot's frame, its
     velocity the push's impulse over the mass) with the centre of pressure held anywhere in
     the sole until the shortest touchdown, then the landing anywhere within the step limits:
     the farthest capture point caught along the push (bisection) is ``distance_m(u, 1)``,
@@ -130,6 +130,32 @@ def test_the_directional_bound_from_behind_is_the_ablations_bound(walking):
     assert bound.force_n(90.0, 2) == pytest.approx(side.force_n[2], rel=1e-3)
     with pytest.raises(ValueError, match="steps=3"):
         bound.distance_m(0.0, 3)
+
+
+def test_walking_the_sole_reaches_as_far_from_the_ankle_as_the_model_says(walking):
+    """The sole about the gait's foot frame: its corner frames seen from the sole_center
+    frame in Pinocchio (0.13 m ahead of the ankle, 0.09 m behind on biped130), so the
+    bound from behind is larger than from the front by what the toe reaches farther."""
+    import pinocchio as pin
+
+    from wbc.control.robot_model import RobotModel
+
+    scenario, bound = walking
+    robot = RobotModel(scenario.robot_spec())
+    q0 = robot.nominal_configuration()
+    pin.framesForwardKinematics(robot.model, robot.data, q0)
+    foot = robot.feet[0]
+    frame = robot.data.oMf[foot.sole_center]
+    local = np.array([frame.actInv(robot.data.oMf[c]).translation[:2] for c in foot.corners])
+    np.testing.assert_allclose(np.sort(bound.sole_xy, axis=0), np.sort(local, axis=0),
+                               atol=1e-9)
+    assert bound.distance_m(0.0, 0) == pytest.approx(local[:, 0].max())
+    assert bound.distance_m(180.0, 0) == pytest.approx(-local[:, 0].min())
+    ahead = local[:, 0].max() + local[:, 0].min()  # toe beyond heel (m)
+    assert ahead > 0.03
+    for steps in (1, 2):
+        assert bound.distance_m(0.0, steps) - bound.distance_m(180.0, steps) == (
+            pytest.approx(ahead))
 
 
 def test_standing_the_zero_step_bound_is_the_two_feet_polygon():

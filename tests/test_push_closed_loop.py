@@ -74,7 +74,7 @@ def test_with_the_feet_limited_as_in_fig_14_the_papers_100_n_push_changes_the_st
 
 def test_a_push_near_the_one_step_bound_is_caught_with_the_swing_foot_weighed_less(
         monkeypatch):
-    """400, 410 and 420 N, 95-100 % of the one-step capture bound (419 N): the recovery steps
+    """400, 410 and 420 N, 88-92 % of the one-step capture bound (455 N): the recovery steps
     swing the feet up to 0.6 m in a quarter of a second; weighed ten times less than a
     supporting foot a swinging one lags, and the robot recovers with every landing within
     2 cm. Weighed as a supporting foot (1e4, as before), none of the three passes: 400 N

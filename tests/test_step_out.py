@@ -113,8 +113,8 @@ def test_without_the_step_the_same_push_makes_the_robot_fall():
 
 
 def test_stand_push_at_80_percent_of_the_standing_one_step_bound_recovers_by_stepping():
-    """``wbc run stand-push --set push.force_n=280`` (the issue's command; 73 % of the
-    standing one-step bound of 382 N, 80 % of the bound at 0.35 s steps): steps, no fall, and
+    """``wbc run stand-push --set push.force_n=280`` (the issue's command; 70 % of the
+    standing one-step bound of 399 N, 80 % of the bound at 0.35 s steps): steps, no fall, and
     the upper body back below 0.2 deg within the scenario's 2 s."""
     result = run_scenario(apply_overrides(load_scenario("stand-push"), ["push.force_n=280"]))
     s = result.summary

@@ -71,13 +71,15 @@ def _step_setting(scenario: Scenario) -> tuple[StepLimits, float, float]:
 
 
 def scenario_capture_bound(scenario: Scenario) -> tuple[CaptureBound, float, tuple[float, float]]:
-    """The N-step capture bound of the scenario's robot for a push from behind (r_max the
-    sole's half-length), with the step length ``l_max`` (m) and the shortest first and later
-    steps (s) it used."""
+    """The N-step capture bound of the scenario's robot for a push from behind (r_max how far
+    the sole reaches ahead of where the capture point rests, :class:`DirectionalBound`'s
+    ``sole_xy``), with the step length ``l_max`` (m) and the shortest first and later steps
+    (s) it used."""
     robot = RobotModel(scenario.robot_spec())
     limits, t_first, t_next = _step_setting(scenario)
+    r_max = float(DirectionalBound.for_scenario(scenario).sole_xy[:, 0].max())
     bound = capture_bound(robot.mass_kg, float(robot.com_world(robot.nominal_configuration())[2]),
-                          0.5 * float(robot.sole_size_m()[0]), limits.max_length_m, t_first,
+                          r_max, limits.max_length_m, t_first,
                           float(scenario.tree["push"]["duration_s"]), t_next_s=t_next)
     return bound, limits.max_length_m, (t_first, t_next)
 
@@ -90,8 +92,8 @@ class DirectionalBound:
 
     A push of impulse ``J`` along ``u`` puts the capture point at ``d u``, ``d = J / (m w)``,
     from the CoM's ground point. Without a step it is caught while ``d u`` lies in the
-    support polygon ``P`` (both soles standing; one sole ``S``, about its centre, walking,
-    the single support being the weaker stance): ``d_0(u)`` is where the ray leaves ``P``.
+    support polygon ``P`` (both soles standing; one sole ``S`` walking, the single support
+    being the weaker stance, about its foot's frame under the ankle): ``d_0(u)`` is where the ray leaves ``P``.
     With one step from the sole, the centre of pressure at ``p`` in ``S`` until the
     shortest touchdown ``t_1`` and the landing ``L`` anywhere in the step limits' box ``B``
     (the step length along, the lateral step beyond the nominal width across): the capture
@@ -107,7 +109,12 @@ class DirectionalBound:
     Attributes:
         mass_kg, omega_rad_s: the pendulum (``w = sqrt(g / z_CoM)``).
         stance_xy: corners (k, 2) of the polygon behind ``d_0``, about the CoM's ground point.
-        sole_xy: one sole's corners (4, 2) about its centre.
+        sole_xy: one sole's corners (4, 2) about the point the capture point rests over:
+            walking, the foot's frame under the ankle (where the gait puts the ZMP and the
+            divergent component of a step); standing, the CoM's ground point along the
+            foot and the sole's middle across it. The sole of biped130 reaches 0.13 m ahead
+            of its ankle and 0.09 m behind it: the bounds differ from behind and from the
+            front.
         step_reach_m: (l_x, l_y); step_decay: ``e^{-w t_1}``; next_step_decay:
             ``e^{-w t_2}``; push_duration_s.
     """
@@ -131,7 +138,11 @@ class DirectionalBound:
         com = robot.com_world(q0)
         corners = robot.corner_positions_world(q0)[:, :2]
         n = corners.shape[0] // 2
-        sole = corners[:n] - corners[:n].mean(axis=0)
+        if scenario.gait:  # about the foot frame the gait plans, under the ankle
+            rest = robot.sole_centers_world(q0)[0, :2]
+        else:  # about the CoM's ground point along, the sole's middle across
+            rest = np.array([com[0], corners[:n, 1].mean()])
+        sole = corners[:n] - rest
         stance = corners - com[:2] if not scenario.gait else sole
         limits, t_first, t_next = _step_setting(scenario)
         omega = math.sqrt(GRAVITY_M_S2 / float(com[2]))

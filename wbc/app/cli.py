@@ -392,9 +392,10 @@ def _cmd_ablation(args: argparse.Namespace) -> int:
                                             "impulse_ns": bound.impulse_ns,
                                             "force_n": bound.force_n}}))
         return 0
-    print(f"N-step capture bound (LIPM, w = {bound.omega_rad_s:.2f} rad/s, r_max = sole "
-          f"half-length, l_max = {l_max:g} m, shortest steps {t_first:g} s then "
-          f"{t_next:g} s), a robot at rest:")
+    print(f"N-step capture bound (LIPM, w = {bound.omega_rad_s:.2f} rad/s, r_max = "
+          f"{bound.d_m[0]:.3f} m the toe ahead of the capture point at rest, "
+          f"l_max = {l_max:g} m, shortest steps {t_first:g} s then {t_next:g} s), "
+          "a robot at rest:")
     print("| N | d_N (m) | impulse m w d_N (Ns) | force over the push's duration (N) |")
     print("|---|---|---|---|")
     for n, d, j, f in zip(bound.steps, bound.d_m, bound.impulse_ns, bound.force_n):

@@ -210,6 +210,12 @@ class RobotModel:
         pin.framesForwardKinematics(self.model, self.data, q)
         return np.array([self.data.oMf[c].translation for foot in self.feet for c in foot.corners])
 
+    def sole_centers_world(self, q: np.ndarray) -> np.ndarray:
+        """Positions (2 x 3, m, world) of the left and right ``sole_center`` frames: the feet's
+        poses the gait plans, under the ankles."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return np.array([self.data.oMf[foot.sole_center].translation for foot in self.feet])
+
     def com_world(self, q: np.ndarray) -> np.ndarray:
         """Centre of mass (m, world)."""
         return pin.centerOfMass(self.model, self.data, q).copy()
