@@ -211,6 +211,34 @@ def test_without_a_push_the_last_step_ends_the_walk():
     assert abs(feet[0, 0] - feet[1, 0]) < 0.01
 
 
+def test_the_controller_hands_over_a_sustained_error_and_not_a_one_tick_spike():
+    """``step_at_once_ticks`` (3): a divergent component 0.12 m off for one tick (a bouncing
+    stance foot's impact put such a spike into the estimated velocity) is not handed
+    to the gait; off for three ticks in a row it is, on the third, and only once."""
+    from types import SimpleNamespace
+
+    from wbc.control.balance_params import BalanceParams
+    from wbc.control.controller import BalanceController
+
+    gen = _walking_in_place_at_a_double_support()
+    omega = gen.omega
+    host = SimpleNamespace(p=BalanceParams(), gait=gen, omega0=omega, _push_ticks=0,
+                           pushes_absorbed=[])
+    calm = {"x_err": np.zeros(2), "xdot_err": np.array([0.0, 0.01 * omega])}  # 10 mm off
+    spike = {"x_err": np.zeros(2), "xdot_err": np.array([0.0, 2.0 * 0.06 * omega])}
+
+    def tick(split, k):
+        BalanceController._step_at_once(host, SimpleNamespace(time_s=k * DT), split)
+
+    for k, split in enumerate([calm, spike, calm, spike, spike, calm]):
+        tick(split, k)
+    assert host.pushes_absorbed == []
+    for k in range(6, 9):
+        tick(spike, k)
+    assert [p["time_s"] for p in host.pushes_absorbed] == [pytest.approx(8 * DT)]
+    assert host.pushes_absorbed[0]["dcm_error_m"][1] == pytest.approx(0.12)
+
+
 def _push_in_place(force_n, *overrides):
     scenario = apply_overrides(load_scenario("push-in-place"),
                                ["duration_s=5.2", f"push.force_n={force_n}", *overrides])

@@ -79,6 +79,11 @@ class BalanceParams:
             support short, on that tick (:meth:`gait.generator.WalkingPatternGenerator.
             absorb_push`); off, or without model ZMP control or step changes, the push
             reaches the model only through M_virtual.
+        step_at_once_ticks: the divergent component must be that far off for this many
+            ticks in a row: a push builds up over tens of them, while the impact of a
+            bouncing stance foot can put a one-tick spike into the estimated velocity
+            (0.42 m/s sideways in a step-out at 320 N, the truth's 0.05 m/s), which handed
+            over as a push moved a landing 0.14 m.
         gains: Eq. 1's gain design while running: ``critical`` (Eq. 1's constant critical
             damping at ``stab_omega_rad_s``, blind to the vertical motion), ``variable``
             (Eq. 27, from the running gait's vertical acceleration, the divergent component
@@ -132,6 +137,7 @@ class BalanceParams:
     step_out_double_support_s: float = 0.05
     step_at_once: bool = True
     step_at_once_dcm_error_m: float = 0.06
+    step_at_once_ticks: int = 3
     gains: str = "critical"
 
     @classmethod
@@ -170,7 +176,8 @@ class BalanceParams:
                     "wheel_angle_max_rad", "wheel_rate_max_rad_s", "wheel_moment_max_nm",
                     "bush_vertical_stiffness_n_m", "bush_tilt_stiffness_nm_rad",
                     "joint_limit_horizon_s", "joint_acc_max_rad_s2", "wheel_bound_horizon_s",
-                    "touchdown_force_n", "tilt_time_constant_s", "step_at_once_dcm_error_m")
+                    "touchdown_force_n", "tilt_time_constant_s", "step_at_once_dcm_error_m",
+                    "step_at_once_ticks")
         for name in positive:
             if not getattr(self, name) > 0:
                 raise ConfigError(f"controller parameter {name} must be > 0, got "

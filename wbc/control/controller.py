@@ -413,6 +413,7 @@ class BalanceController:
             self.p.wheel_kd if self.p.wheel_pitch_kd is None else self.p.wheel_pitch_kd)
         self.step_outs: list[dict] = []
         self.pushes_absorbed: list[dict] = []  # walking pushes handed to the gait at once
+        self._push_ticks = 0  # ticks in a row with the divergent component that far off
 
     def reset(self, measurement: Measurement) -> None:
         self._reset_state()
@@ -611,19 +612,26 @@ class BalanceController:
 
     def _step_at_once(self, meas: Measurement, split: dict[str, np.ndarray]) -> None:
         """Walking, a push that moved the measured divergent component more than
-        ``step_at_once_dcm_error_m`` off the model's goes into the model at once
-        (:meth:`WalkingPatternGenerator.absorb_push`): the step search answers it on this
-        tick instead of after the virtual moment has moved the model's pendulum."""
+        ``step_at_once_dcm_error_m`` off the model's for ``step_at_once_ticks`` ticks in a
+        row goes into the model at once (:meth:`WalkingPatternGenerator.absorb_push`): the
+        step search answers it on this tick instead of after the virtual moment has moved
+        the model's pendulum."""
         gait = self.gait
         # a step change's (and so model ZMP control's): the ablation's variants without them
         # learn of a push as before
         if not (self.p.step_at_once and self.p.model_zmp
                 and isinstance(gait, WalkingPatternGenerator) and gait.p.step_changes
                 and gait.phase.kind == "walk"):
+            self._push_ticks = 0
             return
         error = dcm(split["x_err"], split["xdot_err"], self.omega0)
         if math.hypot(error[0], error[1]) <= self.p.step_at_once_dcm_error_m:
+            self._push_ticks = 0
             return
+        self._push_ticks += 1
+        if self._push_ticks < self.p.step_at_once_ticks:
+            return
+        self._push_ticks = 0
         gait.absorb_push(split["x_err"], split["xdot_err"])
         self.pushes_absorbed.append({"time_s": meas.time_s, "dcm_error_m": error.tolist()})
         log.info("push handed to the gait at t=%.3f s: divergent component %.0f mm off",
