@@ -211,10 +211,12 @@ def test_without_a_push_the_last_step_ends_the_walk():
     assert abs(feet[0, 0] - feet[1, 0]) < 0.01
 
 
-def test_the_controller_hands_over_a_sustained_error_and_not_a_one_tick_spike():
-    """``step_at_once_ticks`` (3): a divergent component 0.12 m off for one tick (a bouncing
-    stance foot's impact put such a spike into the estimated velocity) is not handed
-    to the gait; off for three ticks in a row it is, on the third, and only once."""
+def test_the_controller_hands_over_a_push_and_not_a_one_tick_spike():
+    """A push's error grows a few millimetres a tick and is handed to the gait on the first
+    tick beyond ``step_at_once_dcm_error_m``; a divergent component 0.12 m off for one tick (a
+    bouncing stance foot's impact put such a spike into the estimated velocity) rose faster
+    than ``step_at_once_max_rise_m`` and is not; a jump that stays is, once it has lasted
+    ``step_at_once_glitch_ticks`` (3) ticks more."""
     from types import SimpleNamespace
 
     from wbc.control.balance_params import BalanceParams
@@ -222,21 +224,21 @@ def test_the_controller_hands_over_a_sustained_error_and_not_a_one_tick_spike():
 
     gen = _walking_in_place_at_a_double_support()
     omega = gen.omega
-    host = SimpleNamespace(p=BalanceParams(), gait=gen, omega0=omega, _push_ticks=0,
-                           pushes_absorbed=[])
-    calm = {"x_err": np.zeros(2), "xdot_err": np.array([0.0, 0.01 * omega])}  # 10 mm off
-    spike = {"x_err": np.zeros(2), "xdot_err": np.array([0.0, 2.0 * 0.06 * omega])}
+    host = SimpleNamespace(p=BalanceParams(), gait=gen, omega0=omega, _last_dcm_error_m=0.0,
+                           _glitch_ticks=0, pushes_absorbed=[])
 
-    def tick(split, k):
+    def tick(k, error_y_m):
+        split = {"x_err": np.zeros(2), "xdot_err": np.array([0.0, error_y_m * omega])}
         BalanceController._step_at_once(host, SimpleNamespace(time_s=k * DT), split)
+        return len(host.pushes_absorbed)
 
-    for k, split in enumerate([calm, spike, calm, spike, spike, calm]):
-        tick(split, k)
-    assert host.pushes_absorbed == []
-    for k in range(6, 9):
-        tick(spike, k)
-    assert [p["time_s"] for p in host.pushes_absorbed] == [pytest.approx(8 * DT)]
-    assert host.pushes_absorbed[0]["dcm_error_m"][1] == pytest.approx(0.12)
+    assert [tick(k, e) for k, e in enumerate([0.01, 0.12, 0.01, 0.01])] == [0, 0, 0, 0]
+    # a push: 15 mm a tick, handed over on the first tick beyond 60 mm
+    assert [tick(k, e) for k, e in enumerate([0.025, 0.04, 0.055, 0.07], 4)] == [0, 0, 0, 1]
+    assert host.pushes_absorbed[0]["dcm_error_m"][1] == pytest.approx(0.07)
+    # a jump that stays: handed over three ticks after it
+    assert [tick(k, e) for k, e in enumerate([0.0, 0.12, 0.12, 0.12, 0.12], 8)] == [1, 1, 1, 1, 2]
+    assert host.pushes_absorbed[1]["time_s"] == pytest.approx(12 * DT)
 
 
 def _push_in_place(force_n, *overrides):

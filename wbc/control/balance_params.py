@@ -79,11 +79,14 @@ class BalanceParams:
             support short, on that tick (:meth:`gait.generator.WalkingPatternGenerator.
             absorb_push`); off, or without model ZMP control or step changes, the push
             reaches the model only through M_virtual.
-        step_at_once_ticks: the divergent component must be that far off for this many
-            ticks in a row: a push builds up over tens of them, while the impact of a
-            bouncing stance foot can put a one-tick spike into the estimated velocity
-            (0.42 m/s sideways in a step-out at 320 N, the truth's 0.05 m/s), which handed
-            over as a push moved a landing 0.14 m.
+        step_at_once_max_rise_m, step_at_once_glitch_ticks: an error that grew by more than
+            ``step_at_once_max_rise_m`` (m) in one tick is a glitch of the estimate until it
+            has stayed beyond the threshold for ``step_at_once_glitch_ticks`` ticks: a push
+            of 1000 N on biped130 moves the divergent component about 6 mm a tick, while the
+            impact of a bouncing stance foot put a spike of 0.42 m/s sideways into the
+            estimated velocity (a step-out at 320 N, the truth's 0.05 m/s), 0.11 m of
+            divergent component decaying over three ticks, which handed over moved a
+            landing 0.14 m. A push's error, which grows smoothly, is handed over at once.
         gains: Eq. 1's gain design while running: ``critical`` (Eq. 1's constant critical
             damping at ``stab_omega_rad_s``, blind to the vertical motion), ``variable``
             (Eq. 27, from the running gait's vertical acceleration, the divergent component
@@ -137,7 +140,8 @@ class BalanceParams:
     step_out_double_support_s: float = 0.05
     step_at_once: bool = True
     step_at_once_dcm_error_m: float = 0.06
-    step_at_once_ticks: int = 3
+    step_at_once_max_rise_m: float = 0.02
+    step_at_once_glitch_ticks: int = 3
     gains: str = "critical"
 
     @classmethod
@@ -177,7 +181,7 @@ class BalanceParams:
                     "bush_vertical_stiffness_n_m", "bush_tilt_stiffness_nm_rad",
                     "joint_limit_horizon_s", "joint_acc_max_rad_s2", "wheel_bound_horizon_s",
                     "touchdown_force_n", "tilt_time_constant_s", "step_at_once_dcm_error_m",
-                    "step_at_once_ticks")
+                    "step_at_once_max_rise_m")
         for name in positive:
             if not getattr(self, name) > 0:
                 raise ConfigError(f"controller parameter {name} must be > 0, got "
@@ -186,7 +190,8 @@ class BalanceParams:
                      "cmpl_feedback_gain", "cmpl_feedback_max_nm", "fallback_hold_ticks",
                      "gyro_jump_max_rad_s", "gyro_reject_max_ticks",
                      "fallback_kp_nm_rad", "fallback_kd_nms_rad", "late_touchdown_max_s",
-                     "late_touchdown_depth_m", "step_out_double_support_s"):
+                     "late_touchdown_depth_m", "step_out_double_support_s",
+                     "step_at_once_glitch_ticks"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"controller parameter {name} must be >= 0, got "
                                   f"{getattr(self, name)!r}")

@@ -413,7 +413,8 @@ class BalanceController:
             self.p.wheel_kd if self.p.wheel_pitch_kd is None else self.p.wheel_pitch_kd)
         self.step_outs: list[dict] = []
         self.pushes_absorbed: list[dict] = []  # walking pushes handed to the gait at once
-        self._push_ticks = 0  # ticks in a row with the divergent component that far off
+        self._last_dcm_error_m = 0.0  # the step at once's error on the last walking tick
+        self._glitch_ticks = 0  # ticks the step at once still waits after a jump of it
 
     def reset(self, measurement: Measurement) -> None:
         self._reset_state()
@@ -612,26 +613,30 @@ class BalanceController:
 
     def _step_at_once(self, meas: Measurement, split: dict[str, np.ndarray]) -> None:
         """Walking, a push that moved the measured divergent component more than
-        ``step_at_once_dcm_error_m`` off the model's for ``step_at_once_ticks`` ticks in a
-        row goes into the model at once (:meth:`WalkingPatternGenerator.absorb_push`): the
-        step search answers it on this tick instead of after the virtual moment has moved
-        the model's pendulum."""
+        ``step_at_once_dcm_error_m`` off the model's goes into the model at once
+        (:meth:`WalkingPatternGenerator.absorb_push`): the step search answers it on this
+        tick instead of after the virtual moment has moved the model's pendulum. An error
+        that rose by more than ``step_at_once_max_rise_m`` in one tick is taken for a glitch
+        of the estimate until it has lasted ``step_at_once_glitch_ticks`` ticks."""
         gait = self.gait
         # a step change's (and so model ZMP control's): the ablation's variants without them
         # learn of a push as before
         if not (self.p.step_at_once and self.p.model_zmp
                 and isinstance(gait, WalkingPatternGenerator) and gait.p.step_changes
                 and gait.phase.kind == "walk"):
-            self._push_ticks = 0
+            self._last_dcm_error_m, self._glitch_ticks = 0.0, 0
             return
+        p = self.p
         error = dcm(split["x_err"], split["xdot_err"], self.omega0)
-        if math.hypot(error[0], error[1]) <= self.p.step_at_once_dcm_error_m:
-            self._push_ticks = 0
+        size, last = math.hypot(error[0], error[1]), self._last_dcm_error_m
+        self._last_dcm_error_m = size
+        if size - last > p.step_at_once_max_rise_m:
+            self._glitch_ticks = p.step_at_once_glitch_ticks
+        elif self._glitch_ticks:
+            self._glitch_ticks -= 1
+        if size <= p.step_at_once_dcm_error_m or self._glitch_ticks:
             return
-        self._push_ticks += 1
-        if self._push_ticks < self.p.step_at_once_ticks:
-            return
-        self._push_ticks = 0
+        self._last_dcm_error_m = 0.0  # handed over: the model is where the robot is
         gait.absorb_push(split["x_err"], split["xdot_err"])
         self.pushes_absorbed.append({"time_s": meas.time_s, "dcm_error_m": error.tolist()})
         log.info("push handed to the gait at t=%.3f s: divergent component %.0f mm off",
