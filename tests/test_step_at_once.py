@@ -241,6 +241,28 @@ def test_the_controller_hands_over_a_push_and_not_a_one_tick_spike():
     assert host.pushes_absorbed[1]["time_s"] == pytest.approx(12 * DT)
 
 
+def test_a_push_already_beyond_the_threshold_on_the_first_walking_tick_is_handed_over():
+    """Off a walk (standing) the step at once keeps no last error: on the first walking tick
+    there is no rise to judge, and an error already beyond ``step_at_once_dcm_error_m`` goes
+    to the gait on that tick instead of waiting as a glitch."""
+    from types import SimpleNamespace
+
+    from wbc.control.balance_params import BalanceParams
+    from wbc.control.controller import BalanceController
+
+    standing = WalkingPatternGenerator(PARAMS, DT, FEET, np.zeros(2))
+    assert standing.phase.kind == "stand"
+    gen = _walking_in_place_at_a_double_support()
+    host = SimpleNamespace(p=BalanceParams(), gait=standing, omega0=gen.omega,
+                           _last_dcm_error_m=0.0, _glitch_ticks=0, pushes_absorbed=[])
+    split = {"x_err": np.zeros(2), "xdot_err": np.array([0.07 * gen.omega, 0.0])}
+    BalanceController._step_at_once(host, SimpleNamespace(time_s=0.0), split)
+    assert host.pushes_absorbed == []  # standing: the step-out's, not the step at once's
+    host.gait = gen
+    BalanceController._step_at_once(host, SimpleNamespace(time_s=DT), split)
+    assert len(host.pushes_absorbed) == 1
+
+
 def _push_in_place(force_n, *overrides):
     scenario = apply_overrides(load_scenario("push-in-place"),
                                ["duration_s=5.2", f"push.force_n={force_n}", *overrides])

@@ -413,7 +413,8 @@ class BalanceController:
             self.p.wheel_kd if self.p.wheel_pitch_kd is None else self.p.wheel_pitch_kd)
         self.step_outs: list[dict] = []
         self.pushes_absorbed: list[dict] = []  # walking pushes handed to the gait at once
-        self._last_dcm_error_m = 0.0  # the step at once's error on the last walking tick
+        # the step at once's error on the last walking tick (NaN: none, no rise to judge)
+        self._last_dcm_error_m = math.nan
         self._glitch_ticks = 0  # ticks the step at once still waits after a jump of it
 
     def reset(self, measurement: Measurement) -> None:
@@ -624,7 +625,7 @@ class BalanceController:
         if not (self.p.step_at_once and self.p.model_zmp
                 and isinstance(gait, WalkingPatternGenerator) and gait.p.step_changes
                 and gait.phase.kind == "walk"):
-            self._last_dcm_error_m, self._glitch_ticks = 0.0, 0
+            self._last_dcm_error_m, self._glitch_ticks = math.nan, 0
             return
         p = self.p
         error = dcm(split["x_err"], split["xdot_err"], self.omega0)
@@ -640,7 +641,7 @@ class BalanceController:
         gait.absorb_push(split["x_err"], split["xdot_err"])
         self.pushes_absorbed.append({"time_s": meas.time_s, "dcm_error_m": error.tolist()})
         log.info("push handed to the gait at t=%.3f s: divergent component %.0f mm off",
-                 meas.time_s, 1000 * math.hypot(error[0], error[1]))
+                 meas.time_s, 1000 * size)
 
     # -- pieces ----------------------------------------------------------------------------
 
