@@ -218,3 +218,18 @@ def test_video_error_names_ffmpeg_when_only_ffmpeg_is_missing(tmp_path, monkeypa
 
 def _never_started(*args, **kwargs):
     raise AssertionError("no encoder is started when a piece is missing")
+
+
+def test_watching_or_recording_a_run_does_not_change_it(tmp_path, capsys):
+    """The live viewer (its server, its drawing process) and a recording leave the run as it
+    is: the same log, bit for bit, as a run without them."""
+    from test_reproducible import assert_same_log
+
+    run = ["run", "walk-in-place", "--set", "duration_s=1.5", "--set", "criteria.min_steps=1"]
+    assert main([*run, "--out", str(tmp_path / "plain")]) == 0
+    assert main([*run, "--out", str(tmp_path / "live"), "--viewer", "meshcat"]) == 0
+    assert main([*run, "--out", str(tmp_path / "rec"), "--record", str(tmp_path / "r.html")]) == 0
+    capsys.readouterr()
+    plain = dict(np.load(tmp_path / "plain" / "log.npz"))
+    for other in ("live", "rec"):
+        assert_same_log(plain, dict(np.load(tmp_path / other / "log.npz")))

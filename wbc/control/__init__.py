@@ -5,3 +5,7 @@ encoders, IMU, six-axis force sensors, time) and returns a
 the robot's Pinocchio model and the whole-body QP (:mod:`wbc.control.qp`). It imports neither
 MuJoCo nor Meshcat, nor :mod:`wbc.sim` or :mod:`wbc.app` (a test says so), so the same
 controller could run on a real robot."""
+
+from wbc.control.qp.proxsuite_build import prefer_portable_build
+
+prefer_portable_build()  # before anything imports ProxSuite: reproducible solves

@@ -8,12 +8,14 @@ user can compare solvers on the same problems by installing them.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from wbc.control.qp.proxsuite_build import PORTABLE_BUILD, loaded_build
 from wbc.control.small_math import clamp
 from wbc.errors import SolverNotAvailableError
 
@@ -51,6 +53,9 @@ _RETRY_OPTIONS = {"osqp": [{"eps_abs": e, "eps_rel": e} for e in (1e-8, 1e-6, 1e
 _RETRY_TOL = 1e-6
 _SPARSE_SOLVERS = {"osqp", "clarabel", "scs", "highs", "qpalm", "ecos", "gurobi", "mosek", "kvxopt"}
 _PROXQP_INF = 1e20
+
+log = logging.getLogger(__name__)
+_warned_build = False  # said once per process: which ProxSuite build is not reproducible
 
 
 @dataclass
@@ -124,6 +129,13 @@ class ProxQpSolver:
                  rho: float = 1e-8, retry_rho: float = 1e-6, fallback: bool = True):
         from proxsuite import proxqp
 
+        global _warned_build
+        if (build := loaded_build()) != PORTABLE_BUILD and not _warned_build:
+            _warned_build = True
+            log.warning("ProxSuite's %s build is loaded (proxsuite was imported before "
+                        "wbc.control, or WBC_PROXSUITE_SIMD is set): its solutions depend on "
+                        "where the heap puts its memory, so a run is not repeatable bit for "
+                        "bit", build)
         self._proxqp = proxqp
         self._qp = None
         self._dims: tuple[int, int, int] | None = None
