@@ -72,7 +72,11 @@ def test_cli_unknown_robot(capsys):
 def test_check_model_json(capsys):
     assert main(["check-model", "--json"]) == 0
     facts = json.loads(capsys.readouterr().out)
-    assert set(facts) == {"mass_kg", "height_m", "com_height_m", "sole_size_m", "dof"}
+    assert set(facts) == {"robot", "model_file", "mass_kg", "height_m", "com_height_m",
+                          "sole_size_m", "dof", "actuated_joints", "torque_limits_nm"}
+    # what the text output lists: every actuated joint's torque limit
+    assert list(facts["torque_limits_nm"]) == facts["actuated_joints"]
+    assert all(tau > 0 for tau in facts["torque_limits_nm"].values())
     assert 48.0 <= facts["mass_kg"] <= 54.0
     assert facts["height_m"] == pytest.approx(1.30, abs=0.02)
     assert facts["dof"] == 25

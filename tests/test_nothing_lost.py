@@ -42,6 +42,9 @@ def test_ctrl_c_writes_the_run_so_far_and_exits_130_without_a_traceback(tmp_path
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr and "interrupted" in stderr
+    # the printed summary says what ran, not a verdict on what did not, and no "nan"
+    assert "result          interrupted (not judged)" in stdout
+    assert "FAILED" not in stdout and "nan" not in stdout and "FAIL " not in stdout
     summary = json.loads((out / "summary.json").read_text())
     assert summary["interrupted"] is True and summary["passed"] is False
     log, _ = load_log(out / "log.npz")

@@ -35,7 +35,9 @@ import numpy as np
 
 from wbc.app.capture import DirectionalBound
 from wbc.app.cluster import dask_client
-from wbc.app.runner import check_out_dir, recovery_time_s, run_scenario
+from wbc.app.criteria import recovery_time_s
+from wbc.app.paths import check_out_dir
+from wbc.app.runner import run_scenario
 from wbc.app.scenario import Scenario, apply_overrides, load_scenario
 from wbc.errors import ConfigError
 

@@ -6,15 +6,16 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import os
+import shutil
 import sys
 import threading
 from pathlib import Path
 from typing import Any
 
 from models import ModelError
-from wbc.errors import ConfigError
 from wbc.app.summary import criteria_lines, running_lines, walking_lines
-from wbc.errors import WbcError
+from wbc.errors import ConfigError, WbcError
 
 __all__ = ["main"]
 
@@ -48,8 +49,7 @@ def model_facts(robot_name: str = "biped130") -> dict[str, Any]:
 def _cmd_check_model(args: argparse.Namespace) -> int:
     facts = model_facts(args.robot)
     if args.json:
-        print(json.dumps({k: facts[k] for k in
-                          ("mass_kg", "height_m", "com_height_m", "sole_size_m", "dof")}))
+        print(json.dumps(facts))
         return 0
     print(f"robot           {facts['robot']}  ({facts['model_file']})")
     print(f"mass            {facts['mass_kg']:.2f} kg")
@@ -78,12 +78,38 @@ def _cmd_bench_peers(args: argparse.Namespace) -> int:
 
 
 def _cmd_scenarios(args: argparse.Namespace) -> int:
-    from wbc.app.scenario import available_scenarios
+    from wbc.app.scenario import available_scenarios, flat_keys, load_scenario, settable_keys
 
-    scenarios = available_scenarios()
-    width = max(len(n) for n in scenarios)
-    for name, description in scenarios.items():
-        print(f"{name:{width}s}  {description}")
+    if args.name is None:
+        scenarios = available_scenarios()
+        width = max(len(n) for n in scenarios)
+        for name, description in scenarios.items():
+            print(f"{name:{width}s}  {description}")
+        return 0
+    scenario = load_scenario(args.name)
+    keys = settable_keys(scenario)
+    own = set(flat_keys(scenario.tree))
+    print(f"{scenario.name}: {scenario.description}")
+    print(f"the {len(keys)} keys `wbc run {args.name} --set KEY=VALUE` takes, with their values "
+          "(* set by the scenario, the others at their defaults; - none):")
+    width = max(len(k) for k in keys)
+    for key in sorted(keys):
+        value = keys[key]
+        print(f"{'*' if key in own else ' '} {key:{width}s}  {'-' if value is None else value}")
+    return 0
+
+
+def _cmd_criteria(args: argparse.Namespace) -> int:
+    from wbc.app.criteria import CRITERIA, CRITERION_SETTINGS
+
+    print("success criteria of a scenario's [criteria] table: a min_ name passes at or above "
+          "its limit, the others at or below it")
+    width = max(len(k) for k in (*CRITERIA, *CRITERION_SETTINGS))
+    for name, criterion in CRITERIA.items():
+        print(f"  {name:{width}s}  {criterion.description}")
+    print("settings of a criterion:")
+    for name, description in CRITERION_SETTINGS.items():
+        print(f"  {name:{width}s}  {description}")
     return 0
 
 
@@ -107,10 +133,14 @@ def _print_summary(summary: dict[str, Any]) -> None:
     if "jumping_pendulum" in summary:
         _print_jumping_summary(summary)
         return
+    interrupted = summary.get("interrupted", False)
     print(f"scenario        {summary['scenario']}")
-    print(f"result          {'PASSED' if summary['passed'] else 'FAILED'}"
-          f"{' (fell)' if summary['fell'] else ''}")
-    print(f"duration        {summary['duration_s']:.2f} s")
+    verdict = ("interrupted (not judged)" if interrupted
+               else "PASSED" if summary["passed"] else "FAILED")
+    print(f"result          {verdict}{' (fell)' if summary['fell'] else ''}")
+    print(f"duration        {summary['duration_s']:.2f} s{' simulated' if interrupted else ''}")
+    if summary.get("solver"):
+        print(f"QP solver       {summary['solver']}")
     print(f"max inclination {summary['max_inclination_deg']:.3f} deg")
     print(f"CoM drift       {summary['com_drift_m'] * 1000:.2f} mm")
     print(f"QP failures     {summary['qp_failures']}")
@@ -139,6 +169,8 @@ def _print_summary(summary: dict[str, Any]) -> None:
                   + " after the push")
     for k, line in enumerate(running_lines(summary)):
         print(f"{'running' if k == 0 else '':16s}{line}")
+    if interrupted:  # what did not run is not judged
+        return
     for line in criteria_lines(summary):
         print(f"  {line}")
 
@@ -156,16 +188,24 @@ def _robot_option(p: argparse.ArgumentParser) -> None:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from wbc.app.runner import RunInterrupted, check_out_dir, run_scenario
+    from wbc.app.paths import removed_if_unused
     from wbc.app.scenario import apply_overrides, load_scenario
 
     scenario = apply_overrides(load_scenario(args.name), args.set or [])
     if args.solver is not None:
         from wbc.control.qp.solvers import check_solver_name
 
-        check_solver_name(args.solver)
+        args.solver = check_solver_name(args.solver)
     _check_output_paths(args, scenario)
-    out_dir = check_out_dir(Path(args.out) if args.out else Path("runs") / scenario.name)
+    with removed_if_unused(Path(args.out) if args.out else Path("runs") / scenario.name) as out:
+        return _run_into(args, scenario, out)
+
+
+def _run_into(args: argparse.Namespace, scenario, out_dir: Path) -> int:
+    """``wbc run`` once its inputs and output paths are checked: the run, its viewer, its
+    summary."""
+    from wbc.app.runner import RunInterrupted, run_scenario
+
     server = viewer = None
     try:
         if args.viewer == "meshcat" or args.record:
@@ -214,12 +254,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _check_output_paths(args: argparse.Namespace, scenario) -> None:
     """Refuse viewer and video options that cannot work, before the run starts."""
-    from wbc.errors import ConfigError
+    from wbc.app.paths import check_writable_file
 
     if args.record and Path(args.record).suffix.lower() not in (".html", ".htm"):
         raise ConfigError(f"--record writes an HTML file: {args.record!r} does not end in .html")
     if args.video and Path(args.video).suffix.lower() != ".mp4":
         raise ConfigError(f"--video writes an mp4 file: {args.video!r} does not end in .mp4")
+    if args.video and shutil.which("ffmpeg") is None:
+        raise ConfigError("--video needs ffmpeg on the PATH (Debian: apt-get install ffmpeg)")
+    for option, path in (("--record", args.record), ("--video", args.video)):
+        if path:
+            check_writable_file(Path(path), option)
     if args.viewer_hold and args.viewer != "meshcat":
         raise ConfigError("--viewer-hold keeps the live viewer open: add --viewer meshcat")
     if scenario.controller == "jumping-pendulum" and (args.viewer == "meshcat" or args.record
@@ -292,9 +337,8 @@ def _cmd_bench_qp(args: argparse.Namespace) -> int:
 
     scenario = apply_overrides(load_scenario(args.scenario), args.set or [])
     solvers = args.solvers.split(",") if args.solvers else available_solvers()
+    solvers = [check_solver_name(name) for name in solvers]
     solvers = sorted(solvers, key=lambda s: s != "proxqp")  # the default first: ratios to it
-    for name in solvers:
-        check_solver_name(name)
     recording = record_measurements(scenario, args.ticks)
     rows = benchmark_solvers(recording, solvers)
     if args.json:
@@ -481,8 +525,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
     p.set_defaults(func=_cmd_check_model)
 
-    p = sub.add_parser("scenarios", help="list the scenarios")
+    p = sub.add_parser("scenarios", help="list the scenarios, or the keys one takes")
+    p.add_argument("name", nargs="?", help="a scenario (or a .toml file): list the keys --set "
+                   "takes for it, with their values")
     p.set_defaults(func=_cmd_scenarios)
+
+    p = sub.add_parser("criteria", help="list the success criteria a scenario may set")
+    p.set_defaults(func=_cmd_criteria)
 
     p = sub.add_parser("run", help="run a scenario in simulation")
     p.add_argument("name")
@@ -590,6 +639,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:  # before a run started or after it ended: nothing to keep
         print("wbc: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of stdout went away (wbc scenarios NAME | head)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

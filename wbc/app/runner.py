@@ -15,8 +15,10 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from wbc.app.criteria import check_criteria, recovery_time_s
 from wbc.app.jumping import run_jumping_pendulum
 from wbc.app.log import TickLog, written_whole
+from wbc.app.paths import check_out_dir
 from wbc.app.result import RunInterrupted, RunResult
 from wbc.app.scenario import SCHEDULE_KEYS, GaitSchedule, Scenario, flat_keys
 from wbc.app.summary import summarize
@@ -141,21 +143,6 @@ def _model_errors(sim_params: dict[str, Any]) -> ModelErrors | None:
     return ModelErrors(**{SIM_KEYS[k]: v for k, v in given.items()})
 
 
-def check_out_dir(out_dir: Path) -> Path:
-    """``out_dir``, created and checked writable, or a :class:`ConfigError` naming it: a bad
-    output path is refused before anything is simulated."""
-    out_dir = Path(out_dir)
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        probe = out_dir / f".write-test-{os.getpid()}"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise ConfigError(f"cannot write to the output directory {str(out_dir)!r}: "
-                          f"{exc.strerror or exc}") from None
-    return out_dir
-
-
 def run_scenario(
     scenario: Scenario,
     out_dir: Path | None = None,
@@ -210,24 +197,23 @@ def run_scenario(
     controller.reset(sim.measure())
 
     n_ticks = round(scenario.duration_s / sim.control_period_s)
+    recorder = VideoRecorder(sim, video) if video is not None else None  # its errors first
     # the process's own stream: two runs into one directory must not share (or delete) it
     log = TickLog(expected_rows=n_ticks, spill_dir=None if out_dir is None
                   else out_dir / f".log-stream-{os.getpid()}")
     log.units.update(_UNITS)
     driver = GaitDriver(schedule)
-    recorder = VideoRecorder(sim, video) if video is not None else None
     try:
-        loop = _loop(scenario, sim, controller, driver, log, n_ticks, com_height0, progress,
-                     observers, recorder)
-    finally:
-        if recorder is not None:
-            recorder.close()
-
-    try:
+        try:
+            loop = _loop(scenario, sim, controller, driver, log, n_ticks, com_height0, progress,
+                         observers, recorder)
+        finally:
+            if recorder is not None:
+                recorder.close()
         result = finish_run(scenario, log, loop.fell, out_dir, solver, controller=controller,
                             real_time_factor=loop.real_time_factor,
                             interrupted=loop.interrupted, diverged=loop.diverged)
-    finally:
+    finally:  # whatever ended the run, the stream does not outlive it
         log.discard_spill()
     if loop.interrupted:
         raise RunInterrupted(result)
@@ -261,8 +247,8 @@ def finish_run(scenario: Scenario, log: TickLog, fell: bool, out_dir: Path | Non
     for key in ("step_outs", "pushes_absorbed"):
         if records := getattr(controller, key, None):
             summary[key] = [dict(r) for r in records]
-    if solver is not None:
-        summary["solver"] = solver
+    # the QP solver that ran (None: a controller without a QP); a wrapper says its inner one's
+    summary["solver"] = getattr(getattr(controller, "solver", None), "name", solver)
     if real_time_factor is not None:
         summary["real_time_factor"] = real_time_factor
     if interrupted:
@@ -369,78 +355,3 @@ def _ticks(scenario, sim, controller, driver, append, n_ticks, com_height0, prog
         if progress is not None and tick % report_every == 0:
             progress(sim.time_s, scenario.duration_s)
     return False
-
-
-def recovery_time_s(log: dict[str, np.ndarray], threshold_deg: float, after_s: float) -> float:
-    """Time after ``after_s`` from which the inclination stays below ``threshold_deg``."""
-    t, incl = log["time_s"], log["inclination_deg"]
-    above = np.flatnonzero((incl >= threshold_deg) & (t >= after_s))
-    if above.size == 0:
-        return 0.0
-    if above[-1] == t.size - 1:
-        return math.inf
-    return float(t[above[-1] + 1] - after_s)
-
-
-def _dcm_error_after_push(summary: dict[str, Any], log: dict[str, np.ndarray],
-                          settle_steps: int) -> float:
-    """Largest distance from the cyclic gait at the step ends from ``settle_steps`` steps
-    after the one the push began in (m); infinite if the run ended before."""
-    push_s = float(summary["params"].get("push.start_s", 0.0))
-    pushed = int(log["gait_step"][min(np.searchsorted(log["time_s"], push_s),
-                                      log["time_s"].size - 1)])
-    errors = [e["dcm_error_m"] for e in summary.get("walking", {}).get("dcm_errors", [])
-              if e["step_index"] >= pushed + settle_steps]
-    return max(errors) if errors else math.inf
-
-
-def check_criteria(criteria: dict[str, Any], summary: dict[str, Any],
-                   log: dict[str, np.ndarray]) -> dict[str, dict[str, Any]]:
-    """Evaluate the scenario's success criteria; each entry has value, limit and passed."""
-    out: dict[str, dict[str, Any]] = {}
-    for name, limit in criteria.items():
-        if name == "max_inclination_deg":
-            value = summary["max_inclination_deg"]
-        elif name == "max_com_drift_m":
-            value = summary["com_drift_m"]
-        elif name == "max_qp_failures":
-            value = summary["qp_failures"]
-        elif name == "recover_within_s":
-            threshold = float(criteria.get("recover_below_deg", 0.2))
-            after = float(summary["params"].get("push.start_s", 0.0)) + float(
-                summary["params"].get("push.duration_s", 0.0))
-            value = recovery_time_s(log, threshold, after)
-        elif name == "recover_below_deg" or name == "dcm_settle_steps":
-            continue
-        elif name == "max_dcm_error_after_m":
-            value = _dcm_error_after_push(summary, log, int(criteria.get("dcm_settle_steps", 2)))
-        elif name == "max_steps":
-            value = len(summary["steps"])
-        elif name == "min_cmpl_saturation":
-            value = summary["split"]["peak_cmpl_saturation"]
-        elif name == "min_model_zmp_peak_nm":
-            value = float(np.nanmax(np.linalg.norm(log["m_pend"] + log["m_wheel"], axis=1)))
-        elif name == "min_step_changes":
-            value = len(summary.get("walking", {}).get("step_changes", []))
-        elif name == "min_steps":
-            value = len(summary["steps"])
-        elif name == "max_landing_error_m":  # not judged (inf) before the first landing
-            value = summary.get("walking", {}).get("max_landing_error_m", math.inf)
-        elif name == "max_com_tracking_error_m":
-            value = summary.get("walking", {}).get("com_tracking_max_m", math.inf)
-        elif name == "max_cmpl_tracking_rms_nm":
-            value = max(summary["split"]["cmpl_tracking_rms_nm"])
-        elif name == "min_flight_s":  # every running step's flight (0 if one had none)
-            running = summary.get("running", {})
-            value = (running.get("flight_s_min", 0.0)
-                     if running.get("flights") and not running.get("steps_without_flight")
-                     else 0.0)
-        elif name == "min_speed_ratio":  # the fastest step's CoM speed over the command's
-            command = float(summary["params"].get("gait.speed_kmh", 0.0))
-            reached = summary.get("running", {}).get("speed_kmh_max", 0.0)
-            value = reached / command if command > 0 else math.inf
-        else:
-            raise ConfigError(f"unknown criterion {name!r}")
-        ok = value >= limit if name.startswith("min_") else value <= limit
-        out[name] = {"value": value, "limit": limit, "passed": bool(ok)}
-    return out

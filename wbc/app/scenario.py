@@ -22,6 +22,8 @@ from gait.generator import PatternParams
 from gait.running_generator import RunCommand, RunningParams
 from gait.step_plan import MoveCommand, StepLimits
 from models import RobotSpec, get_robot_spec
+from wbc.app.criteria import CRITERIA, did_you_mean
+from wbc.app.criteria import check_names as check_criteria_names
 from wbc.control.balance_params import BalanceParams
 from wbc.control.robot_model import RobotModel
 from wbc.errors import ConfigError, UnknownScenarioError
@@ -31,7 +33,7 @@ from wbc.sim.simulator import ImuNoise
 from wbc.sim.push import Push
 
 __all__ = ["SCHEDULE_KEYS", "GaitSchedule", "Scenario", "apply_overrides", "available_scenarios",
-           "flat_keys", "load_scenario"]
+           "flat_keys", "load_scenario", "settable_keys"]
 
 _TOP_KEYS = {"name", "description", "robot", "controller", "duration_s"}
 _TABLES = {"sim", "push", "criteria", "controller_params", "gait", "fault"}
@@ -278,6 +280,7 @@ def _validate(tree: dict[str, Any], source: str) -> None:
     for key in ("name", "controller", "duration_s"):
         if key not in tree:
             raise ConfigError(f"{source}: missing key {key!r}")
+    check_criteria_names(tree.get("criteria", {}), source)
     duration = tree["duration_s"]
     if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not (
             math.isfinite(duration) and duration > 0):
@@ -352,7 +355,7 @@ def _parse_value(key: str, text: str, default: Any) -> Any:
 
 def _settable_defaults(scenario: Scenario) -> dict[str, Any]:
     """Dotted keys a scenario may leave out but ``--set`` can still set, with their defaults."""
-    out: dict[str, Any] = {}
+    out: dict[str, Any] = {f"criteria.{name}": None for name in CRITERIA}  # any run
     if scenario.controller == "balance":
         for f in fields(BalanceParams):
             out[f"controller_params.{f.name}"] = f.default
@@ -381,19 +384,27 @@ def _settable_defaults(scenario: Scenario) -> dict[str, Any]:
     return out
 
 
+def settable_keys(scenario: Scenario) -> dict[str, Any]:
+    """The dotted keys ``--set`` takes for ``scenario`` and their values: the scenario's own
+    (``name`` and ``controller`` excepted, its per-robot table too) and the settings it leaves
+    at their defaults (:func:`_settable_defaults`)."""
+    own = {k: v for k, v in flat_keys(scenario.tree).items()
+           if k not in ("name", "controller") and not k.startswith(f"{ON_ROBOT}.")}
+    return {**_settable_defaults(scenario), **own}
+
+
 def apply_overrides(scenario: Scenario, assignments: list[str]) -> Scenario:
     """A copy of ``scenario`` with ``key=value`` assignments applied.
 
     The keys that can be set are the scenario's own (``name`` and ``controller`` excepted) and,
     with their defaults, every balance-controller setting (``controller_params.*``) and, for a
-    walking scenario, every pattern-generator setting (``gait.*``); a typo is an error that
-    lists the valid keys. The scenario's ``[on_robot.NAME]`` settings (:data:`ON_ROBOT`) for
+    walking scenario, every pattern-generator setting (``gait.*``) (:func:`settable_keys`); a
+    typo is an error that names the closest valid key. The scenario's ``[on_robot.NAME]`` settings (:data:`ON_ROBOT`) for
     the robot it runs on (``robot=NAME`` among the assignments, else its own) come first.
     """
     tree = copy.deepcopy(scenario.tree)
     per_robot = tree.pop(ON_ROBOT, {})
-    valid = {**_settable_defaults(scenario),
-             **{k: v for k, v in flat_keys(tree).items() if k not in ("name", "controller")}}
+    valid = settable_keys(scenario)
     robot = tree.get("robot", "biped130")
     for assignment in assignments:
         key, _, text = assignment.partition("=")
@@ -409,9 +420,8 @@ def apply_overrides(scenario: Scenario, assignments: list[str]) -> Scenario:
             raise ConfigError(f"malformed assignment {assignment!r}: expected key=value")
         if key not in valid:
             raise ConfigError(
-                f"unknown key {key!r} for scenario {scenario.name!r}; valid keys: "
-                + ", ".join(sorted(valid))
-            )
+                f"unknown key {key!r} for scenario {scenario.name!r}{did_you_mean(key, valid)}; "
+                f"`wbc scenarios {scenario.name}` lists the {len(valid)} keys it takes")
         value = _parse_value(key, text.strip(), valid[key])
         node = tree
         *parents, leaf = key.split(".")

@@ -359,10 +359,16 @@ def walking_lines(summary: dict) -> list[str]:
     w = summary.get("walking")
     if not w:
         return []
-    return [f"{w['steps_planned']} planned steps; landing error max "
-            f"{w['max_landing_error_m'] * 1000:.1f} mm, mean {w['mean_landing_error_m'] * 1000:.1f}"
-            f" mm; CoM tracking error max {w['com_tracking_max_m'] * 1000:.1f} mm, rms "
-            f"{w['com_tracking_rms_m'] * 1000:.1f} mm"]
+    parts = [f"{w['steps_planned']} planned steps"]
+    if math.isfinite(w["max_landing_error_m"]):  # not before the first landing
+        parts.append(f"landing error max {w['max_landing_error_m'] * 1000:.1f} mm, mean "
+                     f"{w['mean_landing_error_m'] * 1000:.1f} mm")
+    else:
+        parts.append("no landing yet")
+    if math.isfinite(w["com_tracking_max_m"]):
+        parts.append(f"CoM tracking error max {w['com_tracking_max_m'] * 1000:.1f} mm, rms "
+                     f"{w['com_tracking_rms_m'] * 1000:.1f} mm")
+    return ["; ".join(parts)]
 
 
 def running_lines(summary: dict) -> list[str]:

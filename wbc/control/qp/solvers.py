@@ -21,6 +21,7 @@ from wbc.errors import SolverNotAvailableError
 
 __all__ = [
     "DEFAULT_SOLVER",
+    "SOLVER_ALIASES",
     "ProxQpSolver",
     "QpProblem",
     "QpResult",
@@ -243,7 +244,7 @@ class QpsolversSolver:
     """Any qpsolvers backend by name, called one-shot."""
 
     def __init__(self, name: str):
-        check_solver_name(name)
+        name = check_solver_name(name)
         import qpsolvers
 
         self._qpsolvers = qpsolvers
@@ -359,19 +360,31 @@ def available_solvers() -> list[str]:
     return sorted(names | {DEFAULT_SOLVER})
 
 
-def check_solver_name(name: str) -> None:
-    """Raise :class:`SolverNotAvailableError` listing the available solvers if ``name`` is
-    not one of them."""
-    if name not in available_solvers():
+SOLVER_ALIASES = {"proxsuite": "proxqp", "highspy": "highs", "qpalm-python": "qpalm"}
+"""Package names accepted for the qpsolvers names they install (``pip install proxsuite``
+gives ``proxqp``)."""
+
+
+def check_solver_name(name: str) -> str:
+    """The solver's name as :func:`make_solver` knows it (case ignored, a package name of
+    :data:`SOLVER_ALIASES` taken for its solver); raise :class:`SolverNotAvailableError`
+    listing the available solvers if it is not one of them."""
+    available = available_solvers()
+    key = str(name).strip().lower()
+    key = SOLVER_ALIASES.get(key, key)
+    if key not in available:
         raise SolverNotAvailableError(
             f"QP solver {name!r} is unknown or not installed; available: "
-            + ", ".join(available_solvers()))
+            + ", ".join(available) + " (package names work too: "
+            + ", ".join(f"{alias} for {solver}" for alias, solver in SOLVER_ALIASES.items())
+            + ")")
+    return key
 
 
 def make_solver(name: str | None = None):
-    """A solver object by name (``None``: the default, ``proxqp``)."""
-    name = DEFAULT_SOLVER if name is None else name
-    check_solver_name(name)
+    """A solver object by name (``None``: the default, ``proxqp``; see
+    :func:`check_solver_name`)."""
+    name = check_solver_name(DEFAULT_SOLVER if name is None else name)
     if name == DEFAULT_SOLVER:
         return ProxQpSolver()
     return QpsolversSolver(name)
