@@ -205,3 +205,29 @@ def test_calm_walking_does_not_replan_for_the_tiny_virtual_moment_a_push_still_d
     assert pushed >= 10  # every 20 ms while the push's moment acts
     assert gait.step_changes
     assert not result.summary["fell"]
+
+
+def test_a_step_has_one_number_in_the_summary_the_step_changes_and_the_footprints(pushed_walk):
+    """The changed step the command line prints as "step N (foot)" is the summary's step whose
+    ``number`` is N, lifted off by that foot; the footprints plot writes every step's number."""
+    from wbc.app.plots import _footholds, footprints_figure
+
+    result, _, _ = pushed_walk
+    summary, log = result.summary, result.log
+    steps = summary["steps"]
+    assert [s["number"] for s in steps] == list(range(1, len(steps) + 1))  # in place, no skip
+    change = summary["walking"]["step_changes"][0]
+    changed = next(s for s in steps if s["number"] == change["step_index"])
+    assert changed["foot"] == change["foot"]
+    # the changed step is the one that lifted off while the change was made
+    assert changed["start_s"] <= change["time_s"] + 0.01
+    assert changed["start_s"] + changed["single_support_s"] > change["time_s"]
+    assert abs(changed["length_m"]) > 0.1  # it moved forward by the change
+    fig = footprints_figure(log, summary)
+    ax = fig.axes[0]
+    labels = ", ".join(t.get_text() for t in ax.texts)
+    # drawn over the landing plan's markers, which sit on the same sole centres
+    numbers = [t for t in ax.texts if t.get_text()[:1].isdigit()]
+    assert min(t.get_zorder() for t in numbers) > max(line.get_zorder() for line in ax.lines)
+    written = {int(n) for n in labels.replace("push", "").split(",") if n.strip().isdigit()}
+    assert written == {n for _, n, _ in _footholds(log)} == {0} | {s["number"] for s in steps}

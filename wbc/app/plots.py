@@ -32,7 +32,7 @@ from matplotlib.patches import Polygon
 
 from wbc.app.log import load_log
 from wbc.app.summary import (CONTACT_FZ_N, FLIGHT_PHASE, detect_steps, measured_flights,
-                             true_runs)
+                             number_steps, true_runs)
 from wbc.errors import ConfigError
 
 __all__ = ["balance_figure", "footprints_figure", "jumping_pendulum_figure",
@@ -42,7 +42,8 @@ DPI = 110
 MARKER_SIZE_M = 0.02
 """Without the robot's model (a log without configurations), a footprint is a square this
 size at the sole centre: where the foot stood, not its outline."""
-"""(length, width) of a sole if the robot model cannot be loaded (m)."""
+SAME_PLACE_M = 0.03
+"""One foot's footprints whose centres are closer than this (m) share one label."""
 AXIS_STYLE = {"x": {"color": "tab:blue"}, "y": {"color": "tab:orange"}}
 FOOT_COLOR = {"left": "tab:blue", "right": "tab:red"}
 PUSH_COLOR = "tab:red"
@@ -429,8 +430,9 @@ def moment_split_figure(log: dict[str, np.ndarray], summary: dict[str, Any]) -> 
 
 def _footholds(log: dict[str, np.ndarray], settle_s: float = 0.05) -> list[tuple[str, int, int]]:
     """(foot, step number, tick) of each footprint: where each foot first bears load (number
-    0), then each touchdown of :func:`wbc.app.summary.detect_steps` (1, 2, ...); sampled
-    ``settle_s`` after the touchdown."""
+    0), then each touchdown of :func:`wbc.app.summary.detect_steps`, numbered as the summary
+    numbers them (:func:`wbc.app.summary.number_steps`); sampled ``settle_s`` after the
+    touchdown."""
     t = log["time_s"]
     fz = log["contact_force_world"][:, :, 2]
     settle = max(0, round(settle_s / (t[1] - t[0]))) if t.size > 1 else 0
@@ -439,9 +441,9 @@ def _footholds(log: dict[str, np.ndarray], settle_s: float = 0.05) -> list[tuple
         loaded = np.flatnonzero(fz[:, k] > CONTACT_FZ_N)
         if loaded.size:
             out.append((foot, 0, min(int(loaded[0]) + settle, t.size - 1)))
-    for n, step in enumerate(detect_steps(t, fz, log["sole_center_world"]), start=1):
+    for step in number_steps(detect_steps(t, fz, log["sole_center_world"]), log):
         touchdown = int(np.searchsorted(t, step["start_s"] + step["single_support_s"] - 1e-9))
-        out.append((step["foot"], n, min(touchdown + settle, t.size - 1)))
+        out.append((step["foot"], step["number"], min(touchdown + settle, t.size - 1)))
     return out
 
 
@@ -474,13 +476,13 @@ class _SoleOutline:
 
 
 def _plot_footprints(ax: Axes, log: dict[str, np.ndarray], robot_name: str | None) -> None:
-    """Sole outlines of the actual footsteps (ground truth), numbered in touchdown order
-    (0: standing at the start); the numbers of footprints within 1 cm of each other are
-    written together, at the outline's centre."""
+    """Sole outlines of the actual footsteps (ground truth), numbered as the summary numbers
+    the steps (0: standing at the start); the numbers of one foot's footprints within
+    :data:`SAME_PLACE_M` of each other are written together, just below the first one's
+    centre (one label over another would hide it, and so would the landing plan's marker)."""
     outline = _SoleOutline(robot_name, "q" in log)
     labelled = set()
-    numbers: dict[tuple, list[str]] = {}  # (foot, centre in cm) -> step numbers
-    centres: dict[tuple, np.ndarray] = {}
+    places: list[tuple[str, np.ndarray, list[str]]] = []  # (foot, centre, step numbers)
     for foot, number, tick in _footholds(log):
         corners = outline.corners(log, foot, tick)
         label = f"{foot} footprint" if foot not in labelled else None
@@ -488,14 +490,18 @@ def _plot_footprints(ax: Axes, log: dict[str, np.ndarray], robot_name: str | Non
         ax.add_patch(Polygon(corners, closed=True, facecolor=FOOT_COLOR[foot], alpha=0.06,
                              edgecolor=FOOT_COLOR[foot], lw=1.0, label=label))
         centre = corners.mean(axis=0)
-        key = (foot, *np.round(centre * 100).astype(int))
-        numbers.setdefault(key, []).append(str(number))
-        centres.setdefault(key, centre)
-    for key, nums in numbers.items():
-        ax.annotate(", ".join(nums), centres[key], ha="center", va="center", fontsize=8,
-                    color=FOOT_COLOR[key[0]],
+        place = next((p for p in places if p[0] == foot
+                      and np.linalg.norm(p[1] - centre) < SAME_PLACE_M), None)
+        if place is None:
+            places.append((foot, centre, [str(number)]))
+        else:
+            place[2].append(str(number))
+    for foot, centre, nums in places:
+        # below the centre, where the landing plan's marker sits, and drawn over it
+        ax.annotate(", ".join(nums), centre, xytext=(0, -11), textcoords="offset points",
+                    ha="center", va="center", fontsize=8, color=FOOT_COLOR[foot], zorder=6,
                     bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none",
-                          "alpha": 0.7})
+                          "alpha": 0.8})
 
 
 def _plot_landing_plan(ax: Axes, log: dict[str, np.ndarray]) -> None:

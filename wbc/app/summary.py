@@ -13,7 +13,7 @@ import numpy as np
 from gait.lipm import GRAVITY_M_S2
 from gait.phases import PHASES
 
-__all__ = ["criteria_lines", "detect_steps", "gait_step_changes", "response_order",
+__all__ = ["criteria_lines", "detect_steps", "gait_step_changes", "number_steps", "response_order",
            "measured_flights", "running_lines", "running_statistics", "true_runs",
            "split_statistics", "summarize", "walking_statistics"]
 
@@ -66,6 +66,24 @@ def detect_steps(
     return sorted(steps, key=lambda s: s["start_s"] + s["single_support_s"])
 
 
+def number_steps(steps: list[dict[str, Any]], log: dict[str, np.ndarray]
+                 ) -> list[dict[str, Any]]:
+    """Give each of ``steps`` (:func:`detect_steps`) its ``number``: the gait's step index at
+    its lift-off (the log's ``gait_step``; the number the gait's step changes carry and the
+    command line prints), or, where a step lifted off without one (no gait, or a stand), its
+    place in touchdown order from 1. Returns ``steps``."""
+    gait_step = log.get("gait_step")
+    numbers = list(range(1, len(steps) + 1))
+    if gait_step is not None and steps:
+        lifts = np.searchsorted(log["time_s"], [s["start_s"] for s in steps])
+        planned = gait_step[np.minimum(lifts, gait_step.size - 1)].astype(int)
+        if np.all(planned >= 1):
+            numbers = planned.tolist()
+    for step, number in zip(steps, numbers):
+        step["number"] = int(number)
+    return steps
+
+
 def timing_us(samples_s) -> dict[str, float]:
     """Median, p99 and max (us) of durations in seconds (NaN without samples)."""
     us = np.asarray(samples_s, float) * 1e6
@@ -96,7 +114,8 @@ def summarize(log: dict[str, np.ndarray], fell: bool, params: dict[str, Any],
         "com_drift_m": float(np.linalg.norm(com[-1, :2] - com[0, :2])) if com.size else 0.0,
         "qp_failures": int(np.sum(log["qp_failed"])) if "qp_failed" in log else 0,
         "tick_us": timing_us(log["controller_s"]),
-        "steps": detect_steps(time_s, log["contact_force_world"][:, :, 2], log["sole_center_world"]),
+        "steps": number_steps(detect_steps(time_s, log["contact_force_world"][:, :, 2],
+                                           log["sole_center_world"]), log),
         "params": params,
     }
     if "m_stab" in log:

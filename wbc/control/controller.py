@@ -313,21 +313,26 @@ class BalanceController:
         """Hand the gait to ``gait``; the one before keeps its records for the summary, and
         the step count goes on (the new generator's first step, its index 1, continues the
         old one's current index)."""
+        self._previous_gaits.append((self.gait, self._step_offset))
         self._step_offset += self.gait.reference().step_index - 1
-        self._previous_gaits.append(self.gait)
         self.gait, self._run_command = gait, None
+
+    def _gait_records(self, name: str) -> list[dict]:
+        """The records ``name`` of every gait so far, their ``step_index`` counted as the
+        report's ``gait_step`` (on from the gaits before)."""
+        return [{**r, "step_index": r["step_index"] + offset}
+                for gait, offset in (*self._previous_gaits, (self.gait, self._step_offset))
+                for r in getattr(gait, name, ())]
 
     @property
     def step_changes(self) -> list[dict]:
         """The walking generators' step changes (Sec. VI-A/B), of every walk so far."""
-        return [c for g in (*self._previous_gaits, self.gait)
-                for c in getattr(g, "step_changes", ())]
+        return self._gait_records("step_changes")
 
     @property
     def landing_changes(self) -> list[dict]:
         """The running generators' moved landing points, of every run so far."""
-        return [c for g in (*self._previous_gaits, self.gait)
-                for c in getattr(g, "landing_changes", ())]
+        return self._gait_records("landing_changes")
 
     def _walk_on_target(self, feet: np.ndarray, landed: int, command: MoveCommand
                         ) -> tuple[np.ndarray, float]:
