@@ -31,7 +31,9 @@ def main() -> int:
     s, split = result.summary, result.summary["split"]
     print(f"{s['duration_s']:.2f} s, {'fell' if s['fell'] else 'standing'}, peak inclination "
           f"{s['max_inclination_deg']:.2f} deg, {len(s['steps'])} steps")
-    print(f"M_cmpl at {split['peak_cmpl_saturation'] * 100:.0f} % of the support polygon's bound")
+    print(f"M_cmpl at {split['peak_cmpl_saturation'] * 100:.0f} % of the split's planned bound; the "
+          f"ground reaction's centre of pressure {split['peak_cop_edge_fraction'] * 100:.0f} % "
+          "of the way to the support polygon's edge")
     for name in ("m_stab", "m_cmpl", "m_pend", "m_wheel"):
         x, y = split[f"peak_{name}_nm"]
         print(f"peak |{name}|  x {x:5.1f} Nm  y {y:5.1f} Nm")

@@ -152,3 +152,20 @@ def test_a_walk_without_a_landing_yet_prints_no_nan():
                            "com_tracking_rms_m": 0.0002}}
     line, = walking_lines(summary)
     assert "no landing yet" in line and "nan" not in line and "0.4 mm" in line
+
+
+def test_the_cop_edge_fraction_is_the_way_from_the_desired_zmp_to_the_edge():
+    """Against the fractions worked out by hand on a 0.2 x 0.1 m box."""
+    import numpy as np
+
+    from wbc.app.summary import cop_edge_fraction
+
+    box = np.array([[[-0.1, -0.05], [0.1, 0.05]]] * 4)
+    zmp = np.array([[0.0, 0.0, 0.0], [0.05, 0.0, 0.0], [0.0, 0.0, 0.0], [0.099, 0.0, 0.0]])
+    cop = np.array([[0.05, -0.01],    # x: 0.05 of 0.1 ahead; y: 0.01 of 0.05 to the right
+                    [0.08, 0.045],    # x: 0.03 of 0.05 ahead; y: 0.045 of 0.05: 0.9
+                    [np.nan, np.nan],  # in flight: nothing
+                    [0.0995, 0.0]])   # x within 1 mm of the edge: does not count
+    log = {"cop_cmd": cop, "zmp_des": zmp, "support_box": box}
+    assert cop_edge_fraction(log) == pytest.approx(0.9)
+    assert np.isnan(cop_edge_fraction({k: v[2:3] for k, v in log.items()}))

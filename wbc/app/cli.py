@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import math
 import os
 import shutil
 import sys
@@ -153,8 +154,13 @@ def _print_summary(summary: dict[str, Any]) -> None:
         print("moment split    peak |M| (x, y) Nm:  "
               + "  ".join(f"{k[5:-3]} {v[0]:.1f},{v[1]:.1f}" for k, v in split.items()
                           if k.startswith("peak_m_")))
-        print(f"M_cmpl          peak {split['peak_cmpl_saturation'] * 100:.0f} % of the support "
-              f"polygon's bound; tracking error rms {max(split['cmpl_tracking_rms_nm']):.3f} Nm")
+        print(f"M_cmpl          peak {split['peak_cmpl_saturation'] * 100:.0f} % of the split's "
+              "planned bound (weight x distance to the edge, less the margin); tracking error "
+              f"rms {max(split['cmpl_tracking_rms_nm']):.3f} Nm")
+        if math.isfinite(split.get("peak_cop_edge_fraction", math.nan)):
+            print(f"ground reaction centre of pressure at most "
+                  f"{split['peak_cop_edge_fraction'] * 100:.0f} % of the way from the desired "
+                  "ZMP to the support polygon's edge")
     walking = summary.get("walking")
     if walking:
         print(f"walking         {walking_lines(summary)[0]}")

@@ -13,7 +13,7 @@ import numpy as np
 from gait.lipm import GRAVITY_M_S2
 from gait.phases import PHASES
 
-__all__ = ["criteria_lines", "detect_steps", "gait_step_changes", "number_steps", "response_order",
+__all__ = ["cop_edge_fraction", "criteria_lines", "detect_steps", "gait_step_changes", "number_steps", "response_order",
            "measured_flights", "running_lines", "running_statistics", "true_runs",
            "split_statistics", "summarize", "walking_statistics"]
 
@@ -350,8 +350,32 @@ def dcm_errors_at_step_ends(log: dict[str, np.ndarray], gravity_m_s2: float = GR
              "dcm_error_m": float(np.linalg.norm(q_robot[e] - q_ref[e]))} for e in ends]
 
 
+MIN_EDGE_DISTANCE_M = 0.002
+"""Where the desired ZMP is closer than this to the support box's edge (m), a fraction of
+the way there says nothing (:func:`cop_edge_fraction`)."""
+
+
+def cop_edge_fraction(log: dict[str, np.ndarray]) -> float:
+    """The largest fraction of the way from the desired ZMP to the support box's edge that the
+    QP's centre of pressure reached, per axis (1: at the edge; it cannot be beyond, the corner
+    forces being unilateral); NaN if never measurable (ticks in flight, or with the desired ZMP
+    within :data:`MIN_EDGE_DISTANCE_M` of the edge, do not count)."""
+    offset = log["cop_cmd"] - log["zmp_des"][:, :2]
+    lower, upper = log["support_box"][:, 0], log["support_box"][:, 1]
+    edge = np.where(offset >= 0, upper, lower) - log["zmp_des"][:, :2]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        usable = (np.abs(edge) >= MIN_EDGE_DISTANCE_M) & (np.sign(edge) == np.sign(offset))
+        fraction = np.where(usable, offset / edge, np.nan)
+    return float(np.nanmax(fraction)) if np.any(np.isfinite(fraction)) else math.nan
+
+
 def split_statistics(log: dict[str, np.ndarray]) -> dict[str, Any]:
-    """Peaks of the moment split (Nm, per axis x/y) and how many ticks each limit was active."""
+    """Peaks of the moment split (Nm, per axis x/y), how many ticks each limit was active,
+    ``peak_cmpl_saturation`` (the largest ``m_cmpl`` over the split's planned bound,
+    ``cmpl_lower/upper``: above 1 where the vertical force exceeds the weight or the
+    Sec. V correction adds to the corner forces' moment) and ``peak_cop_edge_fraction``
+    (:func:`cop_edge_fraction`: where the ground reaction's centre of pressure went within the
+    support polygon)."""
     def peak(key: str) -> list[float]:
         return [float(v) for v in np.nanmax(np.abs(log[key]), axis=0)]
 
@@ -364,6 +388,8 @@ def split_statistics(log: dict[str, np.ndarray]) -> dict[str, Any]:
         # says nothing: only bounds of at least 1 Nm count
         ratio = np.where(np.abs(bound) >= 1.0, log["m_cmpl"] / bound, np.nan)
     stats["peak_cmpl_saturation"] = float(np.nanmax(ratio))
+    if "cop_cmd" in log and "support_box" in log:
+        stats["peak_cop_edge_fraction"] = cop_edge_fraction(log)
     stats["active_ticks"] = {k[len("active_"):]: int(np.sum(log[k])) for k in log
                              if k.startswith("active_")}
     if "m_act" in log:

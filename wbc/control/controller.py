@@ -94,6 +94,16 @@ def _feet_width(feet: np.ndarray) -> float:
     return abs(float((feet[0, :2] - feet[1, :2]) @ (-math.sin(yaw), math.cos(yaw))))
 
 
+def _centre_of_pressure(corner_points: np.ndarray, corner_forces: np.ndarray) -> np.ndarray:
+    """The centre of pressure (world x, y, m) of corner forces (N, x y z per corner) at
+    ``corner_points`` on the ground; NaN without a vertical force."""
+    fz = corner_forces.reshape(-1, 3)[:, 2]
+    total = float(fz.sum())
+    if total < 1e-6:
+        return np.full(2, np.nan)
+    return corner_points[:, :2].T @ fz / total
+
+
 def _flat_pose(pose: pin.SE3) -> pin.SE3:
     """The pose on flat ground under ``pose``: same x, y and yaw, z = 0, no tilt."""
     return pin.SE3(yaw_rotation(yaw_of(pose.rotation)),
@@ -521,6 +531,7 @@ class BalanceController:
                             meas.time_s, result.status)
             tau = self._fallback(meas)
             m_cmpl, m_pend, m_wheel = np.full(2, np.nan), np.full(2, np.nan), np.full(2, np.nan)
+            cop_cmd = np.full(2, np.nan)
             active = dict.fromkeys(self.qp.limit_names, False)
         else:
             if self._failed_streak:
@@ -531,6 +542,7 @@ class BalanceController:
             self._good_tau = tau
             x = result.x
             m_cmpl, m_pend, m_wheel = x[lay.m_cmpl], x[lay.m_pend], x[lay.m_wheel]
+            cop_cmd = _centre_of_pressure(dyn.corner_points, x[lay.f])
             if self.p.model_zmp and ref.phase == "stand":
                 self.pendulum.step(m_pend, self.dt)
             elif self.p.model_zmp:
@@ -554,7 +566,8 @@ class BalanceController:
             m_model_zmp=m_stab - m_cmpl, m_model_zmp_predicted=split["predicted"],
             m_pend_stab=split["m_pend_stab"], m_act=split["m_act"],
             cmpl_feedback=self._cmpl_feedback, cmpl_lower=split["cmpl_lower"],
-            cmpl_upper=split["cmpl_upper"], x_err=split["x_err"], xdot_err=split["xdot_err"],
+            cmpl_upper=split["cmpl_upper"], support_box=split["support_box"], cop_cmd=cop_cmd,
+            x_err=split["x_err"], xdot_err=split["xdot_err"],
             x_pend=self.pendulum.x.copy(), xdot_pend=self.pendulum.xdot.copy(), zmp_des=self.zmp_des,
             zmp_meas=split["zmp_meas"], upper_body_tilt_rad=split["tilt"], est_q=q, est_v=v,
             qp_failed=failed, qp_iterations=result.info.get("iter", math.nan) if result.ok
@@ -830,6 +843,8 @@ class BalanceController:
         # in flight there is none (no force, no moment)
         support = dyn.corner_points[self._corner_active, :2]
         airborne = not support.shape[0]
+        support_box = (np.vstack((support.min(axis=0), support.max(axis=0))) if not airborne
+                       else np.full((2, 2), np.nan))
         if not airborne:
             lo_xy = support.min(axis=0) + p.zmp_margin_m - self.zmp_des
             hi_xy = support.max(axis=0) - p.zmp_margin_m - self.zmp_des
@@ -915,7 +930,8 @@ class BalanceController:
         qp.equalities["ground_moment"].update(dyn.corner_points, self.zmp_des, self._cmpl_feedback)
         return {"m_stab": m_stab, "predicted": predicted, "m_pend_stab": m_pend_stab,
                 "m_act": m_act, "zmp_meas": zmp_meas, "cmpl_lower": cmpl_lower,
-                "cmpl_upper": cmpl_upper, "x_err": x_err, "xdot_err": xdot_err, "tilt": tilt}
+                "cmpl_upper": cmpl_upper, "support_box": support_box, "x_err": x_err,
+                "xdot_err": xdot_err, "tilt": tilt}
 
     def _landed_early(self, k: int, ref: GaitReference, fz_n: float) -> bool:
         """A swing foot that the six-axis sensor finds loaded while the gait lowers it to the

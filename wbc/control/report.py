@@ -29,7 +29,12 @@ class TickReport:
     NaN on a failed tick), ``m_model_zmp = m_stab - m_cmpl`` (Eq. 2), the polygon's
     prediction of it ``m_model_zmp_predicted``, the pendulum's own stabilization
     ``m_pend_stab`` (Eq. 5), the measured ground moment about the desired ZMP ``m_act`` and
-    the Sec. V correction ``cmpl_feedback``, the polygon's bounds ``cmpl_lower/upper``.
+    the Sec. V correction ``cmpl_feedback``, the split's planned bounds on ``m_cmpl``
+    ``cmpl_lower/upper`` (the weight times the desired ZMP's distance to the support box's
+    edge, less the margin). ``support_box``: the box of the supporting sole corners (rows: the
+    lower and the upper corner, world x and y, m; NaN in flight) and ``cop_cmd`` the centre
+    of pressure of the QP's contact forces (world x and y, m; NaN in flight or on a failed
+    tick), which their unilaterality keeps within the support polygon.
     ``x_err``/``xdot_err``: the pendulum's displacement error (m, m/s); ``x_pend``/``xdot_pend``
     the controller's standing model pendulum (Eq. 3; zero while walking, when the gait
     generator's pendulum takes the model ZMP's part: ``gait_com``, ``gait_dcm``). ``active``: which limits of the QP were active, by name.
@@ -47,6 +52,8 @@ class TickReport:
     cmpl_feedback: np.ndarray
     cmpl_lower: np.ndarray
     cmpl_upper: np.ndarray
+    support_box: np.ndarray
+    cop_cmd: np.ndarray
     x_err: np.ndarray
     xdot_err: np.ndarray
     x_pend: np.ndarray
