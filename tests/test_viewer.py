@@ -10,8 +10,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import meshcat
-import meshcat.transformations as tf
 import numpy as np
 import pytest
 import umsgpack
@@ -22,14 +20,8 @@ from models import get_robot_spec
 from wbc.app.cli import main
 from wbc.app.runner import run_scenario
 from wbc.app.scenario import apply_overrides, load_scenario
-from wbc.app.viewer import (
-    CAMERA_POSITION_M,
-    LOOK_AT_HEIGHT_M,
-    MeshcatServer,
-    RunViewer,
-    ViewerError,
-    place_camera,
-)
+from wbc.app.viewer import MeshcatServer, RunViewer, SceneDrawer, ViewerError
+from wbc.app.viewer_hud import HUD_PATH, Hud, TimedPush
 from wbc.control.robot_model import RobotModel
 from wbc.sim import Simulator, VideoError, VideoRecorder
 
@@ -73,25 +65,15 @@ def server(tmp_path_factory):
         yield srv
 
 
-@pytest.fixture(scope="module")
-def empty_scene(server, tmp_path_factory) -> Path:
-    """A screenshot of the viewer page with nothing drawn (a second server), seen from the
-    viewer's camera."""
-    _browser_or_skip()
-    folder = tmp_path_factory.mktemp("empty")
-    with MeshcatServer(folder / "server.log") as empty:
-        vis = meshcat.Visualizer(zmq_url=empty.zmq_url)
-        place_camera(vis, CAMERA_POSITION_M)
-        for node in ("/Grid", "/Axes"):  # where the viewer puts them under a standing robot
-            vis[node].set_transform(tf.translation_matrix([0.0, 0.0, -LOOK_AT_HEIGHT_M]))
-        return screenshot(empty.web_url, folder / "empty.png")
+PUSH = TimedPush(0.2, 0.3, 40.0)
 
 
 @pytest.fixture(scope="module")
 def recorded(server, tmp_path_factory):
     """A short stand-push run drawn live and recorded; returns (viewer, html path)."""
     robot = RobotModel(get_robot_spec("biped130"))
-    viewer = RunViewer(robot, server.zmq_url, live=True, record=True, rate_hz=RATE_HZ)
+    viewer = RunViewer(robot, server.zmq_url, live=True, record=True, rate_hz=RATE_HZ,
+                       title="stand-push", duration_s=RUN_S, pushes=(PUSH,))
     scenario = apply_overrides(load_scenario("stand-push"), [
         f"duration_s={RUN_S}", "push.start_s=0.2", "push.duration_s=0.3"])
     run_scenario(scenario, observers=[viewer])
@@ -99,6 +81,40 @@ def recorded(server, tmp_path_factory):
     html = tmp_path_factory.mktemp("rec") / "run.html"
     viewer.save_html(html)
     return viewer, html
+
+
+def _scene_without(frames, hidden: str, folder: Path) -> tuple[Path, Path]:
+    """The recorded run's last frame drawn live on a server of its own, and the whole run
+    recorded, both with the node ``hidden`` (the robot, or the display) hidden: screenshots
+    of the reference scenes, to tell what that node adds to the picture."""
+    with MeshcatServer(folder / "server.log") as other:
+        drawer = SceneDrawer(get_robot_spec("biped130"), other.zmq_url, title="stand-push",
+                             duration_s=RUN_S, pushes=(PUSH,))
+        drawer.draw(frames[-1])
+        drawer.vis[hidden].set_property("visible", False)
+        live = screenshot(other.web_url, folder / "live.png")
+    with MeshcatServer(folder / "server2.log") as other:
+        drawer = SceneDrawer(get_robot_spec("biped130"), other.zmq_url, title="stand-push",
+                             duration_s=RUN_S, pushes=(PUSH,))
+        drawer.vis.set_animation(drawer.animation(frames, RATE_HZ), play=True, repetitions=1)
+        drawer.vis[hidden].set_property("visible", False)
+        html = folder / "recorded.html"
+        html.write_text(drawer.vis.static_html())
+        recorded = screenshot(html.as_uri(), folder / "recorded.png")
+    return live, recorded
+
+
+@pytest.fixture(scope="module")
+def without_robot(recorded, tmp_path_factory) -> tuple[Path, Path]:
+    _browser_or_skip()
+    return _scene_without(recorded[0].frames, "/meshcat/robot",
+                          tmp_path_factory.mktemp("no-robot"))
+
+
+@pytest.fixture(scope="module")
+def without_display(recorded, tmp_path_factory) -> tuple[Path, Path]:
+    _browser_or_skip()
+    return _scene_without(recorded[0].frames, HUD_PATH, tmp_path_factory.mktemp("no-hud"))
 
 
 def test_recording_is_self_contained_and_holds_every_frame(recorded):
@@ -128,19 +144,98 @@ def test_recording_is_self_contained_and_holds_every_frame(recorded):
     assert shown and 0.2 - 1e-6 <= min(shown) and max(shown) < 0.5 + 1 / RATE_HZ
 
 
-def test_live_viewer_draws_the_robot_in_a_browser(recorded, server, empty_scene, tmp_path):
+def _digit_shown(clips, n_frames: int) -> dict[int, list[int | None]]:
+    """From a recording's clips: per clock place, the digit shown at each frame (the keys of
+    each digit's visibility, held until the next)."""
+    shown: dict[int, list[int | None]] = {}
+    for clip in clips:
+        match = re.search(r"/hud/clock/(\d)/(\d)$", clip["path"])
+        if not match:
+            continue
+        place, digit = int(match[1]), int(match[2])
+        track = next(t for t in clip["clip"]["tracks"] if t["name"] == ".visible")
+        on = [False] * n_frames
+        keys = sorted((round(k["time"]), k["value"]) for k in track["keys"])
+        for (frame, value), nxt in zip(keys, [k[0] for k in keys[1:]] + [n_frames]):
+            on[frame:nxt] = [value] * (nxt - frame)
+        column = shown.setdefault(place, [None] * n_frames)
+        for f in range(n_frames):
+            if on[f]:
+                assert column[f] is None, "two digits shown at one place"
+                column[f] = digit
+    return shown
+
+
+def test_the_recordings_clock_shows_each_frames_time_and_the_timeline_its_push(recorded):
+    viewer, html_path = recorded
+    messages = _messages(html_path.read_text())
+    clips = next(m for m in messages if m.get("type") == "set_animation")["animations"]
+    n = len(viewer.frames)
+    shown = _digit_shown(clips, n)
+    hud = Hud.__new__(Hud)  # only its digit rule, without a scene
+    for f, frame in enumerate(viewer.frames):
+        assert [shown[p][f] for p in range(4)] == Hud.digits(hud, frame.time_s)
+    # the display's static parts are in the recording, under the camera
+    paths = {m.get("path", "") for m in messages if m.get("type") == "set_object"}
+    for part in ("legend", "clock/frame", "timeline", "timeline/cursor"):
+        assert f"{HUD_PATH}/{part}" in paths
+    cursor = next(c for c in clips if c["path"].endswith("/hud/timeline/cursor"))
+    x = [k["value"][0] for t in cursor["clip"]["tracks"] if t["name"] == ".position"
+         for k in t["keys"]]
+    assert len(x) == n and np.all(np.diff(x) > 0)  # it moves on with the time
+
+
+def test_the_clock_digits_leave_leading_places_blank():
+    hud = Hud.__new__(Hud)
+    assert Hud.digits(hud, 3.24) == [None, None, 3, 2]
+    assert Hud.digits(hud, 0.0) == [None, None, 0, 0]
+    assert Hud.digits(hud, 12.96) == [None, 1, 3, 0]
+    assert Hud.digits(hud, 105.04) == [1, 0, 5, 0]
+
+
+def test_the_ground_grid_is_made_of_cell_long_segments_and_meshcats_own_is_hidden(recorded):
+    """A browser drops a line whose end lies behind the camera: Meshcat's 20 m grid lines
+    then stopped short of the robot's feet."""
+    from wbc.app.viewer import GROUND_CELL_M, GROUND_HALF_M, _grid_segments
+
+    points = _grid_segments().T
+    lengths = np.linalg.norm(points[1::2] - points[::2], axis=1)
+    assert np.allclose(lengths, GROUND_CELL_M)
+    assert np.abs(points[:, :2]).max() == pytest.approx(GROUND_HALF_M)
+    _, html_path = recorded
+    messages = _messages(html_path.read_text())
+    assert any(m.get("type") == "set_property" and m.get("path") == "/Grid"
+               and m.get("property") == "visible" and m.get("value") is False
+               for m in messages)
+
+
+def test_live_viewer_draws_the_robot_in_a_browser(recorded, server, without_robot, tmp_path):
     shot = screenshot(server.web_url, tmp_path / "live.png")
-    drawn = _drawn_fraction(shot, empty_scene)
-    print(f"live: {drawn:.3%} of the pixels differ from the empty scene")
+    drawn = _drawn_fraction(shot, without_robot[0])
+    print(f"live: the robot is {drawn:.3%} of the pixels")
     assert 0.01 < drawn < 0.3  # the robot, on the same page
 
 
-def test_recorded_html_draws_the_robot_offline(recorded, empty_scene, tmp_path):
+def test_recorded_html_draws_the_robot_offline(recorded, without_robot, tmp_path):
     _, html = recorded
     shot = screenshot(html.as_uri(), tmp_path / "recorded.png")
-    drawn = _drawn_fraction(shot, empty_scene)
-    print(f"recorded: {drawn:.3%} of the pixels differ from the empty scene")
+    drawn = _drawn_fraction(shot, without_robot[1])
+    print(f"recorded: the robot is {drawn:.3%} of the pixels")
     assert 0.01 < drawn < 0.3
+
+
+def test_the_legend_and_the_clock_are_in_the_top_corners_of_the_view(recorded, server,
+                                                                     without_display, tmp_path):
+    shot = screenshot(server.web_url, tmp_path / "live.png")
+    a = np.asarray(Image.open(shot).convert("RGB"), dtype=int)
+    b = np.asarray(Image.open(without_display[0]).convert("RGB"), dtype=int)
+    changed = np.abs(a - b).max(axis=2) > 40
+    h, w = changed.shape
+    quadrant = {"top left": changed[:h // 2, :w // 2].mean(), "top right":
+                changed[:h // 2, w // 2:].mean(), "bottom": changed[h // 2:].mean()}
+    print({k: f"{v:.2%}" for k, v in quadrant.items()})
+    assert quadrant["top left"] > 0.05 and quadrant["top right"] > 0.01  # legend; clock
+    assert quadrant["bottom"] < 0.001  # and nothing over the robot's feet
 
 
 def test_viewer_options_are_checked_before_the_run(capsys):

@@ -101,12 +101,15 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
 
 
 def _cmd_criteria(args: argparse.Namespace) -> int:
-    from wbc.app.criteria import CRITERIA, CRITERION_SETTINGS
+    from wbc.app.criteria import CRITERIA, CRITERION_SETTINGS, JUMPING_PENDULUM_CRITERIA
 
     print("success criteria of a scenario's [criteria] table: a min_ name passes at or above "
           "its limit, the others at or below it")
-    width = max(len(k) for k in (*CRITERIA, *CRITERION_SETTINGS))
+    width = max(len(k) for k in (*CRITERIA, *CRITERION_SETTINGS, *JUMPING_PENDULUM_CRITERIA))
     for name, criterion in CRITERIA.items():
+        print(f"  {name:{width}s}  {criterion.description}")
+    print("of the jumping-pendulum scenario (a reduced model):")
+    for name, criterion in JUMPING_PENDULUM_CRITERIA.items():
         print(f"  {name:{width}s}  {criterion.description}")
     print("settings of a criterion:")
     for name, description in CRITERION_SETTINGS.items():
@@ -282,6 +285,7 @@ def _check_output_paths(args: argparse.Namespace, scenario) -> None:
 def _start_viewer(args: argparse.Namespace, scenario, out_dir: Path):
     """A Meshcat server (a child process, its output in ``out_dir``) and a viewer on it."""
     from wbc.app.viewer import MeshcatServer, RunViewer
+    from wbc.app.viewer_hud import TimedPush
     from wbc.control.robot_model import RobotModel
 
     server = MeshcatServer(out_dir / "meshcat-server.log")
@@ -293,7 +297,10 @@ def _start_viewer(args: argparse.Namespace, scenario, out_dir: Path):
         pushes = scenario.pushes()
         viewer = RunViewer(RobotModel(scenario.robot_spec()), server.zmq_url,
                            live=live, record=bool(args.record), rate_hz=args.viewer_rate,
-                           push_height_m=pushes[0].height_m if pushes else 1.14)
+                           push_height_m=pushes[0].height_m if pushes else 1.14,
+                           title=scenario.name, duration_s=scenario.duration_s,
+                           pushes=tuple(TimedPush(p.start_s, p.duration_s, p.force_n)
+                                        for p in pushes))
     except BaseException:
         server.close()
         raise

@@ -20,8 +20,8 @@ import numpy as np
 
 from wbc.errors import ConfigError
 
-__all__ = ["CRITERIA", "CRITERION_SETTINGS", "Criterion", "check_criteria", "check_names",
-           "did_you_mean", "recovery_time_s"]
+__all__ = ["CRITERIA", "CRITERION_SETTINGS", "JUMPING_PENDULUM_CRITERIA", "Criterion",
+           "check_criteria", "check_names", "criteria_for", "did_you_mean", "recovery_time_s"]
 
 Measure = Callable[[dict[str, Any], dict[str, np.ndarray], dict[str, Any]], float]
 
@@ -128,6 +128,37 @@ CRITERIA: dict[str, Criterion] = {
 }
 """Every criterion a scenario's ``[criteria]`` table may name, by name."""
 
+def _jumping(key: str, pick=max) -> Measure:
+    """A jumping-pendulum finding (``key`` of both gain designs, ``pick`` of the two, or
+    ``key`` itself)."""
+    def measure(summary, log, criteria) -> float:
+        f = summary["jumping_pendulum"]
+        if key in f:
+            return f[key]
+        return pick(f[f"{key}_variable"], f[f"{key}_fixed"])
+    return measure
+
+
+JUMPING_PENDULUM_CRITERIA: dict[str, Criterion] = {
+    "max_final_error_m": Criterion("final |x_pend| of either gain design (m)",
+                                   _jumping("final_abs_x_m")),
+    "max_variable_kv_flight_over_stance": Criterion(
+        "|K_v| in flight over stance, variable gains", _jumping("k_v_flight_over_stance_variable")),
+    "min_fixed_moment_against_stance_in_flight_nm": Criterion(
+        "largest fixed-gain M_pend in flight against its stance sign (Nm)",
+        _jumping("m_pend_flight_against_stance_nm_fixed")),
+    "min_kx_force_correlation": Criterion(
+        "correlation of -K_x with g + z'', the lower of the two gain designs",
+        _jumping("k_x_force_corr", min)),
+}
+"""The criteria of the ``jumping-pendulum`` scenario (a reduced model, its own findings)."""
+
+
+def criteria_for(controller: str) -> dict[str, Criterion]:
+    """The criteria a scenario of ``controller`` may name."""
+    return JUMPING_PENDULUM_CRITERIA if controller == "jumping-pendulum" else CRITERIA
+
+
 CRITERION_SETTINGS = {
     "recover_below_deg": "the inclination recover_within_s waits for (deg, default 0.2)",
     "dcm_settle_steps": "steps after the pushed one max_dcm_error_after_m starts at (default 2)",
@@ -141,10 +172,11 @@ def did_you_mean(name: str, valid) -> str:
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
-def check_names(criteria: dict[str, Any], source: str) -> None:
-    """Raise a :class:`ConfigError` naming the first unknown key of a ``[criteria]`` table,
-    the closest valid name and all of them; a limit that is not a number too."""
-    valid = {**CRITERIA, **CRITERION_SETTINGS}
+def check_names(criteria: dict[str, Any], source: str, controller: str = "balance") -> None:
+    """Raise a :class:`ConfigError` naming the first unknown key of a ``[criteria]`` table
+    (for a scenario of ``controller``), the closest valid name and all of them; a limit that
+    is not a number too."""
+    valid = {**criteria_for(controller), **CRITERION_SETTINGS}
     for name, limit in criteria.items():
         if name not in valid:
             raise ConfigError(f"{source}: unknown criterion {name!r}{did_you_mean(name, valid)};"
@@ -154,14 +186,16 @@ def check_names(criteria: dict[str, Any], source: str) -> None:
 
 
 def check_criteria(criteria: dict[str, Any], summary: dict[str, Any],
-                   log: dict[str, np.ndarray]) -> dict[str, dict[str, Any]]:
+                   log: dict[str, np.ndarray], controller: str = "balance"
+                   ) -> dict[str, dict[str, Any]]:
     """Evaluate a scenario's criteria; each entry has value, limit and passed."""
-    check_names(criteria, "criteria")
+    check_names(criteria, "criteria", controller)
+    registry = criteria_for(controller)
     out: dict[str, dict[str, Any]] = {}
     for name, limit in criteria.items():
         if name in CRITERION_SETTINGS:
             continue
-        value = CRITERIA[name].measure(summary, log, criteria)
+        value = registry[name].measure(summary, log, criteria)
         ok = value >= limit if name.startswith("min_") else value <= limit
         out[name] = {"value": value, "limit": limit, "passed": bool(ok)}
     return out

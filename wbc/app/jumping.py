@@ -14,36 +14,14 @@ from typing import Any
 import numpy as np
 
 from gait.variable_gains import jumping_pendulum_summary, simulate_jumping_pendulum
+from wbc.app.criteria import check_criteria
 from wbc.app.result import RunResult
 from wbc.app.scenario import Scenario, flat_keys
 from wbc.errors import ConfigError
 
-__all__ = ["CRITERIA", "run_jumping_pendulum"]
+__all__ = ["run_jumping_pendulum"]
 
 _PARAMETERS = set(inspect.signature(simulate_jumping_pendulum).parameters) - {"n_cycles"}
-
-CRITERIA: dict[str, tuple[str, str]] = {
-    # criterion: (what it reads from the findings, how)
-    "max_final_error_m": ("final |x_pend| of either method (m)", "max"),
-    "max_variable_kv_flight_over_stance": ("|K_v| in flight over stance, variable gains", "max"),
-    "min_fixed_moment_against_stance_in_flight_nm": (
-        "largest fixed-gain M_pend in flight against its stance sign (Nm)", "min"),
-    "min_kx_force_correlation": ("correlation of -K_x with g + z'', the lower of the two", "min"),
-}
-
-
-def _value(name: str, findings: dict[str, float]) -> float:
-    if name == "max_final_error_m":
-        return max(findings["final_abs_x_m_variable"], findings["final_abs_x_m_fixed"])
-    if name == "max_variable_kv_flight_over_stance":
-        return findings["k_v_flight_over_stance_variable"]
-    if name == "min_fixed_moment_against_stance_in_flight_nm":
-        return findings["m_pend_flight_against_stance_nm_fixed"]
-    if name == "min_kx_force_correlation":
-        return min(findings["k_x_force_corr_variable"], findings["k_x_force_corr_fixed"])
-    raise ConfigError(f"unknown criterion {name!r} for the jumping pendulum; valid: "
-                      f"{sorted(CRITERIA)}")
-
 
 def run_jumping_pendulum(scenario: Scenario, out_dir: Path | None = None):
     """Run the scenario: ``controller_params`` are keyword arguments of
@@ -60,18 +38,14 @@ def run_jumping_pendulum(scenario: Scenario, out_dir: Path | None = None):
     except ValueError as exc:
         raise ConfigError(f"scenario {scenario.name!r}: {exc}") from None
     findings = jumping_pendulum_summary(log)
-    criteria = {}
-    for name, limit in scenario.criteria.items():
-        value = _value(name, findings)
-        ok = value >= limit if name.startswith("min_") else value <= limit
-        criteria[name] = {"value": value, "limit": limit, "passed": bool(ok)}
     summary: dict[str, Any] = {
         "scenario": scenario.name, "fell": False,
         "duration_s": float(log["time_s"][-1] - log["time_s"][0]),
-        "jumping_pendulum": findings, "criteria": criteria,
-        "passed": all(c["passed"] for c in criteria.values()),
-        "params": flat_keys(scenario.tree),
+        "jumping_pendulum": findings, "params": flat_keys(scenario.tree),
     }
+    criteria = check_criteria(scenario.criteria, summary, log, controller=scenario.controller)
+    summary["criteria"] = criteria
+    summary["passed"] = all(c["passed"] for c in criteria.values())
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
         np.savez(out_dir / "log.npz", **{k: np.asarray(v) for k, v in log.items()})

@@ -255,7 +255,8 @@ def finish_run(scenario: Scenario, log: TickLog, fell: bool, out_dir: Path | Non
         summary["interrupted"] = True
     if diverged:
         summary["diverged"] = True
-    summary["criteria"] = check_criteria(scenario.criteria, summary, arrays)
+    summary["criteria"] = check_criteria(scenario.criteria, summary, arrays,
+                                         controller=scenario.controller)
     passed = (not fell and not interrupted
               and all(c["passed"] for c in summary["criteria"].values()))
     summary["passed"] = passed

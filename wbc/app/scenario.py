@@ -22,7 +22,7 @@ from gait.generator import PatternParams
 from gait.running_generator import RunCommand, RunningParams
 from gait.step_plan import MoveCommand, StepLimits
 from models import RobotSpec, get_robot_spec
-from wbc.app.criteria import CRITERIA, did_you_mean
+from wbc.app.criteria import criteria_for, did_you_mean
 from wbc.app.criteria import check_names as check_criteria_names
 from wbc.control.balance_params import BalanceParams
 from wbc.control.robot_model import RobotModel
@@ -280,7 +280,7 @@ def _validate(tree: dict[str, Any], source: str) -> None:
     for key in ("name", "controller", "duration_s"):
         if key not in tree:
             raise ConfigError(f"{source}: missing key {key!r}")
-    check_criteria_names(tree.get("criteria", {}), source)
+    check_criteria_names(tree.get("criteria", {}), source, str(tree["controller"]))
     duration = tree["duration_s"]
     if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not (
             math.isfinite(duration) and duration > 0):
@@ -355,7 +355,8 @@ def _parse_value(key: str, text: str, default: Any) -> Any:
 
 def _settable_defaults(scenario: Scenario) -> dict[str, Any]:
     """Dotted keys a scenario may leave out but ``--set`` can still set, with their defaults."""
-    out: dict[str, Any] = {f"criteria.{name}": None for name in CRITERIA}  # any run
+    out: dict[str, Any] = {f"criteria.{name}": None  # any scenario: its criteria
+                           for name in criteria_for(scenario.controller)}
     if scenario.controller == "balance":
         for f in fields(BalanceParams):
             out[f"controller_params.{f.name}"] = f.default

@@ -6,14 +6,15 @@ The robot is drawn from its model file's own visual geometry (Pinocchio's
 drawn the same way, nothing here is specific to ``biped130``), with the run's overlays: the
 CoM and its ground projection, the desired and measured ZMP, the support polygon, the push as
 an arrow while it acts, the planned landing points and the footprints where the feet actually
-landed.
+landed, on a ground grid; a legend, a clock and the run's timeline stay in the view's corners
+(:mod:`wbc.app.viewer_hud`).
 
 The viewer reads the rows the runner logs (one per tick) and draws one in every
 ``1 / rate_hz`` s of simulated time, so drawing never runs every tick. The Meshcat server runs
 as a child process whose output goes to a file: a server left to write into a pipe nobody
 reads stops answering after a while.
 
-This is the only module that imports Meshcat.
+This module and :mod:`wbc.app.viewer_hud` are the only ones that import Meshcat.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ from pinocchio.visualize import MeshcatVisualizer
 from scipy.spatial import ConvexHull, QhullError
 
 from models import RobotSpec
+from wbc.app.viewer_hud import LEGEND, Hud, TimedPush
 from wbc.control.robot_model import RobotModel
 from wbc.control.small_math import yaw_of
 from wbc.errors import ConfigError
@@ -48,9 +50,11 @@ __all__ = ["CAMERA_POSITION_M", "MeshcatServer", "RunViewer", "SceneDrawer", "Vi
 
 CONTACT_FORCE_N = 5.0  # a foot whose contact force exceeds this is in the support polygon
 PUSH_ARROW_M_PER_N = 0.004  # arrow length per newton of push
+GROUND_HALF_M, GROUND_CELL_M = 4.0, 0.25  # the ground grid: +-4 m around the robot
+COLOUR = {what: int(colour[1:], 16) for what, _, colour in LEGEND}
 POLYGON_EDGES = 8  # the hull of two rectangular soles has at most 8 edges
 OVERLAY = "overlays"
-CAMERA_POSITION_M = np.array([1.3, -1.9, 0.6])  # from the point looked at (world, m)
+CAMERA_POSITION_M = np.array([1.0, -1.5, 0.45])  # from the point looked at (world, m)
 LOOK_AT_HEIGHT_M = 0.55  # the camera looks at this height above the ground under the CoM
 
 
@@ -156,7 +160,8 @@ class SceneDrawer:
         zmq_url: the Meshcat server's ZMQ address.
     """
 
-    def __init__(self, spec: RobotSpec, zmq_url: str):
+    def __init__(self, spec: RobotSpec, zmq_url: str, title: str = "",
+                 duration_s: float | None = None, pushes: tuple[TimedPush, ...] = ()):
         robot = RobotModel(spec)
         with contextlib.redirect_stdout(io.StringIO()):  # it prints the URL: the CLI does
             self.vis = meshcat.Visualizer(zmq_url=zmq_url)
@@ -171,6 +176,7 @@ class SceneDrawer:
         self.sole_size_m = robot.sole_size_m()
         place_camera(self.vis, CAMERA_POSITION_M)
         self._create_overlays()
+        self.hud = Hud(self.vis, title or spec.name, duration_s, pushes)
         self.footprints_drawn = 0
 
     def _create_overlays(self) -> None:
@@ -180,29 +186,41 @@ class SceneDrawer:
             # and the trunk, as markers should be
             return mg.MeshLambertMaterial(color=color, opacity=opacity, transparent=True,
                                           depthTest=False)
-        o["com"].set_object(mg.Sphere(0.035), on_top(0xF2C230))
-        o["com_ground"].set_object(mg.Cylinder(0.004, 0.03), on_top(0xF2C230))
-        o["zmp_des"].set_object(mg.Cylinder(0.006, 0.028), on_top(0xD7263D))
-        o["zmp_meas"].set_object(mg.Cylinder(0.008, 0.016), on_top(0x1B998B))
-        edge = mg.Box([1.0, 0.012, 0.002])
+        c = COLOUR
+        # big enough to see from the default camera 2.4 m away; the desired ZMP a wide thin
+        # disc, the measured one a smaller, higher one: both show where they coincide
+        o["com"].set_object(mg.Sphere(0.04), on_top(c["centre of mass and its ground point"]))
+        o["com_ground"].set_object(mg.Cylinder(0.004, 0.035),
+                                   on_top(c["centre of mass and its ground point"]))
+        o["zmp_des"].set_object(mg.Cylinder(0.006, 0.03), on_top(c["desired ZMP"]))
+        o["zmp_meas"].set_object(mg.Cylinder(0.008, 0.018),
+                                 on_top(c["measured ZMP (six-axis sensors)"]))
+        edge = mg.Box([1.0, 0.015, 0.002])
         for i in range(POLYGON_EDGES):
-            o[f"polygon/{i}"].set_object(edge, on_top(0x2E86AB))
-        arrow = mg.MeshLambertMaterial(color=0xE4572E)
-        o["push/shaft"].set_object(mg.Cylinder(1.0, 0.012), arrow)
-        o["push/head"].set_object(mg.Cylinder(0.06, radiusTop=0.0, radiusBottom=0.03), arrow)
+            o[f"polygon/{i}"].set_object(edge, on_top(c["support polygon"]))
+        arrow = mg.MeshLambertMaterial(color=c["push, while it acts"])
+        o["push/shaft"].set_object(mg.Cylinder(1.0, 0.02), arrow)
+        o["push/head"].set_object(mg.Cylinder(0.1, radiusTop=0.0, radiusBottom=0.05), arrow)
         length, width = self.sole_size_m
         for k in range(2):
-            o[f"landing/{k}"].set_object(mg.Box([length, width, 0.002]), on_top(0x7768AE, 0.4))
+            o[f"landing/{k}"].set_object(mg.Box([length, width, 0.002]),
+                                         on_top(c["planned landing"], 0.5))
         for node in ("push/shaft", "push/head"):
             o[node].set_property("visible", False)
+        # Meshcat's own grid is drawn as 20 m lines, which a browser drops where they pass
+        # behind the camera (the grid then stops short of the robot): this one is made of
+        # cell-long segments, and moves with the robot a metre at a time
+        self.vis["/Grid"].set_property("visible", False)
+        o["ground"].set_object(mg.LineSegments(mg.PointsGeometry(_grid_segments()),
+                                               mg.LineBasicMaterial(color=0x8A8A8A)))
 
     def footprint(self, index: int, pose_xyyaw: np.ndarray) -> None:
         """A footprint (sole outline) at (x, y, yaw) (m, rad)."""
         length, width = self.sole_size_m
         node = self.vis[OVERLAY]["footprints"][str(index)]
         node.set_object(mg.Box([length, width, 0.003]),
-                        mg.MeshLambertMaterial(color=0x333333, opacity=0.3, transparent=True,
-                                               depthTest=False))
+                        mg.MeshLambertMaterial(color=COLOUR["where a foot landed"], opacity=0.35,
+                                               transparent=True, depthTest=False))
         x, y, yaw = pose_xyyaw
         T = _translation(np.array([x, y, 0.0015]))
         T[:3, :3] = pin.rpy.rpyToMatrix(0.0, 0.0, yaw)
@@ -223,9 +241,10 @@ class SceneDrawer:
         # the view follows the robot: the world (robot, overlays, grid) moves under the camera,
         # which keeps looking at Meshcat's origin (its orbit target cannot be moved)
         follow = _translation(np.r_[-f.com[:2], -LOOK_AT_HEIGHT_M])
-        for node in (vis, vis["/Grid"], vis["/Axes"]):
+        for node in (vis, vis["/Axes"]):
             node.set_transform(follow)
         o = vis[OVERLAY]
+        o["ground"].set_transform(_translation(np.r_[np.round(f.com[:2]), 0.0]))
         o["com"].set_transform(_translation(f.com))
         o["com_ground"].set_transform(_ground_disc(f.com[:2], 0.002))
         for name, zmp, z in (("zmp_des", f.zmp_des, 0.003), ("zmp_meas", f.zmp_meas, 0.004)):
@@ -263,10 +282,12 @@ class SceneDrawer:
         if animated:  # every footprint exists from the start; each shows from its touchdown
             for i in range(self.footprints_drawn):
                 _visible(o["footprints"][str(i)], i < len(f.footprints), animated)
+        self.hud.show(f.time_s, None if vis is self.vis else vis, animated)
 
     def animation(self, frames: list[_Frame], rate_hz: float) -> Animation:
         """``frames`` as a Meshcat animation at ``rate_hz`` frames per second."""
         anim = Animation(default_framerate=rate_hz)
+        self.hud.reset_animation()
         if frames:
             for i, pose in enumerate(frames[-1].footprints):
                 self.footprint(i, pose)
@@ -277,10 +298,10 @@ class SceneDrawer:
         return anim
 
 
-def _draw_live(spec: RobotSpec, zmq_url: str, frames, ready) -> None:
+def _draw_live(spec: RobotSpec, zmq_url: str, scene: dict, frames, ready) -> None:
     """The drawing process: draws each frame it receives until it receives ``None``."""
     try:
-        drawer = SceneDrawer(spec, zmq_url)
+        drawer = SceneDrawer(spec, zmq_url, **scene)
     finally:
         ready.set()
     while (frame := frames.get()) is not None:
@@ -301,10 +322,14 @@ class RunViewer:
         record: keep the drawn frames; :meth:`save_html` writes them as an animation.
         rate_hz: frames per second of simulated time (30-60 Hz is smooth).
         push_height_m: height of the push's point of application (m).
+        title: the legend's first line (the scenario's name; default the robot's).
+        duration_s: the run's duration, for the timeline (none without it).
+        pushes: the run's pushes, shaded on the timeline.
     """
 
     def __init__(self, robot: RobotModel, zmq_url: str, live: bool = True, record: bool = False,
-                 rate_hz: float = 30.0, push_height_m: float = 1.14):
+                 rate_hz: float = 30.0, push_height_m: float = 1.14, title: str = "",
+                 duration_s: float | None = None, pushes: tuple[TimedPush, ...] = ()):
         if not 1.0 <= rate_hz <= 120.0:
             raise ViewerError(f"viewer rate_hz must be within 1-120, got {rate_hz!r}")
         self.robot, self.zmq_url = robot, zmq_url
@@ -312,6 +337,7 @@ class RunViewer:
         self.period_s = 1.0 / rate_hz
         self.rate_hz = rate_hz
         self.push_height_m = push_height_m
+        self._scene = {"title": title, "duration_s": duration_s, "pushes": tuple(pushes)}
         self._data = robot.model.createData()
         self._corner_frames = [list(foot.corners) for foot in robot.feet]
         self._push_frame = robot.frame_id(robot.spec.push_body)
@@ -327,7 +353,8 @@ class RunViewer:
             self._queue = ctx.Queue(maxsize=2)
             ready = ctx.Event()
             self._process = ctx.Process(target=_draw_live, daemon=True,
-                                        args=(robot.spec, zmq_url, self._queue, ready))
+                                        args=(robot.spec, zmq_url, self._scene, self._queue,
+                                              ready))
             self._process.start()
             if not ready.wait(timeout=60.0) or not self._process.is_alive():
                 self.close()
@@ -414,7 +441,7 @@ class RunViewer:
         if path.suffix.lower() not in (".html", ".htm"):
             raise ViewerError(f"a recording is an HTML file: {str(path)!r} does not end in .html")
         self.close()
-        drawer = SceneDrawer(self.robot.spec, self.zmq_url)
+        drawer = SceneDrawer(self.robot.spec, self.zmq_url, **self._scene)
         drawer.vis.set_animation(drawer.animation(self.frames, self.rate_hz), play=True,
                                  repetitions=1)
         html = drawer.vis.static_html()
@@ -425,6 +452,17 @@ class RunViewer:
 
 _X_TO_Y = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # maps y onto x
 _Y_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # cylinder axis y -> z
+
+
+def _grid_segments(half_m: float = GROUND_HALF_M, cell_m: float = GROUND_CELL_M) -> np.ndarray:
+    """(3, 2 n) end points of the ground grid's segments, one per cell edge (m)."""
+    ticks = np.arange(-half_m, half_m + 1e-9, cell_m)
+    a, b = ticks[:-1], ticks[1:]
+    points = []
+    for t in ticks:
+        for lo, hi in zip(a, b):
+            points += [(t, lo, 0.0), (t, hi, 0.0), (lo, t, 0.0), (hi, t, 0.0)]
+    return np.array(points, dtype=np.float32).T
 
 
 def _ground_disc(xy: np.ndarray, z: float) -> np.ndarray:
