@@ -51,7 +51,7 @@ def test_the_gait_generator_is_numpy_and_casadi_only():
 
 
 @pytest.mark.parametrize("library, allowed", [("mujoco", "wbc/sim"),
-                                              ("meshcat", "wbc/app/viewer.py")])
+                                              ("meshcat", "wbc/app/viewer/")])
 def test_only_one_place_imports_each_outside_library(library, allowed):
     found = _offending("wbc", (library,))
     assert {path for path in found if not path.startswith(allowed)} == set()

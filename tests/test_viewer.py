@@ -21,7 +21,7 @@ from wbc.app.cli import main
 from wbc.app.runner import run_scenario
 from wbc.app.scenario import apply_overrides, load_scenario
 from wbc.app.viewer import MeshcatServer, RunViewer, SceneDrawer, ViewerError
-from wbc.app.viewer_hud import HUD_PATH, Hud, TimedPush
+from wbc.app.viewer.hud import HUD_PATH, Hud, TimedPush
 from wbc.control.robot_model import RobotModel
 from wbc.sim import Simulator, VideoError, VideoRecorder
 

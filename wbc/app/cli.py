@@ -285,7 +285,7 @@ def _check_output_paths(args: argparse.Namespace, scenario) -> None:
 def _start_viewer(args: argparse.Namespace, scenario, out_dir: Path):
     """A Meshcat server (a child process, its output in ``out_dir``) and a viewer on it."""
     from wbc.app.viewer import MeshcatServer, RunViewer
-    from wbc.app.viewer_hud import TimedPush
+    from wbc.app.viewer.hud import TimedPush
     from wbc.control.robot_model import RobotModel
 
     server = MeshcatServer(out_dir / "meshcat-server.log")

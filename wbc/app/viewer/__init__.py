@@ -7,14 +7,15 @@ drawn the same way, nothing here is specific to ``biped130``), with the run's ov
 CoM and its ground projection, the desired and measured ZMP, the support polygon, the push as
 an arrow while it acts, the planned landing points and the footprints where the feet actually
 landed, on a ground grid; a legend, a clock and the run's timeline stay in the view's corners
-(:mod:`wbc.app.viewer_hud`).
+(:mod:`wbc.app.viewer.hud`).
 
 The viewer reads the rows the runner logs (one per tick) and draws one in every
 ``1 / rate_hz`` s of simulated time, so drawing never runs every tick. The Meshcat server runs
 as a child process whose output goes to a file: a server left to write into a pipe nobody
 reads stops answering after a while.
 
-This module and :mod:`wbc.app.viewer_hud` are the only ones that import Meshcat.
+This package (the scene here, the display in :mod:`wbc.app.viewer.hud`) is the only one that
+imports Meshcat.
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ from pinocchio.visualize import MeshcatVisualizer
 from scipy.spatial import ConvexHull, QhullError
 
 from models import RobotSpec
-from wbc.app.viewer_hud import LEGEND, Hud, TimedPush
+from wbc.app.viewer.hud import LEGEND, Hud, TimedPush
 from wbc.control.robot_model import RobotModel
 from wbc.control.small_math import yaw_of
 from wbc.errors import ConfigError

@@ -7,8 +7,7 @@ or zooms it. The clock shows the simulated time to 0.1 s: a plane per digit and 
 or hidden, so that a recorded animation can key it like any other property (a texture cannot
 be keyed). The timeline is the run's duration with its pushes shaded and a cursor at now.
 
-Used by :class:`wbc.app.viewer.SceneDrawer`; with :mod:`wbc.app.viewer`, the only modules that
-import Meshcat.
+Used by :class:`wbc.app.viewer.SceneDrawer`.
 """
 
 from __future__ import annotations
