@@ -69,15 +69,16 @@ def test_saturating_push_clips_m_cmpl_and_uses_pendulum_and_flywheel():
     assert result.passed, s["criteria"]
     assert s["split"]["peak_cmpl_saturation"] >= 0.95
     # the ground reaction's centre of pressure goes to the polygon's edge and not beyond
-    # (the corners keep f_min each), whatever M_cmpl's share of the planned bound
+    # (the contact wrench cones), whatever M_cmpl's share of the planned bound
     assert 0.9 < s["split"]["peak_cop_edge_fraction"] <= 1.0
     fz = log["contact_force_world"][:, :, 2].sum(axis=1)
     inside = (log["cop_cmd"] >= log["support_box"][:, 0] - 1e-9) & (
         log["cop_cmd"] <= log["support_box"][:, 1] + 1e-9)
     assert np.all(inside[fz > 20.0])
-    # while M_cmpl sits at the polygon's bound (corners at f_min), it stays clipped there and
-    # the remainder of M_stab is carried by the pendulum and flywheel parts
-    at_bound = (log["m_cmpl"][:, 0] >= 0.95 * log["cmpl_upper"][:, 0]) & (log["active_unilateral"] > 0)
+    # while M_cmpl sits at the polygon's bound (the centre of pressure at the sole's edge: a
+    # contact row active), it stays clipped there and the remainder of M_stab is carried by
+    # the pendulum and flywheel parts
+    at_bound = (log["m_cmpl"][:, 0] >= 0.95 * log["cmpl_upper"][:, 0]) & (log["active_contact"] > 0)
     assert at_bound.sum() > 50
     weight = 49.9 * 9.81
     edge = 0.13 - log["zmp_des"][at_bound, 0]  # toe edge ahead of the desired ZMP

@@ -16,8 +16,13 @@ def test_the_papers_50_n_push_leaves_the_cyclic_gait_for_at_most_two_steps():
     assert result.passed, result.summary["criteria"]
 
 
-def test_a_150_n_push_moves_the_landing_point_and_the_gait_returns_to_the_cyclic_one():
-    result = _run("push.force_n=150")
+def test_a_170_n_push_moves_the_landing_point_and_the_gait_returns_to_the_cyclic_one():
+    """From about 150 N the searches move the pushed step's landing back (below it they only
+    lengthen its single support to the 700 ms limit). The sum of the step's landing changes
+    by push force, measured with the contact wrench QP: 140 N +85 mm, 145 N +38, 150 N -5,
+    155 N -128, 160 N -205, 170 N -385 (the corner-force QP before it: +65, +12, -92, -155,
+    -246, -422 mm). 170 N is clear of that edge."""
+    result = _run("push.force_n=170")
     s = result.summary
     assert result.passed, s["criteria"]
     changes = s["walking"]["step_changes"]

@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
-"""Each constraint block against an independent computation, and property tests: whatever a
-QP built from the blocks returns satisfies them."""
+"""The limits' blocks against brute force, and the solvers on hard contact QPs: corner forces
+of a foot set under friction pyramids, a yaw-moment bound and a force floor, built here in
+numpy (the QPs hypothesis and the closed loop found hard for ProxQP and OSQP)."""
 
 import numpy as np
 import pytest
@@ -11,69 +12,6 @@ from wbc.control.qp import blocks
 from wbc.control.qp.solvers import ProxQpSolver, QpProblem, available_solvers, make_solver
 
 TOL = 1e-6
-
-
-def _cone_ok(f, n, mu):
-    fn = f @ n
-    ft = f - fn * n
-    return fn >= -1e-9 and np.linalg.norm(ft) <= mu * fn + 1e-9
-
-
-@given(st.floats(0.1, 1.5), st.lists(st.floats(-1, 1), min_size=3, max_size=3),
-       st.lists(st.floats(-100, 100), min_size=3, max_size=3))
-def test_friction_pyramid_is_inside_the_cone(mu, normal, force):
-    n = np.array(normal) + np.array([0.0, 0.0, 1.5])  # keep it roughly upward and non-zero
-    n /= np.linalg.norm(n)
-    c, _lo, up = blocks.friction_pyramid(mu, n[None])
-    f = np.array(force)
-    inside_pyramid = np.all(c @ f <= up + 1e-12)
-    if inside_pyramid:
-        # the pyramid is inscribed in a cone of mu * sqrt(2) and contains the one of mu / sqrt(2)
-        assert _cone_ok(f, n, mu * np.sqrt(2) + 1e-9)
-    fn = f @ n
-    if fn > 0 and np.linalg.norm(f - fn * n) < mu / np.sqrt(2) * fn - 1e-9:  # strictly inside
-        assert inside_pyramid
-
-
-def test_tangent_basis_is_orthonormal():
-    rng = np.random.default_rng(0)
-    for _ in range(20):
-        n = rng.normal(size=3)
-        t1, t2 = blocks.tangent_basis(n)
-        basis = np.array([n / np.linalg.norm(n), t1, t2])
-        np.testing.assert_allclose(basis @ basis.T, np.eye(3), atol=1e-12)
-
-
-def test_cop_moment_rows_equal_the_moment_about_the_zmp():
-    rng = np.random.default_rng(1)
-    pts = np.c_[rng.uniform(-0.2, 0.2, (8, 2)), np.zeros(8)]
-    f = np.c_[rng.normal(size=(8, 2)) * 10, rng.uniform(5, 100, 8)]
-    z = np.array([0.03, -0.02, 0.0])
-    moment = sum(np.cross(p - z, fi) for p, fi in zip(pts, f))
-    rows = blocks.cop_moment_rows(pts, z)
-    np.testing.assert_allclose(rows @ f.ravel(), [-moment[1], moment[0]], atol=1e-12)
-    # in ZMP convention it is f_z times the centre-of-pressure shift
-    cop = (pts[:, :2].T @ f[:, 2]) / f[:, 2].sum()
-    np.testing.assert_allclose(rows @ f.ravel(), f[:, 2].sum() * (cop - z[:2]), atol=1e-10)
-
-
-def test_yaw_rows_match_cross_product():
-    rng = np.random.default_rng(2)
-    pts = np.c_[rng.uniform(-0.1, 0.1, (4, 2)), np.zeros(4)]
-    center = np.array([0.01, 0.02, 0.0])
-    f = rng.normal(size=(4, 3)) * 20
-    c, _, _ = blocks.yaw_moment_rows(pts, center, 0.05)
-    yaw = sum(np.cross(p - center, fi)[2] for p, fi in zip(pts, f))
-    np.testing.assert_allclose(c @ f.ravel(), [yaw - 0.05 * f[:, 2].sum(),
-                                               -yaw - 0.05 * f[:, 2].sum()], atol=1e-12)
-
-
-def test_normal_force_bounds_and_inactive_contacts():
-    lo, up = blocks.normal_force_bounds(5.0, 3, active=np.array([True, False, True]))
-    assert lo[2] == 5.0 and lo[8] == 5.0
-    assert np.all(lo[3:6] == 0) and np.all(up[3:6] == 0)
-    with pytest.raises(ValueError, match="-1"):
-        blocks.normal_force_bounds(-1.0, 2)
 
 
 @given(st.floats(-2, 2), st.floats(-5, 5))
@@ -97,25 +35,31 @@ def test_joint_limit_bounds_keep_a_joint_in_range(q, dq):
         assert abs(dq + a * horizon) <= dq_max + 1e-9
 
 
-def test_torque_rows_recover_the_torques():
-    rng = np.random.default_rng(3)
-    nv, k = 10, 2
-    m = rng.normal(size=(nv, nv))
-    m = m @ m.T + nv * np.eye(nv)
-    h = rng.normal(size=nv)
-    jc = rng.normal(size=(3 * k, nv))
-    qdd, f = rng.normal(size=nv), rng.normal(size=3 * k)
-    tau = (m @ qdd + h - jc.T @ f)[6:]
-    c, lo, up = blocks.torque_limit_rows(m[6:], h[6:], jc[:, 6:], np.full(nv - 6, 100.0))
-    np.testing.assert_allclose(c @ np.r_[qdd, f] + h[6:], tau, atol=1e-12)
-    np.testing.assert_allclose(up - lo, 200.0)
+def _corner_rows(points, mu, gamma_m):
+    """``C f <= 0``: each corner's friction pyramid ``|f_x|, |f_y| <= mu f_z`` and the set's
+    yaw moment about its centre within ``gamma_m`` times the normal force."""
+    k = len(points)
+    rows = []
+    for i in range(k):
+        for t in (0, 1):
+            for sign in (1.0, -1.0):
+                row = np.zeros(3 * k)
+                row[3 * i + t], row[3 * i + 2] = sign, -mu
+                rows.append(row)
+    center = points.mean(axis=0)
+    yaw, fz = np.zeros(3 * k), np.zeros(3 * k)
+    for i, p in enumerate(points):
+        r = p - center
+        yaw[3 * i:3 * i + 2] = [-r[1], r[0]]
+        fz[3 * i + 2] = 1.0
+    rows += [yaw - gamma_m * fz, -yaw - gamma_m * fz]
+    return np.array(rows)
 
 
 def _contact_qp(points, mu, f_min, wrench_target, weights=1.0):
     """A QP over the corner forces of a foot set: track a desired net force and moment (about
-    the origin) in least squares, under the friction, unilateral and yaw blocks."""
+    the origin) in least squares, under the friction, yaw and force-floor rows."""
     k = points.shape[0]
-    # net wrench map: [sum f; sum p x f]
     g_map = np.zeros((6, 3 * k))
     for i, p in enumerate(points):
         g_map[:3, 3 * i : 3 * i + 3] = np.eye(3)
@@ -123,11 +67,10 @@ def _contact_qp(points, mu, f_min, wrench_target, weights=1.0):
                                                  [-p[1], p[0], 0]])
     H = g_map.T @ g_map * weights + 1e-3 * np.eye(3 * k)
     g = -g_map.T @ wrench_target * weights
-    c1, l1, u1 = blocks.friction_pyramid(mu, np.tile([0, 0, 1.0], (k, 1)))
-    c2, l2, u2 = blocks.yaw_moment_rows(points, points.mean(axis=0), 0.02)
-    lb, ub = blocks.normal_force_bounds(f_min, k)
-    return QpProblem(H, g, np.zeros((0, 3 * k)), np.zeros(0), np.vstack([c1, c2]),
-                     np.r_[l1, l2], np.r_[u1, u2], lb, ub)
+    C = _corner_rows(points, mu, 0.02)
+    lb = np.tile([-np.inf, -np.inf, f_min], k)
+    return QpProblem(H, g, np.zeros((0, 3 * k)), np.zeros(0), C, np.full(len(C), -np.inf),
+                     np.zeros(len(C)), lb, np.full(3 * k, np.inf))
 
 
 SOLVERS = available_solvers()

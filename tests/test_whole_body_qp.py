@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: Apache-2.0
-"""The assembled whole-body QP: dynamics consistency, constraint satisfaction at random states,
-agreement between solvers on recorded ticks, and a closed-form case end to end."""
+"""The whole-body QP: the reduced QP (equalities eliminated) against the full one built
+independently in numpy, dynamics consistency with Pinocchio's RNEA, the contact cones at the
+solution, agreement between solvers on recorded ticks, flight, and a closed-form case."""
 
-import contextlib
+import copy
 import dataclasses
 
 import numpy as np
@@ -11,11 +12,12 @@ import pytest
 from conftest import balance_loop
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.optimize import linprog
 
 from gait.step_plan import MoveCommand
 from wbc.control.controller import BalanceController
 from wbc.control.dynamics import RobotDynamics
-from wbc.control.qp.formulation import QpWeights, WholeBodyQp, recover_torques
+from wbc.control.qp.formulation import QpWeights, WholeBodyQp
 from wbc.control.qp.solvers import available_solvers, make_solver
 from wbc.control.stabilizer import WHEEL_FROM_LDOT
 from wbc.sim.push import Push
@@ -25,32 +27,17 @@ SOLVERS = available_solvers()
 
 @dataclasses.dataclass
 class Tick:
-    """A recorded tick: the state, the QP and the numbers its constraints were built from."""
+    """A recorded tick: the state, the QP object as the controller left it, its problem."""
 
     q: np.ndarray
     v: np.ndarray
+    qp: WholeBodyQp
     problem: object
-    layout: object
-    mass_matrix: np.ndarray
-    bias: np.ndarray
-    contact_jacobian: np.ndarray
-    contact_points: np.ndarray
-    contact_active: np.ndarray
-    zmp_des: np.ndarray
-    cmpl_feedback: np.ndarray
-    torque_max: np.ndarray
-    mu: float
-    f_min_n: float
 
 
 def _snapshot(ctrl: BalanceController) -> Tick:
-    dyn = ctrl.dynamics
-    return Tick(ctrl.report.est_q.copy(), ctrl.report.est_v.copy(), ctrl.last_problem.copy(),
-                ctrl.qp.layout, dyn.mass_matrix.copy(), dyn.bias.copy(),
-                dyn.corner_jacobian.copy(), dyn.corner_points.copy(),
-                ctrl.qp.bounds["unilateral"].ub[2::3] > 0.0, ctrl.zmp_des.copy(),
-                ctrl.report.cmpl_feedback.copy(), ctrl.torque_max.copy(), ctrl.p.mu,
-                ctrl.p.f_min_n)
+    qp = copy.deepcopy(ctrl.qp)
+    return Tick(ctrl.report.est_q.copy(), ctrl.report.est_v.copy(), qp, qp.problem().copy())
 
 
 @pytest.fixture(scope="module")
@@ -63,14 +50,13 @@ def recorded(spec, robot):
         if i % 25 == 0:
             ticks.append(_snapshot(ctrl))
         sim.step(cmd.torque_nm)
-    # and ticks of single support while walking in place: one foot's forces fixed at zero
     sim, ctrl = balance_loop(spec, robot)
     ctrl.start_walking(MoveCommand(step_s=0.5, double_support_s=0.1))
     for i in range(1100):
         cmd = ctrl.compute(sim.measure())
         if i >= 850 and i % 50 == 0:
             tick = _snapshot(ctrl)
-            assert not tick.contact_active.all()
+            assert not tick.qp.contact.all()
             ticks.append(tick)
         sim.step(cmd.torque_nm)
     return ticks
@@ -78,194 +64,198 @@ def recorded(spec, robot):
 
 @pytest.fixture(scope="module")
 def paused(spec, robot):
-    """A controller stopped after a tick of a pushed stand, its QP objects as it left them."""
+    """A controller stopped after a tick of a pushed stand."""
     _, ctrl = balance_loop(spec, robot, (Push(force_n=60.0, start_s=0.05, duration_s=0.1),), 120)
     return ctrl
 
 
-@contextlib.contextmanager
-def restored(qp: WholeBodyQp):
-    """The QP as it is; what the caller writes into it is undone afterwards."""
-    arrays = [qp.A, qp.b, qp.C, qp.l, qp.u, qp.Q, qp.r, qp.lb, qp.ub]
-    saved = [a.copy() for a in arrays]
-    mu = qp.inequalities["friction"].mu
-    try:
-        yield qp
-    finally:
-        for a, s in zip(arrays, saved):
-            np.copyto(a, s)
-        qp.inequalities["friction"].mu = mu
+def _reference_solver():
+    return make_solver("daqp" if "daqp" in SOLVERS else "proxqp")
 
 
-def _torques(t: Tick, x: np.ndarray) -> np.ndarray:
-    return recover_torques(t.mass_matrix, t.bias, t.contact_jacobian, t.layout, x)
+def test_the_reduced_qp_is_the_full_qp_with_its_equalities_eliminated(recorded):
+    """The full QP (every foot's wrench, the split's moments, the 10 equalities; built in
+    numpy) solved by two solvers that take equalities, against the reduced QP's solution
+    mapped back; and the reduced cost equal to the full one along the map."""
+    for t in recorded:
+        full, lay = t.qp.full_problem()
+        y = _reference_solver().solve(t.problem).x
+        sol = t.qp.expand(y)
+        x = np.r_[sol.qdd, sol.wrench.ravel(), sol.split]
+        np.testing.assert_allclose(full.A @ x, full.b, atol=1e-7 * max(1.0, np.abs(full.b).max()))
+        for name in ("proxqp", "daqp"):
+            if name in SOLVERS:
+                x_full = make_solver(name).solve(full).x
+                np.testing.assert_allclose(x, x_full, atol=2e-5 * max(1.0, np.abs(x).max()))
+        # cost along the map x = T y + t: 1/2 y'Hy + g'y equals the full cost less a constant
+        rng = np.random.default_rng(0)
+        y1, y2 = y + rng.normal(size=y.size), y - rng.normal(size=y.size)
+        xs = []
+        for yy in (y1, y2):
+            s = t.qp.expand(yy)
+            xs.append(np.r_[s.qdd, s.wrench.ravel(), s.split])
+        def full_cost(xx):
+            return 0.5 * xx @ full.H @ xx + full.g @ xx
+        def reduced_cost(yy):
+            return 0.5 * yy @ t.problem.H @ yy + t.problem.g @ yy
+        assert (reduced_cost(y1) - reduced_cost(y2)) == pytest.approx(
+            full_cost(xs[0]) - full_cost(xs[1]), rel=1e-8)
 
 
 def test_recovered_torques_reproduce_rnea(robot, recorded):
     model, data = robot.model, robot.model.createData()
-    solver = make_solver("proxqp")
     for t in recorded:
-        x = solver.solve(t.problem).x
-        tau = _torques(t, x)
-        qdd, f = x[t.layout.qdd], x[t.layout.f]
-        rnea = pin.rnea(model, data, t.q, t.v, qdd).copy()
+        sol = t.qp.expand(_reference_solver().solve(t.problem).x)
+        rnea = pin.rnea(model, data, t.q, t.v, sol.qdd).copy()
         rnea[6:] += np.asarray(model.damping)[6:] * t.v[6:]
-        expected = rnea - t.contact_jacobian.T @ f
-        np.testing.assert_allclose(tau, expected[6:], atol=1e-8 * max(1.0, np.abs(expected).max()))
-        # and the floating base is unactuated
-        assert np.abs(expected[:6]).max() < 1e-6 * max(1.0, np.abs(rnea).max())
+        expected = rnea - t.qp.Jc.T @ sol.wrench.ravel()
+        np.testing.assert_allclose(sol.tau, expected[6:], atol=1e-8 * max(1.0, np.abs(expected).max()))
+        assert np.abs(expected[:6]).max() < 1e-6 * max(1.0, np.abs(rnea).max())  # unactuated
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_every_solver_returns_the_same_solution(recorded, solver):
-    # against another solver (an active-set one, where it is not the one under test)
-    reference = make_solver("daqp" if "daqp" in SOLVERS and solver != "daqp" else "proxqp")
+    reference = make_solver("proxqp" if solver == "daqp" else "daqp" if "daqp" in SOLVERS
+                            else "proxqp")
     other = make_solver(solver)
     for t in recorded:
-        x_ref = reference.solve(t.problem).x
+        y_ref = reference.solve(t.problem).x
         result = other.solve(t.problem)
         assert result.ok, result.status
-        np.testing.assert_allclose(result.x, x_ref, atol=1e-5 * max(1.0, np.abs(x_ref).max()))
+        np.testing.assert_allclose(result.x, y_ref, atol=1e-5 * max(1.0, np.abs(y_ref).max()))
+
+
+def _realizable_by_corners(qp: WholeBodyQp, k: int, wrench_world: np.ndarray) -> bool:
+    """Whether corner forces in their friction pyramids, each at least f_min, realize the
+    foot's wrench (a linear program over the corners, in the sole frame)."""
+    rot = qp.sole_rot[k]
+    w = np.r_[rot.T @ wrench_world[:3], rot.T @ wrench_world[3:]]
+    corners = qp.sole_corners_m[k]
+    n = 3 * len(corners)
+    A = np.zeros((6, n))
+    rows = []
+    for i, c in enumerate(corners):
+        A[:3, 3 * i:3 * i + 3] = np.eye(3)
+        A[3:, 3 * i:3 * i + 3] = [[0, -c[2], c[1]], [c[2], 0, -c[0]], [-c[1], c[0], 0]]
+        for t in (0, 1):
+            for s in (1, -1):
+                row = np.zeros(n)
+                row[3 * i + t], row[3 * i + 2] = s, -qp.mu
+                rows.append(row)
+    res = linprog(np.zeros(n), A_ub=np.array(rows), b_ub=np.full(len(rows), 1e-7), A_eq=A,
+                  b_eq=w, bounds=[(None, None)] * n, method="highs")
+    return res.status == 0
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
-def test_solutions_satisfy_friction_unilateral_polygon_and_torque_bounds(recorded, solver):
+def test_solutions_are_wrenches_the_corners_can_make_within_the_torque_limits(recorded, solver):
     s = make_solver(solver)
     for t in recorded:
-        lay = t.layout
-        x = s.solve(t.problem).x
-        f = x[lay.f].reshape(-1, 3)
-        assert np.all(f[t.contact_active, 2] >= t.f_min_n - 1e-6)
-        np.testing.assert_allclose(f[~t.contact_active], 0.0, atol=1e-8)  # a foot in the air
-        assert np.all(np.abs(f[:, :2]) <= t.mu * f[:, 2:3] + 1e-6)
-        assert np.all(np.abs(_torques(t, x)) <= t.torque_max + 1e-6)
-        # the ZMP-convention moment of the forces is M_cmpl (plus the feedback correction)
-        cop_rows = (t.contact_points[:, :2] - t.zmp_des[:2]).T
-        np.testing.assert_allclose(cop_rows @ f[:, 2], x[lay.m_cmpl] + t.cmpl_feedback,
-                                   atol=1e-6)
+        sol = t.qp.expand(s.solve(t.problem).x)
+        for k in range(t.qp.n_feet):
+            if t.qp.contact[k]:
+                assert _realizable_by_corners(t.qp, k, sol.wrench[k])
+                assert sol.wrench[k, 2] >= t.qp.f_min_n * 4 - 1e-6
+                assert abs(sol.wrench[k, 5]) <= t.qp.gamma_m * sol.wrench[k, 2] + 1e-6
+            else:
+                np.testing.assert_array_equal(sol.wrench[k], 0.0)  # a foot in the air
+        assert np.all(np.abs(sol.tau) <= t.qp.tau_max + 1e-6)
 
 
 @settings(max_examples=20, deadline=None)
 @given(seed=st.integers(0, 10_000), scale=st.floats(0.0, 1.0))
-def test_qp_at_random_states_respects_its_bounds(paused, seed, scale):
-    """Perturb a tick's numbers (targets, friction, the force floor, M_stab) at random
-    through the tasks' and constraints' own updates; any solution of the resulting QP still
-    meets friction, unilateral, polygon and torque bounds."""
-    with restored(paused.qp) as qp:
-        _perturbed_qp_respects_its_bounds(paused, qp, np.random.default_rng(seed), scale)
-
-
-def _perturbed_qp_respects_its_bounds(paused, qp, rng, scale):
+def test_qp_at_random_states_respects_its_constraints(paused, seed, scale):
+    """Perturb a tick's numbers (targets, friction, M_stab) at random through the tasks' and
+    constraints' own updates; any solution still has wrenches the corners can make and
+    torques within their limits."""
+    qp = copy.deepcopy(paused.qp)
+    rng = np.random.default_rng(seed)
     dyn = paused.dynamics
-    mu, f_min = float(rng.uniform(0.3, 1.0)), float(rng.uniform(0.0, 10.0))
     qp.tasks["split"].update(paused.report.m_stab + scale * rng.normal(size=2) * 80.0)
-    feet = qp.tasks["feet"]
-    feet.r += scale * rng.normal(size=feet.n_rows)
+    qp.tasks["feet"].target[:] += scale * rng.normal(size=qp.tasks["feet"].n_rows)
     qp.tasks["upper_body"].update(dyn.upper_body_jacobian, dyn.upper_body_drift,
                                   scale * rng.normal(size=3) * 5.0)
-    qp.tasks["posture"].update(scale * rng.normal(size=qp.tasks["posture"].n_rows) * 5.0)
-    qp.set_friction(mu)
-    qp.bounds["unilateral"].update(f_min, np.ones(8, bool))
+    qp.tasks["posture"].update(scale * rng.normal(size=qp.nv - 6) * 5.0)
+    qp.set_friction(float(rng.uniform(0.3, 1.0)))
     result = make_solver("proxqp").solve(qp.problem())
     assert result.ok, result.status
-    x, lay = result.x, qp.layout
-    f = x[lay.f].reshape(-1, 3)
-    assert np.all(f[:, 2] >= f_min - 1e-6)
-    assert np.all(np.abs(f[:, :2]) <= mu * f[:, 2:3] + 1e-6)
-    tau = recover_torques(dyn.mass_matrix, dyn.bias, dyn.corner_jacobian, lay, x)
-    assert np.all(np.abs(tau) <= paused.torque_max + 1e-6)
-    points = dyn.corner_points
-    cop = points[:, :2].T @ f[:, 2] / f[:, 2].sum()
-    assert np.all(cop >= points[:, :2].min(axis=0) - 1e-9)
-    assert np.all(cop <= points[:, :2].max(axis=0) + 1e-9)
+    sol = qp.expand(result.x)
+    for k in range(qp.n_feet):
+        assert _realizable_by_corners(qp, k, sol.wrench[k])
+    assert np.all(np.abs(sol.tau) <= qp.tau_max + 1e-6)
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
-def test_in_flight_no_corner_carries_force_and_the_momentum_follows_gravity(paused, solver):
-    """The QP of a robot in the air (every corner of both feet inactive, as in a running
-    flight): every corner force is zero, and the centroidal momentum rate is gravity's, -m g
-    linear and zero angular, to the solver's tolerance, whatever the split asks for."""
+def test_in_flight_no_foot_carries_a_wrench_and_the_momentum_follows_gravity(paused, solver):
+    """Both feet in the air: no wrench, no ground moment, and the centroidal momentum rate
+    is gravity's, whatever the split asks for."""
+    qp = copy.deepcopy(paused.qp)
     dyn = paused.dynamics
-    with restored(paused.qp) as qp:
-        qp.bounds["unilateral"].update(paused.p.f_min_n, np.zeros(8, bool))
-        # in the air the sensors' moment feedback has nothing to correct
-        qp.equalities["ground_moment"].update(dyn.corner_points, paused.zmp_des, np.zeros(2))
-        qp.tasks["split"].update(np.array([30.0, -20.0]))  # a moment the ground cannot give
-        result = make_solver(solver).solve(qp.problem())
+    qp.set_state(dyn.mass_matrix, dyn.bias, dyn.foot_jacobian, np.zeros(2, bool),
+                 dyn.foot_rotation, dyn.foot_position, paused.zmp_des, np.zeros(2))
+    qp.tasks["split"].update(np.array([30.0, -20.0]))  # a moment the ground cannot give
+    result = make_solver(solver).solve(qp.problem())
     assert result.ok, result.status
-    x, lay = result.x, paused.qp.layout
-    np.testing.assert_allclose(x[lay.f], 0.0, atol=1e-7)
-    np.testing.assert_allclose(x[lay.m_cmpl], 0.0, atol=1e-6)  # no ground moment
-    rate = dyn.centroidal_map @ x[lay.qdd] + dyn.centroidal_drift
+    sol = qp.expand(result.x)
+    np.testing.assert_array_equal(sol.wrench, 0.0)
+    np.testing.assert_allclose(sol.m_cmpl, 0.0, atol=1e-9)
+    rate = dyn.centroidal_map @ sol.qdd + dyn.centroidal_drift
     weight = paused.mass * 9.81
     np.testing.assert_allclose(rate[:3], [0.0, 0.0, -weight], atol=1e-6 * weight)
     np.testing.assert_allclose(rate[3:], 0.0, atol=1e-5)
 
 
-def _rigid_box_qp(m_stab, zmp_des, feedback=(0.0, 0.0), hard_contacts=True,
-                  m_cmpl_bounds=(-np.inf, np.inf)):
-    """A floating rigid box (no joints) on four corners, its state and Jacobians by hand,
-    written into the QP's tasks and constraints as the controller writes its own."""
+def _rigid_box_qp(m_stab, zmp_des, feedback=(0.0, 0.0), m_cmpl_bounds=None, rigid=True):
+    """A floating rigid box (no joints) standing on its bottom face, its state and Jacobian by
+    hand, written into the QP as the controller writes its own; ``rigid``: its contact task
+    weighs so much that the box stands as on a hard contact."""
     mass, inertia, height = 10.0, np.diag([0.2, 0.3, 0.4]), 0.5
     com = np.array([0.0, 0.0, height])
     corners = np.array([[0.1, 0.05, 0], [0.1, -0.05, 0], [-0.1, 0.05, 0], [-0.1, -0.05, 0.0]])
-    jc = np.zeros((12, 6))
-    for i, p in enumerate(corners):
-        jc[3 * i : 3 * i + 3, :3] = np.eye(3)
-        jc[3 * i : 3 * i + 3, 3:] = -pin.skew(p - com)
+    # the sole centre at the origin below the CoM: [v_p; w] = [v_c - (p - c) x w; w]
+    jac = np.zeros((6, 6))
+    jac[:3, :3] = np.eye(3)
+    jac[:3, 3:] = pin.skew(np.zeros(3) - com)
+    jac[3:, 3:] = np.eye(3)
     mass_matrix = np.zeros((6, 6))
     mass_matrix[:3, :3] = mass * np.eye(3)
     mass_matrix[3:, 3:] = inertia
     bias = np.array([0, 0, mass * 9.81, 0, 0, 0])
-    qp = WholeBodyQp(6, [slice(0, 4)], 0.7, QpWeights(), hard_contacts=hard_contacts)
-    zero3, zero6 = np.zeros(3), np.zeros(6)
-    qp.equalities["dynamics"].update(mass_matrix, bias, jc.T)
-    feet = qp.equalities["stance_feet"] if hard_contacts else qp.tasks["feet"]
-    feet.update(np.eye(6), zero6, zero6)
-    qp.equalities["ground_moment"].update(corners, np.asarray(zmp_des, float),
-                                          np.asarray(feedback, float))
-    qp.equalities["flywheel"].update(WHEEL_FROM_LDOT @ mass_matrix[3:], zero3[:2])
-    qp.inequalities["yaw_moment"].update(corners, [np.zeros(3)], 0.05)
-    qp.inequalities["torque"].update(mass_matrix, bias, jc.T, np.zeros(0))
-    qp.inequalities["flywheel_range"].update(mass_matrix[3:5], np.zeros(2), np.full(2, -1e3),
-                                             np.full(2, 1e3))
-    qp.bounds["joint"].update(np.zeros(0), np.zeros(0))
-    qp.bounds["unilateral"].update(0.0, np.ones(4, bool))
-    qp.bounds["pendulum"].update(-1e3, 1e3)
-    qp.bounds["ground_moment_limit"].update(*m_cmpl_bounds)
+    qp = WholeBodyQp(6, [corners], 0.7, QpWeights(), f_min_n=0.0, gamma_m=0.05)
+    qp.set_state(mass_matrix, bias, jac, np.ones(1, bool), np.eye(3)[None], np.zeros((1, 3)),
+                 np.asarray(zmp_des, float), np.asarray(feedback, float))
+    qp.set_flywheel(WHEEL_FROM_LDOT @ mass_matrix[3:], np.zeros(2))
+    qp.tasks["feet"].update(jac, np.zeros(6), np.zeros(6))
+    qp.tasks["feet"].set_weight(1e9 if rigid else QpWeights.contact)  # rigid: it cannot move
+    qp.constraints["flywheel_range"].update(mass_matrix[3:5], np.zeros(2), np.full(2, -1e3),
+                                            np.full(2, 1e3))
+    qp.constraints["pendulum"].update(np.full(2, -1e3), np.full(2, 1e3))
+    if m_cmpl_bounds is not None:
+        qp.constraints["ground_moment_limit"].update(*m_cmpl_bounds)
     qp.tasks["split"].update(np.asarray(m_stab, float))
-    qp.tasks["pendulum_ref"].update(np.zeros(2))
-    qp.tasks["flywheel_ref"].update(np.zeros((2, 6)), np.zeros(2), np.zeros(2))
     qp.tasks["com_height"].update(mass_matrix[2:3], np.zeros(1), np.zeros(1))
     qp.tasks["yaw_momentum"].update(mass_matrix[5:6], np.zeros(1), np.zeros(1))
-    qp.tasks["upper_body"].update(np.c_[np.zeros((3, 3)), np.eye(3)], zero3, zero3)
-    qp.tasks["posture"].update(np.zeros(0))
-    return qp, mass, corners, com
+    qp.tasks["upper_body"].update(np.c_[np.zeros((3, 3)), np.eye(3)], np.zeros(3), np.zeros(3))
+    return qp, mass, com
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_closed_form_rigid_box(solver):
-    """A box at rest: the forces are fixed by statics (CoP under the CoM, min-norm spread),
-    so M_cmpl = m g (c - z) - delta exactly, the flywheel part is zero, and the pendulum part
-    is the weighted remainder W_s (M_stab - M_cmpl) / (W_s + w_p)."""
+    """A box at rest: its wrench is fixed by statics (the CoP under the CoM), so M_cmpl = m g
+    (c - z) - delta exactly, the flywheel part is zero, and the pendulum part is the weighted
+    remainder W_s (M_stab - M_cmpl) / (W_s + w_p)."""
     w = QpWeights()
     m_stab, zmp, delta = np.array([3.0, -2.0]), np.array([0.02, -0.01]), np.array([0.5, 0.2])
-    qp, mass, corners, com = _rigid_box_qp(m_stab, zmp, delta)
-    lay = qp.layout
-    x = make_solver(solver).solve(qp.problem()).x
+    qp, mass, com = _rigid_box_qp(m_stab, zmp, delta)
+    sol = qp.expand(make_solver(solver).solve(qp.problem()).x)
     weight = mass * 9.81
     m_cmpl = weight * (com[:2] - zmp) - delta
-    np.testing.assert_allclose(x[lay.m_cmpl], m_cmpl, atol=1e-5)
-    np.testing.assert_allclose(x[lay.m_wheel], 0.0, atol=1e-5)
-    np.testing.assert_allclose(x[lay.m_pend], w.split * (m_stab - m_cmpl) / (w.split + w.pend_ref),
-                               atol=1e-5)
-    # min-norm vertical forces with the CoP under the CoM: f = P^T (P P^T)^-1 [W, W cx, W cy]
-    p = np.vstack([np.ones(4), corners[:, 0], corners[:, 1]])
-    fz = p.T @ np.linalg.solve(p @ p.T, weight * np.array([1.0, com[0], com[1]]))
-    f = x[lay.f].reshape(-1, 3)
-    np.testing.assert_allclose(f[:, 2], fz, atol=1e-4)
-    np.testing.assert_allclose(f[:, :2], 0.0, atol=1e-4)
-    np.testing.assert_allclose(x[lay.qdd], 0.0, atol=1e-6)
+    np.testing.assert_allclose(sol.m_cmpl, m_cmpl, atol=1e-4)
+    np.testing.assert_allclose(sol.m_wheel, 0.0, atol=1e-4)
+    np.testing.assert_allclose(sol.m_pend, w.split * (m_stab - m_cmpl) / (w.split + w.pend_ref),
+                               atol=1e-4)
+    np.testing.assert_allclose(sol.wrench[0], [0, 0, weight, 0, 0, 0], atol=1e-3)
+    np.testing.assert_allclose(sol.qdd, 0.0, atol=1e-6)
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
@@ -273,48 +263,47 @@ def test_a_ground_reaction_moment_limit_bounds_m_cmpl(solver):
     """The paper's Fig. 14 limit: with M_cmpl bounded tighter than statics needs, the QP puts
     M_cmpl on the bound (the box then accelerates) and the dynamics still hold."""
     m_stab, zmp, delta = np.array([3.0, -2.0]), np.array([0.02, -0.01]), np.array([0.5, 0.2])
-    # the box is its own stance foot: a soft contact task lets it accelerate
-    qp, mass, _corners, com = _rigid_box_qp(m_stab, zmp, delta, hard_contacts=False,
-                                            m_cmpl_bounds=(-1.0, 1.0))
-    free = mass * 9.81 * (com[:2] - zmp) - delta            # (-2.46, 0.78) Nm unbounded
-    problem, lay = qp.problem(), qp.layout
-    x = make_solver(solver).solve(problem).x
+    qp, mass, com = _rigid_box_qp(m_stab, zmp, delta, m_cmpl_bounds=(np.full(2, -1.0),
+                                                                     np.full(2, 1.0)), rigid=False)
+    free = mass * 9.81 * (com[:2] - zmp) - delta  # (-2.46, 0.78) Nm unbounded
+    y = make_solver(solver).solve(qp.problem()).x
+    sol = qp.expand(y)
     assert free[0] < -1.0
-    assert x[lay.m_cmpl][0] == pytest.approx(-1.0, abs=1e-4)  # on its bound
-    assert abs(x[lay.m_cmpl][1]) <= 1.0 + 1e-6
-    np.testing.assert_allclose(problem.A @ x, problem.b, atol=1e-6)
-    assert abs(x[lay.qdd][4]) > 1e-3  # the box pitches: the moment is not made by the ground
-    assert qp.bounds["ground_moment_limit"].active(x)
+    assert sol.m_cmpl[0] == pytest.approx(-1.0, abs=1e-4)  # on its bound
+    assert abs(sol.m_cmpl[1]) <= 1.0 + 1e-6
+    full, _ = qp.full_problem()
+    x = np.r_[sol.qdd, sol.wrench.ravel(), sol.split]
+    np.testing.assert_allclose(full.A @ x, full.b, atol=1e-6)
+    assert abs(sol.qdd[4]) > 1e-3  # the box pitches: the moment is not made by the ground
+    assert qp.active_limits(y)["ground_moment_limit"]
 
 
 def test_a_reused_qp_follows_a_new_friction_coefficient(paused):
-    """The controller keeps one WholeBodyQp; its friction rows follow a new coefficient."""
-    with restored(paused.qp) as qp:
-        qp.set_friction(0.05)
-        qp.tasks["split"].update(paused.report.m_stab + np.array([60.0, 0.0]))
-        x = make_solver("daqp" if "daqp" in SOLVERS else "proxqp").solve(qp.problem()).x
-    f = x[qp.layout.f].reshape(-1, 3)
-    assert np.all(np.abs(f[:, :2]) <= 0.05 * f[:, 2:3] + 1e-6)
+    qp = copy.deepcopy(paused.qp)
+    qp.set_friction(0.05)
+    qp.tasks["split"].update(paused.report.m_stab + np.array([60.0, 0.0]))
+    sol = qp.expand(_reference_solver().solve(qp.problem()).x)
+    for k in range(qp.n_feet):
+        assert _realizable_by_corners(qp, k, sol.wrench[k])
+        force = qp.sole_rot[k].T @ sol.wrench[k, :3]  # the pyramid's axes: the sole's
+        assert np.all(np.abs(force[:2]) <= 0.05 * force[2] + 1e-6)
+        assert np.abs(force[:2]).max() > 0.04 * force[2]  # and the push made it matter
 
 
-def test_the_cost_is_the_sum_of_the_tasks(paused):
-    """H and g from the stacked rows equal the sum over tasks of w |J x - b|^2, task by task,
-    and every task's rows are where its name says."""
-    qp = paused.qp
-    problem = qp.problem().copy()
-    rng = np.random.default_rng(5)
-    x = rng.normal(size=qp.layout.n)
-    cost = 0.5 * x @ problem.H @ x + problem.g @ x
-    zero = np.zeros_like(x)
-    by_task = sum(t.cost(x) - t.cost(zero) for t in qp.tasks.values())
-    assert cost == pytest.approx(by_task, rel=1e-9)
-    assert {"split", "feet", "posture", "upper_body"} <= set(qp.tasks)
-    assert np.shares_memory(qp.tasks["feet"].Q, qp.Q)
-    # the active limits read in one pass agree with each object's own test
-    x_solved = make_solver("proxqp").solve(problem).x
-    active = qp.active_limits(x_solved)
-    for name, c in {**qp.inequalities, **qp.bounds}.items():
-        assert active[name] == c.active(x_solved), name
+def test_the_active_limits_say_which_rows_are_at_their_bounds(paused):
+    qp = copy.deepcopy(paused.qp)
+    problem = qp.problem()
+    y = _reference_solver().solve(problem).x
+    active = qp.active_limits(y)
+    assert set(active) == set(qp.limit_names)
+    cy = problem.C @ y
+    at_limit = np.minimum(cy - problem.l, problem.u - cy) <= 1e-4
+    assert active["contact"] == bool(at_limit[:2 * qp.cone_rows.shape[1]].any())
+    # a posture target far out of reach puts a joint on its acceleration bound
+    qp.tasks["posture"].update(np.full(qp.nv - 6, 1e6))
+    qp.tasks["posture"].weight[:] = 1e3
+    y = _reference_solver().solve(qp.problem()).x
+    assert qp.active_limits(y)["joint"]
 
 
 def _leg_joints(model, ankle_frame: int) -> list[int]:
@@ -352,7 +341,6 @@ def test_flywheel_without_a_swinging_leg_is_exact(robot):
     h = 1e-6
     rate = (rest_momentum(pin.integrate(model, q, v * h)) - rest_momentum(q)) / h
     np.testing.assert_allclose(fly_drift, rate, atol=1e-4)
-    # the massless-leg copy: the rest's momentum about its own CoM c', moved to the CoM c
     massless = pin.Model(model)
     for joint in leg:
         massless.inertias[joint] = pin.Inertia.Zero()
@@ -393,13 +381,11 @@ def test_one_pass_dynamics_match_pinocchio_algorithms_one_by_one(robot):
     corners = [c for foot in robot.feet for c in foot.corners]
     np.testing.assert_allclose(dynamics.corner_points,
                                [data.oMf[c].translation for c in corners], atol=1e-12)
-    np.testing.assert_allclose(
-        dynamics.corner_jacobian,
-        np.vstack([pin.getFrameJacobian(model, data, c, lwa)[:3] for c in corners]), atol=1e-12)
     for k, foot in enumerate(robot.feet):
         rows = slice(6 * k, 6 * k + 6)
         np.testing.assert_allclose(dynamics.foot_jacobian[rows],
                                    pin.getFrameJacobian(model, data, foot.sole_center, lwa))
+        np.testing.assert_allclose(dynamics.foot_rotation[k], data.oMf[foot.sole_center].rotation)
         np.testing.assert_allclose(
             dynamics.foot_drift[rows],
             pin.getFrameClassicalAcceleration(model, data, foot.sole_center, lwa).vector,

@@ -34,7 +34,7 @@ from wbc.control.dynamics import RobotDynamics
 from wbc.control.estimator import KinematicInertialEstimator, tilt_of
 from wbc.control.measurement import Command, ForceTorque, Measurement
 from wbc.control.qp import blocks
-from wbc.control.qp.formulation import QpWeights, WholeBodyQp, recover_torques
+from wbc.control.qp.formulation import QpWeights, WholeBodyQp
 from wbc.control.qp.solvers import QpProblem, make_solver
 from wbc.control.report import TickReport
 from wbc.control.robot_model import RobotModel
@@ -94,14 +94,19 @@ def _feet_width(feet: np.ndarray) -> float:
     return abs(float((feet[0, :2] - feet[1, :2]) @ (-math.sin(yaw), math.cos(yaw))))
 
 
-def _centre_of_pressure(corner_points: np.ndarray, corner_forces: np.ndarray) -> np.ndarray:
-    """The centre of pressure (world x, y, m) of corner forces (N, x y z per corner) at
-    ``corner_points`` on the ground; NaN without a vertical force."""
-    fz = corner_forces.reshape(-1, 3)[:, 2]
+def _centre_of_pressure(sole_position: np.ndarray, wrench: np.ndarray) -> np.ndarray:
+    """The centre of pressure (world x, y, m) on the ground of the feet's wrenches (nf, 6:
+    force, moment at the sole centres ``sole_position``, world axes); NaN without a vertical
+    force."""
+    fz = wrench[:, 2]
     total = float(fz.sum())
     if total < 1e-6:
         return np.full(2, np.nan)
-    return corner_points[:, :2].T @ fz / total
+    # the moment about the ground point (x, y, 0) vanishes: tau + (p - c) x f = 0 in x and y
+    p = sole_position
+    mx = float(np.sum(wrench[:, 3] + p[:, 1] * fz - p[:, 2] * wrench[:, 1]))
+    my = float(np.sum(wrench[:, 4] + p[:, 2] * wrench[:, 0] - p[:, 0] * fz))
+    return np.array([-my / total, mx / total])
 
 
 def _flat_pose(pose: pin.SE3) -> pin.SE3:
@@ -173,11 +178,13 @@ class BalanceController:
         free_legs = {j for foot in robot.spec.feet for j in foot.leg_joints
                      if j != foot.hip_yaw_joint}
         legs = np.array([j in free_legs for j in robot.joint_names])
-        self.qp = WholeBodyQp(robot.nv, self._corner_rows, params.mu, self.weights,
+        self.qp = WholeBodyQp(robot.nv, self.dynamics.sole_corners, params.mu, self.weights,
+                              f_min_n=params.f_min_n, gamma_m=params.yaw_gamma_m,
                               leg_joints=legs)
+        self.qp.constraints["torque"].update(self.torque_max)
         # the model pendulum's part within friction; none with ground reaction control only
         pend_bound = self._pend_limit if params.model_zmp else np.zeros(2)
-        self.qp.bounds["pendulum"].update(-pend_bound, pend_bound)
+        self.qp.constraints["pendulum"].update(-pend_bound, pend_bound)
         self._foot_acc = np.zeros(6 * len(robot.feet))
         self._target_pos = np.zeros((len(robot.feet), 3))
         self.last_problem: QpProblem | None = None
@@ -516,10 +523,11 @@ class BalanceController:
         t4 = time.perf_counter()
         result = self.solver.solve(problem)
         t5 = time.perf_counter()
-        dyn, lay = self.dynamics, self.qp.layout
+        dyn = self.dynamics
         failed = not result.ok
         if not failed:
-            tau = recover_torques(dyn.mass_matrix, dyn.bias, dyn.corner_jacobian, lay, result.x)
+            solution = self.qp.expand(result.x)
+            tau = solution.tau
             if not math.isfinite(float(tau.sum())):
                 failed, result.status = True, "non-finite torques"
         m_virtual = None
@@ -540,9 +548,9 @@ class BalanceController:
             self._failed_streak = 0
             tau = clamp(tau, -self.torque_max, self.torque_max)
             self._good_tau = tau
-            x = result.x
-            m_cmpl, m_pend, m_wheel = x[lay.m_cmpl], x[lay.m_pend], x[lay.m_wheel]
-            cop_cmd = _centre_of_pressure(dyn.corner_points, x[lay.f])
+            m_cmpl, m_pend = solution.m_cmpl.copy(), solution.m_pend.copy()
+            m_wheel = solution.m_wheel.copy()
+            cop_cmd = _centre_of_pressure(dyn.foot_position, solution.wrench)
             if self.p.model_zmp and ref.phase == "stand":
                 self.pendulum.step(m_pend, self.dt)
             elif self.p.model_zmp:
@@ -551,8 +559,9 @@ class BalanceController:
                 m_virtual = m_pend
             self._m_cmpl_cmd = m_cmpl
             if self.p.bush and self.p.bush_compensation:  # only the bush compensation needs it
-                self._store_foot_wrench_des(x[lay.f].reshape(-1, 3))
-            active = self.qp.active_limits(x)
+                self._foot_force_des[:] = solution.wrench[:, :3]
+                self._foot_moment_des[:] = solution.wrench[:, 3:5]
+            active = self.qp.active_limits(result.x)
         t6 = time.perf_counter()
         gait_step = ref.step_index + self._step_offset  # before a handover moves the offset
         self.gait.step(m_virtual)
@@ -672,17 +681,6 @@ class BalanceController:
         tau = p.fallback_kp_nm_rad * q_err - p.fallback_kd_nms_rad * meas.joint_vel_rad_s
         return clamp(np.nan_to_num(tau), -self.torque_max, self.torque_max)
 
-    def _store_foot_wrench_des(self, forces: np.ndarray) -> None:
-        """Each foot's desired force and (roll, pitch) moment about its sole centre, for the
-        bush compensation of the next tick."""
-        dyn = self.dynamics
-        for k, rows in enumerate(self._corner_rows):
-            f = forces[rows]
-            arm = dyn.corner_points[rows] - dyn.foot_pose[k].translation
-            self._foot_force_des[k] = f.sum(axis=0)
-            self._foot_moment_des[k] = (arm[:, 1] @ f[:, 2] - arm[:, 2] @ f[:, 1],
-                                        arm[:, 2] @ f[:, 0] - arm[:, 0] @ f[:, 2])
-
     def _measured_moment(self, meas: Measurement) -> tuple[np.ndarray, np.ndarray]:
         """Ground-reaction moment about the desired ZMP (ZMP convention) and the measured
         ZMP, from the two six-axis sensors (Sec. V). Plain floats: 3-vectors cost numpy more
@@ -711,12 +709,9 @@ class BalanceController:
         self._write_feet(ref, contact)
         tilt, ub_rate, ub_acc_des = self._write_upper_body(ref)
         split = self._write_split(ref, tilt, ub_rate, ub_acc_des, meas)
-        tasks, cons = qp.tasks, qp.inequalities
-        m, h, jc_t = dyn.mass_matrix, dyn.bias, dyn.corner_jacobian.T
-        qp.equalities["dynamics"].update(m, h, jc_t)
-        cons["torque"].update(m, h, jc_t, self.torque_max)
-        cons["yaw_moment"].update(dyn.corner_points, dyn.foot_position, p.yaw_gamma_m)
-        qp.bounds["unilateral"].update(p.f_min_n, self._corner_active)
+        tasks = qp.tasks
+        qp.set_state(dyn.mass_matrix, dyn.bias, dyn.foot_jacobian, contact, dyn.foot_rotation,
+                     dyn.foot_position, self.zmp_des, self._cmpl_feedback)
         ag, drift = dyn.centroidal_map, dyn.centroidal_drift
         com_z_acc = (ref.com_acc_m_s2[2] + p.com_height_kp * (self.com_ref[2] - dyn.com[2])
                      + p.com_height_kd * (ref.com_vel_m_s[2] - dyn.com_vel[2]))
@@ -725,7 +720,7 @@ class BalanceController:
         lower, upper = blocks.acceleration_bounds_from_joint_limits(
             q[7:], v[6:], self.q_min, self.q_max, self.dq_max, p.joint_acc_max_rad_s2,
             p.joint_limit_horizon_s)
-        qp.bounds["joint"].update(lower, upper)
+        qp.constraints["joint"].update(lower, upper)
         tasks["posture"].update(p.posture_kp * (self.q_nominal[7:] - q[7:]) - p.posture_kd * v[6:])
         return split
 
@@ -853,8 +848,8 @@ class BalanceController:
         if p.cmpl_limit_m > 0:
             lo_xy = np.maximum(lo_xy, -p.cmpl_limit_m)
             hi_xy = np.minimum(hi_xy, p.cmpl_limit_m)
-            qp.bounds["ground_moment_limit"].update(self._weight_n * lo_xy - 1e-6,
-                                                    self._weight_n * hi_xy + 1e-6)
+            qp.constraints["ground_moment_limit"].update(self._weight_n * lo_xy - 1e-6,
+                                                         self._weight_n * hi_xy + 1e-6)
         cmpl_lower, cmpl_upper = self._weight_n * lo_xy, self._weight_n * hi_xy
 
         # the flywheel: the upper body's return to upright, within its range; its angle is
@@ -879,7 +874,7 @@ class BalanceController:
         pend_limit = self._pend_limit
         if force_ratio is not None and p.model_zmp:
             pend_limit = self._pend_limit * max(force_ratio(), 0.0)
-            qp.bounds["pendulum"].update(-pend_limit, pend_limit)
+            qp.constraints["pendulum"].update(-pend_limit, pend_limit)
         m_pend_stab = self.pendulum.stabilizing_moment()
         split_target = m_stab
         if airborne:
@@ -916,18 +911,17 @@ class BalanceController:
         # (its feet's masses swinging about its CoM, which the desired ZMP already includes)
         wheel_rows = WHEEL_FROM_LDOT @ dyn.centroidal_map[3:6]
         wheel_drift = WHEEL_FROM_LDOT @ (dyn.centroidal_drift[3:6] - ref.angular_momentum_rate_nm)
-        qp.equalities["flywheel"].update(wheel_rows, wheel_drift)
+        qp.set_flywheel(wheel_rows, wheel_drift)
         swinging = [k for k, c in enumerate(self._contact_plan.tolist()) if not c]
         if swinging:
             fly_map, fly_drift = dyn.flywheel_without_legs(swinging)
             fly_rows, fly_rows_drift = WHEEL_FROM_LDOT @ fly_map, WHEEL_FROM_LDOT @ fly_drift
         else:  # the whole body is the flywheel
             fly_rows, fly_rows_drift = wheel_rows, wheel_drift
-        qp.inequalities["flywheel_range"].update(fly_rows, fly_rows_drift, wheel_lo, wheel_hi)
+        qp.constraints["flywheel_range"].update(fly_rows, fly_rows_drift, wheel_lo, wheel_hi)
         qp.tasks["flywheel_ref"].update(fly_rows, fly_rows_drift, wheel_ref)
         qp.tasks["split"].update(split_target)
         qp.tasks["pendulum_ref"].update(pend_ref)
-        qp.equalities["ground_moment"].update(dyn.corner_points, self.zmp_des, self._cmpl_feedback)
         return {"m_stab": m_stab, "predicted": predicted, "m_pend_stab": m_pend_stab,
                 "m_act": m_act, "zmp_meas": zmp_meas, "cmpl_lower": cmpl_lower,
                 "cmpl_upper": cmpl_upper, "support_box": support_box, "x_err": x_err,

@@ -25,36 +25,6 @@ __all__ = ["RobotDynamics"]
 _LWA = pin.LOCAL_WORLD_ALIGNED
 
 
-class _CornerMap:
-    """The (3k, 6) map ``P`` from a sole's spatial velocity (LOCAL_WORLD_ALIGNED at its
-    centre) to its k corners' linear velocities, ``v_i = v - a_i x w = v + [w]x a_i``: the
-    corners' Jacobian is ``P J``. Only the arm entries change with the sole's orientation."""
-
-    def __init__(self, n_corners: int):
-        self.matrix = np.zeros((3 * n_corners, 6))
-        for i in range(n_corners):
-            self.matrix[3 * i : 3 * i + 3, :3] = np.eye(3)
-        # -[a]x in rows 3i..3i+2, columns 3..5: entries (0,1)=a_z, (0,2)=-a_y, (1,0)=-a_z,
-        # (1,2)=a_x, (2,0)=a_y, (2,1)=-a_x
-        rows, cols, self._component, self._sign = [], [], [], []
-        for i in range(n_corners):
-            for (r, c), (comp, sign) in {(0, 1): (2, 1.0), (0, 2): (1, -1.0), (1, 0): (2, -1.0),
-                                         (1, 2): (0, 1.0), (2, 0): (1, 1.0), (2, 1): (0, -1.0)
-                                         }.items():
-                rows.append(3 * i + r)
-                cols.append(3 + c)
-                self._component.append(3 * i + comp)
-                self._sign.append(sign)
-        self._flat = np.ravel_multi_index((rows, cols), self.matrix.shape)
-        self._component = np.array(self._component)
-        self._sign = np.array(self._sign)
-
-    def update(self, arms: np.ndarray) -> np.ndarray:
-        """``P`` for the corners' arms (k, 3) from the sole centre (world axes)."""
-        self.matrix.flat[self._flat] = arms.ravel()[self._component] * self._sign
-        return self.matrix
-
-
 class RobotDynamics:
     """See the module docstring.
 
@@ -69,10 +39,11 @@ class RobotDynamics:
         centroidal_map: (6, nv) A_g, [linear; angular] momentum about the CoM.
         centroidal_drift: (6,) the rate of the centroidal momentum at zero joint acceleration.
         com, com_vel: (3,) centre of mass (m) and its velocity (m/s).
-        corner_points: (k, 3) sole corner positions, foot by foot (m).
-        corner_jacobian: (3k, nv) their linear Jacobians.
+        corner_points: (k, 3) sole corner positions, foot by foot (m): the support polygon.
+        sole_corners: per foot, (k_f, 3) its corners in its sole frame (constant).
         foot_pose: the sole centres' placements (``pin.SE3``, one per foot).
-        foot_position: (n, 3) the sole centres' positions.
+        foot_position, foot_rotation: (n, 3) and (n, 3, 3) the sole centres' positions and
+            orientations.
         foot_jacobian, foot_drift, foot_velocity: (6n, nv), (6n,), (6n,) the sole centres'
             Jacobians, classical accelerations at zero joint acceleration and velocities,
             [linear; angular] per foot.
@@ -98,7 +69,6 @@ class RobotDynamics:
         self._corner_offsets = [
             np.array([data.oMf[fid].actInv(data.oMf[c]).translation for c in foot.corners])
             for fid, foot in zip(self._sole_centers, robot.feet)]
-        self._corner_maps = [_CornerMap(o.shape[0]) for o in self._corner_offsets]
         self._corner_rows = []
         start = 0
         for offsets in self._corner_offsets:
@@ -110,12 +80,12 @@ class RobotDynamics:
         self._leg_v = [robot.leg_velocity_indices(k) for k in range(len(robot.feet))]
         nv, n_feet, k = model.nv, len(robot.feet), start
         self.corner_points = np.zeros((k, 3))
-        self.corner_jacobian = np.zeros((3 * k, nv))
         self.foot_jacobian = np.zeros((6 * n_feet, nv))
         self.foot_drift = np.zeros(6 * n_feet)
         self.foot_velocity = np.zeros(6 * n_feet)
         self.foot_pose: list[pin.SE3] = [pin.SE3.Identity() for _ in range(n_feet)]
         self.foot_position = np.zeros((n_feet, 3))
+        self.foot_rotation = np.zeros((n_feet, 3, 3))
         self.ft_sensor_pose: list[pin.SE3] = [pin.SE3.Identity() for _ in range(n_feet)]
         self.bias = np.zeros(nv)
         self.centroidal_drift = np.zeros(6)
@@ -124,6 +94,11 @@ class RobotDynamics:
         self.mass_matrix = self.centroidal_map = self.com = None
         self.upper_body_rotation = self.upper_body_jacobian = None
         self.upper_body_drift = self.upper_body_rate = None
+
+    @property
+    def sole_corners(self) -> list[np.ndarray]:
+        """Per foot, its sole's corners in its sole frame (m)."""
+        return self._corner_offsets
 
     @property
     def corner_rows(self) -> list[slice]:
@@ -147,18 +122,16 @@ class RobotDynamics:
             pose = data.oMf[fid]
             self.foot_pose[k] = pose
             self.foot_position[k] = pose.translation
+            self.foot_rotation[k] = pose.rotation
             self.ft_sensor_pose[k] = data.oMf[sensor]
             jac = pin.getFrameJacobian(model, data, fid, _LWA)
             rows = slice(6 * k, 6 * k + 6)
             self.foot_jacobian[rows] = jac
             self.foot_drift[rows] = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
             self.foot_velocity[rows] = pin.getFrameVelocity(model, data, fid, _LWA).vector
-            # corners: p_i = p + R o_i, J_i = J_lin - [R o_i]x J_ang
-            arm = self._corner_offsets[k] @ pose.rotation.T
-            corners = self._corner_rows[k]
-            self.corner_points[corners] = self.foot_position[k] + arm
-            np.matmul(self._corner_maps[k].update(arm), jac,
-                      out=self.corner_jacobian[3 * corners.start : 3 * corners.stop])
+            # corners: p_i = p + R o_i
+            self.corner_points[self._corner_rows[k]] = (self.foot_position[k]
+                                                        + self._corner_offsets[k] @ pose.rotation.T)
         ub = self.robot.upper_body_frame
         self.upper_body_rotation = data.oMf[ub].rotation
         self.upper_body_jacobian = pin.getFrameJacobian(model, data, ub, _LWA)[3:]

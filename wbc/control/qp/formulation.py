@@ -1,53 +1,64 @@
 # SPDX-License-Identifier: Apache-2.0
-"""The per-tick whole-body QP that realizes the paper's moment split, as tasks and
-constraints that own their rows (:mod:`wbc.control.qp.rows`).
+"""The per-tick whole-body QP that realizes the paper's moment split: tasks and constraints by
+name, the contact as one wrench per foot, the equalities eliminated before the solve.
 
-Variables ``x = [qdd (nv); f (3 per sole corner); m_cmpl (2); m_pend (2); m_wheel (2)]``.
-Joint torques are not variables: they are recovered after the solve from the actuated rows of
-the dynamics, ``tau = M_j qdd + h_j - J_j^T f`` (eliminating them makes the QP 2-5x cheaper).
+Variables ``x = [qdd (nv); w (6 per foot: force, moment at the sole centre, world axes);
+m_cmpl (2); m_pend (2); m_wheel (2)]``. Joint torques are recovered after the solve,
+``tau = M_j qdd + h_j - J_j^T w``.
 
-Equalities (:attr:`WholeBodyQp.equalities`)
-    ``dynamics``: the floating-base rows of ``M qdd + h = J_c^T f`` (6);
-    ``ground_moment``: ``m_cmpl`` is the corner forces' moment about the desired ZMP (Sec.
-    IV-V), less the ground-reaction feedback correction ``delta`` (Sec. V):
-    ``R f - m_cmpl = delta``;
-    ``flywheel``: ``m_wheel`` is the centroidal angular momentum rate (Sec. VI-C);
-    ``stance_feet`` (only with ``hard_contacts``): ``J qdd + Jdot v = a_des`` per foot. By
-    default this is the task ``feet`` of weight ``QpWeights.contact`` (1e4, far above every
-    other), which keeps the QP feasible when a hard push asks for a wrench outside the contact
-    cones - the feet then give way last instead of the solver failing; a swinging foot's rows
-    weigh ``QpWeights.swing`` instead.
-Inequalities
-    ``friction`` (pyramids per corner), ``yaw_moment`` (per foot), ``torque`` (recovered
-    torques within limits), ``flywheel_range`` (the flywheel moment of the body without its
-    swinging leg within the upper body's angle and rate range).
-Bounds
-    ``joint`` (position and speed limits as acceleration bounds), ``unilateral`` (``f_z >=
-    f_min`` per corner in contact, zero force in the air: the CoP stays in the polygon),
-    ``pendulum`` (the pendulum part within friction), ``ground_moment_limit`` (the paper's
-    reduced moment limit of Fig. 14, when set).
-Tasks (weights in :class:`QpWeights`)
-    ``split`` ``m_cmpl + m_pend + m_wheel = M_stab`` (Eq. 1-2, 5, 11), ``pendulum_ref``,
-    ``flywheel_ref`` (on the flywheel moment without the swinging leg: what a swinging leg
-    adds to ``m_wheel`` is left to the ground rather than cancelled by turning the trunk),
-    ``com_height``, ``yaw_momentum``, ``upper_body``, ``feet``, ``posture`` and the constant
-    ``regularization``.
+Equalities (eliminated: :mod:`wbc.control.qp.reduced`)
+    the floating base's dynamics; ``m_cmpl = R w - delta``, the wrenches' moment about the
+    desired ZMP less the ground-reaction feedback correction of Sec. V; ``m_wheel`` the
+    centroidal angular momentum rate (Sec. VI-C).
+Constraints (:attr:`WholeBodyQp.constraints`)
+    ``contact``: each supporting sole's contact wrench cone (Caron et al. 2015: friction, the
+    centre of pressure within the sole, the yaw moment; :mod:`wbc.control.qp.contact`), its
+    yaw moment within ``gamma f_z`` and its normal force at least ``f_min`` per corner; a
+    swinging foot has no wrench. ``torque`` (recovered torques within limits),
+    ``flywheel_range`` (the flywheel moment of the body without its swinging leg within the
+    upper body's angle and rate range), ``joint`` (position and speed limits as acceleration
+    bounds), ``pendulum`` (the pendulum part within friction), ``ground_moment_limit`` (the
+    paper's reduced moment limit of Fig. 14, when set).
+Tasks (:attr:`WholeBodyQp.tasks`, weights in :class:`QpWeights`)
+    acceleration tasks ``J qdd = a - Jdot v``: ``flywheel_ref`` (on the flywheel moment
+    without the swinging leg: what a swinging leg adds to ``m_wheel`` is left to the ground),
+    ``com_height``, ``yaw_momentum``, ``upper_body``, ``feet`` (a supporting foot's rows weigh
+    ``QpWeights.contact``, far above every other: the feet give way last instead of the QP
+    failing when a hard push asks for a wrench outside the cones; a swinging foot's
+    ``swing``); ``split`` ``m_cmpl + m_pend + m_wheel = M_stab`` (Eq. 1-2, 5, 11),
+    ``pendulum_ref``, ``posture``; and a constant regularization (the wrenches' that of the
+    least corner forces realizing them, so the two feet share a load as four corners each
+    would).
 
-The controller writes each object's numbers with its ``update`` method and calls
-:meth:`WholeBodyQp.problem`; a test can do the same with numbers of its own.
+The controller writes each object's numbers with its ``update`` method, the tick's rigid-body
+quantities with :meth:`WholeBodyQp.set_state`, and calls :meth:`WholeBodyQp.problem` (the
+reduced QP the solvers see) and :meth:`WholeBodyQp.expand`. :meth:`WholeBodyQp.full_problem`
+builds the same QP before the elimination, in numpy: the reference the tests compare with.
+An acceleration task is added with one line in :meth:`WholeBodyQp.__init__` and one
+``update`` call per tick.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from wbc.control.qp import blocks
-from wbc.control.qp.rows import ACTIVE_TOLERANCE, Bound, Equality, Inequality, Task
+from wbc.control.qp.contact import sole_contact_rows
+from wbc.control.qp.reduced import WRENCH, expand_solution, reduce_qp, reduced_size
 from wbc.control.qp.solvers import QpProblem
 
-__all__ = ["QpLayout", "QpWeights", "WholeBodyQp", "recover_torques"]
+__all__ = ["AccelerationTask", "QpSolution", "QpWeights", "WholeBodyQp", "corner_regularization"]
+
+ACTIVE_TOLERANCE = 1e-4
+"""A constraint is active when it is within this of its limit (its own units)."""
+
+# the split's numbers in the kernel's ``refs`` (see reduce_qp)
+_ZMP, _DELTA, _STAB, _PEND_REF = slice(0, 2), slice(2, 4), slice(4, 6), slice(6, 8)
+_W_SPLIT, _W_PEND, _W_ACC = 8, 9, 10
+_FLY_LO, _FLY_HI, _PEND_LO, _PEND_HI = slice(11, 13), slice(13, 15), slice(15, 17), slice(17, 19)
+_CMPL_ON, _CMPL_LO, _CMPL_HI = 19, slice(20, 22), slice(22, 24)
+_N_REFS = 24
 
 
 @dataclass(frozen=True)
@@ -57,11 +68,9 @@ class QpWeights:
     ``contact`` weighs a supporting foot's rows of the task ``feet``, ``swing`` a swinging
     foot's, ten times less, as much as the moment split: a swing the legs cannot follow (a
     rear foot sent 0.6 m forward in 0.25 s by a second recovery step) lags behind its
-    trajectory instead of the QP lifting the stance foot off the ground to follow it
-    (measured with 1e4: 1.4 kN under the stance foot, then 120 ms with none). With 1e3 the
-    largest push recovered in place from behind rose from 300 to 325 N and standing from 253
-    to 262 N; with 3e2, 337 N in place, but the first step out of a stand lands 100 ms late
-    and the 230 N step-out falls.
+    trajectory instead of the QP lifting the stance foot off the ground to follow it.
+    ``force`` and ``tangential_force`` weigh each sole corner's normal and tangential force of
+    the least corner forces that realize a wrench (:func:`corner_regularization`).
     """
 
     contact: float = 1.0e4
@@ -79,388 +88,410 @@ class QpWeights:
     acceleration: float = 1.0e-6
 
 
-@dataclass(frozen=True)
-class QpLayout:
-    """Where each variable group sits in ``x``."""
-
-    nv: int
-    n_forces: int
-
-    @property
-    def qdd(self) -> slice:
-        return slice(0, self.nv)
-
-    @property
-    def f(self) -> slice:
-        return slice(self.nv, self.nv + self.n_forces)
-
-    @property
-    def m_cmpl(self) -> slice:
-        s = self.nv + self.n_forces
-        return slice(s, s + 2)
-
-    @property
-    def m_pend(self) -> slice:
-        s = self.nv + self.n_forces + 2
-        return slice(s, s + 2)
-
-    @property
-    def m_wheel(self) -> slice:
-        s = self.nv + self.n_forces + 4
-        return slice(s, s + 2)
-
-    @property
-    def n(self) -> int:
-        return self.nv + self.n_forces + 6
+def corner_regularization(corners_m: np.ndarray, normal_weight: float,
+                          tangential_weight: float) -> np.ndarray:
+    """(6, 6) ``B`` with ``w' B w = min sum_i f_i' W f_i`` over the corner forces ``f_i``
+    (weights ``W`` per corner: tangential, tangential, normal) whose wrench at the origin is
+    ``w``: ``B = (A W^-1 A')^-1``, ``A`` the corners' forces-to-wrench map (sole frame)."""
+    corners = np.asarray(corners_m, float).reshape(-1, 3)
+    A = np.zeros((6, 3 * len(corners)))
+    for i, c in enumerate(corners):
+        A[:3, 3 * i:3 * i + 3] = np.eye(3)
+        A[3:, 3 * i:3 * i + 3] = [[0, -c[2], c[1]], [c[2], 0, -c[0]], [-c[1], c[0], 0]]
+    w_inv = np.tile([1.0 / tangential_weight, 1.0 / tangential_weight, 1.0 / normal_weight],
+                    len(corners))
+    return np.linalg.inv((A * w_inv) @ A.T)
 
 
-# -- equalities ---------------------------------------------------------------------------
+class AccelerationTask:
+    """Cost rows ``1/2 w |J qdd - (a - Jdot v)|^2`` on the joint accelerations (the feet, the
+    upper body, the CoM height, the yaw momentum, the flywheel reference): ``J`` and the
+    target are views into the QP's stacked rows, written in place by :meth:`update`."""
 
-class FloatingBaseDynamics(Equality):
-    """The unactuated rows of ``M qdd + h = J_c^T f`` (6 rows)."""
+    def __init__(self, name: str, n_rows: int, weight: float | np.ndarray):
+        self.name, self.n_rows = name, n_rows
+        self._weight = np.broadcast_to(np.asarray(weight, float), (n_rows,)).copy()
+        self.J: np.ndarray | None = None
+        self.target: np.ndarray | None = None
+        self.weight: np.ndarray | None = None
+        self.rows: slice | None = None
 
-    def __init__(self, lay: QpLayout):
-        super().__init__("dynamics", 6)
-        self.lay = lay
+    def bind(self, rows: slice, J: np.ndarray, target: np.ndarray, weight: np.ndarray) -> None:
+        self.rows, self.J, self.target, self.weight = rows, J, target, weight
+        weight[:] = self._weight
 
-    def update(self, mass_matrix: np.ndarray, bias: np.ndarray,
-               contact_jacobian_t: np.ndarray) -> None:
-        """``contact_jacobian_t``: the corners' stacked Jacobian transposed, (nv, 3k)."""
-        self.A[:, self.lay.qdd] = mass_matrix[:6]
-        np.negative(contact_jacobian_t[:6], out=self.A[:, self.lay.f])
-        np.negative(bias[:6], out=self.b)
+    def update(self, jacobian: np.ndarray, drift: np.ndarray, acceleration: np.ndarray) -> None:
+        """``J qdd = acceleration - drift``: ``jacobian`` (rows, nv), ``drift`` the rows'
+        acceleration at ``qdd = 0`` (``Jdot v``)."""
+        self.J[:] = jacobian
+        np.subtract(acceleration, drift, out=self.target)
 
+    def set_weight(self, weight: float | np.ndarray) -> None:
+        """Weigh the rows by ``weight`` (one number or one per row) from the next assembly."""
+        self.weight[:] = weight
 
-class GroundMomentDefinition(Equality):
-    """``M_cmpl`` is the corner forces' moment about the desired ZMP (ZMP convention, Sec.
-    IV-V) less the feedback correction ``delta`` of Sec. V: ``R f - m_cmpl = delta`` (2)."""
-
-    def __init__(self, lay: QpLayout):
-        super().__init__("ground_moment", 2)
-        self.lay = lay
-
-    def setup(self) -> None:
-        self.A[:, self.lay.m_cmpl] = -np.eye(2)
-
-    def update(self, contact_points: np.ndarray, zmp_des: np.ndarray, feedback_nm: np.ndarray
-               ) -> None:
-        """The rows of :func:`blocks.cop_moment_rows`, written in place."""
-        fz = slice(self.lay.nv + 2, self.lay.nv + self.lay.n_forces, 3)
-        self.A[0, fz] = contact_points[:, 0] - zmp_des[0]
-        self.A[1, fz] = contact_points[:, 1] - zmp_des[1]
-        self.b[:] = feedback_nm
+    def cost(self, qdd: np.ndarray) -> float:
+        e = self.J @ qdd - self.target
+        return 0.5 * float(self.weight @ (e * e))
 
 
-class FlywheelDefinition(Equality):
-    """``M_wheel`` is the centroidal angular momentum rate in the ZMP convention (Sec. VI-C),
-    ``W (A_g qdd + Adot_g v) = m_wheel`` (2 rows)."""
+class _Target:
+    """A task on variables that are not joint accelerations (the split, the pendulum's
+    reference) or on the joints one by one (the posture): only its target changes."""
 
-    def __init__(self, lay: QpLayout):
-        super().__init__("flywheel", 2)
-        self.lay = lay
-
-    def setup(self) -> None:
-        self.A[:, self.lay.m_wheel] = -np.eye(2)
-
-    def update(self, rows: np.ndarray, drift: np.ndarray) -> None:
-        """``rows`` (2, nv), ``drift`` (2,): ``W A_g`` and ``W Adot_g v`` for the angular
-        rows of the centroidal map, with ``W`` :data:`wbc.control.stabilizer.WHEEL_FROM_LDOT`
-        (``M_x = dL_y/dt``, ``M_y = -dL_x/dt``)."""
-        self.A[:, self.lay.qdd] = rows
-        np.negative(drift, out=self.b)
-
-
-class StanceFeet(Equality):
-    """Hard stance-foot accelerations ``J qdd = a_des - Jdot v`` (6 rows per foot)."""
-
-    def __init__(self, lay: QpLayout, n_feet: int):
-        super().__init__("stance_feet", 6 * n_feet)
-        self.lay = lay
-
-    def update(self, jacobian: np.ndarray, drift: np.ndarray, acc_des: np.ndarray) -> None:
-        self.A[:, self.lay.qdd] = jacobian
-        self.b[:] = acc_des - drift
-
-
-# -- inequalities -------------------------------------------------------------------------
-
-class FrictionPyramids(Inequality):
-    """Linearized friction cones of flat ground (normals +z), 4 rows per corner."""
-
-    def __init__(self, lay: QpLayout, n_corners: int, mu: float):
-        super().__init__("friction", 4 * n_corners)
-        self.lay, self.n_corners, self.mu = lay, n_corners, mu
-
-    def setup(self) -> None:
-        self.set_mu(self.mu)
-
-    def set_mu(self, mu: float) -> None:
-        c, lo, up = blocks.friction_pyramid(mu, np.tile([0.0, 0.0, 1.0], (self.n_corners, 1)))
-        self.C[:, self.lay.f], self.l[:], self.u[:] = c, lo, up
-        self.mu = mu
-
-
-class YawMoments(Inequality):
-    """``|yaw moment| <= gamma f_z`` per foot about its sole centre (2 rows per foot; the
-    rows of :func:`blocks.yaw_moment_rows`, written for all feet at once)."""
-
-    def __init__(self, lay: QpLayout, corner_rows: list[slice]):
-        super().__init__("yaw_moment", 2 * len(corner_rows))
-        self.lay, self.corner_rows = lay, corner_rows
-
-    def setup(self) -> None:
-        self.l[:], self.u[:] = -np.inf, 0.0
-        self._gamma = None
-
-    def update(self, contact_points: np.ndarray, centers, gamma_m: float) -> None:
-        """``centers``: each foot's sole centre (the point the yaw moment is taken about)."""
-        f0 = self.lay.nv
-        for k, (sl, center) in enumerate(zip(self.corner_rows, centers)):
-            # (r x f)_z = r_x f_y - r_y f_x, for the corners' f_x, f_y (strided columns)
-            arm = contact_points[sl] - center
-            fx = slice(f0 + 3 * sl.start, f0 + 3 * sl.stop, 3)
-            fy = slice(f0 + 3 * sl.start + 1, f0 + 3 * sl.stop, 3)
-            row = self.C[2 * k : 2 * k + 2]
-            np.negative(arm[:, 1], out=row[0, fx])
-            row[0, fy] = arm[:, 0]
-            row[1, fx] = arm[:, 1]
-            np.negative(arm[:, 0], out=row[1, fy])
-            if gamma_m != self._gamma:
-                row[:, f0 + 3 * sl.start + 2 : f0 + 3 * sl.stop : 3] = -gamma_m
-        self._gamma = gamma_m
-
-
-class TorqueLimits(Inequality):
-    """Recovered joint torques within their limits, ``|M_j qdd + h_j - J_j^T f| <= tau_max``."""
-
-    def __init__(self, lay: QpLayout):
-        super().__init__("torque", lay.nv - 6)
-        self.lay = lay
-
-    def update(self, mass_matrix, bias, contact_jacobian_t, torque_max) -> None:
-        """``contact_jacobian_t``: the corners' stacked Jacobian transposed, (nv, 3k)."""
-        lay = self.lay
-        self.C[:, lay.qdd] = mass_matrix[6:]
-        np.negative(contact_jacobian_t[6:], out=self.C[:, lay.f])
-        np.subtract(-torque_max, bias[6:], out=self.l)
-        np.subtract(torque_max, bias[6:], out=self.u)
-
-
-class FlywheelRange(Inequality):
-    """The flywheel moment of the body without its swinging leg (``F qdd + f``) within the
-    upper body's angle and rate range (2 rows)."""
-
-    def __init__(self, lay: QpLayout):
-        super().__init__("flywheel_range", 2)
-        self.lay = lay
-
-    def update(self, rows: np.ndarray, drift: np.ndarray, lower_nm: np.ndarray,
-               upper_nm: np.ndarray) -> None:
-        self.C[:, self.lay.qdd] = rows
-        self.l[:] = lower_nm - drift
-        self.u[:] = upper_nm - drift
-
-
-# -- bounds -------------------------------------------------------------------------------
-
-class UnilateralContacts(Bound):
-    """``f_z >= f_min`` at each corner in contact, no force at a corner in the air."""
-
-    def __init__(self, lay: QpLayout):
-        super().__init__("unilateral", lay.f)
-        self._bounds: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
-
-    def update(self, f_min_n: float, corner_in_contact: np.ndarray) -> None:
-        """The bounds of :func:`blocks.normal_force_bounds` (computed once per force floor
-        and pattern of corners in contact), written in place."""
-        key = (f_min_n, corner_in_contact.tobytes())
-        bounds = self._bounds.get(key)
-        if bounds is None:
-            bounds = self._bounds[key] = blocks.normal_force_bounds(
-                f_min_n, self.n_rows // 3, corner_in_contact)
-        np.copyto(self.lb, bounds[0])
-        np.copyto(self.ub, bounds[1])
-
-
-# -- tasks --------------------------------------------------------------------------------
-
-class SelectionTask(Task):
-    """``x[g_1] + x[g_2] + ... = target`` over groups of variables of one size: rows that
-    only pick variables, so only the target changes per tick. The split ``m_cmpl + m_pend +
-    m_wheel = M_stab`` (Eq. 1-2 and 11), the pendulum reference, the posture (a weight per
-    joint) and the regularization (target zero) are such tasks."""
-
-    constant = True
-
-    def __init__(self, name: str, groups: tuple[slice, ...], weight: float | np.ndarray):
-        super().__init__(name, groups[0].stop - groups[0].start, weight)
-        self.groups = groups
-
-    def setup(self) -> None:
-        for group in self.groups:
-            self.Q[:, group] = np.eye(self.n_rows)
+    def __init__(self, name: str, target: np.ndarray, weight: np.ndarray):
+        self.name, self.target, self.weight = name, target, weight
 
     def update(self, target: np.ndarray) -> None:
-        self.r[:] = target
+        self.target[:] = target
 
 
-class AccelerationTask(Task):
-    """``J qdd = a_des - Jdot v``: a task on the joint accelerations (the flywheel reference,
-    the CoM height, the yaw momentum, the upper body, the feet)."""
+class _Limits:
+    """A pair of limits the controller writes per tick (``update(lower, upper)``)."""
 
-    def __init__(self, name: str, lay: QpLayout, n_rows: int, weight: float):
-        super().__init__(name, n_rows, weight)
-        self.lay = lay
+    def __init__(self, name: str, lower: np.ndarray, upper: np.ndarray):
+        self.name, self.lower, self.upper = name, lower, upper
 
-    def update(self, jacobian: np.ndarray, drift: np.ndarray, target: np.ndarray) -> None:
-        self.Q[:, : self.lay.nv] = jacobian
-        np.subtract(target, drift, out=self.r)
+    def update(self, lower, upper) -> None:
+        self.lower[:], self.upper[:] = lower, upper
 
 
-def _regularization_weights(lay: QpLayout, w: QpWeights) -> np.ndarray:
-    """Small weights on every variable: forces (horizontal ones 10x more, which defines the
-    internal force squeezing the feet the same for every solver), accelerations, and the
-    moments fixed by equalities (keeps the Hessian positive definite for quadprog); none on
-    the pendulum part, which its reference task weighs."""
-    weights = np.full(lay.n, w.acceleration)
-    weights[lay.f] = np.tile([w.tangential_force, w.tangential_force, w.force],
-                             lay.n_forces // 3)
-    weights[lay.m_pend] = 0.0
-    return weights
+class _TorqueLimits:
+    """The recovered torques within ``+-torque_max`` (Nm, per joint)."""
+
+    name = "torque"
+
+    def __init__(self, torque_max: np.ndarray):
+        self.torque_max = torque_max
+
+    def update(self, torque_max: np.ndarray) -> None:
+        self.torque_max[:] = torque_max
 
 
-# -- the QP -------------------------------------------------------------------------------
+class _FlywheelRange(_Limits):
+    def __init__(self, rows: np.ndarray, drift: np.ndarray, lower, upper):
+        super().__init__("flywheel_range", lower, upper)
+        self.F, self.drift = rows, drift
+
+    def update(self, rows, drift, lower, upper) -> None:
+        """``lower <= rows qdd + drift <= upper``: the flywheel moment of the body without
+        its swinging leg (Nm)."""
+        self.F[:], self.drift[:] = rows, drift
+        super().update(lower, upper)
+
+
+class _MomentLimit(_Limits):
+    """The paper's reduced moment limit on ``m_cmpl`` (Fig. 14): off until updated."""
+
+    def __init__(self, refs: np.ndarray):
+        super().__init__("ground_moment_limit", refs[_CMPL_LO], refs[_CMPL_HI])
+        self._refs = refs
+
+    def update(self, lower, upper) -> None:
+        super().update(lower, upper)
+        self._refs[_CMPL_ON] = 1.0
+
+
+@dataclass
+class QpSolution:
+    """A solution mapped back to the full variables: ``qdd`` (nv), ``wrench`` (nf, 6: force,
+    moment at the sole centre, world axes; zero for a foot in the air), the split's
+    ``m_cmpl``, ``m_pend``, ``m_wheel`` (Nm) and the joint torques ``tau`` (nj, Nm)."""
+
+    qdd: np.ndarray
+    wrench: np.ndarray
+    split: np.ndarray = field(repr=False)
+    tau: np.ndarray
+
+    @property
+    def m_cmpl(self) -> np.ndarray:
+        return self.split[0:2]
+
+    @property
+    def m_pend(self) -> np.ndarray:
+        return self.split[2:4]
+
+    @property
+    def m_wheel(self) -> np.ndarray:
+        return self.split[4:6]
+
+
+class _Pattern:
+    """The reduced QP's arrays for one pattern of supporting feet (their sizes differ)."""
+
+    def __init__(self, nv: int, contact: np.ndarray, n_cone_rows: int):
+        n = reduced_size(nv, contact)
+        m = int(contact.sum()) * n_cone_rows + (nv - 6) + 2 + 2
+        self.contact = contact.copy()
+        self.H, self.g = np.zeros((n, n)), np.zeros(n)
+        self.C, self.l, self.u = np.zeros((m, n)), np.zeros(m), np.zeros(m)
+        self.lb, self.ub = np.zeros(n), np.zeros(n)
+        self.K, self.k0 = np.zeros((6, n)), np.zeros(6)
+        self.n_rows = m
+        self.problem: QpProblem | None = None
+
 
 class WholeBodyQp:
-    """The tasks and constraints above, bound to one set of preallocated QP arrays.
-
-    Blocks that do not change between ticks (friction pyramids on flat ground, the constant
-    tasks' Hessian) are written once; the rest is written in place by the objects' ``update``
-    methods. :meth:`problem` returns a :class:`QpProblem` that views these arrays: copy it to
-    keep it past the next tick.
+    """The QP's tasks and constraints (see the module docstring), bound to preallocated
+    arrays.
 
     Args:
-        nv: velocity dimension; corner_rows: each foot's corners (slices into the stacked
-            corners); mu: friction; weights: cost weights;
-        hard_contacts: stance-foot accelerations as equalities rather than a heavy task.
-        leg_joints: (nv - 6,) bool, joints between the base and the feet whose posture
-            weight is ``weights.posture_legs`` (small: the feet and the base already decide
-            them). Default: none.
+        nv: velocity dimension.
+        sole_corners_m: per foot, (k, 3) its sole's corners in its sole frame (m).
+        mu: friction coefficient; f_min_n: the least normal force per sole corner (N);
+        gamma_m: yaw moment per unit normal force (m).
+        weights: cost weights.
+        leg_joints: (nv - 6,) bool, joints between the base and the feet whose posture weight
+            is ``weights.posture_legs`` (the feet and the base already decide them).
 
     Attributes:
-        equalities, inequalities, bounds, tasks: the objects by name (``qp.tasks["feet"]``).
+        tasks, constraints: the objects by name (``qp.tasks["feet"].update(...)``).
     """
 
-    def __init__(self, nv: int, corner_rows: list[slice], mu: float, weights: QpWeights,
-                 hard_contacts: bool = False, leg_joints: np.ndarray | None = None):
-        n_corners = corner_rows[-1].stop
-        self.layout = lay = QpLayout(nv=nv, n_forces=3 * n_corners)
-        self.weights, self.hard_contacts = weights, hard_contacts
-        n, nj, n_feet = lay.n, nv - 6, len(corner_rows)
+    def __init__(self, nv: int, sole_corners_m: list[np.ndarray], mu: float, weights: QpWeights,
+                 f_min_n: float = 3.0, gamma_m: float = 0.02,
+                 leg_joints: np.ndarray | None = None):
+        self.nv, self.n_feet = nv, len(sole_corners_m)
+        nj = nv - 6
+        self.weights = weights
+        self.sole_corners_m = [np.asarray(c, float) for c in sole_corners_m]
+        self.f_min_n, self.gamma_m = f_min_n, gamma_m
+        self.wrench_reg = np.array([corner_regularization(c, weights.force,
+                                                          weights.tangential_force)
+                                    for c in self.sole_corners_m])
+        self.set_friction(mu)
+        nf = self.n_feet
+        accel = [AccelerationTask("flywheel_ref", 2, weights.wheel_ref),
+                 AccelerationTask("com_height", 1, weights.com_height),
+                 AccelerationTask("yaw_momentum", 1, weights.yaw_momentum),
+                 AccelerationTask("upper_body", 3, weights.upper_body),
+                 AccelerationTask("feet", WRENCH * nf, weights.contact)]
+        n_accel = sum(t.n_rows for t in accel)
+        self.Ja, self.ra, self.wa = np.zeros((n_accel, nv)), np.zeros(n_accel), np.zeros(n_accel)
+        start = 0
+        for task in accel:
+            rows = slice(start, start + task.n_rows)
+            task.bind(rows, self.Ja[rows], self.ra[rows], self.wa[rows])
+            start = rows.stop
+        self.refs = np.zeros(_N_REFS)
+        self.refs[_W_SPLIT], self.refs[_W_PEND] = weights.split, weights.pend_ref
+        self.refs[_W_ACC] = weights.acceleration
+        self.refs[_FLY_LO], self.refs[_FLY_HI] = -np.inf, np.inf
+        self.refs[_PEND_LO], self.refs[_PEND_HI] = -np.inf, np.inf
         legs = np.zeros(nj, bool) if leg_joints is None else np.asarray(leg_joints, bool)
         self.posture_weights = np.where(legs, weights.posture_legs, weights.posture)
-        equalities = [FloatingBaseDynamics(lay)]
-        if hard_contacts:
-            equalities.append(StanceFeet(lay, n_feet))
-        equalities += [GroundMomentDefinition(lay), FlywheelDefinition(lay)]
-        inequalities = [FrictionPyramids(lay, n_corners, mu), YawMoments(lay, corner_rows),
-                        TorqueLimits(lay), FlywheelRange(lay)]
-        bounds = [Bound("joint", slice(6, nv)), UnilateralContacts(lay),
-                  Bound("pendulum", lay.m_pend), Bound("ground_moment_limit", lay.m_cmpl)]
-        tasks = [AccelerationTask("flywheel_ref", lay, 2, weights.wheel_ref),
-                 AccelerationTask("com_height", lay, 1, weights.com_height),
-                 AccelerationTask("yaw_momentum", lay, 1, weights.yaw_momentum),
-                 AccelerationTask("upper_body", lay, 3, weights.upper_body)]
-        if not hard_contacts:
-            tasks.append(AccelerationTask("feet", lay, 6 * n_feet, weights.contact))
-        tasks += [SelectionTask("split", (lay.m_cmpl, lay.m_pend, lay.m_wheel), weights.split),
-                  SelectionTask("pendulum_ref", (lay.m_pend,), weights.pend_ref),
-                  SelectionTask("posture", (slice(6, nv),), self.posture_weights),
-                  SelectionTask("regularization", (slice(0, n),),
-                                _regularization_weights(lay, weights))]
-        # tasks whose matrix changes every tick first: only their rows enter H per tick
-        tasks = [t for t in tasks if not t.constant] + [t for t in tasks if t.constant]
+        self.posture_target = np.zeros(nj)
+        self.tasks = {t.name: t for t in accel}
+        self.tasks["split"] = _Target("split", self.refs[_STAB],
+                                      np.full(2, weights.split))
+        self.tasks["pendulum_ref"] = _Target("pendulum_ref", self.refs[_PEND_REF],
+                                             np.full(2, weights.pend_ref))
+        self.tasks["posture"] = _Target("posture", self.posture_target, self.posture_weights)
+        self.WA, self.Wd = np.zeros((2, nv)), np.zeros(2)
+        self.F, self.Fd = np.zeros((2, nv)), np.zeros(2)
+        self.qdd_lo, self.qdd_hi = np.full(nj, -np.inf), np.full(nj, np.inf)
+        self.tau_max = np.full(nj, np.inf)
+        self.constraints = {
+            "joint": _Limits("joint", self.qdd_lo, self.qdd_hi),
+            "torque": _TorqueLimits(self.tau_max),
+            "flywheel_range": _FlywheelRange(self.F, self.Fd, self.refs[_FLY_LO],
+                                             self.refs[_FLY_HI]),
+            "pendulum": _Limits("pendulum", self.refs[_PEND_LO], self.refs[_PEND_HI]),
+            "ground_moment_limit": _MomentLimit(self.refs),
+        }
+        # the tick's rigid-body quantities (set_state)
+        self.M, self.h = np.zeros((nv, nv)), np.zeros(nv)
+        self.Jc = np.zeros((WRENCH * nf, nv))
+        self.contact = np.ones(nf, bool)
+        self.sole_rot = np.tile(np.eye(3), (nf, 1, 1))
+        self.sole_pos = np.zeros((nf, 3))
+        self._patterns: dict[bytes, _Pattern] = {}
+        self._pattern: _Pattern | None = None
+        self._qdd, self._wrench = np.zeros(nv), np.zeros((nf, WRENCH))
+        self._split, self._tau = np.zeros(6), np.zeros(nj)
 
-        self.A, self.b = self._stack(equalities, n, ("A", "b"))
-        self.C, self.l, self.u = self._stack(inequalities, n, ("C", "l", "u"))
-        self.Q, self.r = self._stack(tasks, n, ("Q", "r"))
-        self.task_weights = np.concatenate([t.weight for t in tasks])
-        for task in tasks:  # a task's weight is a view: set_weight reaches the assembly
-            task.weight = self.task_weights[task.rows]
-        self.lb, self.ub = np.full(n, -np.inf), np.full(n, np.inf)
-        for bound in bounds:
-            bound.bind(bound.cols, lb=self.lb[bound.cols], ub=self.ub[bound.cols])
-        self.equalities = {c.name: c for c in equalities}
-        self.inequalities = {c.name: c for c in inequalities}
-        self.bounds = {c.name: c for c in bounds}
-        self.tasks = {t.name: t for t in tasks}
-        # one reduceat per kind over the objects' rows (objects without rows are never active)
-        inequalities = [c for c in inequalities if c.n_rows]
-        bounds = [b for b in bounds if b.n_rows]
-        self._in_starts = np.array([c.rows.start for c in inequalities], int)
-        order = [np.arange(b.cols.start, b.cols.stop) for b in bounds]
-        self._box_order = np.concatenate(order)
-        self._box_starts = np.cumsum([0] + [o.size for o in order[:-1]])
-        self._active_names = [c.name for c in inequalities] + [b.name for b in bounds]
-        self._never_active = dict.fromkeys(
-            (set(self.inequalities) | set(self.bounds)) - set(self._active_names), False)
-        self._n_varying = nv_rows = sum(t.n_rows for t in tasks if not t.constant)
-        constant, w_constant = self.Q[nv_rows:], self.task_weights[nv_rows:]
-        self._h_constant = (constant * w_constant[:, None]).T @ constant
-        self._w_varying = self.task_weights[:nv_rows, None]
-        self._weighted = np.zeros((nv_rows, n))
-        self._wr = np.zeros(self.r.size)
-        self.H, self.g = np.zeros((n, n)), np.zeros(n)
-
-    @staticmethod
-    def _stack(objects, n: int, names: tuple[str, ...]):
-        rows = sum(o.n_rows for o in objects)
-        matrix = np.zeros((rows, n))
-        vectors = [np.zeros(rows) for _ in names[1:]]
-        start = 0
-        for o in objects:
-            sl = slice(start, start + o.n_rows)
-            o.bind(sl, **{names[0]: matrix[sl]}, **{k: v[sl] for k, v in zip(names[1:], vectors)})
-            start += o.n_rows
-        return (matrix, *vectors)
+    # -- per-tick inputs ---------------------------------------------------------------------
 
     def set_friction(self, mu: float) -> None:
-        """Change the friction coefficient of the pyramids."""
-        self.inequalities["friction"].set_mu(mu)
+        """The contact rows for friction coefficient ``mu`` (computed once per value)."""
+        if mu <= 0:
+            raise ValueError(f"friction coefficient must be > 0, got {mu!r}")
+        rows = [sole_contact_rows(c, mu, self.f_min_n * len(c), self.gamma_m)
+                for c in self.sole_corners_m]
+        n_rows = max(r.shape[0] for r, _ in rows)
+        self.cone_rows = np.zeros((self.n_feet, n_rows, WRENCH))
+        self.cone_upper = np.full((self.n_feet, n_rows), np.inf)  # padding: no constraint
+        for k, (r, up) in enumerate(rows):
+            self.cone_rows[k, :len(r)], self.cone_upper[k, :len(up)] = r, up
+        self.mu = mu
+        self._patterns = {}
+
+    def set_state(self, mass_matrix: np.ndarray, bias: np.ndarray, sole_jacobian: np.ndarray,
+                  contact: np.ndarray, sole_rotation: np.ndarray, sole_position: np.ndarray,
+                  zmp_des: np.ndarray, cmpl_feedback: np.ndarray) -> None:
+        """The tick's rigid-body quantities: ``M``, ``h`` (with joint damping), the soles'
+        Jacobians (6 nf, nv), which feet support, the soles' orientations (nf, 3, 3) and
+        centres (nf, 3), the desired ZMP and the Sec. V correction ``delta``."""
+        self.M[:], self.h[:], self.Jc[:] = mass_matrix, bias, sole_jacobian
+        self.contact[:], self.sole_rot[:], self.sole_pos[:] = contact, sole_rotation, sole_position
+        self.refs[_ZMP], self.refs[_DELTA] = zmp_des[:2], cmpl_feedback
+
+    def set_flywheel(self, rows: np.ndarray, drift: np.ndarray) -> None:
+        """``m_wheel = rows qdd + drift`` (2, nv), (2,): the centroidal angular momentum rate
+        in the ZMP convention (Sec. VI-C)."""
+        self.WA[:], self.Wd[:] = rows, drift
+
+    # -- the reduced QP ----------------------------------------------------------------------
 
     def problem(self) -> QpProblem:
-        """The QP from the numbers the objects hold now: ``H = Q^T W Q``, ``g = -Q^T W r``
-        (W the tasks' weights)."""
-        varying = self.Q[: self._n_varying]
-        np.multiply(varying, self._w_varying, out=self._weighted)
-        np.matmul(self._weighted.T, varying, out=self.H)
-        self.H += self._h_constant
-        np.multiply(self.task_weights, self.r, out=self._wr)
-        np.matmul(self.Q.T, self._wr, out=self.g)
-        np.negative(self.g, out=self.g)
-        return QpProblem(H=self.H, g=self.g, A=self.A, b=self.b, C=self.C, l=self.l, u=self.u,
-                         lb=self.lb, ub=self.ub)
+        """The reduced QP of this tick (:func:`wbc.control.qp.reduced.reduce_qp`): views of
+        arrays kept per contact pattern, rewritten by the next call."""
+        key = self.contact.tobytes()
+        pattern = self._patterns.get(key)
+        if pattern is None:
+            pattern = self._patterns[key] = _Pattern(self.nv, self.contact,
+                                                     self.cone_rows.shape[1])
+        self._pattern = p = pattern
+        m = reduce_qp(self.M, self.h, self.Jc, self.contact, self.sole_rot, self.sole_pos,
+                      self.cone_rows, self.cone_upper, self.wrench_reg, self.refs, self.Ja,
+                      self.ra, self.wa, self.WA, self.Wd, self.F, self.Fd, self.posture_target,
+                      self.posture_weights, self.qdd_lo, self.qdd_hi, self.tau_max, p.H, p.g,
+                      p.C, p.l, p.u, p.lb, p.ub, p.K, p.k0)
+        if p.problem is None or m != p.problem.C.shape[0]:
+            p.problem = QpProblem(H=p.H, g=p.g, A=np.zeros((0, p.H.shape[0])), b=np.zeros(0),
+                                  C=p.C[:m], l=p.l[:m], u=p.u[:m], lb=p.lb, ub=p.ub)
+        return p.problem
+
+    def expand(self, y: np.ndarray) -> QpSolution:
+        """The last :meth:`problem`'s solution ``y`` in the full variables, with the torques
+        (arrays rewritten by the next call: copy to keep)."""
+        p = self._pattern
+        expand_solution(y, self.M, self.h, self.Jc, self.contact, self.sole_pos, self.refs,
+                        self.WA, self.Wd, p.K, p.k0, self._qdd, self._wrench, self._split,
+                        self._tau)
+        return QpSolution(self._qdd, self._wrench, self._split, self._tau)
 
     @property
     def limit_names(self) -> list[str]:
-        """The names of the inequalities and bounds, the keys of :meth:`active_limits`."""
-        return [*self.inequalities, *self.bounds]
+        """The names :meth:`active_limits` reports."""
+        return ["contact", "torque", "flywheel_range", "ground_moment_limit", "joint", "pendulum"]
 
-    def active_limits(self, x: np.ndarray, tol: float = ACTIVE_TOLERANCE) -> dict[str, bool]:
-        """Which inequalities and bounds are at a limit at the solution ``x``, by name (the
-        equality-like bounds of a foot in the air excluded): the smallest slack of each
-        object's rows, in one pass (the same test as each object's ``active``)."""
-        cx = self.C @ x
-        slack_in = np.minimum(cx - self.l, self.u - cx)
-        slack_box = np.minimum(x - self.lb, self.ub - x)
-        slack_box[self.lb == self.ub] = np.inf
-        smallest = np.concatenate((np.minimum.reduceat(slack_in, self._in_starts),
-                                   np.minimum.reduceat(slack_box[self._box_order],
-                                                       self._box_starts)))
-        return {**self._never_active, **dict(zip(self._active_names, (smallest <= tol).tolist()))}
+    def active_limits(self, y: np.ndarray, tol: float = ACTIVE_TOLERANCE) -> dict[str, bool]:
+        """Which constraints are within ``tol`` of a limit at the solution ``y``, by name."""
+        p = self._pattern
+        problem = p.problem
+        cy = problem.C @ y
+        slack = np.minimum(cy - problem.l, problem.u - cy)
+        n_cone = int(self.contact.sum()) * self.cone_rows.shape[1]
+        nj = self.nv - 6
+        groups = {"contact": slice(0, n_cone), "torque": slice(n_cone, n_cone + nj),
+                  "flywheel_range": slice(n_cone + nj, n_cone + nj + 2),
+                  "ground_moment_limit": slice(n_cone + nj + 2, problem.C.shape[0])}
+        out = {name: bool(rows.stop > rows.start and slack[rows].min() <= tol)
+               for name, rows in groups.items()}
+        box = np.minimum(y - problem.lb, problem.ub - y)
+        out["joint"] = bool(box[:nj].min() <= tol) if nj else False
+        out["pendulum"] = bool(box[-2:].min() <= tol)
+        return out
 
+    # -- the same QP before the elimination (reference) --------------------------------------
 
-def recover_torques(mass_matrix: np.ndarray, bias: np.ndarray, contact_jacobian: np.ndarray,
-                    lay: QpLayout, x: np.ndarray) -> np.ndarray:
-    """Joint torques (Nm) of a QP solution: ``tau = M_j qdd + h_j - J_j^T f``."""
-    return mass_matrix[6:] @ x[lay.qdd] + bias[6:] - contact_jacobian[:, 6:].T @ x[lay.f]
+    def full_problem(self) -> tuple[QpProblem, dict[str, slice]]:
+        """The QP over ``x = [qdd; w (all feet); m_cmpl; m_pend; m_wheel]`` with its
+        equalities, built in numpy from the same numbers as :meth:`problem` (a swinging foot's
+        wrench fixed at zero by its bounds); and where each group sits in ``x``."""
+        nv, nf, nj = self.nv, self.n_feet, self.nv - 6
+        n = nv + WRENCH * nf + 6
+        lay = {"qdd": slice(0, nv), "w": slice(nv, nv + WRENCH * nf),
+               "m_cmpl": slice(n - 6, n - 4), "m_pend": slice(n - 4, n - 2),
+               "m_wheel": slice(n - 2, n)}
+        refs, w = self.refs, self.weights
+        rows, targets, weights = [], [], []
+
+        def cost(row, target, weight):
+            rows.append(row)
+            targets.append(target)
+            weights.append(weight)
+
+        for i in range(self.Ja.shape[0]):
+            row = np.zeros(n)
+            row[lay["qdd"]] = self.Ja[i]
+            cost(row, self.ra[i], self.wa[i])
+        for i in range(2):
+            row = np.zeros(n)
+            for group in ("m_cmpl", "m_pend", "m_wheel"):
+                row[lay[group].start + i] = 1.0
+            cost(row, refs[_STAB][i], refs[_W_SPLIT])
+            row = np.zeros(n)
+            row[lay["m_pend"].start + i] = 1.0
+            cost(row, refs[_PEND_REF][i], refs[_W_PEND])
+        for j in range(nj):
+            row = np.zeros(n)
+            row[6 + j] = 1.0
+            cost(row, self.posture_target[j], self.posture_weights[j])
+        for j in [*range(nv), *range(n - 6, n - 4), *range(n - 2, n)]:
+            row = np.zeros(n)
+            row[j] = 1.0
+            cost(row, 0.0, refs[_W_ACC])
+        Q, r, W = np.array(rows), np.array(targets), np.array(weights)
+        H = (Q * W[:, None]).T @ Q
+        g = -(Q.T @ (W * r))
+        for k in range(nf):  # the wrenches' regularization, world axes
+            R6 = np.kron(np.eye(2), self.sole_rot[k])
+            cols = slice(nv + WRENCH * k, nv + WRENCH * (k + 1))
+            H[cols, cols] += R6 @ self.wrench_reg[k] @ R6.T
+        # equalities: the base's dynamics, m_cmpl's and m_wheel's definitions
+        A = np.zeros((10, n))
+        b = np.zeros(10)
+        A[:6, lay["qdd"]] = self.M[:6]
+        A[:6, lay["w"]] = -self.Jc[:, :6].T
+        b[:6] = -self.h[:6]
+        zx, zy = refs[_ZMP]
+        for k in range(nf):
+            px, py, pz = self.sole_pos[k]
+            c = nv + WRENCH * k
+            A[6, [c, c + 2, c + 4]] = [-pz, px - zx, -1.0]
+            A[7, [c + 1, c + 2, c + 3]] = [-pz, py - zy, 1.0]
+        A[6:8, lay["m_cmpl"]] = -np.eye(2)
+        b[6:8] = refs[_DELTA]
+        A[8:10, lay["qdd"]] = self.WA
+        A[8:10, lay["m_wheel"]] = -np.eye(2)
+        b[8:10] = -self.Wd
+        # inequalities: the contact rows, the torques, the flywheel range, the moment limit
+        C_rows, lows, ups = [], [], []
+        for k in range(nf):
+            if not self.contact[k]:
+                continue
+            R6 = np.kron(np.eye(2), self.sole_rot[k])
+            for a, upper in zip(self.cone_rows[k], self.cone_upper[k]):
+                row = np.zeros(n)
+                row[nv + WRENCH * k: nv + WRENCH * (k + 1)] = R6 @ a
+                C_rows.append(row)
+                lows.append(-np.inf)
+                ups.append(upper)
+        torque = np.zeros((nj, n))
+        torque[:, lay["qdd"]] = self.M[6:]
+        torque[:, lay["w"]] = -self.Jc[:, 6:].T
+        C_rows += list(torque)
+        lows += list(-self.tau_max - self.h[6:])
+        ups += list(self.tau_max - self.h[6:])
+        fly = np.zeros((2, n))
+        fly[:, lay["qdd"]] = self.F
+        C_rows += list(fly)
+        lows += list(refs[_FLY_LO] - self.Fd)
+        ups += list(refs[_FLY_HI] - self.Fd)
+        if refs[_CMPL_ON] > 0:
+            limit = np.zeros((2, n))
+            limit[:, lay["m_cmpl"]] = np.eye(2)
+            C_rows += list(limit)
+            lows += list(refs[_CMPL_LO])
+            ups += list(refs[_CMPL_HI])
+        lb, ub = np.full(n, -np.inf), np.full(n, np.inf)
+        lb[6:nv], ub[6:nv] = self.qdd_lo, self.qdd_hi
+        for k in range(nf):
+            if not self.contact[k]:
+                lb[nv + WRENCH * k: nv + WRENCH * (k + 1)] = 0.0
+                ub[nv + WRENCH * k: nv + WRENCH * (k + 1)] = 0.0
+        lb[lay["m_pend"]], ub[lay["m_pend"]] = refs[_PEND_LO], refs[_PEND_HI]
+        return QpProblem(H=H, g=g, A=A, b=b, C=np.array(C_rows), l=np.array(lows),
+                         u=np.array(ups), lb=lb, ub=ub), lay

@@ -1,0 +1,335 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The whole-body QP with its equalities eliminated, assembled and expanded in compiled code.
+
+The full QP's variables are ``x = (qdd, w_1 .. w_nf, m_cmpl, m_pend, m_wheel)``: the joint
+accelerations (``nv``), one contact wrench per foot (``w = (f, tau)`` at the sole centre, world
+axes, N and Nm) and the split's moments (Nm, ZMP convention). Three sets of equalities tie them:
+
+* the floating base's dynamics, ``M_b qdd + h_b = sum_k J_kb^T w_k`` (6 rows);
+* ``m_cmpl = R w - delta``, the wrenches' moment about the desired ZMP less the Sec. V
+  correction (2 rows);
+* ``m_wheel = W_A qdd + W_d``, the centroidal angular momentum rate in the ZMP convention
+  (2 rows).
+
+Each defines its variables explicitly, so they are substituted out: the solver sees
+``y = (qdd_j, w_k of the supporting feet, m_pend)`` with ``x = T y + t`` where the base's
+accelerations are ``qdd_b = K y + k0``, ``M_bb K = [-M_bj, J_b^T]`` and ``M_bb k0 = -h_b``
+(one 6x6 Cholesky factorization). A swinging foot's wrench is zero and not a variable, so the
+QP's size follows the contact pattern. Cost rows are mapped row by row (``a x - r`` becomes
+``(a T) y - (r - a t)``), so ``H`` is formed in the reduced space.
+
+:func:`reduce_qp` writes ``H, g, C, l, u, lb, ub`` of ``min 1/2 y'Hy + g'y, l <= Cy <= u,
+lb <= y <= ub``; :func:`expand_solution` maps a solution back and recovers the torques. Both
+are numba kernels compiled once (``cache=True``); :mod:`wbc.control.qp.formulation` gives them
+their arrays. Units: SI throughout.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["WRENCH", "expand_solution", "reduce_qp", "reduced_size"]
+
+WRENCH = 6
+"""A contact wrench's size: force (3) then moment (3), world axes, at the sole centre."""
+
+
+@njit(cache=True)
+def reduced_size(nv: int, contact: np.ndarray) -> int:
+    """The reduced QP's number of variables: ``nv - 6`` joint accelerations, six per supporting
+    foot, the pendulum's two moments."""
+    n_contact = 0
+    for k in range(contact.size):
+        if contact[k]:
+            n_contact += 1
+    return nv - 6 + WRENCH * n_contact + 2
+
+
+@njit(cache=True)
+def _rotate_rows(rows: np.ndarray, rot: np.ndarray, out: np.ndarray) -> None:
+    """Rows on a wrench in the sole frame as rows on the wrench in world axes:
+    ``a_local . (R^T f, R^T tau) = (R a_f) . f + (R a_tau) . tau``."""
+    for r in range(rows.shape[0]):
+        for half in range(2):
+            for i in range(3):
+                s = 0.0
+                for j in range(3):
+                    s += rot[i, j] * rows[r, 3 * half + j]
+                out[r, 3 * half + i] = s
+
+
+@njit(cache=True)
+def reduce_qp(M, h, Jc, contact, sole_rot, sole_pos, cone_rows, cone_upper, wrench_reg,
+              refs, Ja, ra, wa, WA, Wd, F, Fd, post_target, w_post, qdd_lo, qdd_hi, tau_max,
+              H, g, C, l, u, lb, ub, K, k0):
+    """Assemble the reduced QP (see the module docstring) into ``H, g, C, l, u, lb, ub``
+    (sized for ``contact``'s pattern) and the base map ``K, k0``.
+
+    Args:
+        M, h: (nv, nv) mass matrix and (nv,) bias forces.
+        Jc: (6 nf, nv) the sole centres' Jacobians ([linear; angular], world axes).
+        contact: (nf,) bool, which feet support.
+        sole_rot, sole_pos: (nf, 3, 3) and (nf, 3) the soles' orientations and centres.
+        cone_rows, cone_upper: (nf, r, 6) and (nf, r) each sole's contact rows in its frame
+            (:func:`wbc.control.qp.contact.sole_contact_rows`), ``rows @ w_local <= upper``.
+        wrench_reg: (nf, 6, 6) each wrench's regularization in its sole frame.
+        refs: the split's numbers: ``[zmp_x, zmp_y, delta_x, delta_y, m_stab_x, m_stab_y,
+            pend_ref_x, pend_ref_y, w_split, w_pend_ref, w_acc, fly_lo_x, fly_lo_y, fly_hi_x,
+            fly_hi_y, pend_lo_x, pend_lo_y, pend_hi_x, pend_hi_y, cmpl_limit (0/1),
+            cmpl_lo_x, cmpl_lo_y, cmpl_hi_x, cmpl_hi_y]``.
+        Ja, ra, wa: (na, nv), (na,), (na,) the acceleration tasks' rows ``Ja qdd = ra`` and
+            weights.
+        WA, Wd: (2, nv), (2,) the flywheel moment ``m_wheel = WA qdd + Wd``.
+        F, Fd: (2, nv), (2,) the flywheel range's rows (the body less its swinging legs).
+        post_target, w_post: (nj,) the posture task's accelerations and weights.
+        qdd_lo, qdd_hi: (nj,) joint acceleration bounds; tau_max: (nj,) torque limits.
+        H, g, C, l, u, lb, ub: outputs (n, n), (n,), (m, n), (m,), (m,), (n,), (n,).
+        K, k0: outputs (6, n), (6,): ``qdd_b = K y + k0``.
+    """
+    nv = M.shape[0]
+    nj = nv - 6
+    nf = contact.size
+    n = H.shape[0]
+    col_w = nj  # first wrench column
+    col_p = n - 2  # the pendulum's columns
+    # -- the base: M_bb K = [-M_bj | J_b^T (supporting feet)] and M_bb k0 = -h_b -----------
+    L = np.linalg.cholesky(M[:6, :6])
+    rhs = np.zeros((6, n + 1))
+    for i in range(6):
+        for j in range(nj):
+            rhs[i, j] = -M[i, 6 + j]
+        rhs[i, n] = -h[i]
+    c = col_w
+    for k in range(nf):
+        if contact[k]:
+            for i in range(6):
+                for a in range(WRENCH):
+                    rhs[i, c + a] = Jc[WRENCH * k + a, i]
+            c += WRENCH
+    # forward and back substitution with the Cholesky factor, every column at once
+    for col in range(n + 1):
+        for i in range(6):
+            s = rhs[i, col]
+            for j in range(i):
+                s -= L[i, j] * rhs[j, col]
+            rhs[i, col] = s / L[i, i]
+        for i in range(5, -1, -1):
+            s = rhs[i, col]
+            for j in range(i + 1, 6):
+                s -= L[j, i] * rhs[j, col]
+            rhs[i, col] = s / L[i, i]
+    for i in range(6):
+        for j in range(n):
+            K[i, j] = rhs[i, j]
+        k0[i] = rhs[i, n]
+    w_split, w_pend, w_acc = refs[8], refs[9], refs[10]
+    # -- the dense cost rows, each scaled by the root of its weight -------------------------
+    na = Ja.shape[0]
+    n_rows = na + 2 + 6 + 2 + 2
+    Q = np.zeros((n_rows, n))
+    r = np.zeros(n_rows)
+    qa = np.zeros(n)  # one row of a T
+    # acceleration tasks: (a_b K + [a_j, 0, 0]) y = ra - a_b k0
+    for row in range(na):
+        _qdd_row(Ja[row], K, k0, nj, qa)
+        sw = np.sqrt(wa[row])
+        shift = 0.0
+        for i in range(6):
+            shift += Ja[row, i] * k0[i]
+        for j in range(n):
+            Q[row, j] = sw * qa[j]
+        r[row] = sw * (ra[row] - shift)
+    # the split (Eq. 1-2, 11): m_cmpl + m_pend + m_wheel = M_stab
+    R = np.zeros((2, n))  # m_cmpl = R y - delta
+    _cmpl_rows(contact, sole_pos, refs[0], refs[1], nj, R)
+    wheel = np.zeros((2, n))  # m_wheel = wheel y + wheel0
+    wheel0 = np.zeros(2)
+    for i in range(2):
+        _qdd_row(WA[i], K, k0, nj, qa)
+        s = Wd[i]
+        for b in range(6):
+            s += WA[i, b] * k0[b]
+        for j in range(n):
+            wheel[i, j] = qa[j]
+        wheel0[i] = s
+    sw = np.sqrt(w_split)
+    for i in range(2):
+        for j in range(n):
+            Q[na + i, j] = sw * (R[i, j] + wheel[i, j])
+        Q[na + i, col_p + i] += sw
+        r[na + i] = sw * (refs[4 + i] + refs[2 + i] - wheel0[i])
+    # the regularization of the eliminated variables: qdd_b, m_cmpl, m_wheel (target 0)
+    sa = np.sqrt(w_acc)
+    for i in range(6):
+        for j in range(n):
+            Q[na + 2 + i, j] = sa * K[i, j]
+        r[na + 2 + i] = -sa * k0[i]
+    for i in range(2):
+        for j in range(n):
+            Q[na + 8 + i, j] = sa * R[i, j]
+            Q[na + 10 + i, j] = sa * wheel[i, j]
+        r[na + 8 + i] = sa * refs[2 + i]
+        r[na + 10 + i] = -sa * wheel0[i]
+    # H = Q'Q + the diagonal and block terms; g = -Q'r
+    H[:, :] = Q.T @ Q
+    g[:] = -(Q.T @ r)
+    for j in range(nj):  # posture (and the acceleration regularization) on qdd_j
+        H[j, j] += w_post[j] + w_acc
+        g[j] -= w_post[j] * post_target[j]
+    for i in range(2):  # the pendulum's reference
+        H[col_p + i, col_p + i] += w_pend
+        g[col_p + i] -= w_pend * refs[6 + i]
+    # each supporting wrench's regularization, rotated to world axes: R6 B R6^T
+    c = col_w
+    for k in range(nf):
+        if contact[k]:
+            rot = sole_rot[k]
+            for a in range(WRENCH):
+                for b in range(WRENCH):
+                    s = 0.0
+                    for p in range(3):
+                        for q in range(3):
+                            s += (rot[a % 3, p] * wrench_reg[k, 3 * (a // 3) + p, 3 * (b // 3) + q]
+                                  * rot[b % 3, q])
+                    H[c + a, c + b] += s
+            c += WRENCH
+    # -- constraints ------------------------------------------------------------------------
+    row = 0
+    c = col_w
+    n_cone = cone_rows.shape[1]
+    world = np.zeros((n_cone, WRENCH))
+    for k in range(nf):  # each supporting sole's contact rows, on its world wrench
+        if contact[k]:
+            _rotate_rows(cone_rows[k], sole_rot[k], world)
+            for i in range(n_cone):
+                for j in range(n):
+                    C[row, j] = 0.0
+                for a in range(WRENCH):
+                    C[row, c + a] = world[i, a]
+                l[row] = -np.inf
+                u[row] = cone_upper[k, i]
+                row += 1
+            c += WRENCH
+    # torques: tau = M_j qdd + h_j - J_cj^T w within +-tau_max
+    for i in range(nj):
+        _qdd_row(M[6 + i], K, k0, nj, qa)
+        s = h[6 + i]
+        for b in range(6):
+            s += M[6 + i, b] * k0[b]
+        c = col_w
+        for k in range(nf):
+            if contact[k]:
+                for a in range(WRENCH):
+                    qa[c + a] -= Jc[WRENCH * k + a, 6 + i]
+                c += WRENCH
+        for j in range(n):
+            C[row, j] = qa[j]
+        l[row] = -tau_max[i] - s
+        u[row] = tau_max[i] - s
+        row += 1
+    # the flywheel range: F qdd + Fd within [fly_lo, fly_hi]
+    for i in range(2):
+        _qdd_row(F[i], K, k0, nj, qa)
+        s = Fd[i]
+        for b in range(6):
+            s += F[i, b] * k0[b]
+        for j in range(n):
+            C[row, j] = qa[j]
+        l[row] = refs[11 + i] - s
+        u[row] = refs[13 + i] - s
+        row += 1
+    if refs[19] > 0.0:  # the paper's reduced moment limit (Fig. 14): on m_cmpl
+        for i in range(2):
+            for j in range(n):
+                C[row, j] = R[i, j]
+            l[row] = refs[20 + i] + refs[2 + i]
+            u[row] = refs[22 + i] + refs[2 + i]
+            row += 1
+    # bounds: joint accelerations, wrenches free (their rows bound them), the pendulum
+    for j in range(nj):
+        lb[j], ub[j] = qdd_lo[j], qdd_hi[j]
+    for j in range(col_w, col_p):
+        lb[j], ub[j] = -np.inf, np.inf
+    for i in range(2):
+        lb[col_p + i], ub[col_p + i] = refs[15 + i], refs[17 + i]
+    return row
+
+
+@njit(cache=True)
+def _qdd_row(a, K, k0, nj, out):
+    """``a T`` for a row ``a`` over ``qdd``: ``a_b K`` plus ``a_j`` on the joint columns."""
+    n = K.shape[1]
+    for j in range(n):
+        s = 0.0
+        for b in range(6):
+            s += a[b] * K[b, j]
+        out[j] = s
+    for j in range(nj):
+        out[j] += a[6 + j]
+
+
+@njit(cache=True)
+def _cmpl_rows(contact, sole_pos, zx, zy, col_w, R):
+    """``R y``: the supporting wrenches' moment about the desired ZMP ``(zx, zy, 0)``, ZMP
+    convention: ``m_x = (p_x - z_x) f_z - p_z f_x - tau_y``, ``m_y = (p_y - z_y) f_z - p_z f_y
+    + tau_x`` per foot (Sec. IV-V)."""
+    c = col_w
+    for k in range(contact.size):
+        if contact[k]:
+            px, py, pz = sole_pos[k, 0], sole_pos[k, 1], sole_pos[k, 2]
+            R[0, c + 0] = -pz
+            R[0, c + 2] = px - zx
+            R[0, c + 4] = -1.0
+            R[1, c + 1] = -pz
+            R[1, c + 2] = py - zy
+            R[1, c + 3] = 1.0
+            c += WRENCH
+
+
+@njit(cache=True)
+def expand_solution(y, M, h, Jc, contact, sole_pos, refs, WA, Wd, K, k0, qdd, wrench, split,
+                    tau):
+    """From a solution ``y``: ``qdd`` (nv), every foot's ``wrench`` (nf, 6; zero in the air),
+    ``split`` = ``[m_cmpl, m_pend, m_wheel]`` (6) and the joint torques ``tau`` (nj, Nm):
+    ``tau = M_j qdd + h_j - J_cj^T w``."""
+    nv = M.shape[0]
+    nj = nv - 6
+    n = y.size
+    for i in range(6):
+        s = k0[i]
+        for j in range(n):
+            s += K[i, j] * y[j]
+        qdd[i] = s
+    for j in range(nj):
+        qdd[6 + j] = y[j]
+    c = nj
+    for k in range(contact.size):
+        for a in range(6):
+            wrench[k, a] = 0.0
+        if contact[k]:
+            for a in range(6):
+                wrench[k, a] = y[c + a]
+            c += 6
+    zx, zy = refs[0], refs[1]
+    mx = my = 0.0
+    for k in range(contact.size):
+        w = wrench[k]
+        px, py, pz = sole_pos[k, 0], sole_pos[k, 1], sole_pos[k, 2]
+        mx += (px - zx) * w[2] - pz * w[0] - w[4]
+        my += (py - zy) * w[2] - pz * w[1] + w[3]
+    split[0], split[1] = mx - refs[2], my - refs[3]
+    split[2], split[3] = y[n - 2], y[n - 1]
+    for i in range(2):
+        s = Wd[i]
+        for j in range(nv):
+            s += WA[i, j] * qdd[j]
+        split[4 + i] = s
+    for i in range(nj):
+        s = h[6 + i]
+        for j in range(nv):
+            s += M[6 + i, j] * qdd[j]
+        for k in range(contact.size):
+            for a in range(6):
+                s -= Jc[6 * k + a, 6 + i] * wrench[k, a]
+        tau[i] = s
