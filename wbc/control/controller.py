@@ -38,14 +38,10 @@ from wbc.control.qp.formulation import QpWeights, WholeBodyQp
 from wbc.control.qp.solvers import QpProblem, make_solver
 from wbc.control.report import TickReport
 from wbc.control.robot_model import RobotModel
+from wbc.control.split import SplitPlan, plan_split
 from wbc.control.small_math import clamp, yaw_of, yaw_rotation
 from wbc.control.step_out import dcm_beyond_polygon_m, polygon_edges, swing_foot_for
-from wbc.control.stabilizer import (
-    WHEEL_FROM_LDOT,
-    ModelPendulum,
-    moment_split_references,
-    stabilizing_moment,
-)
+from wbc.control.stabilizer import WHEEL_FROM_LDOT, ModelPendulum
 from wbc.errors import ConfigError
 
 __all__ = ["BalanceController", "BalanceParams"]
@@ -172,6 +168,16 @@ class BalanceController:
         # the model pendulum's horizontal force m x'' within friction: |M_pend| <= mu m g h
         self._pend_limit = np.full(2, params.mu * self.mass * GRAVITY_M_S2 * self.height)
         self._weight_n = self.mass * GRAVITY_M_S2
+        # the split kernel's constant numbers (wbc.control.split.plan_split)
+        self._split = SplitPlan()
+        pend_gains = self.pendulum.gains
+        self._split_gains = np.array([0.0, 0.0, pend_gains.k_x, pend_gains.k_v])
+        self._split_bound = np.array([params.zmp_margin_m, params.cmpl_limit_m, self._weight_n,
+                                      float(params.model_zmp),
+                                      control_period_s / params.split_lowpass_s])
+        self._wheel_params = np.array([*self.wheel_inertia, *self._wheel_axis_inertia,
+                                       params.wheel_angle_max_rad, params.wheel_rate_max_rad_s,
+                                       params.wheel_bound_horizon_s, params.wheel_moment_max_nm])
         self._corner_rows = self.dynamics.corner_rows
         # leg joints the feet and the base decide: hardly any pull to the standing posture
         # (the hip yaws keep theirs: it holds the pelvis's yaw, which nothing else does)
@@ -823,8 +829,8 @@ class BalanceController:
         self.zmp_des = ref.zmp_m
         self.com_ref = ref.com_m.copy()
         self.com_ref[:2] += self.pendulum.x
-        x_err = dyn.com[:2] - self.com_ref[:2]
-        xdot_err = dyn.com_vel[:2] - (ref.com_vel_m_s[:2] + self.pendulum.xdot)
+        com_vel_ref = ref.com_vel_m_s.copy()
+        com_vel_ref[:2] += self.pendulum.xdot
         gains = self.stab_gains
         schedule = getattr(self.gait, "stabilizing_gains", None)
         if schedule is not None:  # running: Eq. 27 / 28 from the gait's vertical motion
@@ -832,42 +838,6 @@ class BalanceController:
             if scheduled is not None:
                 gains = PdGains(*scheduled)
         self._gains_now = gains
-        m_stab = stabilizing_moment(gains, x_err, xdot_err)
-
-        # the support polygon's bound on M_cmpl (Sec. IV): vertical force x distance to the edge;
-        # in flight there is none (no force, no moment)
-        support = dyn.corner_points[self._corner_active, :2]
-        airborne = not support.shape[0]
-        support_box = (np.vstack((support.min(axis=0), support.max(axis=0))) if not airborne
-                       else np.full((2, 2), np.nan))
-        if not airborne:
-            lo_xy = support.min(axis=0) + p.zmp_margin_m - self.zmp_des
-            hi_xy = support.max(axis=0) - p.zmp_margin_m - self.zmp_des
-        else:
-            lo_xy = hi_xy = np.zeros(2)
-        if p.cmpl_limit_m > 0:
-            lo_xy = np.maximum(lo_xy, -p.cmpl_limit_m)
-            hi_xy = np.minimum(hi_xy, p.cmpl_limit_m)
-            qp.constraints["ground_moment_limit"].update(self._weight_n * lo_xy - 1e-6,
-                                                         self._weight_n * hi_xy + 1e-6)
-        cmpl_lower, cmpl_upper = self._weight_n * lo_xy, self._weight_n * hi_xy
-
-        # the flywheel: the upper body's return to upright, within its range; its angle is
-        # the upper body's pitch for x and minus its roll for y
-        to_wheel = self._wheel_from_xy
-        m_wheel_return = to_wheel @ (self.wheel_inertia * ub_acc_des[:2])
-        wheel_lo, wheel_hi = blocks.wheel_moment_bounds(
-            to_wheel @ tilt, to_wheel @ ub_rate[:2], p.wheel_angle_max_rad,
-            p.wheel_rate_max_rad_s, self._wheel_axis_inertia, p.wheel_bound_horizon_s,
-            p.wheel_moment_max_nm)
-        wheel_lo = np.minimum(wheel_lo, m_wheel_return)
-        wheel_hi = np.maximum(wheel_hi, m_wheel_return)
-        if airborne:
-            # in flight the upper body's turning is the legs' reaction (the angular momentum
-            # is conserved): a hard range would make it fight them and swing the feet off
-            # their landing points (80 mm/s backward at every touchdown, measured)
-            wheel_lo, wheel_hi = np.full(2, -np.inf), np.full(2, np.inf)
-
         # the model pendulum's horizontal force stays within friction of the planned vertical
         # force: running, it shrinks with it and is zero in flight
         force_ratio = getattr(self.gait, "vertical_force_ratio", None)
@@ -875,31 +845,16 @@ class BalanceController:
         if force_ratio is not None and p.model_zmp:
             pend_limit = self._pend_limit * max(force_ratio(), 0.0)
             qp.constraints["pendulum"].update(-pend_limit, pend_limit)
-        m_pend_stab = self.pendulum.stabilizing_moment()
-        split_target = m_stab
-        if airborne:
-            # in flight nothing moves the CoM: no ground force, and a flywheel moment only
-            # turns the upper body against the legs (the whole body's angular momentum is
-            # conserved), which would swing the feet off their landing points; the upper
-            # body only returns to upright, and M_stab waits for the next support
-            pend_ref, wheel_ref = np.zeros(2), m_wheel_return
-            predicted = m_stab
-            split_target = np.zeros(2)
-        elif p.model_zmp:
-            refs = moment_split_references(m_stab, cmpl_lower, cmpl_upper, m_pend_stab,
-                                           m_wheel_return, self._lowpass,
-                                           self.dt / p.split_lowpass_s, pend_limit)
-            self._lowpass = refs.m_model_zmp_lowpass
-            pend_ref, wheel_ref = refs.m_pend_ref, refs.m_wheel_ref
-            predicted = refs.m_model_zmp_predicted
-        else:
-            # ground reaction force control only: what the polygon cannot take is dropped, the
-            # pendulum stays put and the upper body only returns to upright
-            pend_ref = np.zeros(2)
-            wheel_ref = m_wheel_return
-            predicted = m_stab - clamp(m_stab, cmpl_lower, cmpl_upper)
-            split_target = m_stab - predicted  # the ground also cancels the return moment
-
+        self._split_gains[:2] = gains.k_x, gains.k_v
+        plan = self._split
+        plan_split(dyn.com, dyn.com_vel, self.com_ref, com_vel_ref, self.pendulum.x,
+                   self.pendulum.xdot, self._split_gains, dyn.corner_points,
+                   self._corner_active, self.zmp_des, self._split_bound, tilt, ub_rate,
+                   ub_acc_des, self._wheel_params, pend_limit, self._lowpass, plan.values)
+        split = plan.snapshot()  # the report keeps this tick's
+        if p.cmpl_limit_m > 0:
+            qp.constraints["ground_moment_limit"].update(split["cmpl_lower"] - 1e-6,
+                                                         split["cmpl_upper"] + 1e-6)
         # Sec. V: the moment actually produced, measured by the six-axis sensors, tracks M_cmpl
         m_act, zmp_meas = self._measured_moment(meas)
         if p.cmpl_feedback_gain > 0:
@@ -918,14 +873,13 @@ class BalanceController:
             fly_rows, fly_rows_drift = WHEEL_FROM_LDOT @ fly_map, WHEEL_FROM_LDOT @ fly_drift
         else:  # the whole body is the flywheel
             fly_rows, fly_rows_drift = wheel_rows, wheel_drift
-        qp.constraints["flywheel_range"].update(fly_rows, fly_rows_drift, wheel_lo, wheel_hi)
-        qp.tasks["flywheel_ref"].update(fly_rows, fly_rows_drift, wheel_ref)
-        qp.tasks["split"].update(split_target)
-        qp.tasks["pendulum_ref"].update(pend_ref)
-        return {"m_stab": m_stab, "predicted": predicted, "m_pend_stab": m_pend_stab,
-                "m_act": m_act, "zmp_meas": zmp_meas, "cmpl_lower": cmpl_lower,
-                "cmpl_upper": cmpl_upper, "support_box": support_box, "x_err": x_err,
-                "xdot_err": xdot_err, "tilt": tilt}
+        qp.constraints["flywheel_range"].update(fly_rows, fly_rows_drift, plan.wheel_lower,
+                                                plan.wheel_upper)
+        qp.tasks["flywheel_ref"].update(fly_rows, fly_rows_drift, plan.wheel_ref)
+        qp.tasks["split"].update(plan.split_target)
+        qp.tasks["pendulum_ref"].update(plan.pend_ref)
+        split.update(m_act=m_act, zmp_meas=zmp_meas, tilt=tilt)
+        return split
 
     def _landed_early(self, k: int, ref: GaitReference, fz_n: float) -> bool:
         """A swing foot that the six-axis sensor finds loaded while the gait lowers it to the

@@ -37,13 +37,12 @@ import numpy as np
 import pinocchio as pin
 
 from gait.lipm import GRAVITY_M_S2
+from wbc.control.estimator_kernels import finish_estimate, leg_odometry, tilt_filter_step
 from wbc.control.measurement import Measurement
 from wbc.control.robot_model import RobotModel
 from wbc.control.small_math import (
     clamp,
     cross3,
-    quat_wxyz_of_matrix,
-    quat_wxyz_to_matrix,
 )
 
 __all__ = ["BaseEstimate", "ImuTiltFilter", "KinematicInertialEstimator", "tilt_of"]
@@ -119,23 +118,6 @@ class RunningMedian:
                          for low, high in zip(self._low, self._high)])
 
 
-def _quat_mul(a: tuple, b: tuple) -> tuple:
-    """Hamilton product of (w, x, y, z) quaternions, in plain floats (cheap at this size)."""
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return (aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw)
-
-
-def _quat_from_rotvec(x: float, y: float, z: float) -> tuple:
-    """Unit quaternion (w, x, y, z) of the rotation vector (x, y, z) (rad)."""
-    angle = math.sqrt(x * x + y * y + z * z)
-    if angle < 1e-12:
-        return (1.0, 0.5 * x, 0.5 * y, 0.5 * z)
-    s = math.sin(0.5 * angle) / angle
-    return (math.cos(0.5 * angle), s * x, s * y, s * z)
-
-
 class ImuTiltFilter:
     """IMU orientation from gyro and accelerometer, with gyro-bias estimation.
 
@@ -197,30 +179,36 @@ class ImuTiltFilter:
                  specific_force_time_constant_s: float = 0.0):
         self.tilt_time_constant_s = tilt_time_constant_s
         self.specific_force_time_constant_s = specific_force_time_constant_s
-        self._specific_force_world = None
         self.gyro_bias_gain_per_s2 = gyro_bias_gain_per_s2
         self.gyro_bias_max_rad_s = gyro_bias_max_rad_s
         self.calibration_s = calibration_s
         self.calibration_settle_s = calibration_settle_s
         self.bias_gate_accel_m_s2 = bias_gate_accel_m_s2
         self.bias_gate_rate_rad_s = bias_gate_rate_rad_s
-        self.quat_wxyz = (1.0, 0.0, 0.0, 0.0)
+        self._quat = np.array([1.0, 0.0, 0.0, 0.0])  # (w, x, y, z)
         self.rotation = np.eye(3)
         self.gyro_bias_rad_s = np.zeros(3)
         self.elapsed_s = 0.0
         self._gyro_samples = RunningMedian(3)
+        self._sf_world, self._sf_valid = np.zeros(3), np.zeros(1)
+        self._no_acceleration = np.zeros(3)
 
     def reset(self, rotation: np.ndarray, gyro_bias_rad_s: np.ndarray | None = None) -> None:
         """Start at the IMU-to-world ``rotation`` with a bias estimate (default zero, rad/s);
         the power-on calibration starts again."""
         self.rotation = np.array(rotation, float)
         xyzw = pin.Quaternion(self.rotation).coeffs()
-        self.quat_wxyz = (float(xyzw[3]), float(xyzw[0]), float(xyzw[1]), float(xyzw[2]))
+        self._quat[:] = (xyzw[3], xyzw[0], xyzw[1], xyzw[2])
         self.gyro_bias_rad_s = (np.zeros(3) if gyro_bias_rad_s is None
                                 else np.array(gyro_bias_rad_s, float))
         self.elapsed_s = 0.0
         self._gyro_samples = RunningMedian(3)
-        self._specific_force_world = None
+        self._sf_valid[0] = 0.0
+
+    @property
+    def quat_wxyz(self) -> tuple:
+        """The orientation as a unit quaternion (w, x, y, z)."""
+        return tuple(self._quat.tolist())
 
     @property
     def calibrating(self) -> bool:
@@ -254,41 +242,15 @@ class ImuTiltFilter:
             # settling, which the kinematics do not see) read as large outliers
             self.gyro_bias_rad_s = clamp(self._gyro_samples.median(),
                                            -self.gyro_bias_max_rad_s, self.gyro_bias_max_rad_s)
-        rate = self.corrected_rate(gyro)
-        quat = _quat_mul(self.quat_wxyz, _quat_from_rotvec(*(rate * dt).tolist()))
-        # specific force in the world, less the IMU's own acceleration: what remains is
-        # gravity's direction
-        rot = quat_wxyz_to_matrix(quat)
-        up = rot @ np.asarray(accel, float)
-        tau = self.specific_force_time_constant_s
-        if tau > 0.0:
-            if self._specific_force_world is None:
-                self._specific_force_world = up
-            elif dt > 0:
-                self._specific_force_world = (self._specific_force_world
-                                              + dt / (dt + tau) * (up - self._specific_force_world))
-            up = self._specific_force_world
-        if acc_imu_world is not None:
-            up = up - acc_imu_world
-        norm = math.sqrt(float(up @ up))
-        if 0.8 * GRAVITY_M_S2 < norm < 1.2 * GRAVITY_M_S2 and dt > 0:
-            # the world direction the accelerometer calls up, pulled towards e_z
-            up = up / norm
-            gain = dt / self.tilt_time_constant_s
-            quat = _quat_mul(_quat_from_rotvec(float(up[1]) * gain, float(-up[0]) * gain, 0.0),
-                             quat)
-            k_i = self.gyro_bias_gain_per_s2
-            if (k_i > 0.0 and estimate_bias and not calibrating
-                    and abs(norm - GRAVITY_M_S2) < self.bias_gate_accel_m_s2
-                    and float(rate @ rate) < self.bias_gate_rate_rad_s ** 2):
-                err_imu = rot.T @ np.array([up[1], -up[0], 0.0])
-                self.gyro_bias_rad_s = clamp(self.gyro_bias_rad_s - k_i * dt * err_imu,
-                                               -self.gyro_bias_max_rad_s, self.gyro_bias_max_rad_s)
+        self.rotation = np.empty((3, 3))  # a new one: an estimate keeps the last
+        tilt_filter_step(self._quat, self.gyro_bias_rad_s, self._sf_world, self._sf_valid,
+                         self.rotation, np.asarray(gyro, float), np.asarray(accel, float), dt,
+                         self._no_acceleration if acc_imu_world is None else acc_imu_world,
+                         self.tilt_time_constant_s, self.specific_force_time_constant_s,
+                         self.gyro_bias_gain_per_s2, self.gyro_bias_max_rad_s,
+                         self.bias_gate_accel_m_s2, self.bias_gate_rate_rad_s,
+                         bool(estimate_bias and not calibrating))
         self.elapsed_s += max(dt, 0.0)
-        w, x, y, z = quat
-        n = math.sqrt(w * w + x * x + y * y + z * z)
-        self.quat_wxyz = (w / n, x / n, y / n, z / n)
-        self.rotation = quat_wxyz_to_matrix(self.quat_wxyz)
 
 
 class KinematicInertialEstimator:
@@ -350,7 +312,7 @@ class KinematicInertialEstimator:
         self._frames = ([robot.imu_frame, robot.upper_body_frame]
                         + [f.sole_center for f in robot.feet])
         self._v = np.zeros(robot.nv)
-        self._vel_imu_world = None
+        self._vel_imu_world, self._vel_imu_valid = np.zeros(3), np.zeros(1)
         self._acc_imu_world = np.zeros(3)
         self._q_rel = pin.neutral(robot.model)
         self._v_rel = np.zeros(robot.nv)
@@ -359,6 +321,10 @@ class KinematicInertialEstimator:
         self._com_vel_forces = None  # the CoM velocity carried by the measured forces, world
         self._flat_state = None  # the last loaded tick's base rotation, rates and joints
         self._weight_n = robot.mass_kg * GRAVITY_M_S2
+        n_feet = len(robot.feet)  # the leg odometry kernel's inputs, written per tick
+        self._sole_rel, self._sole_vel_rel = np.zeros((n_feet, 3)), np.zeros((n_feet, 3))
+        self._fz, self._sums = np.zeros(n_feet), np.zeros(9)
+        self._in_contact, self._held = np.zeros(n_feet, bool), np.zeros(n_feet, bool)
 
     def reset(self, measurement: Measurement, q_initial: np.ndarray) -> BaseEstimate:
         """Start from a known initial configuration (the robot's pose at power-on)."""
@@ -374,7 +340,7 @@ class KinematicInertialEstimator:
         self._q = q_initial.copy()
         self._rot_base = self.data.oMi[1].rotation.copy()  # the free flyer's orientation
         self._v = np.zeros(self.robot.nv)
-        self._vel_imu_world = None
+        self._vel_imu_valid[0] = 0.0
         self._acc_imu_world = np.zeros(3)
         self._com_flight = None
         self._com_vel_forces = None
@@ -407,38 +373,35 @@ class KinematicInertialEstimator:
         self._stand_s = self._stand_s + dt if all(contact) else 0.0
         filt.update(measurement.gyro_rad_s, measurement.accel_m_s2, dt, self._acc_imu_world,
                     rate_reference=rate_ref, estimate_bias=self._stand_s >= self.gyro_bias_stand_s)
-        rot_imu, gyro = filt.rotation, filt.corrected_rate(measurement.gyro_rad_s)
-        rot_base = rot_imu @ rot_imu_rel.T
-        omega_world = rot_imu @ gyro - rot_base @ omega_imu_rel
-
         # each foot held (in contact since the last tick and settled, or settling with no
         # settled foot): the base where that foot's anchor puts it, weighted by its load;
         # every foot in contact: the velocity
-        position, velocity, anchored, total = np.zeros(3), np.zeros(3), 0.0, 0.0
-        landed = []
         now = measurement.time_s
-        for k in range(len(robot.feet)):
+        n_feet = len(robot.feet)
+        for k in range(n_feet):
             if contact[k] and not self._contact[k]:
                 self._touchdown_s[k] = now
         settled = [contact[k] and self._contact[k]
                    and now - self._touchdown_s[k] >= self.touchdown_settle_s - 1e-9
-                   for k in range(len(robot.feet))]
+                   for k in range(n_feet)]
+        any_settled = any(settled)
+        held = self._held
         for k, foot in enumerate(robot.feet):
-            if not contact[k]:
-                continue
-            p_rel = data.oMf[foot.sole_center].translation
-            r = rot_base @ p_rel
-            v_foot = pin.getFrameVelocity(model, data, foot.sole_center, _LWA).linear
-            velocity -= fz[k] * (cross3(omega_world, r) + rot_base @ v_foot)
-            total += fz[k]
-            if not self._contact[k] or (not settled[k] and any(settled)):
-                landed.append((k, r))  # anchored (again) where this tick's base puts it
-                continue
-            anchor = self._anchor_pos[k]
-            if self.bush_stiffness_n_m:  # the loaded bush holds the sole lower by f_z / k
-                anchor = anchor - (0.0, 0.0, fz[k] / self.bush_stiffness_n_m)
-            position += fz[k] * (anchor - r)
-            anchored += fz[k]
+            held[k] = contact[k] and self._contact[k] and (settled[k] or not any_settled)
+            self._fz[k], self._in_contact[k] = fz[k], contact[k]
+            self._sole_rel[k] = data.oMf[foot.sole_center].translation
+            self._sole_vel_rel[k] = pin.getFrameVelocity(model, data, foot.sole_center,
+                                                         _LWA).linear
+        rot_base, omega_world, sums = np.empty((3, 3)), np.empty(3), self._sums
+        leg_odometry(filt.rotation, measurement.gyro_rad_s - filt.gyro_bias_rad_s, rot_imu_rel,
+                     omega_imu_rel, self._sole_rel, self._sole_vel_rel, self._fz,
+                     self._in_contact, held, self._anchor_pos, self.bush_stiffness_n_m or 0.0,
+                     rot_base, omega_world, sums)
+        rot_imu = filt.rotation
+        velocity, total = sums[0:3], float(sums[3])
+        position, anchored = sums[4:7], float(sums[7])
+        landed = [(k, self._sole_rel[k].copy()) for k in range(n_feet)
+                  if contact[k] and not held[k]]  # anchored (again) where this tick's base puts it
         self._contact[:] = contact
         q, v = self._q.copy(), self._v.copy()
         coasting = self._rot_base @ self._v[:3] if dt > 0 else np.zeros(3)
@@ -457,19 +420,16 @@ class KinematicInertialEstimator:
             self._anchor_pos[k] = q[:3] + r
             self._anchor_pos[k, 2] = 0.0
         self._rot_base = rot_base
-        w, x, y, z = quat_wxyz_of_matrix(rot_base)
-        q[3:7] = (x, y, z, w)
         q[7:] = measurement.joint_pos_rad
-        v[0:3] = rot_base.T @ lin_world
-        v[3:6] = rot_base.T @ omega_world
         v[6:] = measurement.joint_vel_rad_s
+        tilt = np.empty(2)
+        finish_estimate(rot_base, lin_world, omega_world, imu_rel, imu_vel_rel.linear,
+                        data.oMf[robot.upper_body_frame].rotation, dt,
+                        self.acceleration_time_constant_s, self._vel_imu_world,
+                        self._vel_imu_valid, self._acc_imu_world, q, v, tilt)
         self._q, self._v = q, v
-        self._track_imu_acceleration(imu_rel, imu_vel_rel.linear, rot_base, lin_world,
-                                     omega_world, dt)
-        return BaseEstimate(
-            q=q, v=v, contact=np.array(contact), imu_rotation_world=rot_imu,
-            upper_body_tilt_rad=tilt_of(rot_base @ data.oMf[robot.upper_body_frame].rotation),
-            gyro_bias_rad_s=filt.gyro_bias_rad_s.copy())
+        return BaseEstimate(q=q, v=v, contact=np.array(contact), imu_rotation_world=rot_imu,
+                            upper_body_tilt_rad=tilt, gyro_bias_rad_s=filt.gyro_bias_rad_s.copy())
 
     def _carry_com_velocity(self, measurement: Measurement, rot_base: np.ndarray,
                             omega_world: np.ndarray, base_vel_world: np.ndarray,
@@ -535,14 +495,3 @@ class KinematicInertialEstimator:
         if not weights:
             return None
         return sum(w * r for w, r in zip(weights, rates)) / sum(weights)
-
-    def _track_imu_acceleration(self, imu_rel: np.ndarray, imu_vel_rel: np.ndarray,
-                                rot_base: np.ndarray, base_vel_world: np.ndarray,
-                                omega_world: np.ndarray, dt: float) -> None:
-        """Low-passed derivative of the IMU's world velocity (the base's, plus the rotation
-        and the leg kinematics' share), the acceleration the accelerometer also senses."""
-        vel = base_vel_world + cross3(omega_world, rot_base @ imu_rel) + rot_base @ imu_vel_rel
-        if self._vel_imu_world is not None and dt > 0:
-            alpha = dt / (dt + self.acceleration_time_constant_s)
-            self._acc_imu_world += alpha * ((vel - self._vel_imu_world) / dt - self._acc_imu_world)
-        self._vel_imu_world = vel

@@ -14,13 +14,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from numba import njit
+
 from gait.lipm import PdGains
-from wbc.control.small_math import clamp
 
 __all__ = [
     "ModelPendulum",
     "SplitReferences",
     "moment_split_references",
+    "split_references_into",
     "stabilizing_moment",
     "wheel_moment_from_angular_momentum_rate",
 ]
@@ -104,8 +106,24 @@ def moment_split_references(
     own stabilizing term and the flywheel's return to upright are added to the references;
     the ground then generates them, as the paper requires.
     """
-    m_model_zmp = m_stab - clamp(m_stab, cmpl_lower, cmpl_upper)
-    lowpass = lowpass_state + lowpass_alpha * (m_model_zmp - lowpass_state)
-    pend = clamp(m_pend_stab + lowpass, -pend_limit, pend_limit)
-    wheel = m_model_zmp - (pend - m_pend_stab) + m_wheel_return
-    return SplitReferences(m_model_zmp, pend, wheel, lowpass)
+    f = lambda a: np.array(a, float).reshape(2)  # noqa: E731
+    lowpass = f(lowpass_state)
+    predicted, pend, wheel = np.empty(2), np.empty(2), np.empty(2)
+    split_references_into(f(m_stab), f(cmpl_lower), f(cmpl_upper), f(m_pend_stab),
+                          f(m_wheel_return), lowpass, float(lowpass_alpha), f(pend_limit),
+                          predicted, pend, wheel)
+    return SplitReferences(predicted, pend, wheel, lowpass)
+
+
+@njit(cache=True)
+def split_references_into(m_stab, cmpl_lower, cmpl_upper, m_pend_stab, m_wheel_return,
+                          lowpass, lowpass_alpha, pend_limit, predicted, pend, wheel) -> None:
+    """:func:`moment_split_references` in compiled form: writes ``predicted`` (M_model_zmp,
+    Eq. 2), ``pend`` and ``wheel`` and advances ``lowpass`` in place."""
+    for i in range(2):
+        m_model_zmp = m_stab[i] - min(max(m_stab[i], cmpl_lower[i]), cmpl_upper[i])
+        lowpass[i] += lowpass_alpha * (m_model_zmp - lowpass[i])
+        p = min(max(m_pend_stab[i] + lowpass[i], -pend_limit[i]), pend_limit[i])
+        predicted[i] = m_model_zmp
+        pend[i] = p
+        wheel[i] = m_model_zmp - (p - m_pend_stab[i]) + m_wheel_return[i]

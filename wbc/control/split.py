@@ -1,0 +1,141 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The moment split of one tick (Sec. III-VI), planned in compiled code: what the QP's split
+tasks and limits are asked.
+
+:func:`plan_split` computes, from the measured CoM and the gait's reference, the stabilizing
+moment ``M_stab`` (Eq. 1), the support polygon's bound on ``M_cmpl`` (Sec. IV; the weight
+times the desired ZMP's distance to the box of the supporting corners, less a margin), the
+flywheel's return to upright and its range (Sec. VI-C), the references of the pendulum and
+flywheel parts (Eq. 2, 5, 12: :func:`wbc.control.stabilizer.moment_split_references`) and the
+Sec. V correction ``delta`` of the ground reaction. Its result is a :class:`SplitPlan`, whose
+fields are views of one array the kernel writes in place.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from wbc.control.qp.blocks import wheel_moment_bounds_into
+from wbc.control.stabilizer import split_references_into
+
+__all__ = ["SplitPlan", "plan_split"]
+
+_FIELDS = (("m_stab", 2), ("x_err", 2), ("xdot_err", 2), ("support_box", 4),
+           ("cmpl_lower", 2), ("cmpl_upper", 2), ("wheel_lower", 2), ("wheel_upper", 2),
+           ("wheel_return", 2), ("m_pend_stab", 2), ("pend_ref", 2), ("wheel_ref", 2),
+           ("predicted", 2), ("split_target", 2), ("airborne", 1))
+_SLICES = {}
+_start = 0
+for _name, _size in _FIELDS:
+    _SLICES[_name] = slice(_start, _start + _size)
+    _start += _size
+_SIZE = _start
+
+
+class SplitPlan:
+    """The split of one tick (Nm and m, ZMP convention, per horizontal axis): ``m_stab``
+    (Eq. 1), the pendulum's displacement and velocity errors ``x_err``, ``xdot_err``, the
+    supporting corners' box ``support_box`` (rows lower, upper corner; NaN in flight),
+    ``M_cmpl``'s planned bounds ``cmpl_lower``/``cmpl_upper``, the flywheel's range
+    ``wheel_lower``/``wheel_upper`` and its return to upright ``wheel_return``, the pendulum's
+    stabilization ``m_pend_stab`` (Eq. 5), the references ``pend_ref`` and ``wheel_ref``,
+    ``predicted`` (``M_model_zmp`` by the polygon, Eq. 2), the split task's ``split_target``
+    and whether no corner supports (``airborne``). Fields are views of :attr:`values`."""
+
+    __slots__ = ("values", *_SLICES)
+
+    def __init__(self, values: np.ndarray | None = None):
+        self.values = np.zeros(_SIZE) if values is None else values
+        for name, rows in _SLICES.items():
+            view = self.values[rows]
+            setattr(self, name, view.reshape(2, 2) if name == "support_box" else view)
+
+    def snapshot(self) -> dict[str, np.ndarray]:
+        """This tick's fields as arrays of their own (one copy of :attr:`values`)."""
+        values = self.values.copy()
+        return {name: (values[rows].reshape(2, 2) if name == "support_box" else values[rows])
+                for name, rows in _SLICES.items()}
+
+
+@njit(cache=True)
+def plan_split(com, com_vel, com_ref, com_vel_ref, pend_x, pend_xdot, gains, corners, active,
+               zmp_des, bound, tilt, ub_rate, ub_acc, wheel, pend_limit, lowpass, out):
+    """Write the tick's split into ``out`` (a :class:`SplitPlan`'s ``values``) and advance the
+    low-pass ``lowpass`` (2) of ``M_model_zmp``.
+
+    Args:
+        com, com_vel: the measured CoM (3, m) and its velocity (3, m/s), world.
+        com_ref, com_vel_ref: the gait's CoM and velocity with the model pendulum's
+            displacement (world, m and m/s).
+        pend_x, pend_xdot: the model pendulum (2): its stabilizing term (Eq. 5).
+        gains: ``[k_x, k_v, k_x_pend, k_v_pend]``: Eq. 1's and Eq. 5's gains (N, N s).
+        corners, active: (k, 3) the soles' corners and which support (k,).
+        zmp_des: (2,) the desired ZMP.
+        bound: ``[margin_m, cmpl_limit_m (0: none), weight_n, model_zmp (0/1), lowpass_alpha]``.
+        tilt, ub_rate, ub_acc: the upper body's tilt (2, rad), angular velocity (3, rad/s)
+            and its orientation task's acceleration (3, rad/s^2), world.
+        wheel: ``[inertia_x, inertia_y, axis_inertia_x, axis_inertia_y, angle_max_rad,
+            rate_max_rad_s, horizon_s, moment_max_nm]``: the flywheel's (``inertia`` per world
+            axis; ``axis_inertia`` per flywheel axis).
+        pend_limit: (2,) the pendulum part's friction bound (Nm).
+    """
+    k_x, k_v, kp_x, kp_v = gains[0], gains[1], gains[2], gains[3]
+    margin, limit, weight, model_zmp, alpha = bound[0], bound[1], bound[2], bound[3], bound[4]
+    m_stab = out[0:2]
+    for i in range(2):  # Eq. 1 on the pendulum's displacement error
+        out[2 + i] = com[i] - com_ref[i]
+        out[4 + i] = com_vel[i] - com_vel_ref[i]
+        m_stab[i] = k_x * out[2 + i] + k_v * out[4 + i]
+    # the support polygon's box and the bound on M_cmpl (Sec. IV); none in flight
+    lo0 = lo1 = np.inf
+    hi0 = hi1 = -np.inf
+    for c in range(corners.shape[0]):
+        if active[c]:
+            lo0, lo1 = min(lo0, corners[c, 0]), min(lo1, corners[c, 1])
+            hi0, hi1 = max(hi0, corners[c, 0]), max(hi1, corners[c, 1])
+    airborne = lo0 == np.inf
+    out[44] = 1.0 if airborne else 0.0
+    if airborne:
+        out[6:10] = np.nan
+        lo_x = lo_y = hi_x = hi_y = 0.0
+    else:
+        out[6], out[7], out[8], out[9] = lo0, lo1, hi0, hi1
+        lo_x, lo_y = lo0 + margin - zmp_des[0], lo1 + margin - zmp_des[1]
+        hi_x, hi_y = hi0 - margin - zmp_des[0], hi1 - margin - zmp_des[1]
+    if limit > 0:
+        lo_x, lo_y = max(lo_x, -limit), max(lo_y, -limit)
+        hi_x, hi_y = min(hi_x, limit), min(hi_y, limit)
+    out[10], out[11], out[12], out[13] = weight * lo_x, weight * lo_y, weight * hi_x, weight * hi_y
+    # the flywheel (Sec. VI-C): its angle is the upper body's pitch for x, minus its roll for y
+    ret = out[18:20]
+    ret[0], ret[1] = wheel[1] * ub_acc[1], -wheel[0] * ub_acc[0]
+    angle = np.array([tilt[1], -tilt[0]])
+    rate = np.array([ub_rate[1], -ub_rate[0]])
+    wheel_lo, wheel_hi = out[14:16], out[16:18]
+    wheel_moment_bounds_into(angle, rate, wheel[4], wheel[5], wheel[2:4], wheel[6], wheel[7],
+                             wheel_lo, wheel_hi)
+    for i in range(2):
+        wheel_lo[i], wheel_hi[i] = min(wheel_lo[i], ret[i]), max(wheel_hi[i], ret[i])
+        out[20 + i] = -(kp_x * pend_x[i] + kp_v * pend_xdot[i])  # Eq. 5
+    if airborne:
+        # in flight the upper body's turning is the legs' reaction (the angular momentum is
+        # conserved): no range, and nothing for the ground or the pendulum
+        wheel_lo[:], wheel_hi[:] = -np.inf, np.inf
+        out[22:24] = 0.0
+        out[24:26] = ret
+        out[26:28] = m_stab
+        out[28:30] = 0.0
+    elif model_zmp > 0:
+        split_references_into(m_stab, out[10:12], out[12:14], out[20:22], ret, lowpass, alpha,
+                              pend_limit, out[26:28], out[22:24], out[24:26])
+        out[28:30] = m_stab
+    else:
+        # ground reaction force control only: what the polygon cannot take is dropped, the
+        # pendulum stays put and the upper body only returns to upright
+        out[22:24] = 0.0
+        out[24:26] = ret
+        for i in range(2):
+            clipped = min(max(m_stab[i], out[10 + i]), out[12 + i])
+            out[26 + i] = m_stab[i] - clipped
+            out[28 + i] = clipped  # the ground also cancels the return moment
