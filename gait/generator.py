@@ -244,9 +244,7 @@ class WalkingPatternGenerator:
         self.model = ThreeMassModel(params.total_mass_kg, params.foot_mass_kg,
                                     params.foot_com_height_m)
         self.h_p = params.pendulum_height_m
-        self._masses = np.array([self.m_p, self.m_f, self.m_f])
-        self._mass_pos, self._mass_acc = np.zeros((3, 3)), np.zeros((3, 3))
-        self._mass_pos[0, 2] = self.h_p
+        self._mass_list = (self.m_p, self.m_f, self.m_f)  # the pendulum, the two feet
         self.omega = natural_frequency(self.h_p)
         self._cosh, self._sinh = math.cosh(self.omega * dt_s), math.sinh(self.omega * dt_s)
         self.solver = solver or BoundaryConditionSolver(n_groups=2, group_costs=(1.0, 10.0))
@@ -409,34 +407,44 @@ class WalkingPatternGenerator:
         c = self._cache
         p_pend = self._pendulum_zmp_now(i)
         share = self.m_p / self.m  # the pendulum's share of the model's CoM
-        com, com_vel, com_acc = c["com_feet"][i].copy(), c["com_feet_vel"][i].copy(), c["com_feet_acc"][i].copy()
-        com[:2] += share * self.x
-        com[2] += share * self.h_p
-        com_vel[:2] += share * self.xdot
-        com_acc[:2] += (share * self.omega**2) * (self.x - p_pend)
+        # plain floats: at this size numpy's per-call cost is most of the work
+        (x0, x1), (v0, v1), (p0, p1) = self.x.tolist(), self.xdot.tolist(), p_pend.tolist()
+        w2 = self.omega**2
+        a0, a1 = w2 * (x0 - p0), w2 * (x1 - p1)  # the pendulum's acceleration (Eq. 3)
+        com = c["com_feet"][i] + (share * x0, share * x1, share * self.h_p)
+        com_vel = c["com_feet_vel"][i] + (share * v0, share * v1, 0.0)
+        com_acc = c["com_feet_acc"][i] + (share * a0, share * a1, 0.0)
         if self.phase.kind == "stand":  # the whole model's ZMP under the pendulum's feedback
             zmp = share * p_pend + c["zmp_feet"][i]
         else:
             zmp = c["zmp"][i].copy()
         yaw, rate = c["yaw"][i], c["yaw_rate"][i]
-        pos, acc = self._mass_pos, self._mass_acc  # pendulum, left and right foot masses
-        pos[0, :2] = self.x
-        pos[1:] = c["feet_pos"][i]
-        pos[1:, 2] += self.p.foot_com_height_m
-        acc[0, :2] = self.omega**2 * (self.x - p_pend)
-        acc[1:] = c["feet_acc"][i]
-        l_rate = angular_momentum_rate_point_masses(self._masses, pos, acc)
+        feet_pos, feet_acc = c["feet_pos"][i], c["feet_acc"][i]
+        l_rate = self._momentum_rate((x0, x1, self.h_p), (a0, a1, 0.0), feet_pos.tolist(),
+                                     feet_acc.tolist())
+        y0, y1 = yaw.tolist()
+        r0, r1 = rate.tolist()
         return GaitReference(
             time_s=self.time_s, phase=PHASES[c["phase"][i]], step_index=self.phase.index,
             com_m=com, com_vel_m_s=com_vel, com_acc_m_s2=com_acc,
             pendulum_m=self.x.copy(), pendulum_vel_m_s=self.xdot.copy(),
-            dcm_m=self.x + self.xdot / self.omega, zmp_m=zmp,
-            feet_pos_m=c["feet_pos"][i].copy(), feet_vel_m_s=c["feet_vel"][i].copy(),
-            feet_acc_m_s2=c["feet_acc"][i].copy(), feet_yaw_rad=yaw.copy(),
+            dcm_m=np.array((x0 + v0 / self.omega, x1 + v1 / self.omega)), zmp_m=zmp,
+            feet_pos_m=feet_pos.copy(), feet_vel_m_s=c["feet_vel"][i].copy(),
+            feet_acc_m_s2=feet_acc.copy(), feet_yaw_rad=yaw.copy(),
             feet_yaw_rate_rad_s=rate.copy(), feet_yaw_acc_rad_s2=c["yaw_acc"][i].copy(),
             contact=c["contact"][i].copy(), landing_m=self.phase.landing.copy(),
-            body_yaw_rad=0.5 * (yaw[0] + yaw[1]), body_yaw_rate_rad_s=0.5 * (rate[0] + rate[1]),
+            body_yaw_rad=0.5 * (y0 + y1), body_yaw_rate_rad_s=0.5 * (r0 + r1),
             angular_momentum_rate_nm=l_rate)
+
+    def _momentum_rate(self, pend_pos, pend_acc, feet_pos, feet_acc) -> np.ndarray:
+        """The three-mass model's angular momentum rate about its CoM (Nm, world):
+        :func:`gait.reduced_models.angular_momentum_rate_point_masses` for the pendulum and
+        the two foot masses (the feet's a ``foot_com_height_m`` above their soles)."""
+        lift = self.p.foot_com_height_m
+        positions = (pend_pos, (feet_pos[0][0], feet_pos[0][1], feet_pos[0][2] + lift),
+                     (feet_pos[1][0], feet_pos[1][1], feet_pos[1][2] + lift))
+        return angular_momentum_rate_point_masses(self._mass_list, positions,
+                                                  (pend_acc, feet_acc[0], feet_acc[1]))
 
     def step(self, m_virtual_nm: np.ndarray | None = None) -> None:
         """Advance one tick; ``m_virtual_nm`` (x, y, ZMP convention of Eq. 3: it accelerates the

@@ -29,7 +29,7 @@ def zmp_point_masses(masses_kg: np.ndarray, positions_m: np.ndarray, acceleratio
     :func:`zmp_pendulum_flywheel`, as the independent check of the reduced models' ZMP).
 
     Args:
-        masses_kg: (n,); positions_m, accelerations_m_s2: (n, 3).
+        masses_kg: (n,); positions_m, accelerations_m_s2: (n, 3) (arrays, or tuples of floats).
     """
     m = np.asarray(masses_kg, float)
     r, a = np.atleast_2d(positions_m), np.atleast_2d(accelerations_m_s2)
@@ -107,13 +107,15 @@ def angular_momentum_rate_point_masses(masses_kg: np.ndarray, positions_m: np.nd
     robot's momentum rate beyond it (Sec. VI-C).
 
     Args:
-        masses_kg: (n,); positions_m, accelerations_m_s2: (n, 3).
+        masses_kg: (n,); positions_m, accelerations_m_s2: (n, 3) (arrays, or tuples of floats).
     """
     # plain floats: the generator calls this every tick for 3 masses, where numpy's per-call
-    # overhead is most of the cost (np.cross: 24 us, this: 6 us)
-    m = np.asarray(masses_kg, float).tolist()
-    r = np.atleast_2d(positions_m).tolist()
-    a = np.atleast_2d(accelerations_m_s2).tolist()
+    # overhead is most of the cost (np.cross: 24 us, this: 6 us); sequences of floats are
+    # taken as they are
+    m = masses_kg if isinstance(masses_kg, tuple) else np.asarray(masses_kg, float).tolist()
+    r = positions_m if isinstance(positions_m, tuple) else np.atleast_2d(positions_m).tolist()
+    a = (accelerations_m_s2 if isinstance(accelerations_m_s2, tuple)
+         else np.atleast_2d(accelerations_m_s2).tolist())
     total = sum(m)
     cx = sum(mi * ri[0] for mi, ri in zip(m, r)) / total
     cy = sum(mi * ri[1] for mi, ri in zip(m, r)) / total

@@ -32,6 +32,7 @@ from gait.step_plan import MoveCommand, StepLimits
 from wbc.control.balance_params import BalanceParams
 from wbc.control.dynamics import RobotDynamics
 from wbc.control.estimator import KinematicInertialEstimator, tilt_of
+from wbc.control.estimator_kernels import check_readings
 from wbc.control.measurement import Command, ForceTorque, Measurement
 from wbc.control.qp import blocks
 from wbc.control.qp.formulation import QpWeights, WholeBodyQp
@@ -475,14 +476,16 @@ class BalanceController:
         ``gyro_jump_max_rad_s``); the fault is logged and counted."""
         arrays = (m.joint_pos_rad, m.joint_vel_rad_s, m.gyro_rad_s, m.accel_m_s2,
                   m.ft_left.force_n, m.ft_left.torque_nm, m.ft_right.force_n, m.ft_right.torque_nm)
+        prev = self._last_meas
         # one check for all of them (a sum is finite only if every term is)
-        if math.isfinite(sum(float(a.sum()) for a in arrays) + m.time_s):
-            m = self._without_gyro_spike(m)
+        finite, jump = check_readings(*arrays, m.gyro_rad_s if prev is None else prev.gyro_rad_s,
+                                      prev is not None)
+        if finite and math.isfinite(m.time_s):
+            m = self._without_gyro_spike(m, jump)
             self._last_meas = m
             return m
         self.sensor_faults += 1
         log.warning("non-finite sensor reading at t=%s s: using the previous one", m.time_s)
-        prev = self._last_meas
         olds = (() if prev is None else
                 (prev.joint_pos_rad, prev.joint_vel_rad_s, prev.gyro_rad_s, prev.accel_m_s2,
                  prev.ft_left.force_n, prev.ft_left.torque_nm, prev.ft_right.force_n,
@@ -496,11 +499,12 @@ class BalanceController:
         self._last_meas = clean
         return clean
 
-    def _without_gyro_spike(self, m: Measurement) -> Measurement:
+    def _without_gyro_spike(self, m: Measurement, jump: float) -> Measurement:
+        """``m``, or with the last good gyro rate where its rate jumped by ``jump`` (rad/s)
+        beyond ``gyro_jump_max_rad_s`` in one tick."""
         prev = self._last_meas
         if prev is None:
             return m
-        jump = float(np.max(np.abs(m.gyro_rad_s - prev.gyro_rad_s)))
         if (jump <= self.p.gyro_jump_max_rad_s
                 or self._gyro_rejected >= self.p.gyro_reject_max_ticks):
             self._gyro_rejected = 0
@@ -567,7 +571,7 @@ class BalanceController:
             if self.p.bush and self.p.bush_compensation:  # only the bush compensation needs it
                 self._foot_force_des[:] = solution.wrench[:, :3]
                 self._foot_moment_des[:] = solution.wrench[:, 3:5]
-            active = self.qp.active_limits(result.x)
+            active = self.qp.active_limits()
         t6 = time.perf_counter()
         gait_step = ref.step_index + self._step_offset  # before a handover moves the offset
         self.gait.step(m_virtual)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+from numba import njit
 
 from wbc.control.robot_model import RobotModel
 from wbc.control.small_math import cross3
@@ -23,6 +24,17 @@ from wbc.control.small_math import cross3
 __all__ = ["RobotDynamics"]
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
+
+
+@njit(cache=True)
+def _corner_points_into(foot_position, foot_rotation, offsets, foot_of_corner, out):
+    """Each sole corner's world position ``p + R o`` from its foot's pose and its offset."""
+    for c in range(offsets.shape[0]):
+        k = foot_of_corner[c]
+        for i in range(3):
+            out[c, i] = (foot_position[k, i] + foot_rotation[k, i, 0] * offsets[c, 0]
+                         + foot_rotation[k, i, 1] * offsets[c, 1]
+                         + foot_rotation[k, i, 2] * offsets[c, 2])
 
 
 class RobotDynamics:
@@ -69,6 +81,9 @@ class RobotDynamics:
         self._corner_offsets = [
             np.array([data.oMf[fid].actInv(data.oMf[c]).translation for c in foot.corners])
             for fid, foot in zip(self._sole_centers, robot.feet)]
+        self._offsets_stacked = np.vstack(self._corner_offsets)
+        self._foot_of_corner = np.concatenate([np.full(len(o), k) for k, o in
+                                               enumerate(self._corner_offsets)])
         self._corner_rows = []
         start = 0
         for offsets in self._corner_offsets:
@@ -129,9 +144,9 @@ class RobotDynamics:
             self.foot_jacobian[rows] = jac
             self.foot_drift[rows] = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
             self.foot_velocity[rows] = pin.getFrameVelocity(model, data, fid, _LWA).vector
-            # corners: p_i = p + R o_i
-            self.corner_points[self._corner_rows[k]] = (self.foot_position[k]
-                                                        + self._corner_offsets[k] @ pose.rotation.T)
+
+        _corner_points_into(self.foot_position, self.foot_rotation, self._offsets_stacked,
+                            self._foot_of_corner, self.corner_points)  # p_i = p + R o_i
         ub = self.robot.upper_body_frame
         self.upper_body_rotation = data.oMf[ub].rotation
         self.upper_body_jacobian = pin.getFrameJacobian(model, data, ub, _LWA)[3:]

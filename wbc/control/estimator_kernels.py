@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """The estimator's per-tick arithmetic, compiled (numba, ``cache=True``): the tilt filter's
-step and the leg odometry's weighting of the feet. The same equations as the docstrings of
+step, the leg odometry's weighting of the feet, the estimate's orientation and velocities, and
+the sanitizer's test of the readings. The same equations as the docstrings of
 :class:`wbc.control.estimator.ImuTiltFilter` and
 :class:`wbc.control.estimator.KinematicInertialEstimator`; the state lives in the caller's
 arrays, written in place. Quaternions are (w, x, y, z)."""
@@ -14,7 +15,7 @@ from numba import njit
 
 from gait.lipm import GRAVITY_M_S2
 
-__all__ = ["leg_odometry", "tilt_filter_step"]
+__all__ = ["check_readings", "finish_estimate", "leg_odometry", "tilt_filter_step"]
 
 _G = GRAVITY_M_S2
 
@@ -207,3 +208,19 @@ def finish_estimate(rot_base, lin_world, omega_world, imu_rel, imu_vel_rel, ub_r
     zx = rot_base[0, 0] * ub_rot_rel[0, 2] + rot_base[0, 1] * ub_rot_rel[1, 2] + rot_base[0, 2] * ub_rot_rel[2, 2]
     zy = rot_base[1, 0] * ub_rot_rel[0, 2] + rot_base[1, 1] * ub_rot_rel[1, 2] + rot_base[1, 2] * ub_rot_rel[2, 2]
     tilt[0], tilt[1] = -zy, zx
+
+
+@njit(cache=True)
+def check_readings(joint_pos, joint_vel, gyro, accel, f_left, t_left, f_right, t_right,
+                   previous_gyro, has_previous):
+    """Whether every reading is finite, and the largest change of the gyro's reading from
+    ``previous_gyro`` (rad/s; 0 without a previous one): the sanitizer's test per tick."""
+    total = 0.0
+    for a in (joint_pos, joint_vel, gyro, accel, f_left, t_left, f_right, t_right):
+        for i in range(a.size):
+            total += a[i]
+    jump = 0.0
+    if has_previous:
+        for i in range(3):
+            jump = max(jump, abs(gyro[i] - previous_gyro[i]))
+    return math.isfinite(total), jump

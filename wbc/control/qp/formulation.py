@@ -52,6 +52,7 @@ __all__ = ["AccelerationTask", "QpSolution", "QpWeights", "WholeBodyQp", "corner
 
 ACTIVE_TOLERANCE = 1e-4
 """A constraint is active when it is within this of its limit (its own units)."""
+_LIMIT_NAMES = ("contact", "torque", "flywheel_range", "ground_moment_limit", "joint", "pendulum")
 
 # the split's numbers in the kernel's ``refs`` (see reduce_qp)
 _ZMP, _DELTA, _STAB, _PEND_REF = slice(0, 2), slice(2, 4), slice(4, 6), slice(6, 8)
@@ -228,6 +229,7 @@ class _Pattern:
         self.lb, self.ub = np.zeros(n), np.zeros(n)
         self.K, self.k0 = np.zeros((6, n)), np.zeros(6)
         self.n_rows = m
+        self.n_cone = int(contact.sum()) * n_cone_rows
         self.problem: QpProblem | None = None
 
 
@@ -309,6 +311,7 @@ class WholeBodyQp:
         self._pattern: _Pattern | None = None
         self._qdd, self._wrench = np.zeros(nv), np.zeros((nf, WRENCH))
         self._split, self._tau = np.zeros(6), np.zeros(nj)
+        self._active = np.zeros(len(_LIMIT_NAMES))
 
     # -- per-tick inputs ---------------------------------------------------------------------
 
@@ -366,33 +369,24 @@ class WholeBodyQp:
         """The last :meth:`problem`'s solution ``y`` in the full variables, with the torques
         (arrays rewritten by the next call: copy to keep)."""
         p = self._pattern
+        problem = p.problem
         expand_solution(y, self.M, self.h, self.Jc, self.contact, self.sole_pos, self.refs,
-                        self.WA, self.Wd, p.K, p.k0, self._qdd, self._wrench, self._split,
-                        self._tau)
+                        self.WA, self.Wd, p.K, p.k0, problem.C, problem.l, problem.u,
+                        problem.lb, problem.ub, p.n_cone, ACTIVE_TOLERANCE, self._qdd,
+                        self._wrench, self._split, self._tau, self._active)
         return QpSolution(self._qdd, self._wrench, self._split, self._tau)
 
     @property
     def limit_names(self) -> list[str]:
         """The names :meth:`active_limits` reports."""
-        return ["contact", "torque", "flywheel_range", "ground_moment_limit", "joint", "pendulum"]
+        return list(_LIMIT_NAMES)
 
-    def active_limits(self, y: np.ndarray, tol: float = ACTIVE_TOLERANCE) -> dict[str, bool]:
-        """Which constraints are within ``tol`` of a limit at the solution ``y``, by name."""
-        p = self._pattern
-        problem = p.problem
-        cy = problem.C @ y
-        slack = np.minimum(cy - problem.l, problem.u - cy)
-        n_cone = int(self.contact.sum()) * self.cone_rows.shape[1]
-        nj = self.nv - 6
-        groups = {"contact": slice(0, n_cone), "torque": slice(n_cone, n_cone + nj),
-                  "flywheel_range": slice(n_cone + nj, n_cone + nj + 2),
-                  "ground_moment_limit": slice(n_cone + nj + 2, problem.C.shape[0])}
-        out = {name: bool(rows.stop > rows.start and slack[rows].min() <= tol)
-               for name, rows in groups.items()}
-        box = np.minimum(y - problem.lb, problem.ub - y)
-        out["joint"] = bool(box[:nj].min() <= tol) if nj else False
-        out["pendulum"] = bool(box[-2:].min() <= tol)
-        return out
+    def active_limits(self, y: np.ndarray | None = None) -> dict[str, bool]:
+        """Which constraints are within :data:`ACTIVE_TOLERANCE` of a limit at the solution
+        :meth:`expand` last mapped (or at ``y``, mapped now), by name."""
+        if y is not None:
+            self.expand(y)
+        return dict(zip(_LIMIT_NAMES, (self._active > 0.0).tolist()))
 
     # -- the same QP before the elimination (reference) --------------------------------------
 

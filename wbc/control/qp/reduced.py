@@ -288,11 +288,13 @@ def _cmpl_rows(contact, sole_pos, zx, zy, col_w, R):
 
 
 @njit(cache=True)
-def expand_solution(y, M, h, Jc, contact, sole_pos, refs, WA, Wd, K, k0, qdd, wrench, split,
-                    tau):
+def expand_solution(y, M, h, Jc, contact, sole_pos, refs, WA, Wd, K, k0, C, l, u, lb, ub,
+                    n_cone, tol, qdd, wrench, split, tau, active):
     """From a solution ``y``: ``qdd`` (nv), every foot's ``wrench`` (nf, 6; zero in the air),
-    ``split`` = ``[m_cmpl, m_pend, m_wheel]`` (6) and the joint torques ``tau`` (nj, Nm):
-    ``tau = M_j qdd + h_j - J_cj^T w``."""
+    ``split`` = ``[m_cmpl, m_pend, m_wheel]`` (6), the joint torques ``tau`` (nj, Nm):
+    ``tau = M_j qdd + h_j - J_cj^T w``, and ``active`` (6): 1 where a group of constraints is
+    within ``tol`` of a limit (the contact rows, the first ``n_cone`` of ``C``; the torques;
+    the flywheel range; the moment limit; the joints' bounds; the pendulum's)."""
     nv = M.shape[0]
     nj = nv - 6
     n = y.size
@@ -333,3 +335,20 @@ def expand_solution(y, M, h, Jc, contact, sole_pos, refs, WA, Wd, K, k0, qdd, wr
             for a in range(6):
                 s -= Jc[6 * k + a, 6 + i] * wrench[k, a]
         tau[i] = s
+    # which limits are active: the smallest slack per group
+    starts = (0, n_cone, n_cone + nj, n_cone + nj + 2, C.shape[0])
+    for g in range(4):
+        smallest = np.inf
+        for r in range(starts[g], starts[g + 1]):
+            cy = 0.0
+            for j in range(n):
+                cy += C[r, j] * y[j]
+            smallest = min(smallest, cy - l[r], u[r] - cy)
+        active[g] = 1.0 if smallest <= tol else 0.0
+    smallest = np.inf
+    for j in range(nj):
+        smallest = min(smallest, y[j] - lb[j], ub[j] - y[j])
+    active[4] = 1.0 if smallest <= tol else 0.0
+    smallest = min(y[n - 2] - lb[n - 2], ub[n - 2] - y[n - 2], y[n - 1] - lb[n - 1],
+                   ub[n - 1] - y[n - 1])
+    active[5] = 1.0 if smallest <= tol else 0.0
