@@ -42,7 +42,7 @@ from gait.lipm import GRAVITY_M_S2, natural_frequency
 from gait.phases import PHASES, Phase, SwingPlan, ThreeMassModel, sample_phase
 from gait.reduced_models import angular_momentum_rate_point_masses, pendulum_zmp
 from gait.step_plan import MoveCommand, StepLimits, plan_steps
-from gait.step_search import StepSearch, TwoStepSearch
+from gait.planner import InlinePlanner, Job, ProcessPlanner
 from gait.trajectories import quintic_coefficients
 
 __all__ = ["GaitReference", "PatternParams", "WalkingPatternGenerator"]
@@ -218,6 +218,8 @@ class WalkingPatternGenerator:
         time_s: the time of the first tick.
         solver: the boundary-condition program (one is built if not given).
         memoize_cyclic: reuse the cyclic gait of a command and feet geometry seen before.
+        planner: where the step searches run and how many ticks their answers take
+            (:mod:`gait.planner`; default: in this process, at once).
 
     Records (read them after a run; the generator only appends):
         replans: boundary-condition solves so far (one at each step's start, one per replan,
@@ -235,7 +237,8 @@ class WalkingPatternGenerator:
 
     def __init__(self, params: PatternParams, dt_s: float, feet: np.ndarray,
                  com_xy_m: np.ndarray, time_s: float = 0.0,
-                 solver: BoundaryConditionSolver | None = None, memoize_cyclic: bool = True):
+                 solver: BoundaryConditionSolver | None = None, memoize_cyclic: bool = True,
+                 planner: InlinePlanner | ProcessPlanner | None = None):
         params.validate()
         if not dt_s > 0:
             raise ValueError(f"dt_s must be > 0, got {dt_s!r}")
@@ -266,8 +269,9 @@ class WalkingPatternGenerator:
         self.dcm_target = self.x.copy()
         self.replan_log: list[tuple[str, float]] = []  # (reason, seconds) of each replan
         self._cyclic_cache: dict | None = {} if memoize_cyclic else None
-        self._step_searches: dict[int, StepSearch] = {}
-        self._two_step_searches: dict[int, TwoStepSearch] = {}
+        self.planner = planner or InlinePlanner()
+        self.planner_waits = True  # False: a late answer is asked for again the next tick
+        self._pending_change: dict | None = None  # a step search whose answer is due
         self._next_step_plan: dict | None = None  # the two-step search's plan of the next step
         self.step_changes: list[dict] = []  # each change of a landing point or duration
         self.replans = 0
@@ -299,7 +303,7 @@ class WalkingPatternGenerator:
         self._planned = replace(command, forward_speed_m_s=0.0, lateral_speed_m_s=0.0,
                                 turn_rate_rad_s=0.0)
         self._planned = self._ramped(command)
-        self._step_search(command.double_support_s)  # built now, not on the tick of a push
+        self._prepare_searches(command)  # built now, not on the tick of a push
         swing = SIDES.index(first_swing)
         if first_double_support_s is not None and not first_double_support_s >= 0:
             raise ValueError(f"first_double_support_s must be >= 0, got {first_double_support_s!r}")
@@ -321,7 +325,7 @@ class WalkingPatternGenerator:
         self.command, self._stopping = command, False
         self._planned = replace(command, forward_speed_m_s=float(speed_m_s),
                                 lateral_speed_m_s=0.0, turn_rate_rad_s=0.0)
-        self._step_search(command.double_support_s)
+        self._prepare_searches(command)
         self._enter(self._walk_phase(self.phase.index + 1, self.tick, support, self.phase.feet,
                                      start_zmp=start_zmp_m))
 
@@ -376,7 +380,7 @@ class WalkingPatternGenerator:
         if self.phase.kind != "walk":
             raise RuntimeError(f"set_command() in phase {self.phase.kind!r}: call start() first")
         self.command = command
-        self._step_search(command.double_support_s)
+        self._prepare_searches(command)
         self._next_step_plan = None  # planned for the old command
         self._planned = self._ramped(command, from_planned=self._planned)
         self._timed("command", self._replan_current, True)
@@ -477,6 +481,9 @@ class WalkingPatternGenerator:
         elif (self._m_virtual_acted and self.phase.kind == "walk"
               and (self.tick - self._last_replan_tick) * self.dt >= self.p.replan_period_s):
             self._timed("virtual", self._replan_current, False)
+        pending = self._pending_change
+        if pending is not None and self.tick >= pending["due"]:
+            self._timed("search", self._take_step_change, True, self.planner_waits)
 
     def _timed(self, reason: str, replan, *args) -> None:
         start = time.perf_counter()
@@ -811,7 +818,14 @@ class WalkingPatternGenerator:
         """The ZMP cannot meet the boundary within the sole: move the landing point and the
         touchdown time (:class:`gait.step_search.StepSearch`, Sec. VI-A/B), redirect the swing
         and resample the rest of the step. With ``cut_double_support`` a double support in
-        progress ends now and the swing foot lifts at once. Returns whether anything changed."""
+        progress ends now and the swing foot lifts at once.
+
+        The search is a job of the :attr:`planner`: with its latency 0 it is solved and the
+        step changed at once (returns whether anything changed); otherwise its answer changes
+        the step ``latency_ticks`` later (:meth:`_take_step_change`; returns ``False``), and
+        no other search starts for the step meanwhile."""
+        if self._pending_change is not None:
+            return False
         ph, p = self.phase, self.p
         support, swing = ph.support, 1 - ph.support
         origin = ph.feet[support, :2]
@@ -825,47 +839,90 @@ class WalkingPatternGenerator:
         # that drives the divergent component toward it (sideways) needs the support first
         cut = (cut_double_support and tau0 < ph.ds_s
                and side * float(local(q_now)[1]) < 0.5 * p.width_m)
-        planned = (ph.ds_s, ph.ss_s)
+        ds_s, ss_s = ph.ds_s, ph.ss_s
         if cut:  # the single support starts now: the search's time runs from here
-            ds = max(tau0, self.dt)
-            ph.ds_s, ph.ss_s = ds, ph.ss_s + ph.ds_s - ds
-        remaining = ph.duration_s - tau0          # time to the touchdown
-        elapsed_ss = max(0.0, tau0 - ph.ds_s)
-        rest_ds = ph.ds_s - min(tau0, ph.ds_s)  # the search's time runs to touchdown
+            ds_s = max(tau0, self.dt)
+            ss_s = ph.ss_s + ph.ds_s - ds_s
+        remaining = ds_s + ss_s - tau0          # time to the touchdown
+        elapsed_ss = max(0.0, tau0 - ds_s)
+        rest_ds = ds_s - min(tau0, ds_s)  # the search's time runs to touchdown
         # the single support's ZMP as planned (the cache still has a cut double support's)
-        ss_zmp = self._cache["zmp"][max(i0, round(planned[0] / self.dt)):].mean(axis=0)
+        ss_zmp = self._cache["zmp"][max(i0, round(ph.ds_s / self.dt)):].mean(axis=0)
         heading = _heading(float(ph.landing[swing, 2]))
         landing_nom = local(ph.landing[swing, :2])
         command = self.command or self._planned
         lo, hi = self._landing_box(side)
-        search = self._step_search(command.double_support_s)
         first_step = dict(
             q0=local(q_now), p_ss=local(ss_zmp), a=local(ph.zmp_toe + self.shift[0]),
             l_nom=landing_nom,
             b_offset=-self._heel_toe(float(landing_nom[0])) * (rot.T @ heading))  # its heel
         t_range = (max(p.min_replan_swing_s, p.min_single_support_s - elapsed_ss) + rest_ds,
                    max(p.min_replan_swing_s, p.max_single_support_s - elapsed_ss) + rest_ds)
-        result = search.solve(**first_step, q_offset=local(self.dcm_target) - landing_nom,
-                              t_nom=remaining, t_min=t_range[0], t_max=t_range[1],
-                              dl_min=lo - landing_nom, dl_max=hi - landing_nom)
+        key = round(command.double_support_s / self.dt)
+        setup = (self.omega, key * self.dt, self.dt)
+        one = self.planner.submit(Job("step_search", setup, dict(
+            **first_step, q_offset=local(self.dcm_target) - landing_nom, t_nom=remaining,
+            t_min=t_range[0], t_max=t_range[1], dl_min=lo - landing_nom,
+            dl_max=hi - landing_nom)))
+        two = None
+        if p.two_step_search and not ph.ends_walk:  # its job does not need the first's answer
+            two = self.planner.submit(self._two_step_job(first_step, origin, rot, command,
+                                                         remaining, t_range, (lo, hi), side))
+        self._pending_change = {
+            "tick": self.tick, "due": self.tick + self.planner.latency_ticks,
+            "step_index": ph.index, "one": one, "two": two, "cut": cut, "rot": rot,
+            "origin": origin.copy(), "landing_nom": landing_nom, "command": command,
+            "first_step": first_step}
+        if self.planner.latency_ticks == 0:
+            return self._take_step_change(solve_boundary=False)
+        return False
+
+    def _take_step_change(self, solve_boundary: bool = True, wait: bool = True) -> bool:
+        """Change the step with the answer of the pending search (:meth:`_change_step`), from
+        this tick: its landing change as found, its touchdown at the time found (the search's
+        time runs from its submission). ``solve_boundary``: meet the boundary again after a
+        change. Returns whether the step changed; a search of a step that has ended, or not
+        answered yet (``wait=False``), changes nothing."""
+        pending = self._pending_change
+        if pending["step_index"] != self.phase.index:
+            for ticket in (pending["one"], pending["two"]):
+                if ticket is not None:
+                    self.planner.discard(ticket)
+            self._pending_change = None
+            return False
+        result = self.planner.take(pending["one"], wait=wait)
+        if result is None:
+            return False  # late (a loop that does not wait): asked again next tick
+        two = None if pending["two"] is None else self.planner.take(pending["two"], wait=True)
+        self._pending_change = None
+        ph, p = self.phase, self.p
+        swing = 1 - ph.support
+        i0 = self._row()
+        tau0 = i0 * self.dt
+        cut = pending["cut"] and tau0 < ph.ds_s
+        planned = (ph.ds_s, ph.ss_s)
+        if cut:  # the single support starts now
+            ds = max(tau0, self.dt)
+            ph.ds_s, ph.ss_s = ds, ph.ss_s + ph.ds_s - ds
+        remaining = ph.duration_s - tau0
+        t_ss = result.t_ss - (self.tick - pending["tick"]) * self.dt  # from this tick
         self._next_step_plan = None
         next_landing = None
-        if (p.two_step_search and not ph.ends_walk and np.all(np.isfinite(result.dL))
-                and result.residual_m > p.step_change_threshold_m):
-            two = self._two_steps(first_step, origin, rot, command, remaining, t_range, (lo, hi),
-                                  side)
-            if two is not None:
-                result, next_landing = two
+        if (two is not None and np.all(np.isfinite(result.dL))
+                and result.residual_m > p.step_change_threshold_m and two.solved):
+            result, t_ss = two, two.t_ss - (self.tick - pending["tick"]) * self.dt
+            next_landing = self._two_step_landing(pending, two)
         if not np.all(np.isfinite(result.dL)) or (
-                np.abs(result.dL).max() < 1e-3 and abs(result.t_ss - remaining) < self.dt):
+                np.abs(result.dL).max() < 1e-3 and abs(t_ss - remaining) < self.dt):
             ph.ds_s, ph.ss_s = planned  # nothing to change after all
             return False
+        origin, rot, landing_nom = pending["origin"], pending["rot"], pending["landing_nom"]
         ph.landing[swing, :2] = origin + rot @ (landing_nom + result.dL)
         if ph.ends_walk and float(np.linalg.norm(result.dL)) > p.last_step_change_m:
             # the step that was to put the feet side by side catches a push instead: the walk
             # goes on, and the next step (the walk still stopping) brings them together
             ph.ends_walk, ph.walks_on = False, True
-        ph.ss_s = max(ph.ss_s + (result.t_ss - remaining), self.dt)
+        ph.ss_s = max(ph.ss_s + (t_ss - remaining), self.dt)
         ph.ss_s = round(ph.ss_s / self.dt) * self.dt
         self._redirect_swing(i0)
         self._resample_from(i0)
@@ -880,17 +937,18 @@ class WalkingPatternGenerator:
                                     "single_support_s": result.t_next}
             self.step_changes[-1].update({"next_landing_m": next_landing[:2].tolist(),
                                           "next_single_support_s": result.t_next})
+        if solve_boundary:
+            self._solve_boundary(i0, allow_step_change=False)
         return True
 
-    def _two_steps(self, first_step: dict, origin: np.ndarray, rot: np.ndarray,
-                   command: MoveCommand, t_nom: float, t_range: tuple[float, float],
-                   first_range: tuple[np.ndarray, np.ndarray], side: float):
+    def _two_step_job(self, first_step: dict, origin: np.ndarray, rot: np.ndarray,
+                      command: MoveCommand, t_nom: float, t_range: tuple[float, float],
+                      first_range: tuple[np.ndarray, np.ndarray], side: float) -> Job:
         """The two-step search for a push the current step alone cannot catch, in the support
         foot's frame (``origin``, ``rot``): the step after the current one nominally the
         command's from the current landing, the boundary at its end the cyclic gait's after
         it. ``first_step``: the one-step search's arguments of the current step; ``side``: the
-        side the swing foot lands on (+1 left of the support). Returns the result and the
-        next step's landing (x, y, yaw; world), or ``None`` if the search did not solve."""
+        side the swing foot lands on (+1 left of the support)."""
         ph, p = self.phase, self.p
         support, swing = ph.support, 1 - ph.support
 
@@ -905,8 +963,10 @@ class WalkingPatternGenerator:
         feet = np.array([landing, after]) if swing == 0 else np.array([after, landing])
         q_next = local(self._cyclic_target(feet, support, planned))
         lo, hi = self._landing_box(-side)  # beside the current landing, on its other side
-        search = self._two_step_searches[round(command.double_support_s / self.dt)]
-        result = search.solve(
+        self._next_after = after  # the next step's nominal landing, for _two_step_landing
+        self._next_nominal = l_next_nom
+        return Job("two_step_search", (self.omega, round(command.double_support_s / self.dt)
+                                       * self.dt, self.dt), dict(
             **first_step, l_next_nom=l_next_nom,
             b_offset_next=(-self._heel_toe(float(l_next_nom[0]))
                            * (rot.T @ _heading(float(after[2])))),
@@ -915,12 +975,14 @@ class WalkingPatternGenerator:
             t_next_range=(p.min_single_support_s, p.max_single_support_s),
             dl_range=(first_range[0] - landing_nom, first_range[1] - landing_nom),
             dl_next_range=(lo - l_next_nom, hi - l_next_nom),
-            p_next_max=np.asarray(p.zmp_shift_max_m, float))
-        if not result.solved:
-            return None
-        next_landing = after.copy()
-        next_landing[:2] = origin + rot @ (landing_nom + result.dL + l_next_nom + result.dL_next)
-        return result, next_landing
+            p_next_max=np.asarray(p.zmp_shift_max_m, float)))
+
+    def _two_step_landing(self, pending: dict, result) -> np.ndarray:
+        """The next step's landing (x, y, yaw; world) of a two-step search's answer."""
+        next_landing = self._next_after.copy()
+        next_landing[:2] = pending["origin"] + pending["rot"] @ (
+            pending["landing_nom"] + result.dL + self._next_nominal + result.dL_next)
+        return next_landing
 
     def _landing_box(self, side: float) -> tuple[np.ndarray, np.ndarray]:
         """The step limits (low, high; m, x and y in the support foot's frame) of a landing
@@ -934,13 +996,9 @@ class WalkingPatternGenerator:
             hi[1] = min(hi[1], -p.min_width_m)
         return lo, hi
 
-    def _step_search(self, t_db: float) -> StepSearch:
-        """The step searches (one and two steps) for a double support of ``t_db``, built on
-        first use."""
-        key = round(t_db / self.dt)
-        search = self._step_searches.get(key)
-        if search is None:
-            search = self._step_searches[key] = StepSearch(self.omega, key * self.dt, self.dt)
-            if self.p.two_step_search:
-                self._two_step_searches[key] = TwoStepSearch(self.omega, key * self.dt, self.dt)
-        return search
+    def _prepare_searches(self, command: MoveCommand) -> None:
+        """Have the planner build the step searches of ``command``'s double support now."""
+        setup = (self.omega, round(command.double_support_s / self.dt) * self.dt, self.dt)
+        self.planner.prepare("step_search", setup)
+        if self.p.two_step_search:
+            self.planner.prepare("two_step_search", setup)

@@ -54,6 +54,7 @@ import numpy as np
 
 from gait.generator import GaitReference
 from gait.lipm import GRAVITY_M_S2, natural_frequency
+from gait.planner import InlinePlanner, Job, ProcessPlanner
 from gait.running_cycle import RunningCycle
 from gait.step_plan import MoveCommand
 from gait.trajectories import eval_quintic, quintic_between, quintic_coefficients
@@ -277,11 +278,13 @@ class RunningPatternGenerator:
             the walking generator's :meth:`~gait.generator.WalkingPatternGenerator.
             walk_on_target`, which the walk-on segment aims at. Default: the linear
             pendulum's closed form (see :meth:`_walk_on_segment`).
+        planner: where the cyclic gaits of speeds ahead are built (:mod:`gait.planner`;
+            default: in this process, when asked for).
     """
 
     def __init__(self, params: RunningParams, dt_s: float, feet: np.ndarray,
                  com_m: np.ndarray, com_vel_m_s: np.ndarray | None = None, time_s: float = 0.0,
-                 walk_target=None):
+                 walk_target=None, planner: InlinePlanner | ProcessPlanner | None = None):
         self.p, self.dt = params, dt_s
         self.m = params.total_mass_kg
         self.h0 = params.com_height_m
@@ -307,6 +310,8 @@ class RunningPatternGenerator:
         self._feet_now = np.zeros((2, 3, 3))
         self._feet_now[:, 0, :2] = self.feet0[:, :2]
         self._cycles: dict[tuple[float, float, float], RunningCycle] = {}
+        self.planner = planner or InlinePlanner()
+        self._prefetched: dict[tuple[float, float, float], int] = {}  # cycles being built
         self._transitions: dict[bytes, tuple] = {}
         self._heights: dict[tuple, np.ndarray] = {}
         self._seg = self._stand_segment(0, 0)
@@ -543,12 +548,25 @@ class RunningPatternGenerator:
 
     def _cycle(self, speed: float) -> RunningCycle:
         """The cyclic gait at ``speed`` with the command's timing (built once per speed and
-        timing: its transition matrices and eigenbasis cost milliseconds)."""
+        timing: its transition matrices and eigenbasis cost milliseconds), by the planner if
+        it was asked for ahead (:meth:`_prefetch_cycle`)."""
         cmd = self._command
         key = (speed, cmd.support_s, cmd.flight_s)
         if key not in self._cycles:
-            self._cycles[key] = self._new_cycle(speed)
+            ticket = self._prefetched.pop(key, None)
+            self._cycles[key] = (self._new_cycle(speed) if ticket is None
+                                 else self.planner.take(ticket, wait=True))
         return self._cycles[key]
+
+    def _prefetch_cycle(self, speed: float) -> None:
+        """Have the planner build the cyclic gait at ``speed`` now, for a step that will need
+        it (a step or two from now): off the tick that starts that step."""
+        cmd = self._command
+        key = (speed, cmd.support_s, cmd.flight_s)
+        if key in self._cycles or key in self._prefetched:
+            return
+        setup = tuple(sorted(self._cycle_arguments(speed, speed * cmd.step_s).items()))
+        self._prefetched[key] = self.planner.submit(Job("running_cycle", setup))
 
     def _new_cycle(self, speed: float) -> RunningCycle:
         cmd = self._command
@@ -565,11 +583,14 @@ class RunningPatternGenerator:
         return cycle
 
     def _build_cycle(self, speed: float, length: float) -> RunningCycle:
+        return RunningCycle(**self._cycle_arguments(speed, length))
+
+    def _cycle_arguments(self, speed: float, length: float) -> dict:
         cmd = self._command
-        return RunningCycle(speed_m_s=speed, support_s=cmd.support_s, flight_s=cmd.flight_s,
-                            width_m=self.p.width_m, touchdown_height_m=self.p.touchdown_height_m,
-                            mass_kg=self.m, heel_toe_m=self._heel_toe(length),
-                            zmp_shift_max_m=self.p.zmp_shift_max_m, dt_s=self.dt)
+        return dict(speed_m_s=speed, support_s=cmd.support_s, flight_s=cmd.flight_s,
+                    width_m=self.p.width_m, touchdown_height_m=self.p.touchdown_height_m,
+                    mass_kg=self.m, heel_toe_m=self._heel_toe(length),
+                    zmp_shift_max_m=self.p.zmp_shift_max_m, dt_s=self.dt)
 
     def _run_heights(self, cycle: RunningCycle) -> np.ndarray:
         """(n, 3) height, vertical velocity and acceleration of a running step's ticks (the
@@ -731,6 +752,7 @@ class RunningPatternGenerator:
         contact[:n_ss, support] = True
         phase = ["single"] * n_ss + ["flight"] * n_f
         next_cycle = self._cycle(next_speed)
+        self._prefetch_cycle(self._next_speed(next_speed)[0])  # the step after the next's
         target, rows = self._cyclic_target(next_cycle, land_swing, swing)
         landing = np.array([self._pose(self._feet_now[0, 0]), self._pose(self._feet_now[1, 0])])
         landing[swing] = land_swing

@@ -111,3 +111,32 @@ def test_a_scenario_run_twice_in_one_process_gives_the_same_log():
     _ = [np.empty(k) for k in range(1, 300, 7)]  # the heap in another state
     second = run_scenario(scenario).log
     assert_same_log(first, second)
+
+
+def test_the_planners_process_gives_the_log_of_the_same_searches_run_inline():
+    """The step searches in the planner's own process, their answers taken 2 ticks after
+    they were asked for, against the same searches solved in the loop's process and taken
+    at the same ticks: the same log, bit for bit (a push that changes a step)."""
+    base = ["duration_s=4.0", "push.force_n=200", "controller_params.planner_latency_s=0.002"]
+    scenario = load_scenario("push-in-place")
+    process = run_scenario(apply_overrides(scenario, [*base, "controller_params.planner=process"]))
+    inline = run_scenario(apply_overrides(scenario, [*base, "controller_params.planner=inline"]))
+    assert process.summary["walking"]["step_changes"], "the push changed no step"
+    assert_same_log(process.log, inline.log)
+
+
+def test_the_kernels_stay_within_their_arrays(tmp_path):
+    """The compiled kernels with numba's bounds checks on (they are off for speed): a stand
+    pushed hard enough to step out and a run with flights touch every kernel and every branch
+    (standing, walking, in the air); an index past an array's end raises instead of writing
+    over memory (a SplitPlan written at index 44 of its 31 once corrupted the heap)."""
+    code = ("from wbc.app.runner import run_scenario\n"
+            "from wbc.app.scenario import apply_overrides, load_scenario\n"
+            "for name, extra in (('stand-push', ['push.force_n=280', 'duration_s=2.5']),\n"
+            "                    ('run-in-place', ['duration_s=2.5'])):\n"
+            "    result = run_scenario(apply_overrides(load_scenario(name), extra))\n"
+            "    assert not result.summary['fell'], name\n")
+    env = {**os.environ, "NUMBA_BOUNDSCHECK": "1", "NUMBA_CACHE_DIR": str(tmp_path)}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env=env, timeout=900)
+    assert done.returncode == 0, done.stderr[-3000:]

@@ -107,9 +107,13 @@ def test_a_push_beyond_the_stand_is_caught_by_a_step_and_the_feet_end_side_by_si
 
 
 def test_without_the_step_the_same_push_makes_the_robot_fall():
+    """Without stepping out the robot stands through the push and falls; it took no step
+    (none stepped out, the gait never left its stand: a sole that bounces off the ground as
+    the robot goes down, 64 ms in the air, is no step)."""
     result = _run("duration_s=3.0", "controller_params.step_out=false")
     assert result.summary["fell"]
-    assert result.summary["steps"] == []
+    assert not result.summary.get("step_outs")
+    assert np.max(result.log["gait_step"]) == 0
 
 
 def test_stand_push_at_80_percent_of_the_standing_one_step_bound_recovers_by_stepping():

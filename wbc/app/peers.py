@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
-"""Same-robot peer benchmark (``wbc bench-peers``): this controller's whole tick against
-PlaCo's whole-body dynamics QP, on the same recorded states of one run, in one process run.
+"""Same-robot peer benchmark (``wbc bench-peers``): this controller's whole tick, with each
+solver, against PlaCo's whole-body dynamics QP, on the same recorded states of one run.
 
 A closed-loop run of a scenario (``stand-push`` by default) records the measurements the
 controller saw and the simulator's true states. This controller replays the measurements
@@ -46,10 +46,11 @@ def placo_python() -> Path:
     return python
 
 
-def bench_peers(scenario: Scenario, n_ticks: int) -> dict:
-    """Both ticks (median, p99, max in us) and their ratio, measured on the same states."""
+def bench_peers(scenario: Scenario, n_ticks: int, solvers=("proxqp", "daqp")) -> dict:
+    """This controller's whole tick with each of ``solvers`` and PlaCo's (median, p99, max
+    in us), and their ratios, measured on the same states in one run."""
     rec = record_measurements(scenario, n_ticks, states=True)
-    ours = benchmark_solvers(rec, ["proxqp"])[0]
+    ours = benchmark_solvers(rec, list(solvers))
     robot, spec = rec.robot, rec.robot.spec
     with tempfile.TemporaryDirectory() as tmp:
         states = Path(tmp) / "states.npz"
@@ -65,15 +66,15 @@ def bench_peers(scenario: Scenario, n_ticks: int) -> dict:
         raise RuntimeError(f"PlaCo's tick failed: {done.stderr.strip()[-2000:]}")
     placo = json.loads(done.stdout.strip().splitlines()[-1])
     placo_tick = timing_us(np.array(placo["tick_us"]) * 1e-6)
-    ours_tick = ours["whole_tick_us"]
     return {
         "robot": spec.name, "scenario": scenario.name, "ticks": len(rec.states),
-        "ours": {"whole_tick_us": ours_tick, "qp": [ours["n"], ours["n_eq"], ours["n_in"]],
-                 "solver": "proxqp"},
+        "ours": [{"solver": row["solver"], "whole_tick_us": row["whole_tick_us"],
+                  "qp": [row["n"], row["n_eq"], row["n_in"]],
+                  "ratio_median": row["whole_tick_us"]["median"] / placo_tick["median"],
+                  "ratio_p99": row["whole_tick_us"]["p99"] / placo_tick["p99"]}
+                 for row in ours],
         "placo": {"tick_us": placo_tick, "n_variables": placo["n_variables"],
                   "version": placo["placo"]},
-        "ratio_median": ours_tick["median"] / placo_tick["median"],
-        "ratio_p99": ours_tick["p99"] / placo_tick["p99"],
     }
 
 
@@ -92,13 +93,16 @@ def _sole_rectangle(robot) -> tuple[float, float]:
 
 
 def format_peers(result: dict) -> str:
-    """The two ticks and their ratio, as lines for the terminal."""
-    ours, placo = result["ours"]["whole_tick_us"], result["placo"]["tick_us"]
-    return "\n".join([
-        f"robot {result['robot']}, {result['ticks']} ticks of {result['scenario']}",
-        f"this controller (ProxQP, QP n={result['ours']['qp'][0]}): whole tick "
-        f"{ours['median']:.0f} us median, {ours['p99']:.0f} us p99",
-        f"PlaCo {result['placo']['version']} DynamicsSolver ({result['placo']['n_variables']} "
-        f"variables): {placo['median']:.0f} us median, {placo['p99']:.0f} us p99",
-        f"ratio (this / PlaCo): {result['ratio_median']:.2f}x median, "
-        f"{result['ratio_p99']:.2f}x p99"])
+    """The ticks and their ratios, as lines for the terminal."""
+    placo = result["placo"]["tick_us"]
+    lines = [f"robot {result['robot']}, {result['ticks']} ticks of {result['scenario']}, "
+             "median / p99 (us) and the ratio to PlaCo's",
+             f"PlaCo {result['placo']['version']} DynamicsSolver "
+             f"({result['placo']['n_variables']} variables): {placo['median']:.0f} / "
+             f"{placo['p99']:.0f}"]
+    for row in result["ours"]:
+        tick = row["whole_tick_us"]
+        lines.append(f"this controller, {row['solver']} (QP n={row['qp'][0]}): whole tick "
+                     f"{tick['median']:.0f} / {tick['p99']:.0f} ({row['ratio_median']:.2f}x "
+                     f"median, {row['ratio_p99']:.2f}x p99)")
+    return "\n".join(lines)

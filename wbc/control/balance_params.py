@@ -14,6 +14,7 @@ from wbc.errors import ConfigError
 __all__ = ["GAIN_DESIGNS", "BalanceParams"]
 
 GAIN_DESIGNS = ("critical", "variable", "fixed")
+PLANNERS = ("process", "inline")
 """Eq. 1's gain designs (:attr:`BalanceParams.gains`)."""
 
 
@@ -92,6 +93,10 @@ class BalanceParams:
             (Eq. 27, from the running gait's vertical acceleration, the divergent component
             decaying at ``stab_omega_rad_s``) or ``fixed`` (Eq. 28); walking and standing
             always use ``critical``.
+        planner: where the gait's step searches run (:mod:`gait.planner`): ``process`` (a
+            process of its own, beside the loop) or ``inline`` (in the loop's process).
+        planner_latency_s: the time from a search's start to the step's change (s of
+            simulated time, rounded to ticks; 0: at once, in the tick that started it).
     """
 
     mu: float = 0.7
@@ -143,6 +148,8 @@ class BalanceParams:
     step_at_once_max_rise_m: float = 0.02
     step_at_once_glitch_ticks: int = 3
     gains: str = "critical"
+    planner: str = "process"
+    planner_latency_s: float = 0.002
 
     @classmethod
     def from_dict(cls, values: dict) -> BalanceParams:
@@ -173,6 +180,9 @@ class BalanceParams:
 
     def validate(self) -> None:
         """Raise :class:`ConfigError` naming a value that would break the loop."""
+        if self.planner not in PLANNERS:
+            raise ConfigError(f"controller parameter planner must be one of {list(PLANNERS)}, "
+                              f"got {self.planner!r}")
         if self.gains not in GAIN_DESIGNS:
             raise ConfigError(f"controller parameter gains must be one of {list(GAIN_DESIGNS)}, "
                               f"got {self.gains!r}")
@@ -191,7 +201,7 @@ class BalanceParams:
                      "gyro_jump_max_rad_s", "gyro_reject_max_ticks",
                      "fallback_kp_nm_rad", "fallback_kd_nms_rad", "late_touchdown_max_s",
                      "late_touchdown_depth_m", "step_out_double_support_s",
-                     "step_at_once_glitch_ticks"):
+                     "step_at_once_glitch_ticks", "planner_latency_s"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"controller parameter {name} must be >= 0, got "
                                   f"{getattr(self, name)!r}")

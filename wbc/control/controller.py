@@ -27,6 +27,7 @@ import pinocchio as pin
 from gait.generator import GaitReference, PatternParams, WalkingPatternGenerator
 from gait.lipm import GRAVITY_M_S2, PdGains, critical_damping_gains, dcm, natural_frequency
 from gait.phases import PHASES
+from gait.planner import InlinePlanner, ProcessPlanner
 from gait.running_generator import RunCommand, RunningParams, RunningPatternGenerator
 from gait.step_plan import MoveCommand, StepLimits
 from wbc.control.balance_params import BalanceParams
@@ -139,6 +140,13 @@ class BalanceController:
         self.dt = control_period_s
         self.weights = weights or QpWeights()
         self.solver = make_solver(solver)
+        # the gait's step searches: in a process of their own, their answers taken a fixed
+        # number of ticks later (gait.planner); planner_waits False for a loop paced by the
+        # wall clock, which counts a late answer and asks again instead of waiting
+        latency = round(params.planner_latency_s / control_period_s)
+        self.planner = (ProcessPlanner(latency) if params.planner == "process" and latency > 0
+                        else InlinePlanner(latency))
+        self.planner_waits = True
         self.estimator = KinematicInertialEstimator(
             robot, tilt_time_constant_s=params.tilt_time_constant_s,
             bush_stiffness_n_m=params.bush_vertical_stiffness_n_m if params.bush else None)
@@ -262,7 +270,7 @@ class BalanceController:
         self._replace_gait(RunningPatternGenerator(
             params, self.dt, feet, before.com_m[:2] + self.pendulum.x,
             before.com_vel_m_s[:2] + self.pendulum.xdot, time_s=before.time_s,
-            walk_target=self._walk_on_target))
+            walk_target=self._walk_on_target, planner=self.planner))
         self.pendulum.reset()
         self.gait.start(command, first_support)
 
@@ -326,7 +334,7 @@ class BalanceController:
         params = self._running_params(feet)
         running = RunningPatternGenerator(params, self.dt, feet, ref.com_m[:2],
                                           ref.com_vel_m_s[:2], time_s=ref.time_s,
-                                          walk_target=self._walk_on_target)
+                                          walk_target=self._walk_on_target, planner=self.planner)
         running.start_from_walk(run, phase.support, ref.zmp_m, gait.planned_speed_m_s,
                                 phase.ds_s)
         self._replace_gait(running)
@@ -396,7 +404,8 @@ class BalanceController:
                                foot_com_height_m=foot_height, com_height_m=self._standing_height,
                                width_m=_feet_width(feet), **self._sole_default(self.gait_options))
         gait = WalkingPatternGenerator(params, self.dt, feet, np.asarray(com_xy, float)[:2],
-                                       time_s=time_s)
+                                       time_s=time_s, planner=self.planner)
+        gait.planner_waits = self.planner_waits
         if com_vel_xy is not None and np.any(com_vel_xy):
             gait.displace_pendulum(np.zeros(2), np.asarray(com_vel_xy, float)[:2])
         return gait

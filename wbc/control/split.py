@@ -31,6 +31,15 @@ for _name, _size in _FIELDS:
     _SLICES[_name] = slice(_start, _start + _size)
     _start += _size
 _SIZE = _start
+# the fields' offsets in ``values``, as compile-time constants of the kernel
+_M_STAB, _X_ERR, _XDOT_ERR = (_SLICES[k].start for k in ("m_stab", "x_err", "xdot_err"))
+_BOX, _CMPL_LO, _CMPL_HI = (_SLICES[k].start for k in ("support_box", "cmpl_lower", "cmpl_upper"))
+_WHEEL_LO, _WHEEL_HI, _RETURN = (_SLICES[k].start for k in ("wheel_lower", "wheel_upper",
+                                                             "wheel_return"))
+_PEND_STAB, _PEND_REF, _WHEEL_REF = (_SLICES[k].start for k in ("m_pend_stab", "pend_ref",
+                                                               "wheel_ref"))
+_PREDICTED, _TARGET, _AIRBORNE = (_SLICES[k].start for k in ("predicted", "split_target",
+                                                            "airborne"))
 
 
 class SplitPlan:
@@ -80,13 +89,15 @@ def plan_split(com, com_vel, com_ref, com_vel_ref, pend_x, pend_xdot, gains, cor
             axis; ``axis_inertia`` per flywheel axis).
         pend_limit: (2,) the pendulum part's friction bound (Nm).
     """
+    if out.size != _SIZE:
+        raise ValueError("plan_split: out must be a SplitPlan's values")
     k_x, k_v, kp_x, kp_v = gains[0], gains[1], gains[2], gains[3]
     margin, limit, weight, model_zmp, alpha = bound[0], bound[1], bound[2], bound[3], bound[4]
-    m_stab = out[0:2]
+    m_stab = out[_M_STAB:_M_STAB + 2]
     for i in range(2):  # Eq. 1 on the pendulum's displacement error
-        out[2 + i] = com[i] - com_ref[i]
-        out[4 + i] = com_vel[i] - com_vel_ref[i]
-        m_stab[i] = k_x * out[2 + i] + k_v * out[4 + i]
+        out[_X_ERR + i] = com[i] - com_ref[i]
+        out[_XDOT_ERR + i] = com_vel[i] - com_vel_ref[i]
+        m_stab[i] = k_x * out[_X_ERR + i] + k_v * out[_XDOT_ERR + i]
     # the support polygon's box and the bound on M_cmpl (Sec. IV); none in flight
     lo0 = lo1 = np.inf
     hi0 = hi1 = -np.inf
@@ -95,47 +106,52 @@ def plan_split(com, com_vel, com_ref, com_vel_ref, pend_x, pend_xdot, gains, cor
             lo0, lo1 = min(lo0, corners[c, 0]), min(lo1, corners[c, 1])
             hi0, hi1 = max(hi0, corners[c, 0]), max(hi1, corners[c, 1])
     airborne = lo0 == np.inf
-    out[44] = 1.0 if airborne else 0.0
+    out[_AIRBORNE] = 1.0 if airborne else 0.0
     if airborne:
-        out[6:10] = np.nan
+        out[_BOX:_BOX + 4] = np.nan
         lo_x = lo_y = hi_x = hi_y = 0.0
     else:
-        out[6], out[7], out[8], out[9] = lo0, lo1, hi0, hi1
+        out[_BOX], out[_BOX + 1], out[_BOX + 2], out[_BOX + 3] = lo0, lo1, hi0, hi1
         lo_x, lo_y = lo0 + margin - zmp_des[0], lo1 + margin - zmp_des[1]
         hi_x, hi_y = hi0 - margin - zmp_des[0], hi1 - margin - zmp_des[1]
     if limit > 0:
         lo_x, lo_y = max(lo_x, -limit), max(lo_y, -limit)
         hi_x, hi_y = min(hi_x, limit), min(hi_y, limit)
-    out[10], out[11], out[12], out[13] = weight * lo_x, weight * lo_y, weight * hi_x, weight * hi_y
+    cmpl_lo, cmpl_hi = out[_CMPL_LO:_CMPL_LO + 2], out[_CMPL_HI:_CMPL_HI + 2]
+    cmpl_lo[0], cmpl_lo[1] = weight * lo_x, weight * lo_y
+    cmpl_hi[0], cmpl_hi[1] = weight * hi_x, weight * hi_y
     # the flywheel (Sec. VI-C): its angle is the upper body's pitch for x, minus its roll for y
-    ret = out[18:20]
+    ret = out[_RETURN:_RETURN + 2]
     ret[0], ret[1] = wheel[1] * ub_acc[1], -wheel[0] * ub_acc[0]
     angle = np.array([tilt[1], -tilt[0]])
     rate = np.array([ub_rate[1], -ub_rate[0]])
-    wheel_lo, wheel_hi = out[14:16], out[16:18]
+    wheel_lo, wheel_hi = out[_WHEEL_LO:_WHEEL_LO + 2], out[_WHEEL_HI:_WHEEL_HI + 2]
     wheel_moment_bounds_into(angle, rate, wheel[4], wheel[5], wheel[2:4], wheel[6], wheel[7],
                              wheel_lo, wheel_hi)
+    pend_stab = out[_PEND_STAB:_PEND_STAB + 2]
     for i in range(2):
         wheel_lo[i], wheel_hi[i] = min(wheel_lo[i], ret[i]), max(wheel_hi[i], ret[i])
-        out[20 + i] = -(kp_x * pend_x[i] + kp_v * pend_xdot[i])  # Eq. 5
+        pend_stab[i] = -(kp_x * pend_x[i] + kp_v * pend_xdot[i])  # Eq. 5
+    pend_ref, wheel_ref = out[_PEND_REF:_PEND_REF + 2], out[_WHEEL_REF:_WHEEL_REF + 2]
+    predicted, target = out[_PREDICTED:_PREDICTED + 2], out[_TARGET:_TARGET + 2]
     if airborne:
         # in flight the upper body's turning is the legs' reaction (the angular momentum is
         # conserved): no range, and nothing for the ground or the pendulum
         wheel_lo[:], wheel_hi[:] = -np.inf, np.inf
-        out[22:24] = 0.0
-        out[24:26] = ret
-        out[26:28] = m_stab
-        out[28:30] = 0.0
+        pend_ref[:] = 0.0
+        wheel_ref[:] = ret
+        predicted[:] = m_stab
+        target[:] = 0.0
     elif model_zmp > 0:
-        split_references_into(m_stab, out[10:12], out[12:14], out[20:22], ret, lowpass, alpha,
-                              pend_limit, out[26:28], out[22:24], out[24:26])
-        out[28:30] = m_stab
+        split_references_into(m_stab, cmpl_lo, cmpl_hi, pend_stab, ret, lowpass, alpha,
+                              pend_limit, predicted, pend_ref, wheel_ref)
+        target[:] = m_stab
     else:
         # ground reaction force control only: what the polygon cannot take is dropped, the
         # pendulum stays put and the upper body only returns to upright
-        out[22:24] = 0.0
-        out[24:26] = ret
+        pend_ref[:] = 0.0
+        wheel_ref[:] = ret
         for i in range(2):
-            clipped = min(max(m_stab[i], out[10 + i]), out[12 + i])
-            out[26 + i] = m_stab[i] - clipped
-            out[28 + i] = clipped  # the ground also cancels the return moment
+            clipped = min(max(m_stab[i], cmpl_lo[i]), cmpl_hi[i])
+            predicted[i] = m_stab[i] - clipped
+            target[i] = clipped  # the ground also cancels the return moment
