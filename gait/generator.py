@@ -42,7 +42,7 @@ from gait.lipm import GRAVITY_M_S2, natural_frequency
 from gait.phases import PHASES, Phase, SwingPlan, ThreeMassModel, sample_phase
 from gait.reduced_models import angular_momentum_rate_point_masses, pendulum_zmp
 from gait.step_plan import MoveCommand, StepLimits, plan_steps
-from gait.planner import InlinePlanner, Job, ProcessPlanner
+from gait.planner import LATE, InlinePlanner, Job, ProcessPlanner
 from gait.trajectories import quintic_coefficients
 
 __all__ = ["GaitReference", "PatternParams", "WalkingPatternGenerator"]
@@ -270,8 +270,8 @@ class WalkingPatternGenerator:
         self.replan_log: list[tuple[str, float]] = []  # (reason, seconds) of each replan
         self._cyclic_cache: dict | None = {} if memoize_cyclic else None
         self.planner = planner or InlinePlanner()
-        self.planner_waits = True  # False: a late answer is asked for again the next tick
         self._pending_change: dict | None = None  # a step search whose answer is due
+        self._cyclic_prefetched: dict = {}  # cyclic gaits the planner computes ahead
         self._next_step_plan: dict | None = None  # the two-step search's plan of the next step
         self.step_changes: list[dict] = []  # each change of a landing point or duration
         self.replans = 0
@@ -483,7 +483,7 @@ class WalkingPatternGenerator:
             self._timed("virtual", self._replan_current, False)
         pending = self._pending_change
         if pending is not None and self.tick >= pending["due"]:
-            self._timed("search", self._take_step_change, True, self.planner_waits)
+            self._timed("search", self._take_step_change, True)
 
     def _timed(self, reason: str, replan, *args) -> None:
         start = time.perf_counter()
@@ -624,6 +624,7 @@ class WalkingPatternGenerator:
         self.shift = np.zeros((2, 2))
         if phase.kind in ("walk", "terminal"):
             self._solve_boundary(0, cut_double_support=cut_double_support)
+        self._prefetch_next_cyclic()
 
     def _next_phase(self) -> None:
         ph, tick = self.phase, self.tick
@@ -746,22 +747,55 @@ class WalkingPatternGenerator:
         It depends only on the command and on where the feet are relative to each other, so it
         is computed in the frame of the foot that lands next and memoized: in a steady gait
         every step after the first few reuses it."""
-        origin, rot = feet[landed], _rotation(float(feet[landed, 2]))
-        other = feet[1 - landed]
-        dx, dy = rot.T @ (other[:2] - origin[:2])
-        rel = np.array([dx, dy, math.remainder(other[2] - origin[2], math.tau)])
-        key = (landed, round(float(dx), 9), round(float(dy), 9), round(float(rel[2]), 9), command)
+        key, origin, rot, local_feet = self._cyclic_key(feet, landed, command)
         cache = self._cyclic_cache
         local = None if cache is None else cache.get(key)
         if local is None:
-            local_feet = np.zeros((2, 3))
-            local_feet[1 - landed] = rel
-            local = self._cyclic_target_local(local_feet, landed, command)
+            ahead = self._cyclic_prefetched.pop(key, None)
+            local = (self._cyclic_target_local(local_feet, landed, command) if ahead is None
+                     else self.planner.take(*ahead))
             if cache is not None:
                 if len(cache) > 256:
                     cache.clear()
                 cache[key] = local
         return origin[:2] + rot @ local
+
+    def _cyclic_key(self, feet: np.ndarray, landed: int, command: MoveCommand):
+        """The memo key of :meth:`_cyclic_target` (the landed foot, the other foot relative to
+        it, the command), the landed foot's position and heading, and the feet in its frame."""
+        origin, rot = feet[landed], _rotation(float(feet[landed, 2]))
+        other = feet[1 - landed]
+        dx, dy = rot.T @ (other[:2] - origin[:2])
+        rel = np.array([dx, dy, math.remainder(other[2] - origin[2], math.tau)])
+        key = (landed, round(float(dx), 9), round(float(dy), 9), round(float(rel[2]), 9), command)
+        local_feet = np.zeros((2, 3))
+        local_feet[1 - landed] = rel
+        return key, origin, rot, local_feet
+
+    def _prefetch_next_cyclic(self) -> None:
+        """Have the planner compute the cyclic gait the next step's boundary will ask for (as
+        the command and this step's landing stand now), while this step runs: a new command
+        costs its cyclic gait 0.4 ms, at every step of a speed ramp. If the next step turns
+        out otherwise (a step change, a new command), its own is computed then."""
+        ph = self.phase
+        if ph.kind != "walk" or self._cyclic_cache is None or self.command is None:
+            return
+        planned_next = self._ramped(self.command)  # the next step's planned command
+        support_next = 1 - ph.support  # the foot that lands now supports the next step
+        landing_next = self._footsteps(ph.landing[support_next], support_next, planned_next,
+                                       1)[0]
+        feet = ph.landing.copy()
+        feet[1 - support_next] = landing_next
+        command = self._ramped(self.command, from_planned=planned_next)
+        key, _, _, local_feet = self._cyclic_key(feet, 1 - support_next, command)
+        if key in self._cyclic_cache or key in self._cyclic_prefetched:
+            return
+        for ticket, _ in self._cyclic_prefetched.values():  # asked ahead, not asked for
+            self.planner.discard(ticket)
+        self._cyclic_prefetched.clear()
+        job = Job("cyclic_target", (self.p, self.dt),
+                  dict(feet=local_feet, landed=1 - support_next, command=command))
+        self._cyclic_prefetched[key] = (self.planner.submit(job), job)
 
     def _cyclic_target_local(self, feet: np.ndarray, landed: int, command: MoveCommand
                              ) -> np.ndarray:
@@ -860,29 +894,32 @@ class WalkingPatternGenerator:
                    max(p.min_replan_swing_s, p.max_single_support_s - elapsed_ss) + rest_ds)
         key = round(command.double_support_s / self.dt)
         setup = (self.omega, key * self.dt, self.dt)
-        one = self.planner.submit(Job("step_search", setup, dict(
+        one_job = Job("step_search", setup, dict(
             **first_step, q_offset=local(self.dcm_target) - landing_nom, t_nom=remaining,
             t_min=t_range[0], t_max=t_range[1], dl_min=lo - landing_nom,
-            dl_max=hi - landing_nom)))
-        two = None
+            dl_max=hi - landing_nom))
+        one, two, two_job = self.planner.submit(one_job), None, None
         if p.two_step_search and not ph.ends_walk:  # its job does not need the first's answer
-            two = self.planner.submit(self._two_step_job(first_step, origin, rot, command,
-                                                         remaining, t_range, (lo, hi), side))
+            two_job = self._two_step_job(first_step, origin, rot, command, remaining, t_range,
+                                         (lo, hi), side)
+            two = self.planner.submit(two_job)
         self._pending_change = {
             "tick": self.tick, "due": self.tick + self.planner.latency_ticks,
-            "step_index": ph.index, "one": one, "two": two, "cut": cut, "rot": rot,
+            "step_index": ph.index, "one": one, "two": two, "one_job": one_job,
+            "two_job": two_job, "cut": cut, "rot": rot,
             "origin": origin.copy(), "landing_nom": landing_nom, "command": command,
             "first_step": first_step}
         if self.planner.latency_ticks == 0:
             return self._take_step_change(solve_boundary=False)
         return False
 
-    def _take_step_change(self, solve_boundary: bool = True, wait: bool = True) -> bool:
+    def _take_step_change(self, solve_boundary: bool = True) -> bool:
         """Change the step with the answer of the pending search (:meth:`_change_step`), from
         this tick: its landing change as found, its touchdown at the time found (the search's
         time runs from its submission). ``solve_boundary``: meet the boundary again after a
-        change. Returns whether the step changed; a search of a step that has ended, or not
-        answered yet (``wait=False``), changes nothing."""
+        change. Returns whether the step changed; a search of a step that has ended changes
+        nothing, nor one whose answer a paced planner has not received yet (it is taken on a
+        later tick)."""
         pending = self._pending_change
         if pending["step_index"] != self.phase.index:
             for ticket in (pending["one"], pending["two"]):
@@ -890,10 +927,15 @@ class WalkingPatternGenerator:
                     self.planner.discard(ticket)
             self._pending_change = None
             return False
-        result = self.planner.take(pending["one"], wait=wait)
-        if result is None:
-            return False  # late (a loop that does not wait): asked again next tick
-        two = None if pending["two"] is None else self.planner.take(pending["two"], wait=True)
+        answers = pending.setdefault("answers", {})
+        for name in ("one", "two"):
+            if pending[name] is not None and name not in answers:
+                answer = self.planner.take(pending[name], pending[name + "_job"],
+                                           solve_late=not self.planner.paced)
+                if answer is LATE:
+                    return False  # a loop paced by the wall clock: taken on a later tick
+                answers[name] = answer
+        result, two = answers["one"], answers.get("two")
         self._pending_change = None
         ph, p = self.phase, self.p
         swing = 1 - ph.support
@@ -1002,3 +1044,5 @@ class WalkingPatternGenerator:
         self.planner.prepare("step_search", setup)
         if self.p.two_step_search:
             self.planner.prepare("two_step_search", setup)
+        if self._cyclic_cache is not None:  # its cyclic gaits, asked for ahead
+            self.planner.prepare("cyclic_target", (self.p, self.dt))

@@ -1,34 +1,39 @@
 # SPDX-License-Identifier: Apache-2.0
 """The gait's expensive solves beside the control loop: a planner takes a job (the step
-position and duration search, a running cycle) and hands its answer back a fixed number of
+position and duration search, a running cycle, a cyclic gait) and hands its answer back some
 ticks later.
 
-A generator submits a job at tick ``k`` and takes the answer at tick ``k + latency_ticks``:
-the searches cost 0.3-1.7 ms and a new running cycle up to 4 ms, several control periods,
-while a tick of the loop must stay well inside one. With :class:`ProcessPlanner` the job runs
-in a process of its own meanwhile (the two machines' cores work at once: a thread would not,
-as Pinocchio and ProxSuite hold Python's lock); with :class:`InlinePlanner` it runs at
-submission, in the caller's process. Either way the answer is a pure function of the job, and
-it is taken at the same tick: a run gives the same log with both, and on any host. Only a
-planner asked not to wait (``wait=False``, a loop paced by the wall clock) may find an answer
-not there yet at its tick; it then counts a late plan and the generator asks again on the
-next tick.
+A generator submits a job at tick ``k`` and takes the answer at tick ``k + latency_ticks``
+(or when it needs it, for a job asked ahead): the searches cost 0.3-1.7 ms and a new running
+cycle up to 4 ms, several control periods, while a tick of the loop must stay well inside one.
+:class:`ProcessPlanner` solves in a process of its own meanwhile (the machine's cores work at
+once: a thread would not, as Pinocchio and ProxSuite hold Python's lock); an answer that is
+not there when it is taken (the process still starting, or behind) is solved in the caller's
+process then, and counted as late. :class:`InlinePlanner` solves every job in the caller's
+process. The answer is a pure function of the job, taken at the same tick whoever solved it:
+a run gives the same log with either planner, and on any host; only how long a tick takes
+differs.
 """
 
 from __future__ import annotations
 
 import atexit
 import itertools
+import logging
+import pickle
 import socket
 import subprocess
 import sys
 import threading
-from multiprocessing.connection import Connection
 from dataclasses import dataclass, field
+from multiprocessing.connection import Connection
 from typing import Any
 
-__all__ = ["InlinePlanner", "Job", "PlannerError", "ProcessPlanner", "shared_process_planner",
-           "solve_job"]
+import numpy as np
+
+_log = logging.getLogger(__name__)
+
+__all__ = ["LATE", "InlinePlanner", "Job", "PlannerError", "ProcessPlanner", "solve_job"]
 
 
 class PlannerError(RuntimeError):
@@ -37,8 +42,9 @@ class PlannerError(RuntimeError):
 
 @dataclass(frozen=True)
 class Job:
-    """A solve: ``kind`` (``"step_search"``, ``"two_step_search"``, ``"running_cycle"``), the
-    solver's construction arguments ``setup`` (its cache key) and the solve's ``arguments``."""
+    """A solve: ``kind`` (``"step_search"``, ``"two_step_search"``, ``"running_cycle"``,
+    ``"cyclic_target"``), the solver's construction arguments ``setup`` (its cache key) and
+    the solve's ``arguments``."""
 
     kind: str
     setup: tuple
@@ -51,6 +57,18 @@ def solve_job(job: Job, solvers: dict) -> Any:
         kind, setup = job.setup
         solve_job(Job(kind, setup, None), solvers)
         return None
+    if job.kind == "cyclic_target":  # a walking generator's, built once per setting
+        params, dt_s = job.setup
+        key = ("cyclic_target", pickle.dumps(job.setup))
+        generator = solvers.get(key)
+        if generator is None:
+            from gait.generator import WalkingPatternGenerator
+
+            generator = solvers[key] = WalkingPatternGenerator(
+                params, dt_s, np.array([[0.0, 0.1, 0.0], [0.0, -0.1, 0.0]]), np.zeros(2))
+        a = job.arguments
+        return (None if a is None
+                else generator._cyclic_target_local(a["feet"], a["landed"], a["command"]))
     key = (job.kind, job.setup)
     if job.kind == "running_cycle":
         from gait.running_cycle import RunningCycle
@@ -75,9 +93,12 @@ class InlinePlanner:
     """Solves each job when it is submitted, in this process; the answer is taken
     ``latency_ticks`` later all the same (0: at once, the generator's synchronous form)."""
 
+    kind = "inline"
+
     def __init__(self, latency_ticks: int = 0):
         self.latency_ticks = int(latency_ticks)
         self.late_plans = 0
+        self.process_failures = 0
         self._solvers: dict = {}
         self._answers: dict[int, Any] = {}
         self._tickets = itertools.count()
@@ -87,7 +108,10 @@ class InlinePlanner:
         self._answers[ticket] = solve_job(job, self._solvers)
         return ticket
 
-    def take(self, ticket: int, wait: bool = True) -> Any:
+    paced = False  # its answers are always there
+
+    def take(self, ticket: int, job: Job | None = None, solve_late: bool = True) -> Any:
+        """The answer of the job of ``ticket``."""
         return self._answers.pop(ticket)
 
     def discard(self, ticket: int) -> None:
@@ -101,41 +125,82 @@ class InlinePlanner:
 
 
 _NOT_YET = object()
+LATE = object()  # ProcessPlanner.take's answer to a job it was told not to solve when late
+_LOCAL = -1  # the ticket of a job the planner's process could not take
+_GENERATION_SHIFT = 40  # a ticket's bits above this are its process's generation
 
 
 class ProcessPlanner:
-    """Solves jobs in a process of its own (spawned once, shared by the generators that use
-    it); ``take`` waits for an answer, unless told not to.
+    """Solves jobs in a process of its own (started once per Python process, shared by the
+    generators that use it); ``take`` never waits: an answer not there yet is solved in this
+    process. A planner process that dies or fails a job is not a fault of the loop: the job
+    is solved here (counted in :attr:`process_failures`, logged once), and the next job
+    starts a new process.
 
     Args:
         latency_ticks: the ticks between a job's submission and the taking of its answer.
     """
 
+    kind = "process"
+
     def __init__(self, latency_ticks: int = 2):
         self.latency_ticks = int(latency_ticks)
-        self.late_plans = 0
-        self._worker = _shared_worker()
+        self.late_plans = 0  # answers solved here because the process had not answered yet
+        self.process_failures = 0  # jobs solved here because the process died or failed
+        self.paced = False  # True: a loop paced by the wall clock takes a late search later
+        self._solvers: dict = {}  # for the answers solved here
+        self._late: set[int] = set()  # tickets found late and left for a later take
 
     def submit(self, job: Job) -> int:
-        return self._worker.submit(job)
+        """Hand ``job`` to the planner's process; the ticket to take its answer with (-1:
+        the process could not take it, and the answer will be solved here)."""
+        try:
+            return _shared_worker().submit(job)
+        except (PlannerError, OSError) as exc:
+            self._failed(exc)
+            return _LOCAL
 
-    def take(self, ticket: int, wait: bool = True) -> Any:
-        answer = self._worker.take(ticket, wait)
-        if answer is _NOT_YET:
-            self.late_plans += 1
-            return None
-        return answer
+    def take(self, ticket: int, job: Job, solve_late: bool = True) -> Any:
+        """The answer of ``job`` (submitted as ``ticket``): the process's if it has come, else
+        (counted once in :attr:`late_plans`) solved here now, or with ``solve_late=False``
+        :data:`LATE`, and the ticket stays good for a later take. The same answer either way."""
+        if ticket != _LOCAL:
+            worker = _shared_worker(start=False)
+            try:
+                if worker is None or worker.generation != ticket >> _GENERATION_SHIFT:
+                    raise PlannerError("the planner's process that took the job is gone")
+                answer = worker.take(ticket, wait=False)
+                if answer is not _NOT_YET:
+                    self._late.discard(ticket)
+                    return answer
+                if ticket not in self._late:
+                    self.late_plans += 1
+                if not solve_late:
+                    self._late.add(ticket)
+                    return LATE
+                self._late.discard(ticket)
+                worker.discard(ticket)
+            except PlannerError as exc:
+                self._failed(exc)
+        return solve_job(job, self._solvers)
 
     def discard(self, ticket: int) -> None:
-        self._worker.discard(ticket)
+        worker = _shared_worker(start=False)
+        if ticket != _LOCAL and worker is not None:
+            worker.discard(ticket)
 
     def prepare(self, kind: str, setup: tuple) -> None:
-        """Have the planner's process build the solver of jobs ``(kind, setup)`` now."""
-        self._worker.discard(self._worker.submit(Job("prepare", (kind, setup))))
+        """Build the solver of jobs ``(kind, setup)`` now, in the planner's process and here
+        (for an answer solved here when the process is late)."""
+        job = Job("prepare", (kind, setup))
+        self.discard(self.submit(job))
+        solve_job(job, self._solvers)
 
-    def with_latency(self, latency_ticks: int) -> ProcessPlanner:
-        """A planner on the same process with another latency."""
-        return ProcessPlanner(latency_ticks)
+    def _failed(self, exc: Exception) -> None:
+        if self.process_failures == 0:
+            _log.warning("gait planner: %s; its jobs are solved in the control loop's "
+                         "process until a new planner process answers", exc)
+        self.process_failures += 1
 
 
 def _serve(connection) -> None:
@@ -165,14 +230,15 @@ class _Worker:
     spawn, which runs the caller's main module again: a script without a main guard would
     start its run anew in the planner), on one end of a socket pair."""
 
-    def __init__(self):
+    def __init__(self, generation: int = 0):
+        self.generation = generation
         ours, theirs = socket.socketpair()
         self._process = subprocess.Popen(
             [sys.executable, "-m", "gait.planner", str(theirs.fileno())],
             pass_fds=(theirs.fileno(),), stdin=subprocess.DEVNULL)
         theirs.close()
         self._connection = Connection(ours.detach())
-        self._tickets = itertools.count()
+        self._tickets = itertools.count(generation << _GENERATION_SHIFT)
         self._answers: dict[int, tuple[bool, Any]] = {}
         self._discarded: set[int] = set()
         self._lock = threading.Lock()
@@ -231,18 +297,16 @@ class _Worker:
 _WORKER: _Worker | None = None
 
 
-def _shared_worker() -> _Worker:
+def _shared_worker(start: bool = True) -> _Worker | None:
+    """This process's planner process; a new one if it is gone and ``start``."""
     global _WORKER
     if _WORKER is None or not _WORKER.alive:
-        _WORKER = _Worker()
+        if not start:
+            return None
+        generation = 0 if _WORKER is None else _WORKER.generation + 1
+        _WORKER = _Worker(generation)
         atexit.register(_WORKER.close)
     return _WORKER
-
-
-def shared_process_planner(latency_ticks: int) -> ProcessPlanner:
-    """A :class:`ProcessPlanner` on this process's one planner process (started on first
-    use)."""
-    return ProcessPlanner(latency_ticks)
 
 
 if __name__ == "__main__":

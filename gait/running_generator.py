@@ -311,7 +311,7 @@ class RunningPatternGenerator:
         self._feet_now[:, 0, :2] = self.feet0[:, :2]
         self._cycles: dict[tuple[float, float, float], RunningCycle] = {}
         self.planner = planner or InlinePlanner()
-        self._prefetched: dict[tuple[float, float, float], int] = {}  # cycles being built
+        self._prefetched: dict = {}  # cycles being built ahead: (ticket, job) by key
         self._transitions: dict[bytes, tuple] = {}
         self._heights: dict[tuple, np.ndarray] = {}
         self._seg = self._stand_segment(0, 0)
@@ -553,9 +553,9 @@ class RunningPatternGenerator:
         cmd = self._command
         key = (speed, cmd.support_s, cmd.flight_s)
         if key not in self._cycles:
-            ticket = self._prefetched.pop(key, None)
-            self._cycles[key] = (self._new_cycle(speed) if ticket is None
-                                 else self.planner.take(ticket, wait=True))
+            ahead = self._prefetched.pop(key, None)
+            self._cycles[key] = (self._new_cycle(speed) if ahead is None
+                                 else self.planner.take(*ahead))
         return self._cycles[key]
 
     def _prefetch_cycle(self, speed: float) -> None:
@@ -565,8 +565,9 @@ class RunningPatternGenerator:
         key = (speed, cmd.support_s, cmd.flight_s)
         if key in self._cycles or key in self._prefetched:
             return
-        setup = tuple(sorted(self._cycle_arguments(speed, speed * cmd.step_s).items()))
-        self._prefetched[key] = self.planner.submit(Job("running_cycle", setup))
+        job = Job("running_cycle", tuple(sorted(self._cycle_arguments(speed, speed
+                                                                      * cmd.step_s).items())))
+        self._prefetched[key] = (self.planner.submit(job), job)
 
     def _new_cycle(self, speed: float) -> RunningCycle:
         cmd = self._command

@@ -105,11 +105,13 @@ def test_a_qp_solves_to_the_same_bits_whatever_the_heap_holds(recorded_qps):
     assert not several, f"QPs {several} got more than one answer"
 
 
-def test_a_scenario_run_twice_in_one_process_gives_the_same_log():
+@pytest.mark.parametrize("solver", ["proxqp", "daqp"])
+def test_a_scenario_run_twice_in_one_process_gives_the_same_log(solver):
+    """ProxQP (its portable build, a new workspace per run) and DAQP alike."""
     scenario = apply_overrides(load_scenario("walk-in-place"), ["duration_s=1.2"])
-    first = run_scenario(scenario).log
+    first = run_scenario(scenario, solver=solver).log
     _ = [np.empty(k) for k in range(1, 300, 7)]  # the heap in another state
-    second = run_scenario(scenario).log
+    second = run_scenario(scenario, solver=solver).log
     assert_same_log(first, second)
 
 

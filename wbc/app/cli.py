@@ -151,6 +151,14 @@ def _print_summary(summary: dict[str, Any]) -> None:
     tick = summary["tick_us"]
     print(f"controller tick {tick['median']:.0f} us median, {tick['p99']:.0f} us p99")
     print(f"real time       {summary.get('real_time_factor', float('nan')):.2f}x (simulated s per wall s)")
+    if paced := summary.get("realtime"):
+        print(f"paced           {paced['ticks']} ticks of {paced['period_ms']:g} ms on the wall "
+              f"clock: {paced['deadline_misses']} missed their slot (worst by "
+              f"{paced['worst_overrun_ms']:.2f} ms)")
+    if planner := summary.get("planner"):
+        print(f"gait planner    {planner['kind']}, answers taken {planner['latency_ticks']} "
+              f"ticks after asked; {planner['late_plans']} late and "
+              f"{planner['process_failures']} failed in its process (solved in the loop)")
     print(f"steps           {len(summary['steps'])}")
     split = summary.get("split")
     if split:
@@ -223,7 +231,8 @@ def _run_into(args: argparse.Namespace, scenario, out_dir: Path) -> int:
             with _progress_bar(args, scenario) as progress:
                 result = run_scenario(scenario, out_dir=out_dir, solver=args.solver,
                                       progress=progress, observers=[viewer] if viewer else [],
-                                      video=Path(args.video) if args.video else None)
+                                      video=Path(args.video) if args.video else None,
+                                      realtime=args.realtime)
         except RunInterrupted as stop:
             summary = stop.result.summary
             if args.json:
@@ -564,6 +573,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="save the run as one self-contained Meshcat HTML animation")
     p.add_argument("--video", metavar="FILE.mp4",
                    help="render the run offscreen with MuJoCo into an mp4 (needs ffmpeg)")
+    p.add_argument("--realtime", action="store_true",
+                   help="pace the loop at the control rate in wall-clock time, as on a robot: "
+                   "the gait's searches are used when they arrive, and the summary counts "
+                   "deadline misses and late plans")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("plot", help="write the paper-style figures (PNG) of a run")

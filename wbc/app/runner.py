@@ -18,6 +18,7 @@ import numpy as np
 from wbc.app.criteria import check_criteria, recovery_time_s
 from wbc.app.jumping import run_jumping_pendulum
 from wbc.app.log import TickLog, written_whole
+from wbc.app.pacing import WallClockPacer
 from wbc.app.paths import check_out_dir
 from wbc.app.result import RunInterrupted, RunResult
 from wbc.app.scenario import SCHEDULE_KEYS, GaitSchedule, Scenario, flat_keys
@@ -150,6 +151,7 @@ def run_scenario(
     progress: Callable[[float, float], None] | None = None,
     observers: Sequence[TickObserver] = (),
     video: Path | None = None,
+    realtime: bool = False,
 ) -> RunResult:
     """Simulate ``scenario`` closed loop; write ``log.npz`` and ``summary.json`` to ``out_dir``.
 
@@ -163,6 +165,10 @@ def run_scenario(
         progress: called as ``progress(time_s, duration_s)`` once per simulated 0.1 s.
         observers: each gets every tick's log row (a viewer draws from them).
         video: an ``.mp4`` file to render the run into (offscreen, MuJoCo's renderer).
+        realtime: hold each tick to its slot of the wall clock (:class:`WallClockPacer`);
+            the gait's searches are then used when their answers arrive, and the summary's
+            ``realtime`` counts the ticks that missed their slot (``planner.late_plans`` the
+            searches that came late).
     """
     if out_dir is not None:
         out_dir = check_out_dir(out_dir)
@@ -183,6 +189,9 @@ def run_scenario(
     )
     schedule = scenario.gait_schedule
     controller = _make_controller(scenario, robot, sim, solver)
+    pacer = WallClockPacer(sim.control_period_s) if realtime else None
+    if pacer is not None and (planner := getattr(controller, "planner", None)) is not None:
+        planner.paced = planner.kind == "process"
     if fault is not None and fault.kind == "qp_fail":
         if not hasattr(controller, "solver"):
             raise ConfigError(f"scenario {scenario.name!r}: fault.kind='qp_fail' needs a "
@@ -206,13 +215,14 @@ def run_scenario(
     try:
         try:
             loop = _loop(scenario, sim, controller, driver, log, n_ticks, com_height0, progress,
-                         observers, recorder)
+                         observers, recorder, pacer)
         finally:
             if recorder is not None:
                 recorder.close()
         result = finish_run(scenario, log, loop.fell, out_dir, solver, controller=controller,
                             real_time_factor=loop.real_time_factor,
-                            interrupted=loop.interrupted, diverged=loop.diverged)
+                            interrupted=loop.interrupted, diverged=loop.diverged,
+                            pacer=pacer)
     finally:  # whatever ended the run, the stream does not outlive it
         log.discard_spill()
     if loop.interrupted:
@@ -223,7 +233,7 @@ def run_scenario(
 def finish_run(scenario: Scenario, log: TickLog, fell: bool, out_dir: Path | None = None,
                solver: str | None = None, *, controller=None,
                real_time_factor: float | None = None, interrupted: bool = False,
-               diverged: bool = False) -> RunResult:
+               diverged: bool = False, pacer: WallClockPacer | None = None) -> RunResult:
     """Summarize a run's log, check the scenario's criteria and, with ``out_dir``, write
     ``log.npz`` and ``summary.json`` there.
 
@@ -237,6 +247,7 @@ def finish_run(scenario: Scenario, log: TickLog, fell: bool, out_dir: Path | Non
             measured (the summary's ``real_time_factor``).
         interrupted: the run was stopped early (Ctrl-C): the summary says so and it has not
             passed. diverged: the physics went non-finite (counted as a fall).
+        pacer: the wall clock that paced the run, if any (the summary's ``realtime``).
     """
     arrays = log.arrays()
     summary = summarize(arrays, fell, flat_keys(scenario.tree),
@@ -249,8 +260,12 @@ def finish_run(scenario: Scenario, log: TickLog, fell: bool, out_dir: Path | Non
             summary[key] = [dict(r) for r in records]
     # the QP solver that ran (None: a controller without a QP); a wrapper says its inner one's
     summary["solver"] = getattr(getattr(controller, "solver", None), "name", solver)
+    if (planner := getattr(controller, "planner", None)) is not None:
+        summary["planner"] = planner_summary(planner)
     if real_time_factor is not None:
         summary["real_time_factor"] = real_time_factor
+    if pacer is not None:
+        summary["realtime"] = pacer.summary()
     if interrupted:
         summary["interrupted"] = True
     if diverged:
@@ -267,6 +282,16 @@ def finish_run(scenario: Scenario, log: TickLog, fell: bool, out_dir: Path | Non
         with written_whole(out_dir / "summary.json") as partial:
             partial.write_text(json.dumps(summary, indent=2) + "\n")
     return RunResult(summary=summary, log=arrays, passed=passed)
+
+
+def planner_summary(planner) -> dict[str, Any]:
+    """Where the gait's searches ran (gait.planner) and how many answers the loop solved
+    itself: ``late_plans`` (the planner's process had not answered when the answer was due)
+    and ``process_failures`` (the process had died or failed the job)."""
+    return {"kind": planner.kind,
+            "latency_ticks": planner.latency_ticks,
+            "late_plans": getattr(planner, "late_plans", 0),
+            "process_failures": getattr(planner, "process_failures", 0)}
 
 
 def tick_row(sim: Simulator, meas, command, controller, controller_s: float) -> dict[str, Any]:
@@ -320,23 +345,25 @@ class _LoopResult:
 
 def _loop(scenario: Scenario, sim: Simulator, controller, driver: GaitDriver, log: TickLog,
           n_ticks: int, com_height0: float, progress, observers: Sequence[TickObserver],
-          recorder: VideoRecorder | None) -> _LoopResult:
+          recorder: VideoRecorder | None, pacer: WallClockPacer | None = None) -> _LoopResult:
     """The closed loop, tick by tick: whether the robot fell, and how long the loop took
     against the time it simulated (the ticks only: start-up and the summary excluded)."""
     report_every = max(1, round(0.1 / sim.control_period_s))
     clock = time.perf_counter
     sim_start = sim.time_s
     start = clock()
+    if pacer is not None:
+        pacer.start()
     try:
         fell = _ticks(scenario, sim, controller, driver, log.append, n_ticks, com_height0,
-                      progress, observers, recorder, report_every)
+                      progress, observers, recorder, report_every, pacer)
     except KeyboardInterrupt:
         return _LoopResult(False, clock() - start, sim.time_s - sim_start, interrupted=True)
     return _LoopResult(fell, clock() - start, sim.time_s - sim_start, diverged=sim.diverged)
 
 
 def _ticks(scenario, sim, controller, driver, append, n_ticks, com_height0, progress,
-           observers, recorder, report_every) -> bool:
+           observers, recorder, report_every, pacer) -> bool:
     """Run the ticks; whether the robot fell (the loop's last tick, then)."""
     clock = time.perf_counter
     for tick in range(n_ticks):
@@ -355,4 +382,6 @@ def _ticks(scenario, sim, controller, driver, append, n_ticks, com_height0, prog
         sim.step(command.torque_nm)
         if progress is not None and tick % report_every == 0:
             progress(sim.time_s, scenario.duration_s)
+        if pacer is not None:
+            pacer.end_tick()
     return False

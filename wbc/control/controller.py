@@ -140,13 +140,11 @@ class BalanceController:
         self.dt = control_period_s
         self.weights = weights or QpWeights()
         self.solver = make_solver(solver)
-        # the gait's step searches: in a process of their own, their answers taken a fixed
-        # number of ticks later (gait.planner); planner_waits False for a loop paced by the
-        # wall clock, which counts a late answer and asks again instead of waiting
+        # the gait's step searches and the solves it can ask for ahead: in a process of their
+        # own, their answers taken a fixed number of ticks later (gait.planner)
         latency = round(params.planner_latency_s / control_period_s)
-        self.planner = (ProcessPlanner(latency) if params.planner == "process" and latency > 0
+        self.planner = (ProcessPlanner(latency) if params.planner == "process"
                         else InlinePlanner(latency))
-        self.planner_waits = True
         self.estimator = KinematicInertialEstimator(
             robot, tilt_time_constant_s=params.tilt_time_constant_s,
             bush_stiffness_n_m=params.bush_vertical_stiffness_n_m if params.bush else None)
@@ -405,7 +403,6 @@ class BalanceController:
                                width_m=_feet_width(feet), **self._sole_default(self.gait_options))
         gait = WalkingPatternGenerator(params, self.dt, feet, np.asarray(com_xy, float)[:2],
                                        time_s=time_s, planner=self.planner)
-        gait.planner_waits = self.planner_waits
         if com_vel_xy is not None and np.any(com_vel_xy):
             gait.displace_pendulum(np.zeros(2), np.asarray(com_vel_xy, float)[:2])
         return gait
