@@ -34,6 +34,7 @@ from wbc.control.balance_params import BalanceParams
 from wbc.control.dynamics import RobotDynamics
 from wbc.control.estimator import KinematicInertialEstimator, tilt_of
 from wbc.control.estimator_kernels import check_readings
+from wbc.control.kernels import load_kernels
 from wbc.control.measurement import Command, ForceTorque, Measurement
 from wbc.control.qp import blocks
 from wbc.control.qp.formulation import QpWeights, WholeBodyQp
@@ -135,6 +136,7 @@ class BalanceController:
                  control_period_s: float, weights: QpWeights | None = None,
                  gait_options: dict | None = None):
         self.robot, self.p = robot, params
+        load_kernels()  # compiled or loaded now, not on the first tick
         self.gait_options = _pattern_options(gait_options or {})
         self.running_options = _running_options(gait_options or {})
         self.dt = control_period_s
