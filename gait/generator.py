@@ -207,6 +207,11 @@ def _rotation(yaw: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
+PREPARE_AHEAD_TICKS = 10
+"""The next step is built and sampled this many ticks (plus the planner's latency) before the
+current one ends (:meth:`WalkingPatternGenerator._prepare_next_step`)."""
+
+
 class WalkingPatternGenerator:
     """See the module docstring.
 
@@ -272,6 +277,9 @@ class WalkingPatternGenerator:
         self.planner = planner or InlinePlanner()
         self._pending_change: dict | None = None  # a step search whose answer is due
         self._cyclic_prefetched: dict = {}  # cyclic gaits the planner computes ahead
+        self.prepare_ahead = True  # the next step sampled before the step ends (see step)
+        self._next_ahead: dict | None = None  # that step, its inputs and its samples' job
+        self.steps_prepared_ahead = 0  # step ends that entered the step prepared ahead
         self._next_step_plan: dict | None = None  # the two-step search's plan of the next step
         self.step_changes: list[dict] = []  # each change of a landing point or duration
         self.replans = 0
@@ -476,8 +484,11 @@ class WalkingPatternGenerator:
         self.x, self.xdot = (p + e * self._cosh + self.xdot * (self._sinh / self.omega),
                              e * (self.omega * self._sinh) + self.xdot * self._cosh)
         self.tick += 1
-        if self.tick - self.phase.start_tick >= self.phase.n_ticks:
+        left = self.phase.n_ticks - (self.tick - self.phase.start_tick)
+        if left <= 0:
             self._timed("step", self._next_phase)
+        elif left == self.planner.latency_ticks + PREPARE_AHEAD_TICKS and self.prepare_ahead:
+            self._timed("ahead", self._prepare_next_step)
         elif (self._m_virtual_acted and self.phase.kind == "walk"
               and (self.tick - self._last_replan_tick) * self.dt >= self.p.replan_period_s):
             self._timed("virtual", self._replan_current, False)
@@ -612,13 +623,16 @@ class WalkingPatternGenerator:
 
     # -- sampling --------------------------------------------------------------------------
 
-    def _enter(self, phase: Phase, cut_double_support: bool = False) -> None:
+    def _enter(self, phase: Phase, cut_double_support: bool = False,
+               samples: dict | None = None) -> None:
         """Make ``phase`` the current one and meet its boundary; ``cut_double_support``: a
-        step change it needs may start its single support at once."""
+        step change it needs may start its single support at once; ``samples``: the phase's,
+        if sampled ahead (:meth:`_prepare_next_step`)."""
         phase.n_ticks = self._phase_ticks(phase)
         self.phase = phase
         n = 1 if phase.kind == "stand" else self._phase_ticks(phase)
-        self._cache = sample_phase(phase, np.arange(n) * self.dt, self.model)
+        self._cache = (sample_phase(phase, np.arange(n) * self.dt, self.model) if samples is None
+                       else samples)
         self._base_zmp = self._cache["zmp"].copy()
         self._base_pend = self._cache["p_pend"].copy()
         self.shift = np.zeros((2, 2))
@@ -635,26 +649,71 @@ class WalkingPatternGenerator:
                 q1 = self._cache["zmp"][-1]
                 self._enter(self._terminal_phase(ph.index + 1, tick, feet, q1))
                 return
-            self._planned = self._ramped(self.command)
-            plan, self._next_step_plan = self._next_step_plan, None
-            if plan is not None and plan["step_index"] != ph.index + 1:
-                plan = None
-            # the two-step search's plan of this step if it has one, else the command's
-            step = self._walk_phase(ph.index + 1, tick, landed, feet,
-                                    start_zmp=self._cache["zmp"][-1],
-                                    landing=None if plan is None else plan["landing"],
-                                    single_support_s=None if plan is None
-                                    else plan["single_support_s"])
-            if plan is not None:
-                nominal = self._footsteps(feet[landed], landed, self._planned, 1)[0]
-                # as for a step change (_change_step): a plan that moves the step catches a
-                # push, and a walk told to stop goes on one more step after it
-                step.walks_on = (float(np.linalg.norm(plan["landing"][:2] - nominal[:2]))
-                                 > self.p.last_step_change_m)
+            ahead, self._next_ahead = self._next_ahead, None
+            if ahead is not None and ahead["inputs"] == self._next_step_inputs():
+                self._planned, self._next_step_plan = ahead["planned"], None
+                self.steps_prepared_ahead += 1
+                self._enter(ahead["step"], self.p.step_change_cuts_double_support,
+                            samples=self.planner.take(ahead["ticket"], ahead["job"]))
+                return
+            if ahead is not None:  # the step changed since: its samples are not this one's
+                self.planner.discard(ahead["ticket"])
+            self._planned, step = self._next_step()
+            self._next_step_plan = None
             self._enter(step, cut_double_support=self.p.step_change_cuts_double_support)
         elif ph.kind == "terminal":
             self.command, self._stopping = None, False
             self._enter(self._stand_phase(ph.index + 1, tick, feet, ph.zmp_q2))
+
+    def _next_step(self) -> tuple[MoveCommand, Phase]:
+        """The walking step after the current one, as the command and the two-step search's
+        plan stand now: its planned command and the step (not entered)."""
+        ph = self.phase
+        landed, feet = 1 - ph.support, ph.landing.copy()
+        planned = self._ramped(self.command)
+        plan = self._next_step_plan
+        if plan is not None and plan["step_index"] != ph.index + 1:
+            plan = None
+        # the two-step search's plan of this step if it has one, else the command's
+        step = self._walk_phase(ph.index + 1, ph.start_tick + ph.n_ticks, landed, feet,
+                                start_zmp=self._cache["zmp"][-1], command=planned,
+                                landing=None if plan is None else plan["landing"],
+                                single_support_s=None if plan is None
+                                else plan["single_support_s"])
+        if plan is not None:
+            nominal = self._footsteps(feet[landed], landed, planned, 1)[0]
+            # as for a step change (_change_step): a plan that moves the step catches a
+            # push, and a walk told to stop goes on one more step after it
+            step.walks_on = (float(np.linalg.norm(plan["landing"][:2] - nominal[:2]))
+                             > self.p.last_step_change_m)
+        return planned, step
+
+    def _next_step_inputs(self) -> tuple:
+        """Everything :meth:`_next_step` depends on, to tell whether a step prepared ahead
+        is still the one the current step's end would make."""
+        ph, plan = self.phase, self._next_step_plan
+        return (ph.index, ph.start_tick + ph.n_ticks, ph.support, ph.landing.tobytes(),
+                self._cache["zmp"][-1].tobytes(), self.command, self._planned,
+                None if plan is None else (plan["step_index"], plan["landing"].tobytes(),
+                                           plan["single_support_s"]))
+
+    def _prepare_next_step(self) -> None:
+        """Build the next step a few ticks before this one ends and have the planner sample
+        it (:func:`gait.phases.sample_phase`, a third of a step end's work), so that the
+        step's end only meets the new step's boundary. If anything the next step depends on
+        changes meanwhile (a replan, a step change, a new command), the step's end builds it
+        anew."""
+        ph = self.phase
+        if ph.kind != "walk" or ph.ends_walk or self.command is None:
+            return
+        if self._next_ahead is not None:
+            self.planner.discard(self._next_ahead["ticket"])
+        planned, step = self._next_step()
+        step.n_ticks = self._phase_ticks(step)
+        job = Job("sample_phase", (), dict(phase=step, n=step.n_ticks, dt=self.dt,
+                                           model=self.model))
+        self._next_ahead = dict(inputs=self._next_step_inputs(), planned=planned, step=step,
+                                ticket=self.planner.submit(job), job=job)
 
     @staticmethod
     def _is_still(command: MoveCommand | None) -> bool:

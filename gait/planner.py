@@ -43,7 +43,7 @@ class PlannerError(RuntimeError):
 @dataclass(frozen=True)
 class Job:
     """A solve: ``kind`` (``"step_search"``, ``"two_step_search"``, ``"running_cycle"``,
-    ``"cyclic_target"``), the solver's construction arguments ``setup`` (its cache key) and
+    ``"cyclic_target"``, ``"sample_phase"``), the solver's construction arguments ``setup`` (its cache key) and
     the solve's ``arguments``."""
 
     kind: str
@@ -57,6 +57,11 @@ def solve_job(job: Job, solvers: dict) -> Any:
         kind, setup = job.setup
         solve_job(Job(kind, setup, None), solvers)
         return None
+    if job.kind == "sample_phase":  # a walking step's samples, built ahead
+        from gait.phases import sample_phase
+
+        a = job.arguments
+        return sample_phase(a["phase"], np.arange(a["n"]) * a["dt"], a["model"])
     if job.kind == "cyclic_target":  # a walking generator's, built once per setting
         params, dt_s = job.setup
         key = ("cyclic_target", pickle.dumps(job.setup))

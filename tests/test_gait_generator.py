@@ -377,3 +377,46 @@ def test_a_zero_hold_still_replans_while_a_push_acts():
     for _ in range(200):
         gen.step(np.array([8.0, 0.0]))
     assert sum(reason == "virtual" for reason, _ in gen.replan_log) >= 8
+
+
+@pytest.mark.parametrize("two_step", [False, True])
+def test_a_step_prepared_ahead_is_the_step_its_end_would_have_made(two_step):
+    """The next step built and sampled before the current one ends (``prepare_ahead``, the
+    planner's job) against the same walk building it at the end: the same references bit for
+    bit through a speed ramp, virtual pushes that change steps, a push and a command that
+    come between a step's preparation and its end (that step is built anew) and a stop."""
+    params = replace(PARAMS, two_step_search=two_step)
+    moment = np.array([250.0 * params.pendulum_height_m, 0.0])
+    slow = replace(FORWARD, forward_speed_m_s=0.2)
+
+    def walk(prepare_ahead: bool):
+        gen = WalkingPatternGenerator(params, DT, FEET, np.zeros(2))
+        gen.prepare_ahead = prepare_ahead
+        gen.start(MoveCommand(step_s=0.5, double_support_s=0.1))
+        refs, late_command, late_push = [], None, None
+        for tick in range(7000):
+            if tick == 1500:
+                gen.set_command(FORWARD)
+            left = gen.phase.n_ticks - (gen.tick - gen.phase.start_tick)
+            if late_command is None and tick > 4500 and left == 4:
+                gen.set_command(slow)  # after the next step was prepared
+                late_command = tick
+            if late_push is None and tick > 2500 and left == 6:
+                late_push = tick  # a push that replans the step after its next was prepared
+            if tick == 5800:
+                gen.stop()
+            refs.append(gen.reference())
+            pushed = late_push is not None and late_push <= tick < late_push + 100
+            gen.step(moment if pushed or 3200 <= tick < 3300 else None)
+        return gen, refs
+
+    ahead, with_refs = walk(True)
+    at_end, without_refs = walk(False)
+    assert ahead.step_changes and ahead.step_changes == at_end.step_changes
+    for a, b in zip(with_refs, without_refs, strict=True):
+        for name in ("zmp_m", "com_m", "dcm_m", "feet_pos_m", "feet_acc_m_s2", "landing_m",
+                     "contact"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    prepared = sum(reason == "ahead" for reason, _ in ahead.replan_log)
+    assert at_end.steps_prepared_ahead == 0
+    assert 8 < ahead.steps_prepared_ahead <= prepared - 2  # the late push's and command's
