@@ -169,3 +169,18 @@ def test_the_cop_edge_fraction_is_the_way_from_the_desired_zmp_to_the_edge():
     log = {"cop_cmd": cop, "zmp_des": zmp, "support_box": box}
     assert cop_edge_fraction(log) == pytest.approx(0.9)
     assert np.isnan(cop_edge_fraction({k: v[2:3] for k, v in log.items()}))
+
+
+def test_json_output_is_json_alone_when_a_solver_prints_from_c():
+    """OSQP's polishing notes are printed by its compiled code on the process's stdout, one
+    per solve; with ``--json`` they go to stderr and stdout parses (a subprocess: the file
+    descriptors themselves are what is checked)."""
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-m", "wbc.app.cli", "bench-qp", "--scenario",
+                           "stand-push", "--ticks", "30", "--solvers", "osqp", "--json"],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "Polishing" in done.stderr  # the notes were printed, and not where the JSON is
+    assert [s["solver"] for s in json.loads(done.stdout)["solvers"]] == ["osqp"]

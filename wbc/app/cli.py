@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import ctypes
 import json
 import math
 import os
@@ -50,7 +51,7 @@ def model_facts(robot_name: str = "biped130") -> dict[str, Any]:
 def _cmd_check_model(args: argparse.Namespace) -> int:
     facts = model_facts(args.robot)
     if args.json:
-        print(json.dumps(facts))
+        _print_json(facts)
         return 0
     print(f"robot           {facts['robot']}  ({facts['model_file']})")
     print(f"mass            {facts['mass_kg']:.2f} kg")
@@ -74,7 +75,10 @@ def _cmd_bench_peers(args: argparse.Namespace) -> int:
         raise ConfigError(f"--ticks must be >= 1, got {args.ticks}")
     scenario = apply_overrides(load_scenario(args.scenario), args.set or [])
     result = bench_peers(scenario, args.ticks)
-    print(json.dumps(result) if args.json else format_peers(result))
+    if args.json:
+        _print_json(result)
+    else:
+        print(format_peers(result))
     return 0
 
 
@@ -236,7 +240,7 @@ def _run_into(args: argparse.Namespace, scenario, out_dir: Path) -> int:
         except RunInterrupted as stop:
             summary = stop.result.summary
             if args.json:
-                print(json.dumps(summary))
+                _print_json(summary)
             else:
                 _print_summary(summary)
             print(f"interrupted at t = {summary.get('duration_s', 0.0):.3f} s: wrote the run so "
@@ -254,7 +258,7 @@ def _run_into(args: argparse.Namespace, scenario, out_dir: Path) -> int:
                 print(f"wrote {args.record} ({size / 1e6:.1f} MB, {len(viewer.frames)} frames "
                       f"at {viewer.rate_hz:g} Hz)", file=sys.stderr if args.json else sys.stdout)
         if args.json:
-            print(json.dumps(result.summary))
+            _print_json(result.summary)
         else:
             _print_summary(result.summary)
             print(f"wrote {out_dir / 'log.npz'} and {out_dir / 'summary.json'}")
@@ -364,8 +368,8 @@ def _cmd_bench_qp(args: argparse.Namespace) -> int:
     recording = record_measurements(scenario, args.ticks)
     rows = benchmark_solvers(recording, solvers)
     if args.json:
-        print(json.dumps({"scenario": scenario.name, "ticks": args.ticks, "solvers": rows},
-                         indent=2))
+        _print_json({"scenario": scenario.name, "ticks": args.ticks, "solvers": rows},
+                    indent=2)
         return 0
     print(f"{args.ticks} ticks of {scenario.name!r} replayed per solver; median / p99 in us; "
           f"'over period': ticks longer than the {recording.period_s * 1e6:.0f} us period")
@@ -453,10 +457,10 @@ def _cmd_ablation(args: argparse.Namespace) -> int:
                      if "runs" in row else ""), flush=True)
     bound, l_max, (t_first, t_next) = scenario_capture_bound(scenario)
     if args.json:
-        print(json.dumps({"scenario": scenario.name, "variants": rows,
-                          "capture_bound": {"steps": bound.steps, "d_m": bound.d_m,
-                                            "impulse_ns": bound.impulse_ns,
-                                            "force_n": bound.force_n}}))
+        _print_json({"scenario": scenario.name, "variants": rows,
+                     "capture_bound": {"steps": bound.steps, "d_m": bound.d_m,
+                                       "impulse_ns": bound.impulse_ns,
+                                       "force_n": bound.force_n}})
         return 0
     print(f"N-step capture bound (LIPM, w = {bound.omega_rad_s:.2f} rad/s, r_max = "
           f"{bound.d_m[0]:.3f} m the toe ahead of the capture point at rest, "
@@ -491,7 +495,7 @@ def _ablation_by_direction(args: argparse.Namespace, variants: list[str]) -> int
             step_n=args.step, max_n=args.max, tolerance_n=args.tol, workers=args.workers,
             scheduler=args.scheduler, progress=lambda r: bar.update(1))
     if args.json:
-        print(json.dumps({"scenario": args.name, "directions": rows}))
+        _print_json({"scenario": args.name, "directions": rows})
     else:
         print("\n".join(direction_table(rows)))
     failed = [f"{row['direction_deg']:g} deg {variant}: {entry['error']}" for row in rows
@@ -517,10 +521,10 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
                               progress=lambda n: bar.update(1))
     counts = result.counts()
     if args.json:
-        print(json.dumps({**counts, "interrupted": result.interrupted,
-                          "out": str(result.out_dir),
-                          "bands_0_step": band_table(result.rows, 0),
-                          "bands_1_step": band_table(result.rows, 1)}))
+        _print_json({**counts, "interrupted": result.interrupted,
+                     "out": str(result.out_dir),
+                     "bands_0_step": band_table(result.rows, 0),
+                     "bands_1_step": band_table(result.rows, 1)})
     else:
         print(f"{counts['samples']} runs in {result.out_dir / 'runs.csv'} ({counts['ran']} "
               f"run now, {counts['reused']} reused): {counts['recovered']} recovered, "
@@ -655,10 +659,56 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _flush_c_stdio() -> None:
+    try:
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):  # no C library to ask: nothing buffered there
+        pass
+
+
+_JSON_OUT = None  # where --json's JSON goes: the process's stdout, kept apart (below)
+
+
+def _print_json(obj, **dumps_options) -> None:
+    """Print ``obj`` as JSON on stdout (with ``--json`` the only thing printed there)."""
+    print(json.dumps(obj, **dumps_options), file=_JSON_OUT or sys.stdout, flush=True)
+
+
+@contextlib.contextmanager
+def _stdout_for_json_only(enabled: bool):
+    """With ``--json``, stdout carries the JSON alone: what else is printed meanwhile, by
+    Python or by compiled libraries (OSQP's polishing notes), goes to stderr."""
+    global _JSON_OUT
+    if not enabled:
+        yield
+        return
+    previous = sys.stdout
+    previous.flush()
+    try:
+        on_fd_1 = previous.fileno() == 1
+    except (AttributeError, OSError, ValueError):  # a stream of Python's own (a test's capture)
+        on_fd_1 = False
+    saved = os.dup(1)
+    _JSON_OUT = os.fdopen(os.dup(1), "w") if on_fd_1 else previous
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
+    try:
+        yield
+    finally:
+        _flush_c_stdio()  # C's buffered prints, to stderr still
+        sys.stdout = previous
+        os.dup2(saved, 1)
+        os.close(saved)
+        if on_fd_1:
+            _JSON_OUT.close()
+        _JSON_OUT = None
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        return args.func(args)
+        with _stdout_for_json_only(getattr(args, "json", False)):
+            return args.func(args)
     except (WbcError, ModelError) as exc:
         print(f"wbc: error: {exc}", file=sys.stderr)
         return 2
