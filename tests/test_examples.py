@@ -1,10 +1,12 @@
 # SPDX-License-Identifier: Apache-2.0
 """Every scenario has an example script under ``examples/``, and every script runs: shortened,
 as a user would start it, the robot does not fall, the script writes its summary, and it
-exits as ``wbc run`` does: 0 when the criteria held, 1 when one failed (a shortened run may
-miss a criterion such as a step count) or the robot fell."""
+exits as ``wbc run`` does: 0 when the criteria held, 1 when one failed or the robot fell;
+and every criterion the shortened run could judge held (a step count or a speed reached
+counts up over the whole run; a landing error before the first landing is not judged)."""
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -27,7 +29,9 @@ DURATIONS_S = {
     "run-in-place": 1.3, "run-forward": 1.3, "push-running": 1.3,
     "jumping-pendulum": 3.0,  # the full run: a reduced model, well under a second
 }
-WITH_PLOTS = {"pd-stand", "jumping-pendulum"}  # the others skip the PNGs (about 1 s each)
+WITH_PLOTS = {"pd-stand", "jumping-pendulum"}
+# criteria whose value grows over a run: a shortened run may fall short of them
+GROW_WITH_THE_RUN = {"min_steps", "min_speed_ratio", "min_flight_s", "min_model_zmp_peak_nm"}  # the others skip the PNGs (about 1 s each)
 
 
 def script_for(scenario: str) -> Path:
@@ -47,6 +51,12 @@ def test_example_runs_and_writes_its_summary(scenario, tmp_path):
     assert proc.returncode in (0, 1), f"{script.name} exited {proc.returncode}:\n{proc.stderr}"
     summary = json.loads((out / "summary.json").read_text())
     assert proc.returncode == (0 if summary["passed"] else 1), summary["criteria"]
+    # what the shortened run could judge held: a criterion may fail only if it counts up
+    # over the whole run or has nothing to judge yet (no landing, no recovery: not finite)
+    misjudged = {name: c for name, c in summary["criteria"].items()
+                 if not c["passed"] and name not in GROW_WITH_THE_RUN
+                 and math.isfinite(c["value"])}
+    assert not misjudged, misjudged
     assert not summary["fell"], f"{script.name}: the robot fell"
     assert summary["scenario"] == scenario
     assert (out / "log.npz").is_file()

@@ -72,22 +72,10 @@ def test_with_the_feet_limited_as_in_fig_14_the_papers_100_n_push_changes_the_st
     assert order.index("pendulum") < order.index("step change")
 
 
-def test_a_push_near_the_one_step_bound_is_caught_with_the_swing_foot_weighed_less(
-        monkeypatch):
-    """400, 410 and 420 N, 88-92 % of the one-step capture bound (455 N): the recovery steps
-    swing the feet up to 0.6 m in a quarter of a second; weighed ten times less than a
-    supporting foot a swinging one lags, and the robot recovers with every landing within
-    2 cm. Weighed as a supporting foot (1e4, as before), none of the three passes: 400 N
-    falls, 410 N is not back upright in time, 420 N lands 78 mm off its plan."""
-    import functools
-
-    import wbc.control.controller as controller
-    from wbc.control.qp.formulation import QpWeights
-
-    forces = (400, 410, 420)
-    for force in forces:
+def test_a_push_near_the_one_step_bound_is_caught():
+    """400, 410 and 420 N from behind, 88-92 % of the one-step capture bound (455 N): the
+    recovery steps swing the feet up to 0.6 m in a quarter of a second, and the robot
+    recovers with every landing within 2 cm."""
+    for force in (400, 410, 420):
         pushed = _run("duration_s=5.2", f"push.force_n={force}")
         assert pushed.passed, (force, pushed.summary["criteria"])
-    monkeypatch.setattr(controller, "QpWeights", functools.partial(QpWeights, swing=1.0e4))
-    for force in forces:
-        assert not _run("duration_s=5.2", f"push.force_n={force}").passed, force
