@@ -405,9 +405,32 @@ class WalkingPatternGenerator:
 
     # -- per tick --------------------------------------------------------------------------
 
+    kind = "walk"  # gait.interface.Gait
+
     @property
     def time_s(self) -> float:
         return self.t0 + self.tick * self.dt
+
+    @property
+    def moving(self) -> bool:
+        """Whether it walks (``False``: it stands)."""
+        return self.phase.kind != "stand"
+
+    def stabilizing_gains(self, design: str, rate_rad_s: float) -> None:
+        """Walking asks for no gains of its own (:class:`gait.interface.Gait`)."""
+        return None
+
+    def vertical_force_ratio(self) -> None:
+        """Walking plans the weight's vertical force (:class:`gait.interface.Gait`)."""
+        return None
+
+    def foot_landed(self, foot: int, position_m: np.ndarray) -> None:
+        """A walking plan keeps its landing points (the controller holds the foot where it
+        landed)."""
+
+    def records(self, name: str) -> list[dict]:
+        """``"step_changes"``: :attr:`step_changes`; a walk moves no running landing."""
+        return self.step_changes if name == "step_changes" else []
 
     def _pendulum_zmp_now(self, i: int) -> np.ndarray:
         p = self._cache["p_pend"][i]

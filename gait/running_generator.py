@@ -356,9 +356,20 @@ class RunningPatternGenerator:
     def time_s(self) -> float:
         return self.t0 + self.tick * self.dt
 
+    kind = "run"  # gait.interface.Gait
+
     @property
     def running(self) -> bool:
         return self._seg.kind != "stand"
+
+    @property
+    def moving(self) -> bool:
+        """Whether it runs (``False``: it stands)."""
+        return self.running
+
+    def records(self, name: str) -> list[dict]:
+        """``"landing_changes"``: :attr:`landing_changes`; a run changes no walking step."""
+        return self.landing_changes if name == "landing_changes" else []
 
     @property
     def dcm_target(self) -> np.ndarray:

@@ -158,7 +158,7 @@ def test_a_nan_timestamp_is_counted_and_the_controller_goes_on(spec, robot):
     it is replaced by the previous time plus the period, and the next ticks solve."""
     sim, ctrl = balance_loop(spec, robot)
     ctrl.compute(sim.measure())
-    sim.step(ctrl._good_tau)
+    sim.step(ctrl.fallback.good_torque)
     meas = copy.deepcopy(sim.measure())
     meas.time_s = float("nan")
     assert np.all(np.isfinite(ctrl.compute(meas).torque_nm))

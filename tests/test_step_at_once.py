@@ -220,25 +220,29 @@ def test_the_controller_hands_over_a_push_and_not_a_one_tick_spike():
     from types import SimpleNamespace
 
     from wbc.control.balance_params import BalanceParams
-    from wbc.control.controller import BalanceController
+    from wbc.control.supervisors import StepAtOnce
 
     gen = _walking_in_place_at_a_double_support()
     omega = gen.omega
-    host = SimpleNamespace(p=BalanceParams(), gait=gen, omega0=omega, _last_dcm_error_m=0.0,
-                           _glitch_ticks=0, pushes_absorbed=[])
+    p = BalanceParams()
+    host = StepAtOnce(True, p.step_at_once_dcm_error_m, p.step_at_once_max_rise_m,
+                      p.step_at_once_glitch_ticks, omega)
+    host.reset()
+    host._last_error_m = 0.0
+    gaits = SimpleNamespace(walking=gen)
 
     def tick(k, error_y_m):
-        split = {"x_err": np.zeros(2), "xdot_err": np.array([0.0, error_y_m * omega])}
-        BalanceController._step_at_once(host, SimpleNamespace(time_s=k * DT), split)
-        return len(host.pushes_absorbed)
+        host.update(SimpleNamespace(time_s=k * DT), np.zeros(2),
+                    np.array([0.0, error_y_m * omega]), gaits)
+        return len(host.records)
 
     assert [tick(k, e) for k, e in enumerate([0.01, 0.12, 0.01, 0.01])] == [0, 0, 0, 0]
     # a push: 15 mm a tick, handed over on the first tick beyond 60 mm
     assert [tick(k, e) for k, e in enumerate([0.025, 0.04, 0.055, 0.07], 4)] == [0, 0, 0, 1]
-    assert host.pushes_absorbed[0]["dcm_error_m"][1] == pytest.approx(0.07)
+    assert host.records[0]["dcm_error_m"][1] == pytest.approx(0.07)
     # a jump that stays: handed over three ticks after it
     assert [tick(k, e) for k, e in enumerate([0.0, 0.12, 0.12, 0.12, 0.12], 8)] == [1, 1, 1, 1, 2]
-    assert host.pushes_absorbed[1]["time_s"] == pytest.approx(12 * DT)
+    assert host.records[1]["time_s"] == pytest.approx(12 * DT)
 
 
 def test_a_push_already_beyond_the_threshold_on_the_first_walking_tick_is_handed_over():
@@ -248,19 +252,20 @@ def test_a_push_already_beyond_the_threshold_on_the_first_walking_tick_is_handed
     from types import SimpleNamespace
 
     from wbc.control.balance_params import BalanceParams
-    from wbc.control.controller import BalanceController
+    from wbc.control.supervisors import StepAtOnce
 
     standing = WalkingPatternGenerator(PARAMS, DT, FEET, np.zeros(2))
     assert standing.phase.kind == "stand"
     gen = _walking_in_place_at_a_double_support()
-    host = SimpleNamespace(p=BalanceParams(), gait=standing, omega0=gen.omega,
-                           _last_dcm_error_m=0.0, _glitch_ticks=0, pushes_absorbed=[])
-    split = {"x_err": np.zeros(2), "xdot_err": np.array([0.07 * gen.omega, 0.0])}
-    BalanceController._step_at_once(host, SimpleNamespace(time_s=0.0), split)
-    assert host.pushes_absorbed == []  # standing: the step-out's, not the step at once's
-    host.gait = gen
-    BalanceController._step_at_once(host, SimpleNamespace(time_s=DT), split)
-    assert len(host.pushes_absorbed) == 1
+    p = BalanceParams()
+    host = StepAtOnce(True, p.step_at_once_dcm_error_m, p.step_at_once_max_rise_m,
+                      p.step_at_once_glitch_ticks, gen.omega)
+    host._last_error_m = 0.0
+    x_err, xdot_err = np.zeros(2), np.array([0.07 * gen.omega, 0.0])
+    host.update(SimpleNamespace(time_s=0.0), x_err, xdot_err, SimpleNamespace(walking=standing))
+    assert host.records == []  # standing: the step-out's, not the step at once's
+    host.update(SimpleNamespace(time_s=DT), x_err, xdot_err, SimpleNamespace(walking=gen))
+    assert len(host.records) == 1
 
 
 def _push_in_place(force_n, *overrides):

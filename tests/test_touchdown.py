@@ -20,29 +20,36 @@ def planned_down(spec, robot):
     """A standing controller whose right foot is in the air, and the plan's next tick, which
     puts both feet down."""
     sim, ctrl = balance_loop(spec, robot, ticks=5)
-    ctrl._contact_plan[1] = False
+    ctrl.touchdown.contact[1] = False
     ref = replace(ctrl.gait.reference(), contact=np.array([True, True]))
     return ctrl, ref, sim.measure()
 
 
 def _right_corners(ctrl):
-    return ctrl._corner_active[ctrl._corner_rows[1]]
+    touchdown = ctrl.touchdown
+    return touchdown.corner_active[touchdown.corner_rows[1]]
+
+
+def _contact(ctrl, ref, meas):
+    ctrl.touchdown.update(ref, meas, ctrl.dynamics.foot_pose)
+    return ctrl.touchdown.contact.copy()
 
 
 def test_a_late_foot_keeps_swinging_down_until_its_sensor_feels_the_ground(planned_down):
     ctrl, ref, meas = planned_down
     air = replace(meas, ft_right=AIR)
     for _ in range(10):
-        contact = ctrl._update_contacts(ref, air)
+        contact = _contact(ctrl, ref, air)
         assert contact.tolist() == [True, False]
         assert not _right_corners(ctrl).any()  # no force on a foot in the air
     # its target: below the planned landing, straight down
-    ctrl._write_feet(ref, contact)
-    assert ctrl._target_pos[1][2] == pytest.approx(ref.feet_pos_m[1][2]
-                                                   - ctrl.p.late_touchdown_depth_m)
-    np.testing.assert_allclose(ctrl._target_pos[1][:2], ref.feet_pos_m[1][:2])
+    touchdown, targets = ctrl.touchdown, ctrl.targets
+    targets.write_feet(ctrl.qp, ctrl.dynamics, ref, contact, touchdown.late_s, touchdown.holds)
+    assert targets.target_pos[1][2] == pytest.approx(ref.feet_pos_m[1][2]
+                                                     - ctrl.p.late_touchdown_depth_m)
+    np.testing.assert_allclose(targets.target_pos[1][:2], ref.feet_pos_m[1][:2])
     # loaded: down, and held where it is
-    contact = ctrl._update_contacts(ref, replace(meas, ft_right=LOADED))
+    contact = _contact(ctrl, ref, replace(meas, ft_right=LOADED))
     assert contact.tolist() == [True, True] and _right_corners(ctrl).all()
     np.testing.assert_allclose(ctrl.foot_targets[1].translation[:2],
                                ctrl.dynamics.foot_pose[1].translation[:2])
@@ -52,18 +59,18 @@ def test_a_late_foot_is_taken_as_down_after_the_longest_wait(planned_down):
     ctrl, ref, meas = planned_down
     air = replace(meas, ft_right=AIR)
     ticks = round(ctrl.p.late_touchdown_max_s / ctrl.dt)
-    states = [ctrl._update_contacts(ref, air)[1] for _ in range(ticks + 1)]
+    states = [_contact(ctrl, ref, air)[1] for _ in range(ticks + 1)]
     assert not any(states[:ticks]) and states[ticks]
 
 
 def test_a_foot_loaded_at_its_planned_touchdown_is_down_at_once(planned_down):
     ctrl, ref, meas = planned_down
-    contact = ctrl._update_contacts(ref, replace(meas, ft_right=LOADED))
+    contact = _contact(ctrl, ref, replace(meas, ft_right=LOADED))
     assert contact.tolist() == [True, True]
 
 
 def test_without_a_wait_the_plan_is_taken_as_it_is(planned_down):
     ctrl, ref, meas = planned_down
-    ctrl.p = replace(ctrl.p, late_touchdown_max_s=0.0)
-    contact = ctrl._update_contacts(ref, replace(meas, ft_right=AIR))
+    ctrl.touchdown.late_touchdown_max_s = 0.0
+    contact = _contact(ctrl, ref, replace(meas, ft_right=AIR))
     assert contact.tolist() == [True, True]

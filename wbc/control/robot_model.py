@@ -131,6 +131,18 @@ class RobotModel:
                             for j in self.spec.feet[0].pitch_joints)
         return float(np.linalg.norm(knee - hip)), float(np.linalg.norm(ankle - knee))
 
+    def upper_body_inertia(self, q: np.ndarray) -> np.ndarray:
+        """Inertia (kg m^2) of the upper body (the waist joint's subtree) about the waist
+        joint, about the world's x and y, at configuration ``q``: the flywheel's (Sec. VI-C)."""
+        model = self.model
+        data = model.createData()
+        pin.crba(model, data, q, pin.Convention.WORLD)
+        joint = self.waist_joint
+        ycrb = data.oYcrb[joint]
+        arm = ycrb.lever - data.oMi[joint].translation
+        inertia = ycrb.inertia + ycrb.mass * (arm @ arm * np.eye(3) - np.outer(arm, arm))
+        return np.array([inertia[0, 0], inertia[1, 1]])
+
     def swing_leg_mass(self, q: np.ndarray) -> tuple[float, float]:
         """The part of the left leg's mass that moves with its foot, and that part's height
         above the sole (kg, m), at configuration ``q``: the three-mass model's foot mass.

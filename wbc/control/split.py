@@ -60,11 +60,10 @@ class SplitPlan:
             view = self.values[rows]
             setattr(self, name, view.reshape(2, 2) if name == "support_box" else view)
 
-    def snapshot(self) -> dict[str, np.ndarray]:
-        """This tick's fields as arrays of their own (one copy of :attr:`values`)."""
-        values = self.values.copy()
-        return {name: (values[rows].reshape(2, 2) if name == "support_box" else values[rows])
-                for name, rows in _SLICES.items()}
+    def snapshot(self) -> SplitPlan:
+        """This tick's split on a copy of :attr:`values` (the kernel writes the next tick's
+        into this one)."""
+        return SplitPlan(self.values.copy())
 
 
 @njit(cache=True)

@@ -25,7 +25,8 @@ import itertools
 
 import numpy as np
 
-__all__ = ["cone_generators", "contact_wrench_cone", "rectangle_cwc", "sole_contact_rows"]
+__all__ = ["centre_of_pressure", "cone_generators", "contact_wrench_cone", "rectangle_cwc",
+           "sole_contact_rows"]
 
 
 def cone_generators(corners_m: np.ndarray, mu: float) -> np.ndarray:
@@ -106,3 +107,18 @@ def sole_contact_rows(corners_m: np.ndarray, mu: float, f_min_n: float, gamma_m:
     rows = np.vstack([cone[keep], yaw, floor])
     upper = np.r_[np.zeros(len(keep) + 2), -f_min_n]
     return rows, upper
+
+
+def centre_of_pressure(sole_position: np.ndarray, wrench: np.ndarray) -> np.ndarray:
+    """The centre of pressure (world x, y, m) on the ground of the feet's wrenches (nf, 6:
+    force, moment at the sole centres ``sole_position``, world axes); NaN without a vertical
+    force."""
+    fz = wrench[:, 2]
+    total = float(fz.sum())
+    if total < 1e-6:
+        return np.full(2, np.nan)
+    # the moment about the ground point (x, y, 0) vanishes: tau + (p - c) x f = 0 in x and y
+    p = sole_position
+    mx = float(np.sum(wrench[:, 3] + p[:, 1] * fz - p[:, 2] * wrench[:, 1]))
+    my = float(np.sum(wrench[:, 4] + p[:, 2] * wrench[:, 0] - p[:, 0] * fz))
+    return np.array([-my / total, mx / total])

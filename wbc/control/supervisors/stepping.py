@@ -1,0 +1,158 @@
+# SPDX-License-Identifier: Apache-2.0
+"""A push the feet cannot hold, handed to the gait: standing, the robot steps out of its
+stand (:class:`StepOut`); walking, the step search answers the push on the tick it is seen
+(:class:`StepAtOnce`) instead of after the virtual moment has moved the model's pendulum."""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from gait.lipm import dcm
+from gait.step_plan import MoveCommand
+from wbc.control.dynamics import RobotDynamics
+from wbc.control.gait_manager import GaitManager
+from wbc.control.measurement import Measurement
+from wbc.control.step_out import dcm_beyond_polygon_m, polygon_edges, swing_foot_for
+
+__all__ = ["StepAtOnce", "StepOut"]
+
+log = logging.getLogger(__name__)
+
+
+class StepOut:
+    """Standing, step when the measured divergent component is beyond the feet
+    (:mod:`wbc.control.step_out`) by more than ``margin_m``: the walking generator starts in
+    place from the robot's measured CoM state (the push handed to its pendulum, so that the
+    step search sees it at once and moves the first landing, Sec. VI-A/B), its first double
+    support cut to ``double_support_s``; the step after the one that catches the push puts the
+    feet side by side again (or up to four steps, while the divergent component stays beyond
+    the feet), and the robot stands. :attr:`records` has one entry per step-out.
+
+    Args:
+        enabled: step out at all (``BalanceParams.step_out``).
+        omega0: the LIPM's natural frequency (1/s).
+    """
+
+    def __init__(self, enabled: bool, margin_m: float, double_support_s: float, omega0: float):
+        self.enabled, self.margin_m = enabled, margin_m
+        self.double_support_s, self.omega0 = double_support_s, omega0
+        self.reset()
+
+    @classmethod
+    def from_params(cls, params, omega0: float) -> StepOut:
+        """From :class:`~wbc.control.balance_params.BalanceParams`."""
+        return cls(params.step_out, params.step_out_margin_m, params.step_out_double_support_s,
+                   omega0)
+
+    def reset(self) -> None:
+        self.records: list[dict] = []
+        self._edges: np.ndarray | None = None  # the standing polygon, once per stand
+        self._stepping = False  # stepping out now (its steps: records[-1]["steps"])
+
+    def update(self, meas: Measurement, x_err: np.ndarray, xdot_err: np.ndarray,
+               dyn: RobotDynamics, contact: np.ndarray, gaits: GaitManager,
+               feet_standing: Callable[[], np.ndarray]) -> bool:
+        """After the gait's tick; ``x_err``, ``xdot_err``: the measured CoM's offset from the
+        reference (m, m/s); ``feet_standing``: the feet where they are held. Returns whether it started walking on this tick (the offset then
+        went to the gait generator already)."""
+        gait = gaits.walking
+        if gait is None:
+            return False
+        phase = gait.phase
+        if self._stepping:
+            self._follow(gait, dyn)
+            return False
+        if not (self.enabled and phase.kind == "stand" and gait.command is None
+                and contact.all()):
+            self._edges = None
+            return False
+        if self._edges is None:  # the feet stand still: their polygon once per stand
+            self._edges = polygon_edges(dyn.corner_points[:, :2])
+        q = dcm(dyn.com[:2], dyn.com_vel[:2], self.omega0)
+        beyond = dcm_beyond_polygon_m(q, self._edges)
+        if beyond <= self.margin_m:
+            return False
+        fz = np.array([meas.ft_left.force_n[2], meas.ft_right.force_n[2]])
+        swing = ("left", "right")[swing_foot_for(q, feet_standing(), fz)]
+        gaits.start_walking(MoveCommand(), swing, com_error_m=x_err, com_vel_error_m_s=xdot_err,
+                            first_double_support_s=self.double_support_s)
+        self._stepping = True
+        self._edges = None
+        self.records.append({"time_s": meas.time_s, "foot": swing, "dcm_beyond_m": beyond,
+                             "steps": [gait.phase.index]})
+        log.info("stepping out at t=%.3f s: the divergent component %.0f mm beyond the feet, "
+                 "%s foot", meas.time_s, 1000 * beyond, swing)
+        return True
+
+    def _follow(self, gait, dyn: RobotDynamics) -> None:
+        """A step has landed: stop (this step puts the feet side by side) once the divergent
+        component is within the feet, else step on."""
+        phase = gait.phase
+        steps = self.records[-1]["steps"]  # the step-out's steps so far (gait indices)
+        if phase.kind == "walk" and phase.index > steps[-1]:
+            beyond = dcm_beyond_polygon_m(dcm(dyn.com[:2], dyn.com_vel[:2], self.omega0),
+                                          polygon_edges(dyn.corner_points[:, :2]))
+            steps.append(phase.index)
+            if beyond <= self.margin_m or len(steps) > 4:
+                gait.stop()
+                self._stepping = False
+
+
+class StepAtOnce:
+    """Walking, a push that moved the measured divergent component more than ``dcm_error_m``
+    off the model's goes into the model at once
+    (:meth:`gait.generator.WalkingPatternGenerator.absorb_push`). An error that rose by more
+    than ``max_rise_m`` in one tick is taken for a glitch of the estimate until it has lasted
+    ``glitch_ticks`` ticks. :attr:`records` has one entry per push handed over.
+
+    Args:
+        enabled: hand pushes over at all (it needs model ZMP control: the ablation's variants
+            without it learn of a push as before).
+    """
+
+    def __init__(self, enabled: bool, dcm_error_m: float, max_rise_m: float, glitch_ticks: int,
+                 omega0: float):
+        self.enabled, self.dcm_error_m = enabled, dcm_error_m
+        self.max_rise_m, self.glitch_ticks, self.omega0 = max_rise_m, glitch_ticks, omega0
+        self.reset()
+
+    @classmethod
+    def from_params(cls, params, omega0: float) -> StepAtOnce:
+        """From :class:`~wbc.control.balance_params.BalanceParams` (on only with model ZMP
+        control)."""
+        return cls(params.step_at_once and params.model_zmp, params.step_at_once_dcm_error_m,
+                   params.step_at_once_max_rise_m, params.step_at_once_glitch_ticks, omega0)
+
+    def reset(self) -> None:
+        self.records: list[dict] = []
+        # the error on the last walking tick (NaN: none, no rise to judge)
+        self._last_error_m = math.nan
+        self._glitch = 0  # ticks it still waits after a jump of the error
+
+    def update(self, meas: Measurement, x_err: np.ndarray, xdot_err: np.ndarray,
+               gaits: GaitManager) -> None:
+        """After the gait's tick (and the step-out's); ``x_err``, ``xdot_err`` as for
+        :meth:`StepOut.update`."""
+        gait = gaits.walking
+        if not (self.enabled and gait is not None and gait.p.step_changes
+                and gait.phase.kind == "walk"):
+            self._last_error_m, self._glitch = math.nan, 0
+            return
+        error = dcm(x_err, xdot_err, self.omega0)
+        size, last = math.hypot(error[0], error[1]), self._last_error_m
+        self._last_error_m = size
+        if size - last > self.max_rise_m:
+            self._glitch = self.glitch_ticks
+        elif self._glitch:
+            self._glitch -= 1
+        if size <= self.dcm_error_m or self._glitch:
+            return
+        self._last_error_m = 0.0  # handed over: the model is where the robot is
+        gait.absorb_push(x_err, xdot_err)
+        self.records.append({"time_s": meas.time_s, "dcm_error_m": error.tolist()})
+        log.info("push handed to the gait at t=%.3f s: divergent component %.0f mm off",
+                 meas.time_s, 1000 * size)
