@@ -69,3 +69,26 @@ def test_importing_the_controller_loads_neither_mujoco_nor_meshcat():
 def test_no_import_cycle_between_the_runner_and_the_jumping_scenario():
     assert not any(name.startswith("wbc.app.runner")
                    for name in _imports(ROOT / "wbc/app/jumping.py"))
+
+
+def test_no_function_of_the_controller_or_the_gait_is_longer_than_80_lines():
+    root = Path(__file__).resolve().parents[1]
+    long = []
+    for path in sorted([*root.glob("wbc/control/**/*.py"), *root.glob("gait/**/*.py")]):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                lines = node.end_lineno - node.lineno + 1
+                if lines > 80:
+                    long.append(f"{path.relative_to(root)}:{node.lineno} {node.name} ({lines})")
+    assert not long, long
+
+
+def test_the_controller_tells_no_gait_from_another_by_probing_it():
+    """The controller uses the gait through gait.interface.Gait: no isinstance or getattr
+    on it (which gait runs is the gait manager's business)."""
+    root = Path(__file__).resolve().parents[1]
+    tree = ast.parse((root / "wbc/control/controller.py").read_text())
+    probes = [node.lineno for node in ast.walk(tree) if isinstance(node, ast.Call)
+              and isinstance(node.func, ast.Name) and node.func.id in ("isinstance", "getattr",
+                                                                       "hasattr")]
+    assert not probes, probes

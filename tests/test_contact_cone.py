@@ -105,3 +105,19 @@ def test_a_wrenchs_regularization_is_that_of_its_least_corner_forces():
         f = np.linalg.pinv(A / root) @ w / root  # min |W^1/2 f| with A f = w
         np.testing.assert_allclose(A @ f, w, atol=1e-9)
         assert w @ B @ w == pytest.approx(float(np.sum(root**2 * f**2)), rel=1e-9)
+
+
+def test_the_centre_of_pressure_is_where_the_wrenches_horizontal_moment_vanishes():
+    """About the returned ground point the feet's wrenches have no horizontal moment (the
+    moments computed with numpy's cross product, independently of the formula)."""
+    from wbc.control.qp.contact import centre_of_pressure
+
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        soles = rng.normal(size=(2, 3)) * [0.2, 0.2, 0.02]
+        wrench = rng.normal(size=(2, 6)) * [20, 20, 1, 5, 5, 1]
+        wrench[:, 2] = rng.uniform(10, 400, 2)
+        c = np.r_[centre_of_pressure(soles, wrench), 0.0]
+        moment = sum(w[3:] + np.cross(p - c, w[:3]) for p, w in zip(soles, wrench))
+        np.testing.assert_allclose(moment[:2], 0.0, atol=1e-9)
+    assert np.isnan(centre_of_pressure(soles, np.zeros((2, 6)))).all()  # no load: no point

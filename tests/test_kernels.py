@@ -55,6 +55,5 @@ def test_the_first_tick_compiles_nothing_on_either_robot():
     listed = {f"{m}:{n}": [str(kernel_signature(c))] for m, n, c in KERNELS}
     for name, signatures in listed.items():
         assert seen["after_construction"][name] == signatures, name
-    for name, signatures in seen["after_runs"].items():
-        if signatures:  # an inner helper numba inlines has none of its own
-            assert signatures == listed.get(name), f"{name} compiled at a tick: {signatures}"
+    for name, signatures in seen["after_runs"].items():  # helpers compiled with the kernels
+        assert signatures == seen["after_construction"][name], f"{name} compiled at a tick"

@@ -348,19 +348,10 @@ class KinematicInertialEstimator:
         return self.update(measurement)
 
     def update(self, measurement: Measurement) -> BaseEstimate:
-        robot, model, data = self.robot, self.robot.model, self.data
+        robot, data = self.robot, self.data
         dt = 0.0 if self._last_time is None else measurement.time_s - self._last_time
         self._last_time = measurement.time_s
-        # leg kinematics with the base at the origin: everything below is in the base frame
-        q_rel, v_rel = self._q_rel, self._v_rel
-        q_rel[7:] = measurement.joint_pos_rad
-        v_rel[6:] = measurement.joint_vel_rad_s
-        pin.forwardKinematics(model, data, q_rel, v_rel)
-        for frame in self._frames:
-            pin.updateFramePlacement(model, data, frame)
-        base_imu = data.oMf[robot.imu_frame]
-        rot_imu_rel, imu_rel = base_imu.rotation, base_imu.translation
-        imu_vel_rel = pin.getFrameVelocity(model, data, robot.imu_frame, _LWA)
+        rot_imu_rel, imu_rel, imu_vel_rel = self._leg_kinematics(measurement)
         omega_imu_rel = imu_vel_rel.angular
         fz = (float(measurement.ft_left.force_n[2]), float(measurement.ft_right.force_n[2]))
         contact = (fz[0] > self.contact_force_n, fz[1] > self.contact_force_n)
@@ -373,25 +364,8 @@ class KinematicInertialEstimator:
         self._stand_s = self._stand_s + dt if all(contact) else 0.0
         filt.update(measurement.gyro_rad_s, measurement.accel_m_s2, dt, self._acc_imu_world,
                     rate_reference=rate_ref, estimate_bias=self._stand_s >= self.gyro_bias_stand_s)
-        # each foot held (in contact since the last tick and settled, or settling with no
-        # settled foot): the base where that foot's anchor puts it, weighted by its load;
-        # every foot in contact: the velocity
-        now = measurement.time_s
+        held = self._hold_feet(measurement.time_s, fz, contact)
         n_feet = len(robot.feet)
-        for k in range(n_feet):
-            if contact[k] and not self._contact[k]:
-                self._touchdown_s[k] = now
-        settled = [contact[k] and self._contact[k]
-                   and now - self._touchdown_s[k] >= self.touchdown_settle_s - 1e-9
-                   for k in range(n_feet)]
-        any_settled = any(settled)
-        held = self._held
-        for k, foot in enumerate(robot.feet):
-            held[k] = contact[k] and self._contact[k] and (settled[k] or not any_settled)
-            self._fz[k], self._in_contact[k] = fz[k], contact[k]
-            self._sole_rel[k] = data.oMf[foot.sole_center].translation
-            self._sole_vel_rel[k] = pin.getFrameVelocity(model, data, foot.sole_center,
-                                                         _LWA).linear
         rot_base, omega_world, sums = np.empty((3, 3)), np.empty(3), self._sums
         leg_odometry(filt.rotation, measurement.gyro_rad_s - filt.gyro_bias_rad_s, rot_imu_rel,
                      omega_imu_rel, self._sole_rel, self._sole_vel_rel, self._fz,
@@ -430,6 +404,44 @@ class KinematicInertialEstimator:
         self._q, self._v = q, v
         return BaseEstimate(q=q, v=v, contact=np.array(contact), imu_rotation_world=rot_imu,
                             upper_body_tilt_rad=tilt, gyro_bias_rad_s=filt.gyro_bias_rad_s.copy())
+
+    def _leg_kinematics(self, measurement: Measurement):
+        """The legs' kinematics with the base at the origin (everything in the base frame):
+        the IMU's orientation, position and velocity (LOCAL_WORLD_ALIGNED) relative to it."""
+        robot, model, data = self.robot, self.robot.model, self.data
+        q_rel, v_rel = self._q_rel, self._v_rel
+        q_rel[7:] = measurement.joint_pos_rad
+        v_rel[6:] = measurement.joint_vel_rad_s
+        pin.forwardKinematics(model, data, q_rel, v_rel)
+        for frame in self._frames:
+            pin.updateFramePlacement(model, data, frame)
+        base_imu = data.oMf[robot.imu_frame]
+        return (base_imu.rotation, base_imu.translation,
+                pin.getFrameVelocity(model, data, robot.imu_frame, _LWA))
+
+    def _hold_feet(self, now: float, fz: tuple[float, ...], contact: tuple[bool, ...]
+                   ) -> np.ndarray:
+        """Which feet hold the base (in contact since the last tick and settled, or settling
+        with no settled foot): the base where each one's anchor puts it, weighted by its
+        load; every foot in contact gives the velocity. Also keeps each sole's position and
+        velocity relative to the base, for the odometry."""
+        robot, model, data = self.robot, self.robot.model, self.data
+        n_feet = len(robot.feet)
+        for k in range(n_feet):
+            if contact[k] and not self._contact[k]:
+                self._touchdown_s[k] = now
+        settled = [contact[k] and self._contact[k]
+                   and now - self._touchdown_s[k] >= self.touchdown_settle_s - 1e-9
+                   for k in range(n_feet)]
+        any_settled = any(settled)
+        held = self._held
+        for k, foot in enumerate(robot.feet):
+            held[k] = contact[k] and self._contact[k] and (settled[k] or not any_settled)
+            self._fz[k], self._in_contact[k] = fz[k], contact[k]
+            self._sole_rel[k] = data.oMf[foot.sole_center].translation
+            self._sole_vel_rel[k] = pin.getFrameVelocity(model, data, foot.sole_center,
+                                                         _LWA).linear
+        return held
 
     def _carry_com_velocity(self, measurement: Measurement, rot_base: np.ndarray,
                             omega_world: np.ndarray, base_vel_world: np.ndarray,

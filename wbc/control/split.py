@@ -91,34 +91,13 @@ def plan_split(com, com_vel, com_ref, com_vel_ref, pend_x, pend_xdot, gains, cor
     if out.size != _SIZE:
         raise ValueError("plan_split: out must be a SplitPlan's values")
     k_x, k_v, kp_x, kp_v = gains[0], gains[1], gains[2], gains[3]
-    margin, limit, weight, model_zmp, alpha = bound[0], bound[1], bound[2], bound[3], bound[4]
     m_stab = out[_M_STAB:_M_STAB + 2]
     for i in range(2):  # Eq. 1 on the pendulum's displacement error
         out[_X_ERR + i] = com[i] - com_ref[i]
         out[_XDOT_ERR + i] = com_vel[i] - com_vel_ref[i]
         m_stab[i] = k_x * out[_X_ERR + i] + k_v * out[_XDOT_ERR + i]
-    # the support polygon's box and the bound on M_cmpl (Sec. IV); none in flight
-    lo0 = lo1 = np.inf
-    hi0 = hi1 = -np.inf
-    for c in range(corners.shape[0]):
-        if active[c]:
-            lo0, lo1 = min(lo0, corners[c, 0]), min(lo1, corners[c, 1])
-            hi0, hi1 = max(hi0, corners[c, 0]), max(hi1, corners[c, 1])
-    airborne = lo0 == np.inf
-    out[_AIRBORNE] = 1.0 if airborne else 0.0
-    if airborne:
-        out[_BOX:_BOX + 4] = np.nan
-        lo_x = lo_y = hi_x = hi_y = 0.0
-    else:
-        out[_BOX], out[_BOX + 1], out[_BOX + 2], out[_BOX + 3] = lo0, lo1, hi0, hi1
-        lo_x, lo_y = lo0 + margin - zmp_des[0], lo1 + margin - zmp_des[1]
-        hi_x, hi_y = hi0 - margin - zmp_des[0], hi1 - margin - zmp_des[1]
-    if limit > 0:
-        lo_x, lo_y = max(lo_x, -limit), max(lo_y, -limit)
-        hi_x, hi_y = min(hi_x, limit), min(hi_y, limit)
+    airborne = _polygon_bound(corners, active, zmp_des, bound, out)
     cmpl_lo, cmpl_hi = out[_CMPL_LO:_CMPL_LO + 2], out[_CMPL_HI:_CMPL_HI + 2]
-    cmpl_lo[0], cmpl_lo[1] = weight * lo_x, weight * lo_y
-    cmpl_hi[0], cmpl_hi[1] = weight * hi_x, weight * hi_y
     # the flywheel (Sec. VI-C): its angle is the upper body's pitch for x, minus its roll for y
     ret = out[_RETURN:_RETURN + 2]
     ret[0], ret[1] = wheel[1] * ub_acc[1], -wheel[0] * ub_acc[0]
@@ -141,8 +120,8 @@ def plan_split(com, com_vel, com_ref, com_vel_ref, pend_x, pend_xdot, gains, cor
         wheel_ref[:] = ret
         predicted[:] = m_stab
         target[:] = 0.0
-    elif model_zmp > 0:
-        split_references_into(m_stab, cmpl_lo, cmpl_hi, pend_stab, ret, lowpass, alpha,
+    elif bound[3] > 0:  # model ZMP control
+        split_references_into(m_stab, cmpl_lo, cmpl_hi, pend_stab, ret, lowpass, bound[4],
                               pend_limit, predicted, pend_ref, wheel_ref)
         target[:] = m_stab
     else:
@@ -154,3 +133,32 @@ def plan_split(com, com_vel, com_ref, com_vel_ref, pend_x, pend_xdot, gains, cor
             clipped = min(max(m_stab[i], cmpl_lo[i]), cmpl_hi[i])
             predicted[i] = m_stab[i] - clipped
             target[i] = clipped  # the ground also cancels the return moment
+
+
+@njit(cache=True)
+def _polygon_bound(corners, active, zmp_des, bound, out) -> bool:
+    """The supporting corners' box and the bound on ``M_cmpl`` (Sec. IV: the weight times the
+    desired ZMP's distance to the box's edges, less the margin, within the moment limit when
+    set), written into ``out``; returns whether no corner supports (in flight: no box)."""
+    margin, limit, weight = bound[0], bound[1], bound[2]
+    lo0 = lo1 = np.inf
+    hi0 = hi1 = -np.inf
+    for c in range(corners.shape[0]):
+        if active[c]:
+            lo0, lo1 = min(lo0, corners[c, 0]), min(lo1, corners[c, 1])
+            hi0, hi1 = max(hi0, corners[c, 0]), max(hi1, corners[c, 1])
+    airborne = lo0 == np.inf
+    out[_AIRBORNE] = 1.0 if airborne else 0.0
+    if airborne:
+        out[_BOX:_BOX + 4] = np.nan
+        lo_x = lo_y = hi_x = hi_y = 0.0
+    else:
+        out[_BOX], out[_BOX + 1], out[_BOX + 2], out[_BOX + 3] = lo0, lo1, hi0, hi1
+        lo_x, lo_y = lo0 + margin - zmp_des[0], lo1 + margin - zmp_des[1]
+        hi_x, hi_y = hi0 - margin - zmp_des[0], hi1 - margin - zmp_des[1]
+    if limit > 0:
+        lo_x, lo_y = max(lo_x, -limit), max(lo_y, -limit)
+        hi_x, hi_y = min(hi_x, limit), min(hi_y, limit)
+    out[_CMPL_LO], out[_CMPL_LO + 1] = weight * lo_x, weight * lo_y
+    out[_CMPL_HI], out[_CMPL_HI + 1] = weight * hi_x, weight * hi_y
+    return airborne

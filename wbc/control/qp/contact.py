@@ -112,13 +112,13 @@ def sole_contact_rows(corners_m: np.ndarray, mu: float, f_min_n: float, gamma_m:
 def centre_of_pressure(sole_position: np.ndarray, wrench: np.ndarray) -> np.ndarray:
     """The centre of pressure (world x, y, m) on the ground of the feet's wrenches (nf, 6:
     force, moment at the sole centres ``sole_position``, world axes); NaN without a vertical
-    force."""
-    fz = wrench[:, 2]
-    total = float(fz.sum())
+    force. (Plain floats: on two feet numpy's calls cost more than the arithmetic.)"""
+    total = mx = my = 0.0
+    # the moment about the ground point (x, y, 0) vanishes: tau + (p - c) x f = 0 in x and y
+    for (px, py, pz), (fx, fy, fz, tx, ty, _) in zip(sole_position.tolist(), wrench.tolist()):
+        total += fz
+        mx += tx + py * fz - pz * fy
+        my += ty + pz * fx - px * fz
     if total < 1e-6:
         return np.full(2, np.nan)
-    # the moment about the ground point (x, y, 0) vanishes: tau + (p - c) x f = 0 in x and y
-    p = sole_position
-    mx = float(np.sum(wrench[:, 3] + p[:, 1] * fz - p[:, 2] * wrench[:, 1]))
-    my = float(np.sum(wrench[:, 4] + p[:, 2] * wrench[:, 0] - p[:, 0] * fz))
     return np.array([-my / total, mx / total])

@@ -394,12 +394,27 @@ class WholeBodyQp:
         """The QP over ``x = [qdd; w (all feet); m_cmpl; m_pend; m_wheel]`` with its
         equalities, built in numpy from the same numbers as :meth:`problem` (a swinging foot's
         wrench fixed at zero by its bounds); and where each group sits in ``x``."""
-        nv, nf, nj = self.nv, self.n_feet, self.nv - 6
+        nv, nf = self.nv, self.n_feet
         n = nv + WRENCH * nf + 6
         lay = {"qdd": slice(0, nv), "w": slice(nv, nv + WRENCH * nf),
                "m_cmpl": slice(n - 6, n - 4), "m_pend": slice(n - 4, n - 2),
                "m_wheel": slice(n - 2, n)}
-        refs, w = self.refs, self.weights
+        H, g = self._full_cost(n, lay)
+        A, b = self._full_equalities(n, lay)
+        C, lows, ups = self._full_inequalities(n, lay)
+        refs = self.refs
+        lb, ub = np.full(n, -np.inf), np.full(n, np.inf)
+        lb[6:nv], ub[6:nv] = self.qdd_lo, self.qdd_hi
+        for k in range(nf):
+            if not self.contact[k]:
+                lb[nv + WRENCH * k: nv + WRENCH * (k + 1)] = 0.0
+                ub[nv + WRENCH * k: nv + WRENCH * (k + 1)] = 0.0
+        lb[lay["m_pend"]], ub[lay["m_pend"]] = refs[_PEND_LO], refs[_PEND_HI]
+        return QpProblem(H=H, g=g, A=A, b=b, C=C, l=lows, u=ups, lb=lb, ub=ub), lay
+
+    def _full_cost(self, n: int, lay: dict[str, slice]) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`full_problem`'s ``H`` and ``g``: every task's row, target and weight."""
+        nv, nj, refs = self.nv, self.nv - 6, self.refs
         rows, targets, weights = [], [], []
 
         def cost(row, target, weight):
@@ -430,18 +445,23 @@ class WholeBodyQp:
         Q, r, W = np.array(rows), np.array(targets), np.array(weights)
         H = (Q * W[:, None]).T @ Q
         g = -(Q.T @ (W * r))
-        for k in range(nf):  # the wrenches' regularization, world axes
+        for k in range(self.n_feet):  # the wrenches' regularization, world axes
             R6 = np.kron(np.eye(2), self.sole_rot[k])
             cols = slice(nv + WRENCH * k, nv + WRENCH * (k + 1))
             H[cols, cols] += R6 @ self.wrench_reg[k] @ R6.T
-        # equalities: the base's dynamics, m_cmpl's and m_wheel's definitions
+        return H, g
+
+    def _full_equalities(self, n: int, lay: dict[str, slice]) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`full_problem`'s equalities: the base's dynamics, ``m_cmpl``'s and
+        ``m_wheel``'s definitions."""
+        nv, refs = self.nv, self.refs
         A = np.zeros((10, n))
         b = np.zeros(10)
         A[:6, lay["qdd"]] = self.M[:6]
         A[:6, lay["w"]] = -self.Jc[:, :6].T
         b[:6] = -self.h[:6]
         zx, zy = refs[_ZMP]
-        for k in range(nf):
+        for k in range(self.n_feet):
             px, py, pz = self.sole_pos[k]
             c = nv + WRENCH * k
             A[6, [c, c + 2, c + 4]] = [-pz, px - zx, -1.0]
@@ -451,9 +471,15 @@ class WholeBodyQp:
         A[8:10, lay["qdd"]] = self.WA
         A[8:10, lay["m_wheel"]] = -np.eye(2)
         b[8:10] = -self.Wd
-        # inequalities: the contact rows, the torques, the flywheel range, the moment limit
+        return A, b
+
+    def _full_inequalities(self, n: int, lay: dict[str, slice]
+                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`full_problem`'s ``C, l, u``: the contact rows, the torques, the flywheel
+        range, the moment limit."""
+        nv, nj, refs = self.nv, self.nv - 6, self.refs
         C_rows, lows, ups = [], [], []
-        for k in range(nf):
+        for k in range(self.n_feet):
             if not self.contact[k]:
                 continue
             R6 = np.kron(np.eye(2), self.sole_rot[k])
@@ -480,12 +506,4 @@ class WholeBodyQp:
             C_rows += list(limit)
             lows += list(refs[_CMPL_LO])
             ups += list(refs[_CMPL_HI])
-        lb, ub = np.full(n, -np.inf), np.full(n, np.inf)
-        lb[6:nv], ub[6:nv] = self.qdd_lo, self.qdd_hi
-        for k in range(nf):
-            if not self.contact[k]:
-                lb[nv + WRENCH * k: nv + WRENCH * (k + 1)] = 0.0
-                ub[nv + WRENCH * k: nv + WRENCH * (k + 1)] = 0.0
-        lb[lay["m_pend"]], ub[lay["m_pend"]] = refs[_PEND_LO], refs[_PEND_HI]
-        return QpProblem(H=H, g=g, A=A, b=b, C=np.array(C_rows), l=np.array(lows),
-                         u=np.array(ups), lb=lb, ub=ub), lay
+        return np.array(C_rows), np.array(lows), np.array(ups)

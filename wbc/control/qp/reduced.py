@@ -87,21 +87,40 @@ def reduce_qp(M, h, Jc, contact, sole_rot, sole_pos, cone_rows, cone_upper, wren
         H, g, C, l, u, lb, ub: outputs (n, n), (n,), (m, n), (m,), (m,), (n,), (n,).
         K, k0: outputs (6, n), (6,): ``qdd_b = K y + k0``.
     """
-    nv = M.shape[0]
-    nj = nv - 6
-    nf = contact.size
-    n = H.shape[0]
-    col_w = nj  # first wrench column
-    col_p = n - 2  # the pendulum's columns
-    # -- the base: M_bb K = [-M_bj | J_b^T (supporting feet)] and M_bb k0 = -h_b -----------
+    nj = M.shape[0] - 6
+    _base_map(M, h, Jc, contact, K, k0)
+    R = np.zeros((2, H.shape[0]))  # m_cmpl = R y - delta
+    _cmpl_rows(contact, sole_pos, refs[0], refs[1], nj, R)
+    _cost(Ja, ra, wa, WA, Wd, K, k0, R, refs, post_target, w_post, contact, sole_rot,
+          wrench_reg, H, g)
+    row = _contact_and_torque_rows(M, h, Jc, contact, sole_rot, cone_rows, cone_upper,
+                                   tau_max, K, k0, C, l, u)
+    row = _flywheel_and_moment_rows(F, Fd, K, k0, R, refs, row, C, l, u)
+    # bounds: joint accelerations, wrenches free (their rows bound them), the pendulum
+    col_p = H.shape[0] - 2
+    for j in range(nj):
+        lb[j], ub[j] = qdd_lo[j], qdd_hi[j]
+    for j in range(nj, col_p):
+        lb[j], ub[j] = -np.inf, np.inf
+    for i in range(2):
+        lb[col_p + i], ub[col_p + i] = refs[15 + i], refs[17 + i]
+    return row
+
+
+@njit(cache=True)
+def _base_map(M, h, Jc, contact, K, k0):
+    """The base's accelerations as ``qdd_b = K y + k0``: ``M_bb K = [-M_bj | J_b^T
+    (supporting feet)]`` and ``M_bb k0 = -h_b``, one Cholesky factorization of ``M_bb``."""
+    nj = M.shape[0] - 6
+    n = K.shape[1]
     L = np.linalg.cholesky(M[:6, :6])
     rhs = np.zeros((6, n + 1))
     for i in range(6):
         for j in range(nj):
             rhs[i, j] = -M[i, 6 + j]
         rhs[i, n] = -h[i]
-    c = col_w
-    for k in range(nf):
+    c = nj  # the first wrench column
+    for k in range(contact.size):
         if contact[k]:
             for i in range(6):
                 for a in range(WRENCH):
@@ -123,12 +142,21 @@ def reduce_qp(M, h, Jc, contact, sole_rot, sole_pos, cone_rows, cone_upper, wren
         for j in range(n):
             K[i, j] = rhs[i, j]
         k0[i] = rhs[i, n]
+
+
+@njit(cache=True)
+def _cost(Ja, ra, wa, WA, Wd, K, k0, R, refs, post_target, w_post, contact, sole_rot,
+          wrench_reg, H, g):
+    """``H`` and ``g``: the dense cost rows (the acceleration tasks, the split, the
+    eliminated variables' regularization), each scaled by the root of its weight, then the
+    posture's, the pendulum reference's and the wrenches' regularization terms."""
+    nj = Ja.shape[1] - 6
+    n = H.shape[0]
+    col_p = n - 2  # the pendulum's columns
     w_split, w_pend, w_acc = refs[8], refs[9], refs[10]
-    # -- the dense cost rows, each scaled by the root of its weight -------------------------
     na = Ja.shape[0]
-    n_rows = na + 2 + 6 + 2 + 2
-    Q = np.zeros((n_rows, n))
-    r = np.zeros(n_rows)
+    Q = np.zeros((na + 2 + 6 + 2 + 2, n))
+    r = np.zeros(Q.shape[0])
     qa = np.zeros(n)  # one row of a T
     # acceleration tasks: (a_b K + [a_j, 0, 0]) y = ra - a_b k0
     for row in range(na):
@@ -141,8 +169,6 @@ def reduce_qp(M, h, Jc, contact, sole_rot, sole_pos, cone_rows, cone_upper, wren
             Q[row, j] = sw * qa[j]
         r[row] = sw * (ra[row] - shift)
     # the split (Eq. 1-2, 11): m_cmpl + m_pend + m_wheel = M_stab
-    R = np.zeros((2, n))  # m_cmpl = R y - delta
-    _cmpl_rows(contact, sole_pos, refs[0], refs[1], nj, R)
     wheel = np.zeros((2, n))  # m_wheel = wheel y + wheel0
     wheel0 = np.zeros(2)
     for i in range(2):
@@ -180,9 +206,14 @@ def reduce_qp(M, h, Jc, contact, sole_rot, sole_pos, cone_rows, cone_upper, wren
     for i in range(2):  # the pendulum's reference
         H[col_p + i, col_p + i] += w_pend
         g[col_p + i] -= w_pend * refs[6 + i]
-    # each supporting wrench's regularization, rotated to world axes: R6 B R6^T
+    _wrench_regularization(contact, sole_rot, wrench_reg, nj, H)
+
+
+@njit(cache=True)
+def _wrench_regularization(contact, sole_rot, wrench_reg, col_w, H):
+    """Each supporting wrench's regularization, rotated to world axes: ``R6 B R6^T``."""
     c = col_w
-    for k in range(nf):
+    for k in range(contact.size):
         if contact[k]:
             rot = sole_rot[k]
             for a in range(WRENCH):
@@ -194,12 +225,22 @@ def reduce_qp(M, h, Jc, contact, sole_rot, sole_pos, cone_rows, cone_upper, wren
                                   * rot[b % 3, q])
                     H[c + a, c + b] += s
             c += WRENCH
-    # -- constraints ------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _contact_and_torque_rows(M, h, Jc, contact, sole_rot, cone_rows, cone_upper, tau_max,
+                             K, k0, C, l, u) -> int:
+    """The first rows of ``C``: each supporting sole's contact rows on its world wrench, then
+    the torques ``tau = M_j qdd + h_j - J_cj^T w`` within ``+-tau_max``; returns the next
+    row."""
+    nj = M.shape[0] - 6
+    n = C.shape[1]
+    qa = np.zeros(n)
     row = 0
-    c = col_w
+    c = nj
     n_cone = cone_rows.shape[1]
     world = np.zeros((n_cone, WRENCH))
-    for k in range(nf):  # each supporting sole's contact rows, on its world wrench
+    for k in range(contact.size):
         if contact[k]:
             _rotate_rows(cone_rows[k], sole_rot[k], world)
             for i in range(n_cone):
@@ -211,14 +252,13 @@ def reduce_qp(M, h, Jc, contact, sole_rot, sole_pos, cone_rows, cone_upper, wren
                 u[row] = cone_upper[k, i]
                 row += 1
             c += WRENCH
-    # torques: tau = M_j qdd + h_j - J_cj^T w within +-tau_max
     for i in range(nj):
         _qdd_row(M[6 + i], K, k0, nj, qa)
         s = h[6 + i]
         for b in range(6):
             s += M[6 + i, b] * k0[b]
-        c = col_w
-        for k in range(nf):
+        c = nj
+        for k in range(contact.size):
             if contact[k]:
                 for a in range(WRENCH):
                     qa[c + a] -= Jc[WRENCH * k + a, 6 + i]
@@ -228,7 +268,17 @@ def reduce_qp(M, h, Jc, contact, sole_rot, sole_pos, cone_rows, cone_upper, wren
         l[row] = -tau_max[i] - s
         u[row] = tau_max[i] - s
         row += 1
-    # the flywheel range: F qdd + Fd within [fly_lo, fly_hi]
+    return row
+
+
+@njit(cache=True)
+def _flywheel_and_moment_rows(F, Fd, K, k0, R, refs, row, C, l, u) -> int:
+    """From ``row`` on: the flywheel range ``F qdd + Fd`` within ``[fly_lo, fly_hi]``, and,
+    when set, the paper's reduced moment limit (Fig. 14) on ``m_cmpl``; returns the next
+    row."""
+    n = C.shape[1]
+    nj = F.shape[1] - 6
+    qa = np.zeros(n)
     for i in range(2):
         _qdd_row(F[i], K, k0, nj, qa)
         s = Fd[i]
@@ -239,20 +289,13 @@ def reduce_qp(M, h, Jc, contact, sole_rot, sole_pos, cone_rows, cone_upper, wren
         l[row] = refs[11 + i] - s
         u[row] = refs[13 + i] - s
         row += 1
-    if refs[19] > 0.0:  # the paper's reduced moment limit (Fig. 14): on m_cmpl
+    if refs[19] > 0.0:
         for i in range(2):
             for j in range(n):
                 C[row, j] = R[i, j]
             l[row] = refs[20 + i] + refs[2 + i]
             u[row] = refs[22 + i] + refs[2 + i]
             row += 1
-    # bounds: joint accelerations, wrenches free (their rows bound them), the pendulum
-    for j in range(nj):
-        lb[j], ub[j] = qdd_lo[j], qdd_hi[j]
-    for j in range(col_w, col_p):
-        lb[j], ub[j] = -np.inf, np.inf
-    for i in range(2):
-        lb[col_p + i], ub[col_p + i] = refs[15 + i], refs[17 + i]
     return row
 
 
