@@ -212,6 +212,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from wbc.app.paths import removed_if_unused
     from wbc.app.scenario import apply_overrides, load_scenario
 
+    for path in args.task_module or []:  # before the scenario: its tables may name their kinds
+        _import_task_module(path)
     scenario = apply_overrides(load_scenario(args.name), args.set or [])
     if args.solver is not None:
         from wbc.control.qp.solvers import check_solver_name
@@ -220,6 +222,19 @@ def _cmd_run(args: argparse.Namespace) -> int:
     _check_output_paths(args, scenario)
     with removed_if_unused(Path(args.out) if args.out else Path("runs") / scenario.name) as out:
         return _run_into(args, scenario, out)
+
+
+def _import_task_module(path: str) -> None:
+    """Run a Python file that registers task kinds (:func:`wbc.control.terms.register_term`),
+    e.g. ``examples/extend/hand_position.py``."""
+    import importlib.util
+
+    file = Path(path)
+    if not file.is_file() or file.suffix != ".py":
+        raise ConfigError(f"--task-module {path!r}: not a Python file")
+    spec = importlib.util.spec_from_file_location(file.stem, file)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
 
 
 def _run_into(args: argparse.Namespace, scenario, out_dir: Path) -> int:
@@ -577,6 +592,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="save the run as one self-contained Meshcat HTML animation")
     p.add_argument("--video", metavar="FILE.mp4",
                    help="render the run offscreen with MuJoCo into an mp4 (needs ffmpeg)")
+    p.add_argument("--task-module", action="append", metavar="FILE.py",
+                   help="a Python file that registers task kinds for the scenario's "
+                   "[tasks.NAME] tables (repeatable; see the README's extend section)")
     p.add_argument("--realtime", action="store_true",
                    help="pace the loop at the control rate in wall-clock time, as on a robot: "
                    "the gait's searches are used when they arrive, and the summary counts "

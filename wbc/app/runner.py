@@ -90,7 +90,7 @@ def _make_controller(scenario: Scenario, robot: RobotModel, sim: Simulator, solv
         gait_options = {k: v for k, v in scenario.gait.items() if k not in SCHEDULE_KEYS}
         return BalanceController.from_params(robot, params, solver=solver,
                                              control_period_s=sim.control_period_s,
-                                             gait_options=gait_options)
+                                             gait_options=gait_options, tasks=scenario.tasks)
     raise ConfigError(f"unknown controller {scenario.controller!r} in scenario {scenario.name!r}")
 
 

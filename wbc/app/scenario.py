@@ -36,7 +36,7 @@ __all__ = ["SCHEDULE_KEYS", "GaitSchedule", "Scenario", "apply_overrides", "avai
            "flat_keys", "load_scenario", "settable_keys"]
 
 _TOP_KEYS = {"name", "description", "robot", "controller", "duration_s"}
-_TABLES = {"sim", "push", "criteria", "controller_params", "gait", "fault"}
+_TABLES = {"sim", "push", "criteria", "controller_params", "gait", "fault", "tasks"}
 ON_ROBOT = "on_robot"
 """A scenario's table of per-robot settings: ``[on_robot.g1]`` holds dotted keys (``"push.
 force_n" = 27.0``) applied when the scenario runs on that robot, before any ``--set``: how the
@@ -196,6 +196,11 @@ class Scenario:
     @property
     def controller_params(self) -> dict[str, Any]:
         return self.tree.get("controller_params", {})
+
+    @property
+    def tasks(self) -> dict[str, dict[str, Any]]:
+        """The scenario's own QP tasks, ``[tasks.NAME]`` tables (:mod:`wbc.control.terms`)."""
+        return self.tree.get("tasks", {})
 
     @property
     def gait(self) -> dict[str, Any]:

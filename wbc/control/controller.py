@@ -54,6 +54,7 @@ from wbc.control.small_math import yaw_of
 from wbc.control.stabilizer import ModelPendulum
 from wbc.control.supervisors import SensorGuard, StepAtOnce, StepOut, TorqueFallback, Touchdown
 from wbc.control.task_targets import TaskTargets
+from wbc.control.terms import TickState, default_terms
 
 __all__ = ["BalanceController", "BalanceParams"]
 
@@ -70,6 +71,7 @@ class BalanceController:
         control_period_s: tick period (s).
         weights: QP cost weights.
         gait_options: pattern-generator settings (a scenario's ``gait`` table).
+        tasks: the scenario's ``[tasks.NAME]`` tables (:func:`wbc.control.terms.default_terms`).
 
     Attributes:
         report: the last tick's :class:`~wbc.control.report.TickReport`.
@@ -81,7 +83,7 @@ class BalanceController:
 
     def __init__(self, robot: RobotModel, params: BalanceParams, solver: str | None,
                  control_period_s: float, weights: QpWeights | None = None,
-                 gait_options: dict | None = None):
+                 gait_options: dict | None = None, tasks: dict | None = None):
         self.robot, self.p, self.dt = robot, params, control_period_s
         load_kernels()  # compiled or loaded now, not on the first tick
         self.weights = weights or QpWeights()
@@ -109,6 +111,7 @@ class BalanceController:
         self.gaits = GaitManager(self.mass, robot.swing_leg_mass(self.q_nominal),
                                  robot.spec.zmp_shift_max_m, control_period_s, gait_options or {},
                                  self.planner, self.pendulum, self._feet_standing)
+        self.terms = default_terms(robot, params, self.weights, tasks)
         self.qp = self._make_qp()
         self.targets = TaskTargets(params, self.weights, self.mass, self.q_nominal,
                                    np.array(limits.position_min_rad)[order],
@@ -125,10 +128,10 @@ class BalanceController:
 
     @classmethod
     def from_params(cls, robot: RobotModel, params: dict, solver: str | None,
-                    control_period_s: float, gait_options: dict | None = None
-                    ) -> BalanceController:
+                    control_period_s: float, gait_options: dict | None = None,
+                    tasks: dict | None = None) -> BalanceController:
         return cls(robot, BalanceParams.from_dict(params), solver, control_period_s,
-                   gait_options=gait_options)
+                   gait_options=gait_options, tasks=tasks)
 
     def _make_qp(self) -> WholeBodyQp:
         p, robot = self.p, self.robot
@@ -138,7 +141,8 @@ class BalanceController:
                      if j != foot.hip_yaw_joint}
         legs = np.array([j in free_legs for j in robot.joint_names])
         qp = WholeBodyQp(robot.nv, self.dynamics.sole_corners, p.mu, self.weights,
-                         f_min_n=p.f_min_n, gamma_m=p.yaw_gamma_m, leg_joints=legs)
+                         f_min_n=p.f_min_n, gamma_m=p.yaw_gamma_m, leg_joints=legs,
+                         general_tasks=[(t.name, t.n_rows, t.weight) for t in self.terms])
         qp.constraints["torque"].update(self.torque_max)
         # the model pendulum's part within friction; none with ground reaction control only
         pend_bound = self.split.pend_limit if p.model_zmp else np.zeros(2)
@@ -231,6 +235,9 @@ class BalanceController:
             stage.reset()
         self.sensors.reset(measurement)
         self.touchdown.reset(holds)
+        self.dynamics.update(est.q, est.v)  # a term that holds a pose takes it here
+        for term in self.terms:
+            term.reset(TickState(est.q, est.v, self.dynamics))
         self.gaits.reset(self.com_ref[:2], measurement.time_s, float(self.com_ref[2]))
 
     def compute(self, measurement: Measurement) -> Command:
@@ -278,7 +285,10 @@ class BalanceController:
         self.zmp_des, self.com_ref = split.zmp_des, split.com_ref
         qp.set_state(dyn.mass_matrix, dyn.bias, dyn.foot_jacobian, contact, dyn.foot_rotation,
                      dyn.foot_position, self.zmp_des, self.split.cmpl_feedback)
-        targets.write_body(qp, dyn, ref, q, v, self.com_ref)
+        state = TickState(q, v, dyn, ref, self.com_ref)
+        for term in self.terms:
+            qp.tasks[term.name].update(*term.rows(state))
+        targets.write_joints(qp, q, v)
         return split
 
     def _torques(self, meas: Measurement, result: QpResult

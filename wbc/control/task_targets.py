@@ -4,8 +4,9 @@ acceleration bounds, from the gait's reference and the robot's state.
 
 Targets are PD laws on the task's error with the reference's acceleration as feed-forward:
 the feet (a stance foot held where it landed, a swing foot along the gait's trajectory), the
-upper body's orientation (upright, the gait's yaw), the CoM height, the yaw momentum (damped)
-and the posture (the standing one). The gains are :class:`BalanceParams`'s.
+upper body's orientation (upright, the gait's yaw) and the posture (the standing one); the
+general tasks (the CoM height, the yaw momentum, a scenario's own) are
+:mod:`wbc.control.terms`'. The gains are :class:`BalanceParams`'s.
 """
 
 from __future__ import annotations
@@ -30,10 +31,10 @@ class TaskTargets:
     """Writes the tasks' targets into a :class:`WholeBodyQp` every tick.
 
     Args:
-        params: the gains (``foot_kp``/``kd``, ``wheel_kp``/``kd``, ``com_height_kp``/``kd``,
-            ``posture_kp``/``kd``, the bush's stiffness) and joint-limit horizon.
+        params: the gains (``foot_kp``/``kd``, ``wheel_kp``/``kd``, ``posture_kp``/``kd``, the
+            bush's stiffness) and joint-limit horizon.
         weights: the feet task's weights (``contact``, ``swing``).
-        mass_kg: the robot's mass (the CoM height task is on its momentum).
+        mass_kg: the robot's mass.
         q_nominal: the standing configuration (the posture's target).
         q_min, q_max, dq_max: the joints' position (rad) and speed (rad/s) limits.
         n_feet: how many feet.
@@ -131,18 +132,11 @@ class TaskTargets:
         qp.tasks["upper_body"].update(dyn.upper_body_jacobian, dyn.upper_body_drift, acc)
         return tilt, rate, acc
 
-    def write_body(self, qp: WholeBodyQp, dyn: RobotDynamics, ref: GaitReference,
-                   q: np.ndarray, v: np.ndarray, com_ref: np.ndarray) -> None:
-        """The CoM height (to ``com_ref``'s), the yaw momentum (damped), the joints' limits
-        as acceleration bounds and the posture (the standing one)."""
-        p, tasks = self.p, qp.tasks
-        ag, drift = dyn.centroidal_map, dyn.centroidal_drift
-        com_z_acc = (ref.com_acc_m_s2[2] + p.com_height_kp * (com_ref[2] - dyn.com[2])
-                     + p.com_height_kd * (ref.com_vel_m_s[2] - dyn.com_vel[2]))
-        tasks["com_height"].update(ag[2:3], drift[2:3], self.mass * com_z_acc)
-        tasks["yaw_momentum"].update(ag[5:6], drift[5:6], -2.0 * (ag[5] @ v))
+    def write_joints(self, qp: WholeBodyQp, q: np.ndarray, v: np.ndarray) -> None:
+        """The joints' limits as acceleration bounds and the posture (the standing one)."""
+        p = self.p
         lower, upper = blocks.acceleration_bounds_from_joint_limits(
             q[7:], v[6:], self.q_min, self.q_max, self.dq_max, p.joint_acc_max_rad_s2,
             p.joint_limit_horizon_s)
         qp.constraints["joint"].update(lower, upper)
-        tasks["posture"].update(p.posture_kp * (self.q_nominal[7:] - q[7:]) - p.posture_kd * v[6:])
+        qp.tasks["posture"].update(p.posture_kp * (self.q_nominal[7:] - q[7:]) - p.posture_kd * v[6:])

@@ -34,8 +34,8 @@ The controller writes each object's numbers with its ``update`` method, the tick
 quantities with :meth:`WholeBodyQp.set_state`, and calls :meth:`WholeBodyQp.problem` (the
 reduced QP the solvers see) and :meth:`WholeBodyQp.expand`. :meth:`WholeBodyQp.full_problem`
 builds the same QP before the elimination, in numpy: the reference the tests compare with.
-An acceleration task is added with one line in :meth:`WholeBodyQp.__init__` and one
-``update`` call per tick.
+A general acceleration task comes from a term of :mod:`wbc.control.terms` (``general_tasks``):
+the controller writes its rows every tick.
 """
 
 from __future__ import annotations
@@ -245,6 +245,9 @@ class WholeBodyQp:
         weights: cost weights.
         leg_joints: (nv - 6,) bool, joints between the base and the feet whose posture weight
             is ``weights.posture_legs`` (the feet and the base already decide them).
+        general_tasks: ``(name, rows, weight)`` of the acceleration tasks beside the feet, the
+            upper body and the flywheel's reference (:func:`wbc.control.terms.default_terms`;
+            default: the CoM height and the yaw momentum).
 
     Attributes:
         tasks, constraints: the objects by name (``qp.tasks["feet"].update(...)``).
@@ -252,7 +255,8 @@ class WholeBodyQp:
 
     def __init__(self, nv: int, sole_corners_m: list[np.ndarray], mu: float, weights: QpWeights,
                  f_min_n: float = 3.0, gamma_m: float = 0.02,
-                 leg_joints: np.ndarray | None = None):
+                 leg_joints: np.ndarray | None = None,
+                 general_tasks: list[tuple[str, int, float]] | None = None):
         self.nv, self.n_feet = nv, len(sole_corners_m)
         nj = nv - 6
         self.weights = weights
@@ -263,9 +267,11 @@ class WholeBodyQp:
                                     for c in self.sole_corners_m])
         self.set_friction(mu)
         nf = self.n_feet
+        if general_tasks is None:  # wbc.control.terms.default_terms's, without a table
+            general_tasks = [("com_height", 1, weights.com_height),
+                             ("yaw_momentum", 1, weights.yaw_momentum)]
         accel = [AccelerationTask("flywheel_ref", 2, weights.wheel_ref),
-                 AccelerationTask("com_height", 1, weights.com_height),
-                 AccelerationTask("yaw_momentum", 1, weights.yaw_momentum),
+                 *(AccelerationTask(*task) for task in general_tasks),
                  AccelerationTask("upper_body", 3, weights.upper_body),
                  AccelerationTask("feet", WRENCH * nf, weights.contact)]
         n_accel = sum(t.n_rows for t in accel)
