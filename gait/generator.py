@@ -38,64 +38,37 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from gait.cyclic import BoundaryConditionSolver, cyclic_dcm, dcm_end_of_samples
+from gait.interface import step_change_record
+from gait.reference import GaitReference
 from gait.lipm import GRAVITY_M_S2, natural_frequency
+from gait.params import GaitParams
 from gait.phases import PHASES, Phase, SwingPlan, ThreeMassModel, sample_phase
 from gait.reduced_models import angular_momentum_rate_point_masses, pendulum_zmp
+from gait.replan import VirtualMomentReplans
 from gait.step_plan import MoveCommand, StepLimits, plan_steps
 from gait.planner import LATE, InlinePlanner, Job, ProcessPlanner
-from gait.trajectories import quintic_coefficients
+from gait.trajectories import heel_toe_travel, quintic_coefficients
 
 __all__ = ["GaitReference", "PatternParams", "WalkingPatternGenerator"]
 
 SIDES = ("left", "right")
 
 
-@dataclass(frozen=True)
-class PatternParams:
-    """Settings of the pattern generator (scenario table ``gait``, robot facts from the model).
+@dataclass(frozen=True, kw_only=True)
+class PatternParams(GaitParams):
+    """Settings of the walking pattern generator: :class:`gait.params.GaitParams` and these.
 
     Attributes:
-        total_mass_kg: robot mass.
         foot_mass_kg: mass lumped at each foot (three-mass model).
-        com_height_m: whole-body CoM height when standing (m); the pendulum's height follows.
         foot_com_height_m: height of a foot's lumped mass above its sole (m).
-        width_m: lateral distance of the soles when standing and walking (m).
-        heel_toe_m: the single-support ZMP moves from this far behind the sole centre to this
-            far ahead of it (m), at full step length.
-        heel_toe_full_length_m: step length from which the heel-to-toe travel is full (m).
-        swing_height_m: swing-foot lift (m).
-        zmp_shift_max_m: largest adjustment of the single-support ZMP (sole frame x, y) the
-            boundary condition may use (m): the sole less a margin.
-        ds_shift_max_m: largest bulge of the double support's ZMP path (m), within the feet.
         start_double_support_s: double support of the first step from rest (s).
-        terminal_double_support_s: the last double support, to the middle of the feet (s).
-        max_speed_change_m_s: largest change of the walking speed from one step to the next.
         max_turn_change_rad_s: largest change of the turning rate per step.
-        replan_period_s: replan period while ``M_virtual`` acts (s).
-        virtual_moment_deadband_nm: a virtual moment whose norm (x, y) is at most this (Nm)
-            accelerates the pendulum but starts no periodic replans. 1 Nm is about 2 mm of
-            equivalent ZMP for the 50 kg biped130, where calm walking in place asks for up
-            to 0.33 Nm, the paper's 100 N push for 8 Nm, 200 N for 112 Nm. 0: every nonzero
-            moment starts them.
-        virtual_moment_hold_s: after a moment above the deadband, smaller ones keep the
-            periodic replans going for this long (s): the recovery from a push, whose
-            moments fall below the deadband before the pendulum is back, replans as
-            without a deadband. 0: only the moments above it replan.
         cycle_dt_s: sample period of the cyclic gait's prediction (s).
-        stand_dcm_rate_rad_s: when standing, the model's divergent component returns to the
-            rest point at this rate.
-        min_replan_swing_s: a command change later than this before touchdown keeps the
-            current landing point (s); no step change either.
-        step_changes: change the landing point and the touchdown time when the ZMP alone
-            cannot meet the boundary condition (Sec. VI-A/B); off = ZMP modulation only.
-        step_change_threshold_m: boundary residual above which the step changes (m).
         two_step_search: when no single step within the limits meets the boundary, decide the
             current step and the next one together (:class:`gait.step_search.TwoStepSearch`):
             the next step then starts from that plan (landing and single support) instead of
-            the command's. Off by default, for what it pays: in closed loop it raised the
-            largest push recovered little (128 N toward 270 deg as without, 187.5 N instead
-            of 184 N toward 45 deg), and it costs about 1.5 ms more on a push's tick and on
-            each replan under the virtual moment (``wbc bench-gait``).
+            the command's. Off by default: it costs about 1.5 ms more on a push's tick and on
+            each replan under the virtual moment (docs/results.md has what it buys).
         step_change_cuts_double_support: a step that changes at its start (the one before
             could not meet the boundary) starts with its single support: the swing foot
             lifts as soon as the other has landed. The first step from rest keeps its weight
@@ -103,38 +76,19 @@ class PatternParams:
         min_single_support_s, max_single_support_s: range of a changed single support (s).
         last_step_change_m: a step change larger than this (m) of the step that ends a walk
             keeps the walk going one more step, which puts the feet side by side.
-        min_width_m: the landing foot keeps at least this lateral distance (m).
         limits: kinematic step limits.
     """
 
-    total_mass_kg: float
     foot_mass_kg: float
-    com_height_m: float
     foot_com_height_m: float = 0.03
-    width_m: float = 0.16
-    heel_toe_m: float = 0.04
-    heel_toe_full_length_m: float = 0.2
-    swing_height_m: float = 0.05
-    zmp_shift_max_m: tuple[float, float] = (0.07, 0.035)
-    ds_shift_max_m: tuple[float, float] = (0.08, 0.10)
     start_double_support_s: float = 0.3
-    terminal_double_support_s: float = 0.5
-    max_speed_change_m_s: float = 0.15
     max_turn_change_rad_s: float = math.radians(20.0)
-    replan_period_s: float = 0.02
-    virtual_moment_deadband_nm: float = 1.0
-    virtual_moment_hold_s: float = 1.0
     cycle_dt_s: float = 0.005
-    stand_dcm_rate_rad_s: float = 3.0
-    min_replan_swing_s: float = 0.1
-    step_changes: bool = True
-    step_change_threshold_m: float = 0.005
     two_step_search: bool = False
     step_change_cuts_double_support: bool = True
     min_single_support_s: float = 0.25
     max_single_support_s: float = 0.7
     last_step_change_m: float = 0.05
-    min_width_m: float = 0.12
     limits: StepLimits = field(default_factory=StepLimits)
 
     @property
@@ -161,41 +115,6 @@ class PatternParams:
                      "virtual_moment_hold_s", "last_step_change_m"):
             if getattr(self, name) < 0:
                 raise ValueError(f"gait parameter {name} must be >= 0, got {getattr(self, name)!r}")
-
-
-@dataclass
-class GaitReference:
-    """The gait at one tick (world frame, SI units).
-
-    ``com_*`` is the three-mass model's centre of mass, ``pendulum_*`` its pendulum (x, y),
-    ``angular_momentum_rate_nm`` the model's angular momentum rate about its CoM (the feet's
-    masses moving relative to it; Nm, world axes),
-    ``zmp_m`` the desired ZMP, ``dcm_m`` the pendulum's divergent component; ``feet_*`` the
-    sole centres (2, 3) and yaws (2,) of the left and right foot, ``landing_m`` where each foot
-    stands or will land (2, 3: x, y, yaw); ``contact`` which feet support the robot.
-    """
-
-    time_s: float
-    phase: str
-    step_index: int
-    com_m: np.ndarray
-    com_vel_m_s: np.ndarray
-    com_acc_m_s2: np.ndarray
-    pendulum_m: np.ndarray
-    pendulum_vel_m_s: np.ndarray
-    dcm_m: np.ndarray
-    zmp_m: np.ndarray
-    feet_pos_m: np.ndarray
-    feet_vel_m_s: np.ndarray
-    feet_acc_m_s2: np.ndarray
-    feet_yaw_rad: np.ndarray
-    feet_yaw_rate_rad_s: np.ndarray
-    feet_yaw_acc_rad_s2: np.ndarray
-    contact: np.ndarray
-    landing_m: np.ndarray
-    body_yaw_rad: float
-    body_yaw_rate_rad_s: float
-    angular_momentum_rate_nm: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
 def _heading(yaw: float) -> np.ndarray:
@@ -264,9 +183,9 @@ class WalkingPatternGenerator:
         feet_mass_xy = feet[:, :2].sum(axis=0)
         self.x = (self.m * np.asarray(com_xy_m, float)[:2] - self.m_f * feet_mass_xy) / self.m_p
         self.xdot = np.zeros(2)
-        self._m_virtual_acted = False
-        self._virtual_hold_until_tick = -1
-        self._last_replan_tick = 0
+        self._replans = VirtualMomentReplans(params.virtual_moment_deadband_nm,
+                                             params.virtual_moment_hold_s,
+                                             params.replan_period_s, dt_s)
         self.command: MoveCommand | None = None
         self._planned = MoveCommand()  # the ramped command the footsteps follow
         self._stopping = False
@@ -488,20 +407,9 @@ class WalkingPatternGenerator:
         starts the periodic replans: a smaller one moves the pendulum as any other, and the
         replan at the step's end plans from where it is."""
         p = self._pendulum_zmp_now(self._row())
-        if m_virtual_nm is not None:
-            norm = math.hypot(m_virtual_nm[0], m_virtual_nm[1])
-            if math.isfinite(norm) and norm > 0.0:
-                # x'' = w^2 (x - p) + M / (m h) = w^2 (x - (p - M / (m g)))
-                p = p - np.asarray(m_virtual_nm, float) / (self.m_p * GRAVITY_M_S2)
-                if norm > self.p.virtual_moment_deadband_nm:
-                    # a push: replan periodically from now on, and for virtual_moment_hold_s
-                    # after the moment last exceeded the deadband, while the recovery's
-                    # smaller moments still move the pendulum
-                    self._m_virtual_acted = True
-                    self._virtual_hold_until_tick = self.tick + round(
-                        self.p.virtual_moment_hold_s / self.dt)
-                elif self.tick < self._virtual_hold_until_tick:
-                    self._m_virtual_acted = True
+        if self._replans.acting(m_virtual_nm, self.tick):
+            # x'' = w^2 (x - p) + M / (m h) = w^2 (x - (p - M / (m g)))
+            p = p - np.asarray(m_virtual_nm, float) / (self.m_p * GRAVITY_M_S2)
         # exact LIPM step under a constant ZMP
         e = self.x - p
         self.x, self.xdot = (p + e * self._cosh + self.xdot * (self._sinh / self.omega),
@@ -512,8 +420,7 @@ class WalkingPatternGenerator:
             self._timed("step", self._next_phase)
         elif left == self.planner.latency_ticks + PREPARE_AHEAD_TICKS and self.prepare_ahead:
             self._timed("ahead", self._prepare_next_step)
-        elif (self._m_virtual_acted and self.phase.kind == "walk"
-              and (self.tick - self._last_replan_tick) * self.dt >= self.p.replan_period_s):
+        elif self.phase.kind == "walk" and self._replans.due(self.tick):
             self._timed("virtual", self._replan_current, False)
         pending = self._pending_change
         if pending is not None and self.tick >= pending["due"]:
@@ -568,12 +475,8 @@ class WalkingPatternGenerator:
         return [np.array([s.x_m, s.y_m, s.yaw_rad]) for s in steps]
 
     def _heel_toe(self, length_m: float) -> float:
-        """How far (m) ahead of the sole centre the single-support ZMP ends, and behind it
-        it starts, on a step of ``length_m`` (m) along the foot's heading; negative on a step
-        backward, where the ZMP runs from the sole's front to its back (toward the travel)."""
-        full = self.p.heel_toe_full_length_m
-        travel = self.p.heel_toe_m * min(1.0, abs(length_m) / full) if full > 0 else self.p.heel_toe_m
-        return travel if length_m >= 0 else -travel
+        """:func:`gait.trajectories.heel_toe_travel` with this gait's settings."""
+        return heel_toe_travel(length_m, self.p.heel_toe_m, self.p.heel_toe_full_length_m)
 
     def _walk_phase(self, index: int, start_tick: int, support: int, feet: np.ndarray,
                     start_zmp: np.ndarray | None = None, first: bool = False,
@@ -919,8 +822,7 @@ class WalkingPatternGenerator:
         self.shift, self.dcm_target = shift, target
         self._cache["zmp"][i0:] = self._base_zmp[i0:] + self._cache["adjust"][i0:] @ shift
         self._cache["p_pend"][i0:] = base + sens_w @ shift
-        self._m_virtual_acted = False
-        self._last_replan_tick = self.tick
+        self._replans.replanned(self.tick)
         self.replans += 1
         residual = q_end + sens @ shift - target
         if (allow_step_change and self.p.step_changes and ph.kind == "walk"
@@ -1050,12 +952,10 @@ class WalkingPatternGenerator:
         ph.ss_s = round(ph.ss_s / self.dt) * self.dt
         self._redirect_swing(i0)
         self._resample_from(i0)
-        self.step_changes.append({
-            "time_s": self.time_s, "step_index": ph.index, "foot": SIDES[swing],
-            "landing_change_m": (rot @ result.dL).tolist(), "single_support_s": ph.ss_s,
-            "double_support_cut": bool(cut),
-            "solved": result.solved, "residual_m": result.residual_m,
-            "steps_ahead": 1 if next_landing is None else 2})
+        self.step_changes.append(step_change_record(
+            ph.index, self.time_s, SIDES[swing], rot @ result.dL, single_support_s=ph.ss_s,
+            double_support_cut=bool(cut), solved=result.solved, residual_m=result.residual_m,
+            steps_ahead=1 if next_landing is None else 2))
         if next_landing is not None:
             self._next_step_plan = {"step_index": ph.index + 1, "landing": next_landing,
                                     "single_support_s": result.t_next}

@@ -15,9 +15,9 @@ from typing import Literal, Protocol, runtime_checkable
 
 import numpy as np
 
-from gait.generator import GaitReference
+from gait.reference import GaitReference
 
-__all__ = ["Gait", "GaitKind"]
+__all__ = ["Gait", "GaitKind", "step_change_record"]
 
 GaitKind = Literal["walk", "run"]
 
@@ -60,3 +60,14 @@ class Gait(Protocol):
         """The generator's records ``name``: ``"step_changes"`` (a walking step's landing or
         duration changed, Sec. VI-A/B) or ``"landing_changes"`` (a running step's landing
         moved); each with its ``step_index``."""
+
+
+def step_change_record(step_index: int, time_s: float, foot: str, landing_change_m,
+                       **details) -> dict:
+    """One record of a changed step, walking or running (:meth:`Gait.records`): the step's
+    index in its generator, when it changed (s), which foot lands (``"left"``, ``"right"``),
+    how far its landing moved (m, world x and y), and what else the generator says of it
+    (``details``: a walking step's ``single_support_s``, a running step's ``support_s``,
+    ...)."""
+    return {"step_index": int(step_index), "time_s": float(time_s), "foot": foot,
+            "landing_change_m": [float(x) for x in landing_change_m], **details}

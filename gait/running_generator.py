@@ -52,12 +52,16 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from gait.generator import GaitReference
+from gait.reference import GaitReference
+from gait.interface import step_change_record
 from gait.lipm import GRAVITY_M_S2, natural_frequency
+from gait.params import GaitParams
 from gait.planner import InlinePlanner, Job, ProcessPlanner
+from gait.replan import VirtualMomentReplans
 from gait.running_cycle import RunningCycle
 from gait.step_plan import MoveCommand
-from gait.trajectories import eval_quintic, quintic_between, quintic_coefficients
+from gait.trajectories import (eval_quintic, heel_toe_travel, quintic_between,
+                               quintic_coefficients)
 from gait.variable_gains import fixed_gains, gait_variable_gains, transition_matrices
 
 __all__ = ["RunCommand", "RunningParams", "RunningPatternGenerator", "WalkHandover"]
@@ -109,38 +113,23 @@ class RunCommand:
                              f"the step-length limit {max_length_m} m at step_s={self.step_s}")
 
 
-@dataclass(frozen=True)
-class RunningParams:
-    """Settings of the running generator.
+@dataclass(frozen=True, kw_only=True)
+class RunningParams(GaitParams):
+    """Settings of the running generator: :class:`gait.params.GaitParams` and these.
+
+    Running keeps five defaults of its own, the values its runs were tuned with (not
+    measured at the walking ones): ``heel_toe_m`` 0.03, ``swing_height_m`` 0.06,
+    ``max_speed_change_m_s`` 0.3 (``run-forward`` sets 0.15), ``step_change_threshold_m``
+    0.002 and ``min_width_m`` 0.1.
 
     Attributes:
-        total_mass_kg: robot mass.
-        com_height_m: CoM height when standing (m).
-        width_m: lateral distance of the soles (m).
         height_drop_m: the running touchdown height is this far below the standing one (m).
         launch_double_support_s: the launch's double support (s).
-        terminal_double_support_s: the double support after the landing (s).
-        swing_height_m: the swing foot's apex above the ground (m).
         touchdown_speed_m_s: the swing foot's downward speed when it reaches the ground at
             the planned touchdown (m/s; horizontally it lands at rest). A foot that lands at
             rest vertically too hovers the last millimetre for tens of milliseconds, and its
             tracking lag of about a millimetre then puts it down early, eating the flight.
-        heel_toe_m: the support's ZMP runs from this far behind the sole centre to this far
-            ahead at full step length (m).
-        heel_toe_full_length_m: step length from which the heel-to-toe travel is full (m).
-        zmp_shift_max_m: largest boundary shift of the support's ZMP (sole frame x, y; m).
-        ds_shift_max_m: largest bulge of the launch's double-support ZMP path (m).
-        max_speed_change_m_s: largest change of the speed from one step to the next.
         max_length_m: longest step (m).
-        replan_period_s: replan period while ``M_virtual`` acts (s).
-        virtual_moment_deadband_nm: a smaller virtual moment starts no replans (Nm).
-        virtual_moment_hold_s: replans go on this long after the last larger one (s).
-        stand_dcm_rate_rad_s: standing, the divergent component returns at this rate.
-        step_changes: move the landing point when the ZMP's shift, clipped to the sole,
-            leaves the divergent component off the cycle (Sec. VI-A: the step position
-            change); off = ZMP modulation only.
-        step_change_threshold_m: divergent residual above which the landing point moves (m).
-        min_replan_swing_s: no landing change later than this before touchdown (s).
         step_timing_changes: when the landing point's move is clipped by the step limits
             and leaves the divergent component off the cycle, lift off earlier (Sec. VI-A's
             step duration change, with the flight inside the step): the rest of the support
@@ -150,36 +139,23 @@ class RunningParams:
         max_force_ratio: a timing change whose support needs a larger vertical force (over
             the weight) is not taken.
         timing_search_step_s: the support durations searched are this far apart (s).
-        min_width_m, max_width_m: the landing foot's lateral distance from the support foot
-            stays within these (m): no crossed legs.
+        max_width_m: the landing foot's lateral distance from the support foot stays below
+            this (m): no crossed legs (and above ``min_width_m``).
     """
 
-    total_mass_kg: float
-    com_height_m: float
-    width_m: float = 0.16
+    heel_toe_m: float = 0.03
+    swing_height_m: float = 0.06
+    max_speed_change_m_s: float = 0.3
+    step_change_threshold_m: float = 0.002
+    min_width_m: float = 0.1
     height_drop_m: float = 0.02
     launch_double_support_s: float = 0.4
-    terminal_double_support_s: float = 0.5
-    swing_height_m: float = 0.06
     touchdown_speed_m_s: float = 0.2
-    heel_toe_m: float = 0.03
-    heel_toe_full_length_m: float = 0.2
-    zmp_shift_max_m: tuple[float, float] = (0.07, 0.035)
-    ds_shift_max_m: tuple[float, float] = (0.08, 0.10)
-    max_speed_change_m_s: float = 0.3
     max_length_m: float = 0.3
-    replan_period_s: float = 0.02
-    virtual_moment_deadband_nm: float = 1.0
-    virtual_moment_hold_s: float = 1.0
-    stand_dcm_rate_rad_s: float = 3.0
-    step_changes: bool = True
-    step_change_threshold_m: float = 0.002
-    min_replan_swing_s: float = 0.1
     step_timing_changes: bool = True
     min_support_s: float = 0.2
     max_force_ratio: float = 3.0
     timing_search_step_s: float = 0.01
-    min_width_m: float = 0.1
     max_width_m: float = 0.35
 
     @property
@@ -303,9 +279,9 @@ class RunningPatternGenerator:
         self._command: RunCommand | None = None
         self._speed = 0.0
         self._stopping = False
-        self._m_virtual_acted = False
-        self._hold_until_tick = -1
-        self._last_replan_tick = 0
+        self._replans = VirtualMomentReplans(params.virtual_moment_deadband_nm,
+                                             params.virtual_moment_hold_s,
+                                             params.replan_period_s, dt_s)
         # the feet's position, velocity and acceleration where the next segment starts
         self._feet_now = np.zeros((2, 3, 3))
         self._feet_now[:, 0, :2] = self.feet0[:, :2]
@@ -473,16 +449,9 @@ class RunningPatternGenerator:
         seg, i = self._seg, self._row()
         p = self._zmp_now(i)
         force = GRAVITY_M_S2 + seg.z[i, 2]  # per unit mass
-        if m_virtual_nm is not None and force > 0.5:
-            norm = math.hypot(m_virtual_nm[0], m_virtual_nm[1])
-            if math.isfinite(norm) and norm > 0.0:
-                # x'' = a (x - p) + M / (m z) = a (x - (p - M / (m (g + z''))))
-                p = p - np.asarray(m_virtual_nm, float) / (self.m * force)
-                if norm > self.p.virtual_moment_deadband_nm:
-                    self._m_virtual_acted = True
-                    self._hold_until_tick = self.tick + round(self.p.virtual_moment_hold_s / self.dt)
-                elif self.tick < self._hold_until_tick:
-                    self._m_virtual_acted = True
+        if force > 0.5 and self._replans.acting(m_virtual_nm, self.tick):
+            # x'' = a (x - p) + M / (m z) = a (x - (p - M / (m (g + z''))))
+            p = p - np.asarray(m_virtual_nm, float) / (self.m * force)
         A = seg.A[i]
         e = self.x - p
         self.x, self.xdot = (p + A[0, 0] * e + A[0, 1] * self.xdot,
@@ -490,11 +459,10 @@ class RunningPatternGenerator:
         self.tick += 1
         if seg.kind != "stand" and self.tick >= seg.end_tick:
             self._timed("step", self._next_segment)
-        elif (self._m_virtual_acted and seg.kind != "stand"
-              and (self.tick - self._last_replan_tick) * self.dt >= self.p.replan_period_s
+        elif (seg.kind != "stand" and self._replans.due(self.tick)
               and self.tick - seg.start_tick < seg.support_end):
             self._timed("virtual", self._solve_boundary, seg, self.tick - seg.start_tick)
-            self._m_virtual_acted = False
+            self._replans.acted = False
 
     def _timed(self, reason: str, replan, *args) -> None:
         start = time.perf_counter()
@@ -555,7 +523,7 @@ class RunningPatternGenerator:
         seg.support_end = int(active[-1]) + 1 if active.size else 0
         self._seg = seg
         self._solve_boundary(seg, 0)
-        self._m_virtual_acted = False
+        self._replans.acted = False
 
     def _cycle(self, speed: float) -> RunningCycle:
         """The cyclic gait at ``speed`` with the command's timing (built once per speed and
@@ -618,7 +586,8 @@ class RunningPatternGenerator:
         return self._heights[key].copy()
 
     def _heel_toe(self, length_m: float) -> float:
-        return self.p.heel_toe_m * min(1.0, length_m / self.p.heel_toe_full_length_m)
+        """:func:`gait.trajectories.heel_toe_travel` with this gait's settings."""
+        return heel_toe_travel(length_m, self.p.heel_toe_m, self.p.heel_toe_full_length_m)
 
     def _foot_point(self, base_xy: np.ndarray, side: int, ahead_m: float) -> np.ndarray:
         """The sole centre ``ahead_m`` along the heading from ``base_xy`` (a point on the
@@ -866,7 +835,7 @@ class RunningPatternGenerator:
         component moves the landing point (within the step limits) and, if that is clipped
         too, shortens the support (:meth:`_retime`, with ``retime``)."""
         if i0 > 0:
-            self._last_replan_tick = self.tick
+            self._replans.last_replan_tick = self.tick
         if seg.params.shape[0] == 0:
             return
         seg.params, residual = self._boundary(seg, i0)
@@ -938,9 +907,9 @@ class RunningPatternGenerator:
                      "products", "support_end", "swing_apex_s"):
             setattr(seg, name, getattr(retimed, name))
         seg.gains = None
-        self.landing_changes.append({"step_index": seg.index, "time_s": self.time_s,
-                                     "foot": ("left", "right")[seg.swing],
-                                     "shift_m": [0.0, 0.0], "support_s": best * dt})
+        self.landing_changes.append(step_change_record(
+            seg.index, self.time_s, ("left", "right")[seg.swing], (0.0, 0.0),
+            support_s=best * dt))
         return True
 
     def _retimed(self, seg: _Segment, i0: int, n_ss: int, feet: bool) -> _Segment:
@@ -1022,10 +991,9 @@ class RunningPatternGenerator:
         if flight.stop > flight.start:  # the flight's ZMP line ends where the foot lands
             start = seg.zmp[flight.start]
             seg.zmp[flight] = self._flight_zmp(start, seg.zmp[-1] + moved, flight.stop - flight.start)
-        self.landing_changes.append({"step_index": seg.index, "time_s": self.time_s,
-                                     "foot": ("left", "right")[swing],
-                                     "shift_m": moved.tolist(),
-                                     "support_s": seg.support_end * self.dt})
+        self.landing_changes.append(step_change_record(
+            seg.index, self.time_s, ("left", "right")[swing], moved,
+            support_s=seg.support_end * self.dt))
 
     def _sweep(self, seg: _Segment, i0: int, zmp: np.ndarray, x0: np.ndarray,
                v0: np.ndarray) -> np.ndarray:

@@ -12,8 +12,18 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["eval_quintic", "lift_bump", "quintic", "quintic_between", "quintic_coefficients",
-           "swing_foot", "zmp_double_support", "zmp_single_support"]
+__all__ = ["eval_quintic", "heel_toe_travel", "lift_bump", "quintic", "quintic_between",
+           "quintic_coefficients", "swing_foot", "zmp_double_support", "zmp_single_support"]
+
+
+def heel_toe_travel(length_m: float, heel_toe_m: float, full_length_m: float) -> float:
+    """How far (m) ahead of the sole centre a single support's ZMP ends, and behind it it
+    starts, on a step of ``length_m`` along the foot's heading: ``heel_toe_m`` from a step of
+    ``full_length_m`` on, in proportion below; negative on a step backward, where the ZMP runs
+    from the sole's front to its back (toward the travel). Walking and running share it."""
+    travel = (heel_toe_m * min(1.0, abs(length_m) / full_length_m) if full_length_m > 0
+              else heel_toe_m)
+    return travel if length_m >= 0 else -travel
 
 
 def quintic(s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

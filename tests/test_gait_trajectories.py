@@ -47,3 +47,16 @@ def test_swing_foot_lifts_and_lands_with_zero_velocity():
 def test_swing_foot_rejects_a_zero_duration():
     with pytest.raises(ValueError, match="0.0"):
         swing_foot(np.zeros(3), np.ones(3), 0.05, 0.0, 0.1)
+
+
+def test_the_heel_to_toe_travel_is_one_rule_for_walking_and_running():
+    """Proportional to the step up to its full length, then capped; a step backward gets the
+    same travel the other way (a rule the running generator once lacked: its backward step
+    ran heel to toe against the motion)."""
+    from gait.trajectories import heel_toe_travel
+
+    assert heel_toe_travel(0.1, 0.04, 0.2) == pytest.approx(0.02)
+    assert heel_toe_travel(0.5, 0.04, 0.2) == pytest.approx(0.04)
+    assert heel_toe_travel(-0.1, 0.04, 0.2) == pytest.approx(-0.02)
+    assert heel_toe_travel(-0.5, 0.04, 0.2) == pytest.approx(-0.04)
+    assert heel_toe_travel(0.1, 0.04, 0.0) == pytest.approx(0.04)  # no ramp: always full

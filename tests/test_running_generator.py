@@ -223,7 +223,7 @@ def test_a_side_push_beyond_the_width_limit_shortens_the_support():
         gen.start(RunCommand(1.0, 0.36, 0.08))
         rows = _record(gen, 8000, push=(4000, 4100, np.array([0.0, 100.0])))
         support = gen._seg.feet[0, gen._seg.support, 0, :2]
-        timed = [c["support_s"] for c in gen.landing_changes if c["shift_m"] == [0.0, 0.0]]
+        timed = [c["support_s"] for c in gen.landing_changes if c["landing_change_m"] == [0.0, 0.0]]
         ends[timing] = (gen.x - support, gen.xdot, timed, rows)
     offset, velocity, timed, rows = ends[True]
     assert timed and min(timed) >= gen.p.min_support_s - 1e-9

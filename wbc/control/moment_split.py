@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gait.generator import GaitReference
+from gait.reference import GaitReference
 from gait.interface import Gait
 from gait.lipm import GRAVITY_M_S2, PdGains, critical_damping_gains
 from wbc.control.balance_params import BalanceParams

@@ -16,7 +16,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from gait.generator import GaitReference
+from gait.reference import GaitReference
 from wbc.control.balance_params import BalanceParams
 from wbc.control.dynamics import RobotDynamics
 from wbc.control.estimator import tilt_of

@@ -26,7 +26,7 @@ from typing import Any, Protocol
 import numpy as np
 import pinocchio as pin
 
-from gait.generator import GaitReference
+from gait.reference import GaitReference
 from wbc.control.dynamics import RobotDynamics
 from wbc.control.robot_model import RobotModel
 from wbc.errors import ConfigError

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from gait.generator import GaitReference
+from gait.reference import GaitReference
 from wbc.control.measurement import Measurement
 from wbc.control.small_math import yaw_of, yaw_rotation
 

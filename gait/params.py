@@ -1,0 +1,70 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The settings walking and running share: one declaration, one meaning.
+
+:class:`gait.generator.PatternParams` (walking) and
+:class:`gait.running_generator.RunningParams` (running) extend :class:`GaitParams` with their
+own; where running keeps another default, its class says so and why.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["GaitParams"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class GaitParams:
+    """Settings of a gait generator (scenario table ``gait``; robot facts from the model).
+
+    Attributes:
+        total_mass_kg: robot mass.
+        com_height_m: whole-body CoM height when standing (m).
+        width_m: lateral distance of the soles when standing and stepping (m).
+        heel_toe_m: the single support's ZMP moves from this far behind the sole centre to
+            this far ahead of it (m), at full step length
+            (:func:`gait.trajectories.heel_toe_travel`).
+        heel_toe_full_length_m: step length from which the heel-to-toe travel is full (m).
+        swing_height_m: swing-foot lift (m).
+        zmp_shift_max_m: largest adjustment of the single support's ZMP (sole frame x, y) the
+            boundary condition may use (m): the sole less a margin.
+        ds_shift_max_m: largest bulge of a double support's ZMP path (m), within the feet.
+        terminal_double_support_s: the last double support, to the middle of the feet (s).
+        max_speed_change_m_s: largest change of the speed from one step to the next.
+        replan_period_s: replan period while ``M_virtual`` acts (s); with the deadband and
+            the hold, :class:`gait.replan.VirtualMomentReplans`.
+        virtual_moment_deadband_nm: a virtual moment whose norm (x, y) is at most this (Nm)
+            accelerates the pendulum but starts no periodic replans. 1 Nm is about 2 mm of
+            equivalent ZMP for the 50 kg biped130, where calm walking in place asks for up
+            to 0.33 Nm, the paper's 100 N push for 8 Nm. 0: every nonzero moment starts them.
+        virtual_moment_hold_s: after a moment above the deadband, smaller ones keep the
+            periodic replans going for this long (s). 0: only the moments above it replan.
+        stand_dcm_rate_rad_s: standing, the model's divergent component returns to the rest
+            point at this rate.
+        step_changes: move the landing point (and, walking, the touchdown time) when the ZMP
+            alone cannot meet the boundary condition (Sec. VI-A/B); off: ZMP modulation only.
+        step_change_threshold_m: boundary residual above which the step changes (m).
+        min_replan_swing_s: a change later than this before touchdown keeps the current
+            landing point (s).
+        min_width_m: the landing foot keeps at least this lateral distance (m).
+    """
+
+    total_mass_kg: float
+    com_height_m: float
+    width_m: float = 0.16
+    heel_toe_m: float = 0.04
+    heel_toe_full_length_m: float = 0.2
+    swing_height_m: float = 0.05
+    zmp_shift_max_m: tuple[float, float] = (0.07, 0.035)
+    ds_shift_max_m: tuple[float, float] = (0.08, 0.10)
+    terminal_double_support_s: float = 0.5
+    max_speed_change_m_s: float = 0.15
+    replan_period_s: float = 0.02
+    virtual_moment_deadband_nm: float = 1.0
+    virtual_moment_hold_s: float = 1.0
+    stand_dcm_rate_rad_s: float = 3.0
+    step_changes: bool = True
+    step_change_threshold_m: float = 0.005
+    min_replan_swing_s: float = 0.1
+    min_width_m: float = 0.12
+

@@ -1,0 +1,45 @@
+# SPDX-License-Identifier: Apache-2.0
+"""What a gait generator gives the controller every tick (:class:`GaitReference`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["GaitReference"]
+
+
+@dataclass
+class GaitReference:
+    """The gait at one tick (world frame, SI units).
+
+    ``com_*`` is the three-mass model's centre of mass, ``pendulum_*`` its pendulum (x, y),
+    ``angular_momentum_rate_nm`` the model's angular momentum rate about its CoM (the feet's
+    masses moving relative to it; Nm, world axes),
+    ``zmp_m`` the desired ZMP, ``dcm_m`` the pendulum's divergent component; ``feet_*`` the
+    sole centres (2, 3) and yaws (2,) of the left and right foot, ``landing_m`` where each foot
+    stands or will land (2, 3: x, y, yaw); ``contact`` which feet support the robot.
+    """
+
+    time_s: float
+    phase: str
+    step_index: int
+    com_m: np.ndarray
+    com_vel_m_s: np.ndarray
+    com_acc_m_s2: np.ndarray
+    pendulum_m: np.ndarray
+    pendulum_vel_m_s: np.ndarray
+    dcm_m: np.ndarray
+    zmp_m: np.ndarray
+    feet_pos_m: np.ndarray
+    feet_vel_m_s: np.ndarray
+    feet_acc_m_s2: np.ndarray
+    feet_yaw_rad: np.ndarray
+    feet_yaw_rate_rad_s: np.ndarray
+    feet_yaw_acc_rad_s2: np.ndarray
+    contact: np.ndarray
+    landing_m: np.ndarray
+    body_yaw_rad: float
+    body_yaw_rate_rad_s: float
+    angular_momentum_rate_nm: np.ndarray = field(default_factory=lambda: np.zeros(3))
