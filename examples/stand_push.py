@@ -34,8 +34,8 @@ def main() -> int:
     spec = scenario.robot_spec()  # biped130: one MJCF file for MuJoCo and Pinocchio
     robot = RobotModel(spec)  # the controller's model
     sim = Simulator(spec, robot.joint_names, pushes=scenario.pushes())  # 1 ms physics and ticks
-    controller = BalanceController.from_params(robot, scenario.controller_params, solver=None,
-                                               control_period_s=sim.control_period_s)
+    controller = BalanceController(robot, scenario.balance_params(), solver=None,
+                                   control_period_s=sim.control_period_s)
     sim.reset(robot.nominal_configuration())
     controller.reset(sim.measure())
 

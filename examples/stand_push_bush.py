@@ -23,7 +23,7 @@ def main() -> int:
     parser.add_argument("--no-compensation", action="store_true", help="no bush compensation")
     parser.add_argument("--no-plots", action="store_true", help="do not write PNGs")
     args = parser.parse_args()
-    overrides = ["controller_params.bush_compensation=false"] if args.no_compensation else []
+    overrides = ["contact.bush_compensation=false"] if args.no_compensation else []
     overrides += [] if args.duration is None else [f"duration_s={args.duration}"]
     scenario = apply_overrides(load_scenario("stand-push-bush"), overrides)
     result = run_scenario(scenario, out_dir=args.out)  # writes log.npz and summary.json

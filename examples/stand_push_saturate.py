@@ -23,7 +23,7 @@ def main() -> int:
     parser.add_argument("--ground-reaction-only", action="store_true", help="no model ZMP")
     parser.add_argument("--no-plots", action="store_true", help="do not write PNGs")
     args = parser.parse_args()
-    overrides = ["controller_params.model_zmp=false"] if args.ground_reaction_only else []
+    overrides = ["stabilizer.model_zmp=false"] if args.ground_reaction_only else []
     overrides += [] if args.duration is None else [f"duration_s={args.duration}"]
     scenario = apply_overrides(load_scenario("stand-push-saturate"), overrides)
     result = run_scenario(scenario, out_dir=args.out)  # writes log.npz and summary.json

@@ -24,7 +24,7 @@ def main() -> int:
     parser.add_argument("--no-step-out", action="store_true", help="never step")
     parser.add_argument("--no-plots", action="store_true", help="do not write PNGs")
     args = parser.parse_args()
-    overrides = ["controller_params.step_out=false"] if args.no_step_out else []
+    overrides = ["supervisors.step_out=false"] if args.no_step_out else []
     overrides += [] if args.duration is None else [f"duration_s={args.duration}"]
     scenario = apply_overrides(load_scenario("stand-step-out"), overrides)
     result = run_scenario(scenario, out_dir=args.out)  # writes log.npz and summary.json

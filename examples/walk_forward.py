@@ -36,8 +36,8 @@ def main() -> int:
     robot = RobotModel(spec)
     sim = Simulator(spec, robot.joint_names)
     dt = sim.control_period_s
-    controller = BalanceController.from_params(robot, scenario.controller_params, solver=None,
-                                               control_period_s=dt, gait_options=pattern)
+    controller = BalanceController(robot, scenario.balance_params(), solver=None,
+                                   control_period_s=dt, gait_options=pattern)
     sim.reset(robot.nominal_configuration())
     controller.reset(sim.measure())
 

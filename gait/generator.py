@@ -570,7 +570,6 @@ class WalkingPatternGenerator:
         ph, tick = self.phase, self.tick
         feet = ph.landing.copy()
         if ph.kind == "walk":
-            landed = 1 - ph.support
             if ph.ends_walk:
                 q1 = self._cache["zmp"][-1]
                 self._enter(self._terminal_phase(ph.index + 1, tick, feet, q1))

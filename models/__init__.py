@@ -14,6 +14,7 @@ import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 __all__ = [
     "FootSpec",
@@ -127,6 +128,10 @@ class RobotSpec:
         zmp_shift_max_m: the largest shift (sole frame x, y; m) of a support's planned ZMP
             that the gait generators make to meet their boundary conditions: within the sole
             with a margin.
+        tuning: the robot's own settings of the controller and the gait, as dotted scenario
+            keys (``{"stabilizer.wheel_kp": 400.0}``): every scenario run on this robot
+            starts from them, under what the scenario itself sets (see
+            :func:`wbc.app.scenario.apply_overrides`); empty: the defaults.
     """
 
     name: str
@@ -144,6 +149,7 @@ class RobotSpec:
     velocity_max_rad_s: dict[str, float] = field(repr=False)
     waist_joint: str = ""
     zmp_shift_max_m: tuple[float, float] = (0.07, 0.035)
+    tuning: dict[str, Any] = field(default_factory=dict, repr=False)
 
     @property
     def left_foot(self) -> FootSpec:
@@ -294,6 +300,21 @@ _G1_NOMINAL = {
 }
 
 
+_G1_TUNING = {
+    # a gentler first weight shift: with the default 0.3 s start double support a 30 s walk
+    # in place ended at 19.4 mm landing and 20.5 mm CoM error (limits 20), with 0.6 s at 15.9
+    # and 16.9 mm (the soles' slip in the first steps stays in the leg odometry); walking
+    # forward 23.1 / 25.0 mm against 16.0 / 13.3 mm
+    "gait.start_double_support_s": 0.6,
+    # the upper body's return to upright critically damped at 20 rad/s (the default 25 / 10:
+    # 5 rad/s): standing, a 26.7 N push peaked at 9.9 deg and came back below 0.2 deg in
+    # 1.99 s of the 2 s allowed with the default, at 2.3 deg in 0.18 s with this
+    "stabilizer.wheel_kp": 400.0,
+    "stabilizer.wheel_kd": 40.0,
+}
+"""The G1's own settings (:attr:`RobotSpec.tuning`), each measured on its scenarios."""
+
+
 def _g1_foot(side: str) -> FootSpec:
     return FootSpec(
         side=side,
@@ -340,6 +361,7 @@ def _g1() -> RobotSpec:
         # biped130's margins in proportion (0.78 of the shorter half-length, 0.58 of the
         # half-width)
         zmp_shift_max_m=(0.039, 0.0145),
+        tuning=dict(_G1_TUNING),
     )
 
 

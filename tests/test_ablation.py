@@ -106,7 +106,7 @@ def test_a_standing_scenario_runs_every_variant():
     for variant in ("model-zmp", "ground-reaction"):
         out = run_variant(scenario, variant)
         assert not out["fell"]
-    assert out["summary"]["params"]["controller_params.model_zmp"] is False
+    assert out["summary"]["params"]["stabilizer.model_zmp"] is False
 
 
 def test_the_ablation_by_direction_runs_each_search_on_a_cluster_beside_its_bounds():

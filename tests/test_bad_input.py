@@ -85,16 +85,49 @@ def test_check_model_json(capsys):
 def test_bad_controller_parameters_are_named():
     from wbc.control.controller import BalanceParams
 
-    with pytest.raises(ConfigError, match="split_lowpass_s"):
-        BalanceParams.from_dict({"split_lowpass_s": 0.0})
-    with pytest.raises(ConfigError, match="model_zmp"):
-        BalanceParams.from_dict({"model_zmp": "false"})
-    with pytest.raises(ConfigError, match="fallback_hold_ticks"):
-        BalanceParams.from_dict({"fallback_hold_ticks": 2.5})
-    with pytest.raises(ConfigError, match="nope"):
-        BalanceParams.from_dict({"nope": 1.0})
-    with pytest.raises(ConfigError, match="gains .*'adaptive'"):
-        BalanceParams.from_dict({"gains": "adaptive"})
+    def make(table, values):
+        return BalanceParams.from_tables({table: values})
+
+    with pytest.raises(ConfigError, match=r"stabilizer.split_lowpass_s must be > 0"):
+        make("stabilizer", {"split_lowpass_s": 0.0})
+    with pytest.raises(ConfigError, match="stabilizer.model_zmp must be true or false"):
+        make("stabilizer", {"model_zmp": "false"})
+    with pytest.raises(ConfigError, match="supervisors.fallback_hold_ticks must be an integer"):
+        make("supervisors", {"fallback_hold_ticks": 2.5})
+    with pytest.raises(ConfigError, match="unknown stabilizer settings.*nope"):
+        make("stabilizer", {"nope": 1.0})
+    with pytest.raises(ConfigError, match="stabilizer.gains .*'adaptive'"):
+        make("stabilizer", {"gains": "adaptive"})
+    with pytest.raises(ConfigError, match="planner.mode .*'thread'"):
+        make("planner", {"mode": "thread"})
+    with pytest.raises(ConfigError, match="unknown balance-controller tables.*'stabiliser'"):
+        BalanceParams.from_tables({"stabiliser": {}})
+    # a scenario's bad value is refused when it is loaded, naming the file
+    with pytest.raises(ConfigError, match=r"scenario 'stand'.*contact.mu must be > 0"):
+        apply_overrides(load_scenario("stand"), ["contact.mu=0"])
+
+
+def test_settings_of_the_one_table_they_used_to_share_move_to_their_concerns(tmp_path):
+    """``controller_params.X`` (before the settings had a table per concern) still works,
+    with a warning that names the new key, in a ``--set`` and in a scenario file."""
+    old_file = tmp_path / "old.toml"
+    old_file.write_text('name = "old"\ncontroller = "balance"\nduration_s = 1.0\n'
+                        '[controller_params]\nmu = 0.9\nstep_out = false\n')
+    with pytest.warns(FutureWarning, match="controller_params.mu -> contact.mu, "
+                                           "controller_params.step_out -> supervisors.step_out"):
+        params = load_scenario(str(old_file)).balance_params()
+    assert params.contact.mu == 0.9 and params.supervisors.step_out is False
+    old_file.write_text(old_file.read_text() + "stab_omga = 6.0\n")
+    with pytest.raises(ConfigError, match="old.toml: unknown balance-controller setting "
+                                          "controller_params.stab_omga"):
+        load_scenario(str(old_file))
+    with pytest.warns(FutureWarning, match="controller_params.cmpl_limit_m is "
+                                           "stabilizer.cmpl_limit_m now"):
+        old = apply_overrides(load_scenario("stand"), ["controller_params.cmpl_limit_m=0.02"])
+    assert old.balance_params().stabilizer.cmpl_limit_m == 0.02
+    with pytest.warns(FutureWarning, match="planner.mode"):
+        old = apply_overrides(load_scenario("stand"), ["controller_params.planner=inline"])
+    assert old.balance_params().planner.mode == "inline"
 
 
 def test_bad_running_settings_are_named():
@@ -142,16 +175,16 @@ def test_list_values_parse_and_a_wrong_length_names_the_key():
 
 def test_settings_a_scenario_leaves_out_can_be_set_with_their_types():
     scenario = apply_overrides(load_scenario("push-in-place"), [
-        "controller_params.stab_omega_rad_s=6", "controller_params.model_zmp=off",
+        "stabilizer.stab_omega_rad_s=6", "stabilizer.model_zmp=off",
         "gait.min_single_support_s=0.3", "gait.zmp_shift_max_m=[0.05,0.03]"])
-    assert scenario.controller_params["stab_omega_rad_s"] == 6.0
-    assert scenario.controller_params["model_zmp"] is False
+    assert scenario.balance_params().stabilizer.stab_omega_rad_s == 6.0
+    assert scenario.balance_params().stabilizer.model_zmp is False
     assert scenario.gait["min_single_support_s"] == 0.3
     assert scenario.gait["zmp_shift_max_m"] == [0.05, 0.03]
-    with pytest.raises(ConfigError, match="stab_omga.*controller_params.stab_omega_rad_s"):
-        apply_overrides(load_scenario("push-in-place"), ["controller_params.stab_omga=6"])
+    with pytest.raises(ConfigError, match="stab_omga.*stabilizer.stab_omega_rad_s"):
+        apply_overrides(load_scenario("push-in-place"), ["stabilizer.stab_omga=6"])
     with pytest.raises(ConfigError, match="malformed value 'fast'"):
-        apply_overrides(load_scenario("push-in-place"), ["controller_params.stab_omega_rad_s=fast"])
+        apply_overrides(load_scenario("push-in-place"), ["stabilizer.stab_omega_rad_s=fast"])
     # a scenario that does not walk has no pattern-generator settings
     with pytest.raises(ConfigError, match="'gait.min_single_support_s' for scenario 'stand'"):
         apply_overrides(load_scenario("stand"), ["gait.min_single_support_s=0.3"])
@@ -172,6 +205,28 @@ def test_a_scenarios_settings_for_another_robot_apply_before_the_users():
     assert again.pushes()[0].height_m == 1.0
     own = apply_overrides(load_scenario("stand-push"), [])
     assert own.pushes()[0].force_n == 40.0 and own.pushes()[0].height_m == 1.14
+
+
+def test_a_robots_tuning_applies_under_the_scenarios_own_settings():
+    """The G1's tuning (``models.RobotSpec.tuning``) reaches every scenario run on it, under
+    what the scenario sets (its tables, then its ``[on_robot.g1]`` table, then ``--set``); a
+    stand gets no walking settings from it, and biped130 runs each scenario as written."""
+    tuning = get_robot_spec("g1").tuning
+    assert tuning["stabilizer.wheel_kp"] == 400.0 and tuning["gait.start_double_support_s"] == 0.6
+    walk = apply_overrides(load_scenario("walk-in-place"), ["robot=g1"])
+    assert walk.balance_params().stabilizer.wheel_kp == 400.0
+    assert walk.gait["start_double_support_s"] == 0.6
+    push = apply_overrides(load_scenario("push-in-place"), ["robot=g1"])
+    assert push.balance_params().qp.foot_kp == 900.0  # the scenario's own
+    assert push.balance_params().stabilizer.wheel_pitch_kp == 400.0
+    assert push.balance_params().stabilizer.wheel_kd == 40.0  # the robot's
+    stand = apply_overrides(load_scenario("stand"), ["robot=g1"])
+    assert "gait" not in stand.tree and stand.balance_params().stabilizer.wheel_kp == 400.0
+    mine = apply_overrides(load_scenario("walk-in-place"), ["robot=g1", "stabilizer.wheel_kp=50"])
+    assert mine.balance_params().stabilizer.wheel_kp == 50.0
+    own = apply_overrides(load_scenario("walk-in-place"), [])
+    assert own.balance_params().stabilizer.wheel_kp == 25.0
+    assert "start_double_support_s" not in own.gait
 
 
 def test_cli_ablation_directions_are_named_when_bad(capsys):

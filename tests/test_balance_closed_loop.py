@@ -53,14 +53,14 @@ def test_the_upper_bodys_pitch_return_has_gains_of_its_own():
         assert result.passed, result.summary["criteria"]
         return result.summary["max_inclination_deg"]
 
-    soft_pitch = ("controller_params.wheel_pitch_kp=25", "controller_params.wheel_pitch_kd=10")
+    soft_pitch = ("stabilizer.wheel_pitch_kp=25", "stabilizer.wheel_pitch_kd=10")
     assert peak() < 0.3 * peak(*soft_pitch)  # 0.68 against 3.48 deg
     side = "push.direction_deg=90"
     assert peak(side) == pytest.approx(peak(side, *soft_pitch), abs=1e-3)
-    assert peak(side, "controller_params.wheel_kp=25", "controller_params.wheel_kd=10") > (
+    assert peak(side, "stabilizer.wheel_kp=25", "stabilizer.wheel_kd=10") > (
         1.5 * peak(side))  # 2.60 against 1.17 deg
     with pytest.raises(ConfigError, match="wheel_pitch_kp"):
-        _run("stand-push", "controller_params.wheel_pitch_kp=stiff")
+        _run("stand-push", "stabilizer.wheel_pitch_kp=stiff")
 
 
 def test_saturating_push_clips_m_cmpl_and_uses_pendulum_and_flywheel():
@@ -98,7 +98,7 @@ def test_bush_compensation_restores_the_posture_on_compliant_soles():
     """Sec. V, last paragraph: on rubber bushes the deformation computed from the desired
     wrench is compensated; without it the robot settles tilted after the push."""
     on = _run("stand-push-bush", "duration_s=3.5")
-    off = _run("stand-push-bush", "duration_s=3.5", "controller_params.bush_compensation=false")
+    off = _run("stand-push-bush", "duration_s=3.5", "contact.bush_compensation=false")
     assert on.passed, on.summary["criteria"]
     assert not off.summary["fell"]
     assert off.summary["final_inclination_deg"] > 2 * on.summary["final_inclination_deg"]
@@ -115,7 +115,7 @@ def test_force_sensor_feedback_reduces_the_moment_tracking_error():
     through the push and after it (the bushes' first loading at the start is the same
     either way, so the error is taken from the push on)."""
     with_fb = _run("stand-push-bush", "duration_s=3.0")
-    without = _run("stand-push-bush", "duration_s=3.0", "controller_params.cmpl_feedback_gain=0")
+    without = _run("stand-push-bush", "duration_s=3.0", "stabilizer.cmpl_feedback_gain=0")
     push_s = with_fb.summary["params"]["push.start_s"]
     assert _tracking_rms_after(with_fb.log, push_s) < 0.9 * _tracking_rms_after(without.log, push_s)
 
@@ -132,7 +132,7 @@ def test_ground_reaction_only_does_not_recover_where_model_zmp_does():
     force control alone it falls. (Standing, this robot's ground reaction alone takes as much
     as model ZMP control: README, stand-push-saturate.)"""
     full = _run("push-slow-steps", "duration_s=7.8")
-    grf = _run("push-slow-steps", "duration_s=7.8", "controller_params.model_zmp=false")
+    grf = _run("push-slow-steps", "duration_s=7.8", "stabilizer.model_zmp=false")
     assert not full.summary["fell"] and full.passed, full.summary["criteria"]
     assert grf.summary["fell"]
     assert not grf.passed
@@ -180,13 +180,13 @@ def test_solver_failure_falls_back_safely(spec, robot):
     sim, ctrl = balance_loop(spec, robot)
     good = ctrl.compute(sim.measure()).torque_nm
     ctrl.solver = _FailingSolver()
-    for i in range(ctrl.p.fallback_hold_ticks + 5):
+    for i in range(ctrl.p.supervisors.fallback_hold_ticks + 5):
         tau = ctrl.compute(sim.measure()).torque_nm
         assert np.all(np.isfinite(tau))
         assert np.all(np.abs(tau) <= ctrl.torque_max + 1e-9)
         if i == 0:
             np.testing.assert_allclose(tau, good)  # the last good torques first
-    assert ctrl.qp_failures == ctrl.p.fallback_hold_ticks + 5
+    assert ctrl.qp_failures == ctrl.p.supervisors.fallback_hold_ticks + 5
     assert ctrl.report.qp_failed
 
 

@@ -42,7 +42,7 @@ def test_an_imu_spike_is_rejected_and_counted():
     assert s["max_inclination_deg"] < 4.0
     # without the rejection the same spike tilted the robot past 20 deg
     unguarded = _walk_with("fault.kind=imu_spike", "fault.duration_s=0.01",
-                           "controller_params.gyro_jump_max_rad_s=100.0")
+                           "estimator.gyro_jump_max_rad_s=100.0")
     assert unguarded.summary["max_inclination_deg"] > 10.0
 
 

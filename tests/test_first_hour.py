@@ -115,7 +115,7 @@ def test_a_misspelt_key_gets_the_closest_one_and_where_the_keys_are_listed(capsy
     assert len(line) < 250  # one line a terminal shows, not the 126 keys
     assert main(["scenarios", "push-in-place"]) == 0
     listing = capsys.readouterr().out
-    assert "push.force_n" in listing and "controller_params.stab_omega_rad_s" in listing
+    assert "push.force_n" in listing and "stabilizer.stab_omega_rad_s" in listing
 
 
 def test_a_criterion_the_scenario_leaves_out_can_be_set():

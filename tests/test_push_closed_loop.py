@@ -63,7 +63,7 @@ def test_with_the_feet_limited_as_in_fig_14_the_papers_100_n_push_changes_the_st
     paper's Fig. 14 setting): model ZMP control takes the rest, the model's pendulum diverges
     and the step position moves forward (the paper: "the step position is changed"), the
     pendulum before the step."""
-    limited = _run("duration_s=5.0", "controller_params.cmpl_limit_m=0.02")
+    limited = _run("duration_s=5.0", "stabilizer.cmpl_limit_m=0.02")
     s = limited.summary
     assert limited.passed, s["criteria"]
     change = s["walking"]["step_changes"][0]

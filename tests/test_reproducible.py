@@ -119,10 +119,10 @@ def test_the_planners_process_gives_the_log_of_the_same_searches_run_inline():
     """The step searches in the planner's own process, their answers taken 2 ticks after
     they were asked for, against the same searches solved in the loop's process and taken
     at the same ticks: the same log, bit for bit (a push that changes a step)."""
-    base = ["duration_s=4.0", "push.force_n=200", "controller_params.planner_latency_s=0.002"]
+    base = ["duration_s=4.0", "push.force_n=200", "planner.latency_s=0.002"]
     scenario = load_scenario("push-in-place")
-    process = run_scenario(apply_overrides(scenario, [*base, "controller_params.planner=process"]))
-    inline = run_scenario(apply_overrides(scenario, [*base, "controller_params.planner=inline"]))
+    process = run_scenario(apply_overrides(scenario, [*base, "planner.mode=process"]))
+    inline = run_scenario(apply_overrides(scenario, [*base, "planner.mode=inline"]))
     assert process.summary["walking"]["step_changes"], "the push changed no step"
     assert_same_log(process.log, inline.log)
 

@@ -39,7 +39,7 @@ def test_variable_gains_in_the_loop_drop_k_v_in_flight():
     logs = {}
     for design in ("variable", "fixed"):
         scenario = apply_overrides(load_scenario("run-in-place"),
-                                   ["duration_s=2.2", f"controller_params.gains={design}"])
+                                   ["duration_s=2.2", f"stabilizer.gains={design}"])
         result = run_scenario(scenario)
         assert not result.summary["fell"] and result.summary["qp_failures"] == 0
         logs[design] = result.log

@@ -219,12 +219,12 @@ def test_the_controller_hands_over_a_push_and_not_a_one_tick_spike():
     ``step_at_once_glitch_ticks`` (3) ticks more."""
     from types import SimpleNamespace
 
-    from wbc.control.balance_params import BalanceParams
+    from wbc.control.balance_params import SupervisorParams
     from wbc.control.supervisors import StepAtOnce
 
     gen = _walking_in_place_at_a_double_support()
     omega = gen.omega
-    p = BalanceParams()
+    p = SupervisorParams()
     host = StepAtOnce(True, p.step_at_once_dcm_error_m, p.step_at_once_max_rise_m,
                       p.step_at_once_glitch_ticks, omega)
     host.reset()
@@ -251,13 +251,13 @@ def test_a_push_already_beyond_the_threshold_on_the_first_walking_tick_is_handed
     to the gait on that tick instead of waiting as a glitch."""
     from types import SimpleNamespace
 
-    from wbc.control.balance_params import BalanceParams
+    from wbc.control.balance_params import SupervisorParams
     from wbc.control.supervisors import StepAtOnce
 
     standing = WalkingPatternGenerator(PARAMS, DT, FEET, np.zeros(2))
     assert standing.phase.kind == "stand"
     gen = _walking_in_place_at_a_double_support()
-    p = BalanceParams()
+    p = SupervisorParams()
     host = StepAtOnce(True, p.step_at_once_dcm_error_m, p.step_at_once_max_rise_m,
                       p.step_at_once_glitch_ticks, gen.omega)
     host._last_error_m = 0.0
@@ -283,7 +283,7 @@ def test_in_closed_loop_the_step_changes_sooner_and_a_small_push_is_not_handed_o
     assert not s["fell"] and s["criteria"]["recover_within_s"]["passed"], s["criteria"]
     first = s["walking"]["step_changes"][0]
     assert first["time_s"] - 3.2 < 0.07
-    late = _push_in_place(280.0, "controller_params.step_at_once=false")
+    late = _push_in_place(280.0, "supervisors.step_at_once=false")
     assert late.summary["walking"]["step_changes"][0]["time_s"] - 3.2 > 0.1
     calm = _push_in_place(100.0)
     assert not calm.summary["walking"].get("step_changes")

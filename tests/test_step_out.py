@@ -110,7 +110,7 @@ def test_without_the_step_the_same_push_makes_the_robot_fall():
     """Without stepping out the robot stands through the push and falls; it took no step
     (none stepped out, the gait never left its stand: a sole that bounces off the ground as
     the robot goes down, 64 ms in the air, is no step)."""
-    result = _run("duration_s=3.0", "controller_params.step_out=false")
+    result = _run("duration_s=3.0", "supervisors.step_out=false")
     assert result.summary["fell"]
     assert not result.summary.get("step_outs")
     assert np.max(result.log["gait_step"]) == 0

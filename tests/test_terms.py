@@ -54,7 +54,7 @@ def _terms(robot):
                        "target_offset_m": [0.1, 0.0, 0.0]}}
     if robot.spec.name == "biped130":  # the example's frames are biped130's
         tables["left_hand"] = {"kind": "hand_position", "side": "left"}
-    return default_terms(robot, BalanceParams(), QpWeights(), tables)
+    return default_terms(robot, BalanceParams().qp, QpWeights(), tables)
 
 
 def _dynamics(robot, q, v) -> RobotDynamics:

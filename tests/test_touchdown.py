@@ -46,7 +46,7 @@ def test_a_late_foot_keeps_swinging_down_until_its_sensor_feels_the_ground(plann
     touchdown, targets = ctrl.touchdown, ctrl.targets
     targets.write_feet(ctrl.qp, ctrl.dynamics, ref, contact, touchdown.late_s, touchdown.holds)
     assert targets.target_pos[1][2] == pytest.approx(ref.feet_pos_m[1][2]
-                                                     - ctrl.p.late_touchdown_depth_m)
+                                                     - ctrl.p.supervisors.late_touchdown_depth_m)
     np.testing.assert_allclose(targets.target_pos[1][:2], ref.feet_pos_m[1][:2])
     # loaded: down, and held where it is
     contact = _contact(ctrl, ref, replace(meas, ft_right=LOADED))
@@ -58,7 +58,7 @@ def test_a_late_foot_keeps_swinging_down_until_its_sensor_feels_the_ground(plann
 def test_a_late_foot_is_taken_as_down_after_the_longest_wait(planned_down):
     ctrl, ref, meas = planned_down
     air = replace(meas, ft_right=AIR)
-    ticks = round(ctrl.p.late_touchdown_max_s / ctrl.dt)
+    ticks = round(ctrl.p.supervisors.late_touchdown_max_s / ctrl.dt)
     states = [_contact(ctrl, ref, air)[1] for _ in range(ticks + 1)]
     assert not any(states[:ticks]) and states[ticks]
 

@@ -32,9 +32,9 @@ __all__ = ["RECOVERY_CRITERIA", "VARIANTS", "CaptureBound", "ForceSearch", "capt
 
 VARIANTS: dict[str, tuple[str, ...]] = {
     "integrated": (),
-    "model-zmp": ("gait.step_changes=false", "controller_params.step_out=false"),
-    "ground-reaction": ("controller_params.model_zmp=false", "gait.step_changes=false",
-                        "controller_params.step_out=false"),
+    "model-zmp": ("gait.step_changes=false", "supervisors.step_out=false"),
+    "ground-reaction": ("stabilizer.model_zmp=false", "gait.step_changes=false",
+                        "supervisors.step_out=false"),
 }
 
 

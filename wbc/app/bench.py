@@ -36,7 +36,7 @@ def record_measurements(scenario: Scenario, n_ticks: int, states: bool = False):
                     timestep_s=float(scenario.sim.get("timestep_s", 0.001)),
                     control_rate_hz=float(scenario.sim.get("control_rate_hz", 1000.0)))
     sim.reset(robot.nominal_configuration())
-    params = BalanceParams.from_dict(scenario.controller_params)
+    params = scenario.balance_params()
     gait_options = {k: v for k, v in scenario.gait.items() if k not in SCHEDULE_KEYS}
     ctrl = BalanceController(robot, params, None, sim.control_period_s, gait_options=gait_options)
     ctrl.reset(sim.measure())

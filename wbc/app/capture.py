@@ -23,7 +23,6 @@ from gait.lipm import GRAVITY_M_S2
 from gait.step_plan import MoveCommand, StepLimits
 from wbc.app.ablation import CaptureBound, capture_bound
 from wbc.app.scenario import Scenario
-from wbc.control.balance_params import BalanceParams
 from wbc.control.robot_model import RobotModel
 
 __all__ = ["DirectionalBound", "ray_distance", "scenario_capture_bound"]
@@ -53,7 +52,7 @@ def _step_setting(scenario: Scenario) -> tuple[StepLimits, float, float]:
     A step is its single support, plus its double support unless a step change may cut that
     (``gait.step_change_cuts_double_support``, on by default: the step at once ends a double
     support in progress, and a step that changes at its start has none). Standing, the first
-    step has the step-out's weight shift (``controller_params.step_out_double_support_s``)
+    step has the step-out's weight shift (``supervisors.step_out_double_support_s``)
     before its single support."""
     gait = scenario.gait
     limits = StepLimits(**{k: float(v) for k, v in gait.items()
@@ -65,8 +64,7 @@ def _step_setting(scenario: Scenario) -> tuple[StepLimits, float, float]:
                                                     MoveCommand.double_support_s)))
     if gait:
         return limits, step, step
-    shift = float(scenario.tree.get("controller_params", {}).get(
-        "step_out_double_support_s", BalanceParams.step_out_double_support_s))
+    shift = scenario.balance_params().supervisors.step_out_double_support_s
     return limits, shift + single, step
 
 

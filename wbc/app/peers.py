@@ -58,7 +58,7 @@ def bench_peers(scenario: Scenario, n_ticks: int, solvers=("proxqp", "daqp")) ->
                  v=np.array([v for _, v in rec.states]), joints=np.array(robot.joint_names),
                  feet=np.array([f.sole_center_frame for f in spec.feet]),
                  trunk=spec.upper_body, sole=np.array(_sole_rectangle(robot)),
-                 q_nominal=robot.nominal_configuration(), mu=rec.params.mu)
+                 q_nominal=robot.nominal_configuration(), mu=rec.params.contact.mu)
         script = Path(__file__).with_name("placo_tick.py")
         done = subprocess.run([str(placo_python()), str(script), str(spec.mjcf_path),
                                str(states)], capture_output=True, text=True)

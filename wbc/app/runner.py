@@ -86,11 +86,10 @@ def _make_controller(scenario: Scenario, robot: RobotModel, sim: Simulator, solv
     if scenario.controller == "balance":
         from wbc.control.controller import BalanceController
 
-        params = {"bush": bool(scenario.sim.get("bush", False)), **params}
         gait_options = {k: v for k, v in scenario.gait.items() if k not in SCHEDULE_KEYS}
-        return BalanceController.from_params(robot, params, solver=solver,
-                                             control_period_s=sim.control_period_s,
-                                             gait_options=gait_options, tasks=scenario.tasks)
+        return BalanceController(robot, scenario.balance_params(), solver,
+                                 sim.control_period_s, gait_options=gait_options,
+                                 tasks=scenario.tasks)
     raise ConfigError(f"unknown controller {scenario.controller!r} in scenario {scenario.name!r}")
 
 

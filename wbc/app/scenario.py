@@ -5,6 +5,12 @@ A scenario names the robot, the controller and its settings, the simulation sett
 and the success criteria. The command line, the examples, the tests and the benchmarks all load
 scenarios through :func:`load_scenario` and override values with dotted keys
 (``push.force_n=40``) through :func:`apply_overrides`.
+
+The balance controller's settings are one table per concern (``[estimator]``, ``[contact]``,
+``[stabilizer]``, ``[qp]``, ``[supervisors]``, ``[planner]``:
+:mod:`wbc.control.balance_params`); a scenario gives only what it changes. A setting comes,
+last one winning, from its default, the robot's tuning (:attr:`models.RobotSpec.tuning`), the
+scenario's tables, its ``[on_robot.NAME]`` table for the robot it runs on, and ``--set``.
 """
 
 from __future__ import annotations
@@ -12,6 +18,7 @@ from __future__ import annotations
 import copy
 import math
 import tomllib
+import warnings
 from dataclasses import MISSING, dataclass, fields
 from importlib import resources
 from pathlib import Path
@@ -24,7 +31,7 @@ from gait.step_plan import MoveCommand, StepLimits
 from models import RobotSpec, get_robot_spec
 from wbc.app.criteria import criteria_for, did_you_mean
 from wbc.app.criteria import check_names as check_criteria_names
-from wbc.control.balance_params import BalanceParams
+from wbc.control.balance_params import CONCERNS, BalanceParams, legacy_key
 from wbc.control.robot_model import RobotModel
 from wbc.errors import ConfigError, UnknownScenarioError
 from wbc.sim.faults import Fault
@@ -36,7 +43,12 @@ __all__ = ["SCHEDULE_KEYS", "GaitSchedule", "Scenario", "apply_overrides", "avai
            "flat_keys", "load_scenario", "settable_keys"]
 
 _TOP_KEYS = {"name", "description", "robot", "controller", "duration_s"}
-_TABLES = {"sim", "push", "criteria", "controller_params", "gait", "fault", "tasks"}
+_TABLES = {"sim", "push", "criteria", "controller_params", "gait", "fault", "tasks",
+           *CONCERNS}
+LEGACY_TABLE = "controller_params"
+"""The one table the balance controller's settings used to share; its keys are still taken,
+each moved to its concern's table with a warning (:func:`wbc.control.balance_params.
+legacy_key`). The joint PD and the jumping pendulum keep their settings there."""
 ON_ROBOT = "on_robot"
 """A scenario's table of per-robot settings: ``[on_robot.g1]`` holds dotted keys (``"push.
 force_n" = 27.0``) applied when the scenario runs on that robot, before any ``--set``: how the
@@ -195,7 +207,19 @@ class Scenario:
 
     @property
     def controller_params(self) -> dict[str, Any]:
-        return self.tree.get("controller_params", {})
+        """The settings of a joint-PD or jumping-pendulum scenario's controller."""
+        return self.tree.get(LEGACY_TABLE, {})
+
+    def balance_params(self) -> BalanceParams:
+        """The balance controller's settings: the scenario's concern tables over the defaults;
+        ``contact.bush`` (the controller assumes sole bushes) follows ``sim.bush`` unless the
+        scenario sets it."""
+        tables = {name: dict(self.tree.get(name, {})) for name in CONCERNS}
+        tables["contact"].setdefault("bush", bool(self.sim.get("bush", False)))
+        try:
+            return BalanceParams.from_tables(tables)
+        except ConfigError as exc:
+            raise ConfigError(f"scenario {self.name!r}: {exc}") from None
 
     @property
     def tasks(self) -> dict[str, dict[str, Any]]:
@@ -274,8 +298,27 @@ def load_scenario(name: str) -> Scenario:
         tree = tomllib.loads(entry.read_text())
     except tomllib.TOMLDecodeError as exc:  # its message gives the line and column
         raise ConfigError(f"{entry}: malformed TOML: {exc}") from None
-    _validate(tree, str(entry) if name.endswith(".toml") else entry.name)
+    source = str(entry) if name.endswith(".toml") else entry.name
+    _move_legacy_table(tree, source)
+    _validate(tree, source)
     return Scenario(tree)
+
+
+def _move_legacy_table(tree: dict[str, Any], source: str) -> None:
+    """A balance scenario's ``[controller_params]`` keys moved to their concerns' tables."""
+    if tree.get("controller") != "balance" or LEGACY_TABLE not in tree:
+        return
+    moved = []
+    for key, value in tree.pop(LEGACY_TABLE).items():
+        new = legacy_key(key)
+        if new is None:
+            raise ConfigError(f"{source}: unknown balance-controller setting "
+                              f"{LEGACY_TABLE}.{key}")
+        table, leaf = new.split(".")
+        tree.setdefault(table, {})[leaf] = value
+        moved.append(f"{LEGACY_TABLE}.{key} -> {new}")
+    warnings.warn(f"{source}: the balance controller's settings are tables by concern now: "
+                  + ", ".join(moved), FutureWarning, stacklevel=3)
 
 
 def _validate(tree: dict[str, Any], source: str) -> None:
@@ -285,6 +328,14 @@ def _validate(tree: dict[str, Any], source: str) -> None:
     for key in ("name", "controller", "duration_s"):
         if key not in tree:
             raise ConfigError(f"{source}: missing key {key!r}")
+    if tree["controller"] != "balance" and set(tree) & set(CONCERNS):
+        raise ConfigError(f"{source}: tables {sorted(set(tree) & set(CONCERNS))} are the "
+                          f"balance controller's, not {tree['controller']!r}'s")
+    if tree["controller"] == "balance":
+        try:
+            BalanceParams.from_tables({name: tree.get(name, {}) for name in CONCERNS})
+        except ConfigError as exc:
+            raise ConfigError(f"{source}: {exc}") from None
     check_criteria_names(tree.get("criteria", {}), source, str(tree["controller"]))
     duration = tree["duration_s"]
     if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not (
@@ -363,8 +414,9 @@ def _settable_defaults(scenario: Scenario) -> dict[str, Any]:
     out: dict[str, Any] = {f"criteria.{name}": None  # any scenario: its criteria
                            for name in criteria_for(scenario.controller)}
     if scenario.controller == "balance":
-        for f in fields(BalanceParams):
-            out[f"controller_params.{f.name}"] = f.default
+        for table, section in CONCERNS.items():
+            for f in fields(section):
+                out[f"{table}.{f.name}"] = f.default
         for f in fields(Push):  # any scenario can be pushed (force 0: no push)
             out[f"push.{f.name}"] = f.default
         for f in fields(Fault):  # and be given a fault (kind "": none)
@@ -396,17 +448,29 @@ def settable_keys(scenario: Scenario) -> dict[str, Any]:
     at their defaults (:func:`_settable_defaults`)."""
     own = {k: v for k, v in flat_keys(scenario.tree).items()
            if k not in ("name", "controller") and not k.startswith(f"{ON_ROBOT}.")}
-    return {**_settable_defaults(scenario), **own}
+    defaults = _settable_defaults(scenario)
+    return {**defaults, **_robot_tuning(scenario.tree, defaults), **own}
+
+
+def _robot_tuning(tree: dict[str, Any], valid: dict[str, Any]) -> dict[str, Any]:
+    """The tuning of the tree's robot (:attr:`models.RobotSpec.tuning`) that applies to the
+    tree: its settings of tables the scenario can take (a stand takes no ``gait.*``)."""
+    if tree.get("controller") != "balance":
+        return {}
+    tuning = get_robot_spec(tree.get("robot", "biped130")).tuning
+    return {key: value for key, value in tuning.items() if key in valid}
 
 
 def apply_overrides(scenario: Scenario, assignments: list[str]) -> Scenario:
     """A copy of ``scenario`` with ``key=value`` assignments applied.
 
     The keys that can be set are the scenario's own (``name`` and ``controller`` excepted) and,
-    with their defaults, every balance-controller setting (``controller_params.*``) and, for a
-    walking scenario, every pattern-generator setting (``gait.*``) (:func:`settable_keys`); a
-    typo is an error that names the closest valid key. The scenario's ``[on_robot.NAME]`` settings (:data:`ON_ROBOT`) for
-    the robot it runs on (``robot=NAME`` among the assignments, else its own) come first.
+    with their defaults, every balance-controller setting (``stabilizer.*`` and the other
+    concerns' tables) and, for a walking scenario, every pattern-generator setting
+    (``gait.*``) (:func:`settable_keys`); a typo is an error that names the closest valid key.
+    Under the assignments come, for the robot the scenario runs on (``robot=NAME`` among the
+    assignments, else its own), the scenario's ``[on_robot.NAME]`` settings
+    (:data:`ON_ROBOT`), and under the scenario's own settings the robot's tuning.
     """
     tree = copy.deepcopy(scenario.tree)
     per_robot = tree.pop(ON_ROBOT, {})
@@ -416,12 +480,15 @@ def apply_overrides(scenario: Scenario, assignments: list[str]) -> Scenario:
         key, _, text = assignment.partition("=")
         if key.strip() == "robot":
             robot = text.strip()
+    given = flat_keys(tree)
+    tuning = [f"{key}={_toml_text(value)}" for key, value in
+              _robot_tuning({**tree, "robot": robot}, valid).items() if key not in given]
     # applied once: the copy returned no longer holds the table it applied
     robot_settings = [f"{key}={_toml_text(value)}" for key, value in
                       per_robot.pop(robot, {}).items()] if robot in per_robot else []
-    for assignment in robot_settings + list(assignments):
+    for assignment in tuning + robot_settings + list(assignments):
         key, sep, text = assignment.partition("=")
-        key = key.strip()
+        key = _current_key(key.strip(), scenario)
         if not sep or not key:
             raise ConfigError(f"malformed assignment {assignment!r}: expected key=value")
         if key not in valid:
@@ -438,6 +505,17 @@ def apply_overrides(scenario: Scenario, assignments: list[str]) -> Scenario:
     if per_robot and not robot_settings:
         tree[ON_ROBOT] = per_robot
     return Scenario(tree)
+
+
+def _current_key(key: str, scenario: Scenario) -> str:
+    """``key``, or the concern's key of a balance setting given as ``controller_params.X``
+    (with a warning)."""
+    table, _, name = key.partition(".")
+    if table != LEGACY_TABLE or scenario.controller != "balance" or legacy_key(name) is None:
+        return key
+    new = legacy_key(name)
+    warnings.warn(f"{key} is {new} now", FutureWarning, stacklevel=3)
+    return new
 
 
 def _toml_text(value: Any) -> str:

@@ -225,7 +225,7 @@ def running_statistics(log: dict[str, np.ndarray], params: dict[str, Any]) -> di
     if com_x.size > step:
         out["speed_kmh_max"] = float(np.max(np.abs(com_x[step:] - com_x[:-step])) / (step * dt)
                                      * 3.6)
-    out["gains"] = str(params.get("controller_params.gains", "critical"))
+    out["gains"] = str(params.get("stabilizer.gains", "critical"))
     return out
 
 

@@ -34,7 +34,6 @@ import numpy as np
 import pinocchio as pin
 
 from gait.lipm import critical_damping_gains, natural_frequency
-from gait.phases import PHASES
 from gait.planner import InlinePlanner, ProcessPlanner
 from gait.running_generator import RunCommand
 from gait.step_plan import MoveCommand
@@ -45,10 +44,9 @@ from wbc.control.gait_manager import GaitManager
 from wbc.control.kernels import load_kernels
 from wbc.control.measurement import Command, Measurement
 from wbc.control.moment_split import MomentSplit, TickSplit
-from wbc.control.qp.contact import centre_of_pressure
 from wbc.control.qp.formulation import QpSolution, QpWeights, WholeBodyQp
 from wbc.control.qp.solvers import QpProblem, QpResult, make_solver
-from wbc.control.report import TickReport
+from wbc.control.report import TickReport, tick_report
 from wbc.control.robot_model import RobotModel
 from wbc.control.small_math import yaw_of
 from wbc.control.stabilizer import ModelPendulum
@@ -57,8 +55,6 @@ from wbc.control.task_targets import TaskTargets
 from wbc.control.terms import TickState, default_terms
 
 __all__ = ["BalanceController", "BalanceParams"]
-
-_PHASE_INDEX = {name: i for i, name in enumerate(PHASES)}
 
 
 class BalanceController:
@@ -89,8 +85,9 @@ class BalanceController:
         self.weights = weights or QpWeights()
         self.solver = make_solver(solver)
         self.estimator = KinematicInertialEstimator(
-            robot, tilt_time_constant_s=params.tilt_time_constant_s,
-            bush_stiffness_n_m=params.bush_vertical_stiffness_n_m if params.bush else None)
+            robot, tilt_time_constant_s=params.estimator.tilt_time_constant_s,
+            bush_stiffness_n_m=(params.contact.bush_vertical_stiffness_n_m if params.contact.bush
+                                else None))
         limits = robot.spec.joint_limits()
         order = [robot.spec.actuated_joints.index(j) for j in robot.joint_names]
         self.torque_max = np.array(limits.torque_max_nm)[order]
@@ -100,52 +97,49 @@ class BalanceController:
         height = float(robot.com_world(self.q_nominal)[2])
         self.omega0 = natural_frequency(height)
         self.pendulum = ModelPendulum(self.mass, height, self.omega0, critical_damping_gains(
-            self.mass, height, params.pend_omega_rad_s))
-        self.split = MomentSplit(params, self.mass, height, self.pendulum,
-                                 robot.upper_body_inertia(self.q_nominal), control_period_s)
+            self.mass, height, params.stabilizer.pend_omega_rad_s))
+        self.split = MomentSplit(params.stabilizer, params.contact.mu, self.mass, height,
+                                 self.pendulum, robot.upper_body_inertia(self.q_nominal),
+                                 control_period_s)
         # the gait's step searches and the solves it can ask for ahead: in a process of their
         # own, their answers taken a fixed number of ticks later (gait.planner)
-        latency = round(params.planner_latency_s / control_period_s)
-        self.planner = (ProcessPlanner(latency) if params.planner == "process"
+        latency = round(params.planner.latency_s / control_period_s)
+        self.planner = (ProcessPlanner(latency) if params.planner.mode == "process"
                         else InlinePlanner(latency))
         self.gaits = GaitManager(self.mass, robot.swing_leg_mass(self.q_nominal),
                                  robot.spec.zmp_shift_max_m, control_period_s, gait_options or {},
                                  self.planner, self.pendulum, self._feet_standing)
-        self.terms = default_terms(robot, params, self.weights, tasks)
+        self.terms = default_terms(robot, params.qp, self.weights, tasks)
         self.qp = self._make_qp()
         self.targets = TaskTargets(params, self.weights, self.mass, self.q_nominal,
                                    np.array(limits.position_min_rad)[order],
                                    np.array(limits.position_max_rad)[order],
                                    np.array(limits.velocity_max_rad_s)[order], len(robot.feet))
-        self.sensors = SensorGuard.from_params(params, control_period_s)
-        self.touchdown = Touchdown.from_params(params, len(robot.feet), self.dynamics.corner_rows,
-                                               control_period_s)
-        self.fallback = TorqueFallback.from_params(params, self.q_nominal[7:], self.torque_max)
-        self.step_out = StepOut.from_params(params, self.omega0)
-        self.step_at_once = StepAtOnce.from_params(params, self.omega0)
+        self.sensors = SensorGuard.from_params(params.estimator, control_period_s)
+        supervisors = params.supervisors
+        self.touchdown = Touchdown.from_params(supervisors, len(robot.feet),
+                                               self.dynamics.corner_rows, control_period_s)
+        self.fallback = TorqueFallback.from_params(supervisors, self.q_nominal[7:],
+                                                   self.torque_max)
+        self.step_out = StepOut.from_params(supervisors, self.omega0)
+        self.step_at_once = StepAtOnce.from_params(supervisors, params.stabilizer.model_zmp,
+                                                   self.omega0)
         self.last_problem: QpProblem | None = None
         self.report: TickReport | None = None
 
-    @classmethod
-    def from_params(cls, robot: RobotModel, params: dict, solver: str | None,
-                    control_period_s: float, gait_options: dict | None = None,
-                    tasks: dict | None = None) -> BalanceController:
-        return cls(robot, BalanceParams.from_dict(params), solver, control_period_s,
-                   gait_options=gait_options, tasks=tasks)
-
     def _make_qp(self) -> WholeBodyQp:
-        p, robot = self.p, self.robot
+        contact, robot = self.p.contact, self.robot
         # leg joints the feet and the base decide: hardly any pull to the standing posture
         # (the hip yaws keep theirs: it holds the pelvis's yaw, which nothing else does)
         free_legs = {j for foot in robot.spec.feet for j in foot.leg_joints
                      if j != foot.hip_yaw_joint}
         legs = np.array([j in free_legs for j in robot.joint_names])
-        qp = WholeBodyQp(robot.nv, self.dynamics.sole_corners, p.mu, self.weights,
-                         f_min_n=p.f_min_n, gamma_m=p.yaw_gamma_m, leg_joints=legs,
+        qp = WholeBodyQp(robot.nv, self.dynamics.sole_corners, contact.mu, self.weights,
+                         f_min_n=contact.f_min_n, gamma_m=contact.yaw_gamma_m, leg_joints=legs,
                          general_tasks=[(t.name, t.n_rows, t.weight) for t in self.terms])
         qp.constraints["torque"].update(self.torque_max)
         # the model pendulum's part within friction; none with ground reaction control only
-        pend_bound = self.split.pend_limit if p.model_zmp else np.zeros(2)
+        pend_bound = self.split.pend_limit if self.p.stabilizer.model_zmp else np.zeros(2)
         qp.constraints["pendulum"].update(-pend_bound, pend_bound)
         return qp
 
@@ -226,10 +220,11 @@ class BalanceController:
         self.com_ref = self.robot.com_world(est.q)
         self.zmp_des = self.com_ref[:2].copy()
         holds = [data.oMf[f.sole_center].copy() for f in self.robot.feet]
-        if self.p.bush:  # the estimate has the loaded feet lower: targets are the unloaded pose
+        contact = self.p.contact
+        if contact.bush:  # the estimate has the loaded feet lower: targets are the unloaded pose
             for hold, ft in zip(holds, (measurement.ft_left, measurement.ft_right)):
                 hold.translation = hold.translation + np.array(
-                    [0.0, 0.0, max(ft.force_n[2], 0.0) / self.p.bush_vertical_stiffness_n_m])
+                    [0.0, 0.0, max(ft.force_n[2], 0.0) / contact.bush_vertical_stiffness_n_m])
         self.pendulum.reset()
         for stage in (self.split, self.targets, self.fallback, self.step_out, self.step_at_once):
             stage.reset()
@@ -267,7 +262,8 @@ class BalanceController:
                                     self.touchdown.contact, self.gaits, self._feet_standing):
             self.step_at_once.update(meas, plan.x_err, plan.xdot_err, self.gaits)
         clock.append(time.perf_counter())
-        self.report = self._report(est, ref, split, result, solution, active, gait_step, clock)
+        self.report = tick_report(self, est, ref, split, result, solution, active, gait_step,
+                                  clock)
         return Command(torque_nm=tau.copy())
 
     def _write_qp(self, q: np.ndarray, v: np.ndarray, meas: Measurement, ref) -> TickSplit:
@@ -309,39 +305,9 @@ class BalanceController:
         """Standing, advance the model pendulum by the QP's ``M_pend`` (Eq. 3); walking or
         running, return it as the gait's virtual moment (Sec. VI-B: its boundary condition and
         step changes bring the pendulum back)."""
-        if solution is None or not self.p.model_zmp:
+        if solution is None or not self.p.stabilizer.model_zmp:
             return None
         if ref.phase == "stand":
             self.pendulum.step(solution.m_pend.copy(), self.dt)
             return None
         return solution.m_pend.copy()
-
-    def _report(self, est, ref, split: TickSplit, result: QpResult,
-                solution: QpSolution | None, active: dict[str, bool], gait_step: int,
-                clock: list[float]) -> TickReport:
-        plan, nan2 = split.plan, np.full(2, np.nan)
-        failed = solution is None
-        m_cmpl = nan2 if failed else solution.m_cmpl.copy()
-        t = clock
-        return TickReport(
-            m_stab=plan.m_stab, m_cmpl=m_cmpl, m_pend=nan2 if failed else solution.m_pend.copy(),
-            m_wheel=nan2 if failed else solution.m_wheel.copy(),
-            m_model_zmp=plan.m_stab - m_cmpl, m_model_zmp_predicted=plan.predicted,
-            m_pend_stab=plan.m_pend_stab, m_act=split.m_act,
-            cmpl_feedback=self.split.cmpl_feedback, cmpl_lower=plan.cmpl_lower,
-            cmpl_upper=plan.cmpl_upper, support_box=plan.support_box,
-            cop_cmd=(nan2 if failed
-                     else centre_of_pressure(self.dynamics.foot_position, solution.wrench)),
-            x_err=plan.x_err, xdot_err=plan.xdot_err, x_pend=self.pendulum.x.copy(),
-            xdot_pend=self.pendulum.xdot.copy(), zmp_des=self.zmp_des, zmp_meas=split.zmp_meas,
-            upper_body_tilt_rad=split.tilt, est_q=est.q, est_v=est.v, qp_failed=failed,
-            qp_iterations=result.info.get("iter", math.nan) if result.ok else math.nan,
-            sensor_faults=self.sensors.faults, com_ref=self.com_ref, gait_com=ref.com_m,
-            gait_dcm=ref.dcm_m, gait_dcm_target=self.gait.dcm_target.copy(),
-            gait_phase=_PHASE_INDEX[ref.phase], gait_step=gait_step,
-            stab_k_x=split.gains.k_x, stab_k_v=split.gains.k_v, contact_plan=ref.contact,
-            landing_plan=ref.landing_m, feet_ref=ref.feet_pos_m,
-            active=active,
-            time_estimate_s=t[1] - t[0], time_gait_s=(t[2] - t[1]) + (t[7] - t[6]),
-            time_model_s=t[3] - t[2], time_build_s=t[4] - t[3], time_solve_s=t[5] - t[4],
-            time_recover_s=t[6] - t[5], time_tick_s=time.perf_counter() - t[0])

@@ -19,7 +19,7 @@ import numpy as np
 from gait.reference import GaitReference
 from gait.interface import Gait
 from gait.lipm import GRAVITY_M_S2, PdGains, critical_damping_gains
-from wbc.control.balance_params import BalanceParams
+from wbc.control.balance_params import StabilizerParams
 from wbc.control.dynamics import RobotDynamics
 from wbc.control.measurement import Measurement
 from wbc.control.qp.formulation import WholeBodyQp
@@ -51,20 +51,21 @@ class MomentSplit:
     """The split's constant numbers, its low-pass and the Sec. V feedback's integral.
 
     Args:
-        params: the balance parameters (gains, margins, the feedback's rate and clamp).
+        params: the stabilizer's settings (gains, margins, the feedback's rate and clamp).
+        mu: the soles' friction coefficient (the model pendulum's force stays within it).
         mass_kg, height_m: the robot's mass and standing CoM height.
         pendulum: the controller's model pendulum (its gains: Eq. 5).
         wheel_inertia: (2,) the upper body's inertia about the waist, x and y (kg m^2).
         dt_s: the control period.
     """
 
-    def __init__(self, params: BalanceParams, mass_kg: float, height_m: float,
+    def __init__(self, params: StabilizerParams, mu: float, mass_kg: float, height_m: float,
                  pendulum: ModelPendulum, wheel_inertia: np.ndarray, dt_s: float):
         self.p, self.dt, self.pendulum = params, dt_s, pendulum
         self.stab_gains = critical_damping_gains(mass_kg, height_m, params.stab_omega_rad_s)
         weight = mass_kg * GRAVITY_M_S2
         # the model pendulum's horizontal force m x'' within friction: |M_pend| <= mu m g h
-        self.pend_limit = np.full(2, params.mu * mass_kg * GRAVITY_M_S2 * height_m)
+        self.pend_limit = np.full(2, mu * mass_kg * GRAVITY_M_S2 * height_m)
         wheel_axis_inertia = np.abs(WHEEL_FROM_LDOT[:, :2]) @ wheel_inertia
         self._gains = np.array([0.0, 0.0, pendulum.gains.k_x, pendulum.gains.k_v])
         self._bound = np.array([params.zmp_margin_m, params.cmpl_limit_m, weight,

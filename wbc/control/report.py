@@ -9,11 +9,23 @@ turns it into a row of the run's log (:func:`report_row`). Moments in the ZMP co
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-__all__ = ["TIMING_PARTS", "TickReport", "report_row"]
+from gait.phases import PHASES
+from wbc.control.qp.contact import centre_of_pressure
+
+if TYPE_CHECKING:
+    from gait.reference import GaitReference
+    from wbc.control.controller import BalanceController
+    from wbc.control.moment_split import TickSplit
+    from wbc.control.qp.formulation import QpSolution
+    from wbc.control.qp.solvers import QpResult
+
+__all__ = ["TIMING_PARTS", "TickReport", "report_row", "tick_report"]
 
 TIMING_PARTS = ("estimate", "gait", "model", "build", "solve", "recover")
 """The parts of a tick, in order (``TickReport.time_<part>_s``): estimation, the gait
@@ -38,7 +50,7 @@ class TickReport:
     ``x_err``/``xdot_err``: the pendulum's displacement error (m, m/s); ``x_pend``/``xdot_pend``
     the controller's standing model pendulum (Eq. 3; zero while walking, when the gait
     generator's pendulum takes the model ZMP's part: ``gait_com``, ``gait_dcm``). ``active``: which limits of the QP were active, by name.
-    ``stab_k_x``, ``stab_k_v``: Eq. 1's gains this tick (N, N s; :attr:`BalanceParams.gains`).
+    ``stab_k_x``, ``stab_k_v``: Eq. 1's gains this tick (N, N s; :attr:`StabilizerParams.gains`).
     """
 
     m_stab: np.ndarray
@@ -98,3 +110,41 @@ def report_row(report: TickReport | None) -> dict:
     for name, on in report.active.items():
         row[f"active_{name}"] = on
     return row
+
+
+_PHASE_INDEX = {name: i for i, name in enumerate(PHASES)}
+
+
+def tick_report(ctrl: BalanceController, est, ref: GaitReference, split: TickSplit,
+                result: QpResult, solution: QpSolution | None, active: dict[str, bool],
+                gait_step: int, clock: list[float]) -> TickReport:
+    """The report of the tick ``ctrl`` has just computed: its split ``split``, the solver's
+    ``result`` and ``solution`` (``None``: failed), the limits ``active``, the gait's step
+    index before a handover moved it, and ``clock``, the tick's ``perf_counter`` at the
+    start and after each part (:data:`TIMING_PARTS`; the gait's step is the seventh)."""
+    plan, nan2 = split.plan, np.full(2, np.nan)
+    failed = solution is None
+    m_cmpl = nan2 if failed else solution.m_cmpl.copy()
+    t = clock
+    return TickReport(
+        m_stab=plan.m_stab, m_cmpl=m_cmpl, m_pend=nan2 if failed else solution.m_pend.copy(),
+        m_wheel=nan2 if failed else solution.m_wheel.copy(),
+        m_model_zmp=plan.m_stab - m_cmpl, m_model_zmp_predicted=plan.predicted,
+        m_pend_stab=plan.m_pend_stab, m_act=split.m_act,
+        cmpl_feedback=ctrl.split.cmpl_feedback, cmpl_lower=plan.cmpl_lower,
+        cmpl_upper=plan.cmpl_upper, support_box=plan.support_box,
+        cop_cmd=(nan2 if failed
+                 else centre_of_pressure(ctrl.dynamics.foot_position, solution.wrench)),
+        x_err=plan.x_err, xdot_err=plan.xdot_err, x_pend=ctrl.pendulum.x.copy(),
+        xdot_pend=ctrl.pendulum.xdot.copy(), zmp_des=ctrl.zmp_des, zmp_meas=split.zmp_meas,
+        upper_body_tilt_rad=split.tilt, est_q=est.q, est_v=est.v, qp_failed=failed,
+        qp_iterations=result.info.get("iter", math.nan) if result.ok else math.nan,
+        sensor_faults=ctrl.sensors.faults, com_ref=ctrl.com_ref, gait_com=ref.com_m,
+        gait_dcm=ref.dcm_m, gait_dcm_target=ctrl.gait.dcm_target.copy(),
+        gait_phase=_PHASE_INDEX[ref.phase], gait_step=gait_step,
+        stab_k_x=split.gains.k_x, stab_k_v=split.gains.k_v, contact_plan=ref.contact,
+        landing_plan=ref.landing_m, feet_ref=ref.feet_pos_m,
+        active=active,
+        time_estimate_s=t[1] - t[0], time_gait_s=(t[2] - t[1]) + (t[7] - t[6]),
+        time_model_s=t[3] - t[2], time_build_s=t[4] - t[3], time_solve_s=t[5] - t[4],
+        time_recover_s=t[6] - t[5], time_tick_s=time.perf_counter() - t[0])

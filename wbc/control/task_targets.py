@@ -6,7 +6,9 @@ Targets are PD laws on the task's error with the reference's acceleration as fee
 the feet (a stance foot held where it landed, a swing foot along the gait's trajectory), the
 upper body's orientation (upright, the gait's yaw) and the posture (the standing one); the
 general tasks (the CoM height, the yaw momentum, a scenario's own) are
-:mod:`wbc.control.terms`'. The gains are :class:`BalanceParams`'s.
+:mod:`wbc.control.terms`'. The gains are :class:`~wbc.control.balance_params.QpTaskGains`'s
+and, for the upper body's return to upright, :class:`~wbc.control.balance_params.
+StabilizerParams`'s.
 """
 
 from __future__ import annotations
@@ -31,8 +33,9 @@ class TaskTargets:
     """Writes the tasks' targets into a :class:`WholeBodyQp` every tick.
 
     Args:
-        params: the gains (``foot_kp``/``kd``, ``wheel_kp``/``kd``, ``posture_kp``/``kd``, the
-            bush's stiffness) and joint-limit horizon.
+        params: the balance settings: the tasks' gains and joint-limit horizon (``qp``), the
+            upper body's return (``stabilizer.wheel_*``), the bush (``contact``) and how deep
+            a late foot reaches (``supervisors.late_touchdown_depth_m``).
         weights: the feet task's weights (``contact``, ``swing``).
         mass_kg: the robot's mass.
         q_nominal: the standing configuration (the posture's target).
@@ -43,14 +46,20 @@ class TaskTargets:
     def __init__(self, params: BalanceParams, weights: QpWeights, mass_kg: float,
                  q_nominal: np.ndarray, q_min: np.ndarray, q_max: np.ndarray,
                  dq_max: np.ndarray, n_feet: int):
-        self.p, self.weights, self.mass = params, weights, mass_kg
+        self.p, self.weights, self.mass = params.qp, weights, mass_kg
+        self.bush = params.contact
+        self.compensate_bush = params.contact.bush and params.contact.bush_compensation
+        self.late_depth_m = params.supervisors.late_touchdown_depth_m
         self.q_nominal, self.q_min, self.q_max, self.dq_max = q_nominal, q_min, q_max, dq_max
         self._foot_acc = np.zeros(6 * n_feet)
         self.target_pos = np.zeros((n_feet, 3))  # the feet task's last position targets
-        # the upper body's pitch return (wheel_pitch_*, else the common wheel_kp / wheel_kd)
+        # the upper body's return: about roll and yaw wheel_kp / wheel_kd, about pitch
+        # wheel_pitch_* (else the same)
+        wheel = params.stabilizer
+        self._wheel_gains = wheel.wheel_kp, wheel.wheel_kd
         self._pitch_gains = (
-            params.wheel_kp if params.wheel_pitch_kp is None else params.wheel_pitch_kp,
-            params.wheel_kd if params.wheel_pitch_kd is None else params.wheel_pitch_kd)
+            wheel.wheel_kp if wheel.wheel_pitch_kp is None else wheel.wheel_pitch_kp,
+            wheel.wheel_kd if wheel.wheel_pitch_kd is None else wheel.wheel_pitch_kd)
         self.reset()
 
     def reset(self) -> None:
@@ -62,7 +71,7 @@ class TaskTargets:
     def set_desired_wrench(self, wrench: np.ndarray) -> None:
         """The solved wrenches (feet, 6): on compliant soles the stance targets are offset by
         the bush deformation they cause (only the bush compensation needs it)."""
-        if self.p.bush and self.p.bush_compensation:
+        if self.compensate_bush:
             self._force_des[:] = wrench[:, :3]
             self._moment_des[:] = wrench[:, 3:5]
 
@@ -79,7 +88,7 @@ class TaskTargets:
         acc = self._foot_acc.reshape(-1, 6)  # a view: (foot, [linear; angular])
         np.multiply(dyn.foot_velocity.reshape(-1, 6), -p.foot_kd, out=acc)
         target_pos = self.target_pos
-        hold_pose = (p.bush and p.bush_compensation) or ref.phase != "stand"
+        hold_pose = self.compensate_bush or ref.phase != "stand"
         for k in range(acc.shape[0]):
             if contact[k] and not hold_pose:
                 target_pos[k] = dyn.foot_position[k]
@@ -88,7 +97,7 @@ class TaskTargets:
                 target = self._stance_target(k, holds[k])
                 target_pos[k], target_rot = target.translation, target.rotation
             elif not math.isnan(late_s[k]):  # late: on down below the planned landing
-                target_pos[k] = ref.feet_pos_m[k] - (0.0, 0.0, p.late_touchdown_depth_m)
+                target_pos[k] = ref.feet_pos_m[k] - (0.0, 0.0, self.late_depth_m)
                 target_rot = yaw_rotation(ref.feet_yaw_rad[k])
             else:  # swing: the gait's trajectory, its velocity and acceleration feed-forward
                 target_pos[k], target_rot = ref.feet_pos_m[k], yaw_rotation(ref.feet_yaw_rad[k])
@@ -106,11 +115,10 @@ class TaskTargets:
     def _stance_target(self, k: int, hold: pin.SE3) -> pin.SE3:
         """Stance-foot target; with bush compensation lowered and tilted by the deformation
         the desired wrench causes (Sec. V, last paragraph)."""
-        p = self.p
-        if not (p.bush and p.bush_compensation):
+        if not self.compensate_bush:
             return hold
-        sink = self._force_des[k, 2] / p.bush_vertical_stiffness_n_m
-        tilt = self._moment_des[k] / p.bush_tilt_stiffness_nm_rad
+        sink = self._force_des[k, 2] / self.bush.bush_vertical_stiffness_n_m
+        tilt = self._moment_des[k] / self.bush.bush_tilt_stiffness_nm_rad
         # the sole stays flat; the foot above the bush is moved by the bush's deformation,
         # so the rigid model's sole frame is commanded that much lower and tilted the other way
         rot = pin.exp3(np.array([-tilt[0], -tilt[1], 0.0])) @ hold.rotation
@@ -121,14 +129,14 @@ class TaskTargets:
         """The upper body's orientation task (upright, the gait's yaw); returns its tilt
         (rad, :func:`tilt_of`), angular velocity (rad/s, world) and the task's angular
         acceleration (rad/s^2, world), which the flywheel's return to upright follows."""
-        p = self.p
         rot, rate = dyn.upper_body_rotation, dyn.upper_body_rate
         tilt = tilt_of(rot)
         yaw_err = math.remainder(yaw_of(rot) - ref.body_yaw_rad, math.tau)
+        kp, kd = self._wheel_gains
         kp_pitch, kd_pitch = self._pitch_gains
-        acc = np.array([-p.wheel_kp * tilt[0] - p.wheel_kd * rate[0],
+        acc = np.array([-kp * tilt[0] - kd * rate[0],
                         -kp_pitch * tilt[1] - kd_pitch * rate[1],
-                        -p.wheel_kp * yaw_err - p.wheel_kd * (rate[2] - ref.body_yaw_rate_rad_s)])
+                        -kp * yaw_err - kd * (rate[2] - ref.body_yaw_rate_rad_s)])
         qp.tasks["upper_body"].update(dyn.upper_body_jacobian, dyn.upper_body_drift, acc)
         return tilt, rate, acc
 

@@ -27,7 +27,9 @@ import numpy as np
 import pinocchio as pin
 
 from gait.reference import GaitReference
+from wbc.control.balance_params import QpTaskGains
 from wbc.control.dynamics import RobotDynamics
+from wbc.control.qp.formulation import QpWeights
 from wbc.control.robot_model import RobotModel
 from wbc.errors import ConfigError
 
@@ -192,10 +194,11 @@ def register_term(kind: str, factory: TermFactory) -> None:
     TERM_KINDS[kind] = factory
 
 
-def default_terms(robot: RobotModel, params, weights,
+def default_terms(robot: RobotModel, params: QpTaskGains, weights: QpWeights,
                   tables: Mapping[str, Mapping[str, Any]] | None = None) -> list[Term]:
     """The QP's general acceleration tasks: the CoM height and the yaw momentum (weights
-    :class:`~wbc.control.qp.formulation.QpWeights`, gains :class:`BalanceParams`), then one
+    :class:`~wbc.control.qp.formulation.QpWeights`, gains
+    :class:`~wbc.control.balance_params.QpTaskGains`), then one
     term per table of ``tables`` (``{name: {"kind": ..., ...}}``)."""
     terms: list[Term] = [ComHeightTask(robot.mass_kg, weights.com_height, params.com_height_kp,
                                        params.com_height_kd),

@@ -8,6 +8,7 @@ import logging
 
 import numpy as np
 
+from wbc.control.balance_params import SupervisorParams
 from wbc.control.measurement import Measurement
 from wbc.control.small_math import clamp
 
@@ -33,9 +34,9 @@ class TorqueFallback:
         self.reset()
 
     @classmethod
-    def from_params(cls, params, q_nominal_joints: np.ndarray, torque_max_nm: np.ndarray
-                    ) -> TorqueFallback:
-        """From :class:`~wbc.control.balance_params.BalanceParams`."""
+    def from_params(cls, params: SupervisorParams, q_nominal_joints: np.ndarray,
+                    torque_max_nm: np.ndarray) -> TorqueFallback:
+        """From the supervisors' settings."""
         return cls(q_nominal_joints, torque_max_nm, params.fallback_hold_ticks,
                    params.fallback_kp_nm_rad, params.fallback_kd_nms_rad)
 

@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 
+from wbc.control.balance_params import EstimatorParams
 from wbc.control.estimator_kernels import check_readings
 from wbc.control.measurement import ForceTorque, Measurement
 
@@ -36,8 +37,8 @@ class SensorGuard:
         self.reset(None)
 
     @classmethod
-    def from_params(cls, params, dt_s: float) -> SensorGuard:
-        """From :class:`~wbc.control.balance_params.BalanceParams`."""
+    def from_params(cls, params: EstimatorParams, dt_s: float) -> SensorGuard:
+        """From the estimator's settings."""
         return cls(dt_s, params.gyro_jump_max_rad_s, params.gyro_reject_max_ticks)
 
     def reset(self, measurement: Measurement | None) -> None:

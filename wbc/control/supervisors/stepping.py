@@ -13,6 +13,7 @@ import numpy as np
 
 from gait.lipm import dcm
 from gait.step_plan import MoveCommand
+from wbc.control.balance_params import SupervisorParams
 from wbc.control.dynamics import RobotDynamics
 from wbc.control.gait_manager import GaitManager
 from wbc.control.measurement import Measurement
@@ -33,7 +34,7 @@ class StepOut:
     the feet), and the robot stands. :attr:`records` has one entry per step-out.
 
     Args:
-        enabled: step out at all (``BalanceParams.step_out``).
+        enabled: step out at all (``supervisors.step_out``).
         omega0: the LIPM's natural frequency (1/s).
     """
 
@@ -43,8 +44,8 @@ class StepOut:
         self.reset()
 
     @classmethod
-    def from_params(cls, params, omega0: float) -> StepOut:
-        """From :class:`~wbc.control.balance_params.BalanceParams`."""
+    def from_params(cls, params: SupervisorParams, omega0: float) -> StepOut:
+        """From the supervisors' settings."""
         return cls(params.step_out, params.step_out_margin_m, params.step_out_double_support_s,
                    omega0)
 
@@ -121,10 +122,10 @@ class StepAtOnce:
         self.reset()
 
     @classmethod
-    def from_params(cls, params, omega0: float) -> StepAtOnce:
-        """From :class:`~wbc.control.balance_params.BalanceParams` (on only with model ZMP
-        control)."""
-        return cls(params.step_at_once and params.model_zmp, params.step_at_once_dcm_error_m,
+    def from_params(cls, params: SupervisorParams, model_zmp: bool, omega0: float
+                    ) -> StepAtOnce:
+        """From the supervisors' settings; on only with model ZMP control (``model_zmp``)."""
+        return cls(params.step_at_once and model_zmp, params.step_at_once_dcm_error_m,
                    params.step_at_once_max_rise_m, params.step_at_once_glitch_ticks, omega0)
 
     def reset(self) -> None:

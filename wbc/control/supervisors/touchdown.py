@@ -10,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 
 from gait.reference import GaitReference
+from wbc.control.balance_params import SupervisorParams
 from wbc.control.measurement import Measurement
 from wbc.control.small_math import yaw_of, yaw_rotation
 
@@ -47,9 +48,9 @@ class Touchdown:
         self.holds: list[pin.SE3] = []
 
     @classmethod
-    def from_params(cls, params, n_feet: int, corner_rows: list[slice], dt_s: float
-                    ) -> Touchdown:
-        """From :class:`~wbc.control.balance_params.BalanceParams`."""
+    def from_params(cls, params: SupervisorParams, n_feet: int, corner_rows: list[slice],
+                    dt_s: float) -> Touchdown:
+        """From the supervisors' settings."""
         return cls(n_feet, corner_rows, dt_s, params.touchdown_force_n,
                    params.touchdown_height_m, params.late_touchdown_max_s)
 
