@@ -239,6 +239,23 @@ def _zoh(stiffness: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     return A, np.stack([1.0 - A[:, 0, 0], -A[:, 1, 0]], axis=1)
 
 
+@dataclass
+class _LandingSupport:
+    """The single support after a flight (:meth:`RunningPatternGenerator.
+    _support_after_flight`): its ``n`` ticks' height states ``z`` (n, 3) and ZMP (n, 2), the
+    whole segment's feet samples and contact (the support's rows filled), the landing poses,
+    the support foot's position and the swing's apex time (s before the support's end)."""
+
+    n: int
+    z: np.ndarray
+    zmp: np.ndarray
+    feet: np.ndarray
+    contact: np.ndarray
+    landing: np.ndarray
+    f_support: np.ndarray
+    apex_s: float
+
+
 class RunningPatternGenerator:
     """See the module docstring.
 
@@ -744,74 +761,84 @@ class RunningPatternGenerator:
                         swing_apex_s=0.5 * (cmd.flight_s + n * dt) - cmd.flight_s,
                         speed=speed)
 
-    def _land_segment(self, index: int, start_tick: int, support: int) -> _Segment:
-        p, cmd, dt = self.p, self._command, self.dt
-        n_ss = round(cmd.support_s / dt)
-        n_ds = round(p.terminal_double_support_s / dt)
-        n = n_ss + n_ds
-        swing = 1 - support
-        v_td = -0.5 * GRAVITY_M_S2 * cmd.flight_s
-        z = np.empty((n, 3))
-        z[:n_ss] = self._quintic_height((p.touchdown_height_m, v_td, -GRAVITY_M_S2),
-                                        (self.h0, 0.0, 0.0), n_ss)
-        z[n_ss:] = (self.h0, 0.0, 0.0)
-        f_support = self._feet_now[support, 0, :2].copy()
-        land_swing = self._foot_point(self._centre(f_support, support), swing, 0.0)
-        middle = 0.5 * (f_support + land_swing[:2])
-        u = (np.arange(n_ds) + 0.5) / n_ds
-        zmp = np.empty((n, 2))
-        zmp[:n_ss] = f_support
-        zmp[n_ss:] = f_support + u[:, None] * (middle - f_support)
-        masks = np.zeros((n, 1))
-        masks[:n_ss, 0] = 1.0
-        masks[n_ss:, 0] = 1.0 - u
-        feet = self._feet_samples(n)
-        feet[:, support, 0] = self._feet_now[support, 0]
-        self._swing(feet, swing, 0, n_ss, self._feet_now[swing], land_swing, n_ss,
-                    apex_s=0.5 * (cmd.flight_s + n_ss * dt) - cmd.flight_s)
-        feet[n_ss:, swing, 0] = (land_swing[0], land_swing[1], 0.0)
-        contact = np.zeros((n, 2), bool)
-        contact[:n_ss, support] = True
-        contact[n_ss:] = True
-        phase = ["single"] * n_ss + ["terminal"] * n_ds
-        landing = np.array([self._pose(self._feet_now[0, 0]), self._pose(self._feet_now[1, 0])])
-        landing[swing] = land_swing
-        rows = np.array([1.0, 1.0 / self.omega0])  # the standing pendulum's divergent component
-        target = np.c_[middle, np.zeros(2)]
-        return _Segment("land", index, start_tick, n, support, z, self._stiffness(z), zmp, masks,
-                        feet, contact, phase, landing, target, rows, False,
-                        np.array([p.zmp_shift_max_m]), np.zeros((1, 2)))
-
-    def _walk_on_segment(self, index: int, start_tick: int, support: int) -> _Segment:
-        """From a flight into walking: a single support whose height falls by a quintic from
-        the touchdown state to the standing height at rest while the other foot lands a
-        walking step (``speed * step_s``) ahead at its end, where a walking step's double
-        support begins (:attr:`handover`). Its boundary condition aims the divergent component
-        at a walking gait's: given ``walk_target``, the walking generator's own start
-        condition (its cyclic gait's divergent component, Eq. 6); otherwise that of the linear
-        pendulum walking at this speed with the ZMP on the feet, ``L / (e^(w T) - 1)`` ahead
-        of the landing foot and ``w_f / (1 + e^(w T))`` inside it (step length ``L``, time
-        ``T``, width ``w_f``), which leaves the walking generator 1-4 cm of shift to take."""
+    def _support_after_flight(self, support: int, length_m: float, heel_toe_m: float,
+                              n_total: int) -> _LandingSupport:
+        """The single support a flight lands into, the first ``support_s`` of a segment of
+        ``n_total`` ticks: the height from the touchdown state (``touchdown_height_m``,
+        falling at the flight's end speed) down to standing at rest by a quintic, the ZMP
+        from ``heel_toe_m`` behind the support sole's centre to as far ahead, and the other
+        foot swung to ``length_m`` ahead of it, where it lands at the support's end. Landing
+        in place (:meth:`_land_segment`) and walking on (:meth:`_walk_on_segment`) both
+        begin with it."""
         p, cmd, dt = self.p, self._command, self.dt
         n = round(cmd.support_s / dt)
         swing = 1 - support
-        speed = self._speed
-        length = speed * cmd.step_s
         z = self._quintic_height((p.touchdown_height_m, -0.5 * GRAVITY_M_S2 * cmd.flight_s,
                                   -GRAVITY_M_S2), (self.h0, 0.0, 0.0), n)
         f_support = self._feet_now[support, 0, :2].copy()
-        land_swing = self._foot_point(self._centre(f_support, support), swing, length)
-        heel_toe = self._heel_toe(length)
+        land_swing = self._foot_point(self._centre(f_support, support), swing, length_m)
         s = (np.arange(n) + 0.5) / n
-        zmp = f_support + ((-heel_toe + 2.0 * heel_toe * s)[:, None] * self.heading)
-        feet = self._feet_samples(n)
+        zmp = f_support + ((-heel_toe_m + 2.0 * heel_toe_m * s)[:, None] * self.heading)
+        feet = self._feet_samples(n_total)
         feet[:, support, 0] = self._feet_now[support, 0]
         apex_s = 0.5 * (cmd.flight_s + n * dt) - cmd.flight_s
         self._swing(feet, swing, 0, n, self._feet_now[swing], land_swing, n, apex_s=apex_s)
-        contact = np.zeros((n, 2), bool)
-        contact[:, support] = True
+        contact = np.zeros((n_total, 2), bool)
+        contact[:n, support] = True
         landing = np.array([self._pose(self._feet_now[0, 0]), self._pose(self._feet_now[1, 0])])
         landing[swing] = land_swing
+        return _LandingSupport(n, z, zmp, feet, contact, landing, f_support, apex_s)
+
+    def _land_segment(self, index: int, start_tick: int, support: int) -> _Segment:
+        """From a flight to standing: the landing support (:meth:`_support_after_flight`) with
+        the other foot put down beside the support foot, then a double support whose ZMP moves
+        to the middle of the feet, where the standing pendulum's divergent component is aimed."""
+        p, dt = self.p, self.dt
+        n_ss = round(self._command.support_s / dt)
+        n_ds = round(p.terminal_double_support_s / dt)
+        n = n_ss + n_ds
+        swing = 1 - support
+        ls = self._support_after_flight(support, 0.0, 0.0, n)
+        land_swing = ls.landing[swing]
+        middle = 0.5 * (ls.f_support + land_swing[:2])
+        u = (np.arange(n_ds) + 0.5) / n_ds
+        z = np.empty((n, 3))
+        z[:n_ss] = ls.z
+        z[n_ss:] = (self.h0, 0.0, 0.0)
+        zmp = np.empty((n, 2))
+        zmp[:n_ss] = ls.zmp
+        zmp[n_ss:] = ls.f_support + u[:, None] * (middle - ls.f_support)
+        masks = np.zeros((n, 1))
+        masks[:n_ss, 0] = 1.0
+        masks[n_ss:, 0] = 1.0 - u
+        feet = ls.feet
+        feet[n_ss:, swing, 0] = (land_swing[0], land_swing[1], 0.0)
+        contact = ls.contact
+        contact[n_ss:] = True
+        phase = ["single"] * n_ss + ["terminal"] * n_ds
+        rows = np.array([1.0, 1.0 / self.omega0])  # the standing pendulum's divergent component
+        target = np.c_[middle, np.zeros(2)]
+        return _Segment("land", index, start_tick, n, support, z, self._stiffness(z), zmp, masks,
+                        feet, contact, phase, ls.landing, target, rows, False,
+                        np.array([p.zmp_shift_max_m]), np.zeros((1, 2)))
+
+    def _walk_on_segment(self, index: int, start_tick: int, support: int) -> _Segment:
+        """From a flight into walking: the landing support (:meth:`_support_after_flight`)
+        while the other foot lands a walking step (``speed * step_s``) ahead at its end, where
+        a walking step's double support begins (:attr:`handover`). Its boundary condition aims
+        the divergent component at a walking gait's: given ``walk_target``, the walking
+        generator's own start condition (its cyclic gait's divergent component, Eq. 6);
+        otherwise that of the linear pendulum walking at this speed with the ZMP on the feet,
+        ``L / (e^(w T) - 1)`` ahead of the landing foot and ``w_f / (1 + e^(w T))`` inside it
+        (step length ``L``, time ``T``, width ``w_f``), which leaves the walking generator 1-4
+        cm of shift to take."""
+        p, cmd = self.p, self._command
+        swing = 1 - support
+        speed = self._speed
+        length = speed * cmd.step_s
+        n = round(cmd.support_s / self.dt)
+        ls = self._support_after_flight(support, length, self._heel_toe(length), n)
+        land_swing, landing = ls.landing[swing], ls.landing
         if self._walk_target is not None:
             walk = MoveCommand(forward_speed_m_s=speed, step_s=cmd.step_s,
                                double_support_s=cmd.walk_double_support_s)
@@ -821,11 +848,11 @@ class RunningPatternGenerator:
             inward = -1.0 if swing == 0 else 1.0  # toward the support foot's side
             dcm = (land_swing[:2] + length / (growth - 1.0) * self.heading
                    + inward * p.width_m / (1.0 + growth) * self.left_dir)
-        return _Segment("walk-on", index, start_tick, n, support, z, self._stiffness(z), zmp,
-                        np.ones((n, 1)), feet, contact, ["single"] * n, landing,
+        return _Segment("walk-on", index, start_tick, n, support, ls.z, self._stiffness(ls.z),
+                        ls.zmp, np.ones((n, 1)), ls.feet, ls.contact, ["single"] * n, landing,
                         np.c_[dcm, np.zeros(2)], np.array([1.0, 1.0 / omega]), False,
                         np.array([p.zmp_shift_max_m]), np.zeros((1, 2)), swing=swing,
-                        swing_apex_s=apex_s, speed=speed)
+                        swing_apex_s=ls.apex_s, speed=speed)
 
     # -- the boundary condition ------------------------------------------------------------
 
