@@ -42,6 +42,7 @@ from gait.interface import step_change_record
 from gait.reference import GaitReference
 from gait.lipm import GRAVITY_M_S2, natural_frequency
 from gait.params import GaitParams
+from gait.pendulum import constant_height_transition, pendulum_step
 from gait.phases import PHASES, Phase, SwingPlan, ThreeMassModel, sample_phase
 from gait.reduced_models import angular_momentum_rate_point_masses, pendulum_zmp
 from gait.replan import VirtualMomentReplans
@@ -173,7 +174,8 @@ class WalkingPatternGenerator:
         self.h_p = params.pendulum_height_m
         self._mass_list = (self.m_p, self.m_f, self.m_f)  # the pendulum, the two feet
         self.omega = natural_frequency(self.h_p)
-        self._cosh, self._sinh = math.cosh(self.omega * dt_s), math.sinh(self.omega * dt_s)
+        # a tick of the pendulum model at its constant height (gait.pendulum, Eq. 16)
+        self._transition = constant_height_transition(self.omega, dt_s)
         self.solver = solver or BoundaryConditionSolver(n_groups=2, group_costs=(1.0, 10.0))
         self._shift_bounds = np.array([params.zmp_shift_max_m, params.ds_shift_max_m], float)
         self.t0 = time_s
@@ -410,10 +412,7 @@ class WalkingPatternGenerator:
         if self._replans.acting(m_virtual_nm, self.tick):
             # x'' = w^2 (x - p) + M / (m h) = w^2 (x - (p - M / (m g)))
             p = p - np.asarray(m_virtual_nm, float) / (self.m_p * GRAVITY_M_S2)
-        # exact LIPM step under a constant ZMP
-        e = self.x - p
-        self.x, self.xdot = (p + e * self._cosh + self.xdot * (self._sinh / self.omega),
-                             e * (self.omega * self._sinh) + self.xdot * self._cosh)
+        self.x, self.xdot = pendulum_step(self.x, self.xdot, p, self._transition)
         self.tick += 1
         left = self.phase.n_ticks - (self.tick - self.phase.start_tick)
         if left <= 0:

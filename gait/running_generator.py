@@ -56,13 +56,14 @@ from gait.reference import GaitReference
 from gait.interface import step_change_record
 from gait.lipm import GRAVITY_M_S2, natural_frequency
 from gait.params import GaitParams
+from gait.pendulum import pendulum_step, pendulum_transitions
 from gait.planner import InlinePlanner, Job, ProcessPlanner
 from gait.replan import VirtualMomentReplans
 from gait.running_cycle import RunningCycle
 from gait.step_plan import MoveCommand
 from gait.trajectories import (eval_quintic, heel_toe_travel, quintic_between,
                                quintic_coefficients)
-from gait.variable_gains import fixed_gains, gait_variable_gains, transition_matrices
+from gait.variable_gains import fixed_gains, gait_variable_gains
 
 __all__ = ["RunCommand", "RunningParams", "RunningPatternGenerator", "WalkHandover"]
 
@@ -230,13 +231,6 @@ class _Segment:
     @property
     def end_tick(self) -> int:
         return self.start_tick + self.n
-
-
-def _zoh(stiffness: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Eq. 16's exact zero-order hold per tick of ``x'' = a (x - p)``: ``A`` (n, 2, 2) and the
-    ZMP's column ``b`` (n, 2)."""
-    A, _ = transition_matrices(stiffness - GRAVITY_M_S2, 1.0, 1.0, dt)
-    return A, np.stack([1.0 - A[:, 0, 0], -A[:, 1, 0]], axis=1)
 
 
 @dataclass
@@ -469,10 +463,7 @@ class RunningPatternGenerator:
         if force > 0.5 and self._replans.acting(m_virtual_nm, self.tick):
             # x'' = a (x - p) + M / (m z) = a (x - (p - M / (m (g + z''))))
             p = p - np.asarray(m_virtual_nm, float) / (self.m * force)
-        A = seg.A[i]
-        e = self.x - p
-        self.x, self.xdot = (p + A[0, 0] * e + A[0, 1] * self.xdot,
-                             A[1, 0] * e + A[1, 1] * self.xdot)
+        self.x, self.xdot = pendulum_step(self.x, self.xdot, p, seg.A[i])
         self.tick += 1
         if seg.kind != "stand" and self.tick >= seg.end_tick:
             self._timed("step", self._next_segment)
@@ -533,7 +524,7 @@ class RunningPatternGenerator:
     def _begin(self, seg: _Segment) -> None:
         key = seg.stiffness.tobytes()  # run steps of one timing share their transitions
         if key not in self._transitions:
-            A, b = _zoh(seg.stiffness, self.dt)
+            A, b = pendulum_transitions(seg.stiffness, self.dt)
             self._transitions = {key: (A, b, self._products(A, b))}  # the latest timing only
         seg.A, seg.b, seg.products = self._transitions[key]
         active = np.flatnonzero(np.any(seg.masks != 0.0, axis=1))  # the shifted support
@@ -647,7 +638,7 @@ class RunningPatternGenerator:
             contact=np.ones((1, 2), bool), phase=["stand"], landing=landing,
             target=np.c_[rest, np.zeros(2)], target_rows=np.array([1.0, 1.0 / self.omega0]),
             full_state=False, limits=np.zeros((0, 2)), params=np.zeros((0, 2)))
-        seg.A, seg.b = _zoh(stiffness, self.dt)
+        seg.A, seg.b = pendulum_transitions(stiffness, self.dt)
         return seg
 
     def _launch_segment(self, index: int, start_tick: int, support: int,
@@ -963,7 +954,7 @@ class RunningPatternGenerator:
         stiffness = self._stiffness(z)
         A, b = np.empty((n, 2, 2)), np.empty((n, 2))
         A[:i0], b[:i0] = seg.A[:i0], seg.b[:i0]
-        A[i0:], b[i0:] = _zoh(stiffness[i0:], self.dt)
+        A[i0:], b[i0:] = pendulum_transitions(stiffness[i0:], self.dt)
         # the boundary is solved from tick i0 on: the products of the ticks before are unused
         suffix, w = np.zeros((n + 1, 2, 2)), np.zeros((n, 2))
         suffix[i0:], w[i0:] = self._products(A[i0:], b[i0:])
