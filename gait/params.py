@@ -3,7 +3,7 @@
 
 :class:`gait.generator.PatternParams` (walking) and
 :class:`gait.running_generator.RunningParams` (running) extend :class:`GaitParams` with their
-own; where running keeps another default, its class says so and why.
+own, and keep its defaults: a scenario that walks and runs gives one value to both.
 """
 
 from __future__ import annotations
@@ -30,7 +30,9 @@ class GaitParams:
             boundary condition may use (m): the sole less a margin.
         ds_shift_max_m: largest bulge of a double support's ZMP path (m), within the feet.
         terminal_double_support_s: the last double support, to the middle of the feet (s).
-        max_speed_change_m_s: largest change of the speed from one step to the next.
+        max_speed_change_m_s: largest change of the speed from one step to the next (m/s;
+            accelerating to 6 km/h running, 0.3 fell or missed the CoM criterion by 4 cm,
+            0.15 stayed within 2.4 cm).
         replan_period_s: replan period while ``M_virtual`` acts (s); with the deadband and
             the hold, :class:`gait.replan.VirtualMomentReplans`.
         virtual_moment_deadband_nm: a virtual moment whose norm (x, y) is at most this (Nm)

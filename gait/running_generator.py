@@ -116,12 +116,13 @@ class RunCommand:
 
 @dataclass(frozen=True, kw_only=True)
 class RunningParams(GaitParams):
-    """Settings of the running generator: :class:`gait.params.GaitParams` and these.
+    """Settings of the running generator: :class:`gait.params.GaitParams` (with walking's
+    defaults: a scenario that walks and runs gives one value to both) and these.
 
-    Running keeps five defaults of its own, the values its runs were tuned with (not
-    measured at the walking ones): ``heel_toe_m`` 0.03, ``swing_height_m`` 0.06,
-    ``max_speed_change_m_s`` 0.3 (``run-forward`` sets 0.15), ``step_change_threshold_m``
-    0.002 and ``min_width_m`` 0.1.
+    One default differs, measured: ``min_width_m`` 0.1 (walking's 0.12). Running at 1 m/s, a
+    100 Nm sideways virtual moment for 100 ms needs the landing foot that close to the
+    support foot: with 0.12 the model diverges (``tests/test_running_generator.py``'s side
+    push), with 0.1 it comes back over its feet.
 
     Attributes:
         height_drop_m: the running touchdown height is this far below the standing one (m).
@@ -144,10 +145,6 @@ class RunningParams(GaitParams):
             this (m): no crossed legs (and above ``min_width_m``).
     """
 
-    heel_toe_m: float = 0.03
-    swing_height_m: float = 0.06
-    max_speed_change_m_s: float = 0.3
-    step_change_threshold_m: float = 0.002
     min_width_m: float = 0.1
     height_drop_m: float = 0.02
     launch_double_support_s: float = 0.4
