@@ -207,6 +207,14 @@ def test_a_scenarios_settings_for_another_robot_apply_before_the_users():
     assert own.pushes()[0].force_n == 40.0 and own.pushes()[0].height_m == 1.14
 
 
+def test_the_command_line_says_a_moved_setting_in_one_line(capsys, tmp_path):
+    assert main(["run", "stand", "--set", "controller_params.mu=0.8", "--set",
+                 "duration_s=0.01", "--out", str(tmp_path / "run")]) == 0
+    err = capsys.readouterr().err
+    assert "wbc: warning: controller_params.mu is contact.mu now" in err
+    assert "FutureWarning" not in err and "apply_overrides(" not in err
+
+
 def test_a_robots_tuning_applies_under_the_scenarios_own_settings():
     """The G1's tuning (``models.RobotSpec.tuning``) reaches every scenario run on it, under
     what the scenario sets (its tables, then its ``[on_robot.g1]`` table, then ``--set``); a

@@ -12,6 +12,7 @@ import os
 import shutil
 import sys
 import threading
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -722,10 +723,16 @@ def _stdout_for_json_only(enabled: bool):
         _JSON_OUT = None
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning as the command line says it: one line on stderr, without Python's source."""
+    print(f"wbc: warning: {message}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        with _stdout_for_json_only(getattr(args, "json", False)):
+        with _stdout_for_json_only(getattr(args, "json", False)), warnings.catch_warnings():
+            warnings.showwarning = _show_warning
             return args.func(args)
     except (WbcError, ModelError) as exc:
         print(f"wbc: error: {exc}", file=sys.stderr)
