@@ -75,3 +75,28 @@ def test_wbc_run_takes_the_task_from_its_file_and_the_scenarios_table(hand_task,
     assert main(["run", str(scenario), "--task-module", str(tmp_path / "none.py"),
                  "--out", str(tmp_path / "x")]) == 2
     assert "none.py" in capsys.readouterr().err
+
+
+def test_wbc_check_terms_passes_the_example_and_fails_a_wrong_jacobian(hand_task, tmp_path,
+                                                                       capsys):
+    from wbc.app.cli import main
+
+    scenario = EXAMPLE.with_name("stand-hand.toml")
+    assert main(["check-terms", str(scenario), "--task-module", str(EXAMPLE)]) == 0
+    assert "left_hand        ok" in capsys.readouterr().out
+    wrong = tmp_path / "wrong_task.py"
+    wrong.write_text(
+        "from wbc.control.terms import FramePositionTask, register_term\n"
+        "class Doubled(FramePositionTask):\n"
+        "    def rows(self, state):\n"
+        "        J, drift, acc = super().rows(state)\n"
+        "        return 2.0 * J, drift, acc\n"
+        "register_term('doubled_frame', Doubled)\n")
+    table = tmp_path / "wrong.toml"
+    table.write_text(scenario.read_text().split("[tasks.")[0]
+                     + '[tasks.doubled]\nkind = "doubled_frame"\nframe = "l_forearm"\n')
+    try:
+        assert main(["check-terms", str(table), "--task-module", str(wrong)]) == 1
+    finally:  # the kind stays registered in this process: the other tests know only theirs
+        TERM_KINDS.pop("doubled_frame", None)
+    assert "doubled          FAILS" in capsys.readouterr().out

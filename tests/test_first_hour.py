@@ -6,7 +6,9 @@ names it and always reported; an interrupted run says so."""
 from __future__ import annotations
 
 import json
+import math
 
+import numpy as np
 import pytest
 
 import wbc.app.runner as runner
@@ -184,3 +186,18 @@ def test_json_output_is_json_alone_when_a_solver_prints_from_c():
     assert done.returncode == 0, done.stderr[-2000:]
     assert "Polishing" in done.stderr  # the notes were printed, and not where the JSON is
     assert [s["solver"] for s in json.loads(done.stdout)["solvers"]] == ["osqp"]
+
+
+def test_a_recovery_the_run_ended_before_is_not_judged_a_recovery():
+    """A run shortened to end before its push ends has shown no recovery: infinite, so the
+    criterion fails, where it used to read 0 s and pass. Against a hand-made inclination:
+    above 0.2 deg up to 1.5 s, below after it."""
+    from wbc.app.criteria import recovery_time_s
+
+    t = np.arange(0.0, 3.0, 0.001)
+    log = {"time_s": t, "inclination_deg": np.where(t < 1.5, 1.0, 0.1)}
+    assert recovery_time_s(log, 0.2, after_s=1.1) == pytest.approx(0.4, abs=1e-9)
+    assert recovery_time_s(log, 0.2, after_s=2.0) == 0.0  # already below when the push ends
+    assert recovery_time_s(log, 0.2, after_s=3.2) == math.inf  # the run ended before
+    still_up = {"time_s": t, "inclination_deg": np.ones_like(t)}
+    assert recovery_time_s(still_up, 0.2, after_s=1.1) == math.inf

@@ -21,7 +21,8 @@ from wbc.control.dynamics import RobotDynamics
 from wbc.control.qp.formulation import QpWeights
 from wbc.control.robot_model import RobotModel
 from wbc.control.stabilizer import WHEEL_FROM_LDOT
-from wbc.control.terms import FramePositionTask, TickState, default_terms
+from wbc.control.term_check import check_term, moving_state
+from wbc.control.terms import TERM_KINDS, FramePositionTask, default_terms
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "extend" / "hand_position.py"
 EPS = 1e-6
@@ -38,23 +39,28 @@ def robot(request):
 @pytest.fixture(scope="module")
 def state(robot):
     """A moving state away from the nominal one (every joint off, the base turning)."""
-    rng = np.random.default_rng(7)
-    q = robot.nominal_configuration()
-    q = pin.integrate(robot.model, q, rng.normal(size=robot.nv) * 0.2)
-    v = rng.normal(size=robot.nv) * 0.8
-    return q, v
+    return moving_state(robot)
 
 
-def _terms(robot):
+def _load_example():
     spec = importlib.util.spec_from_file_location("hand_position", EXAMPLE)
     module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    spec.loader.exec_module(module)  # registers the kind "hand_position"
+
+
+def _tables(robot) -> dict:
+    """One table per term kind there is (the library's and the example's)."""
     forearm = {"biped130": "l_forearm"}.get(robot.spec.name, robot.model.frames[-1].name)
     tables = {"hand": {"kind": "frame_position", "frame": forearm, "offset_m": [0.0, 0.02, -0.2],
                        "target_offset_m": [0.1, 0.0, 0.0]}}
     if robot.spec.name == "biped130":  # the example's frames are biped130's
         tables["left_hand"] = {"kind": "hand_position", "side": "left"}
-    return default_terms(robot, BalanceParams().qp, QpWeights(), tables)
+    return tables
+
+
+def _terms(robot):
+    _load_example()
+    return default_terms(robot, BalanceParams().qp, QpWeights(), _tables(robot))
 
 
 def _dynamics(robot, q, v) -> RobotDynamics:
@@ -63,43 +69,45 @@ def _dynamics(robot, q, v) -> RobotDynamics:
     return dyn
 
 
-def _rows(robot, term, q, v):
-    dyn = _dynamics(robot, q, v)
-    tick = TickState(q, v, dyn, ref=None, com_ref=np.zeros(3))
-    term.reset(tick)
-    if term.name == "com_height":  # its target needs a reference: a still one at the CoM
-        from types import SimpleNamespace
-        tick.ref = SimpleNamespace(com_acc_m_s2=np.zeros(3), com_vel_m_s=np.zeros(3))
-    return term.rows(tick)
+def test_every_term_kind_is_checked():
+    """A kind registered without a table here would go unchecked: the list is every kind."""
+    _load_example()
+    robot = RobotModel(load_scenario("stand").robot_spec())
+    assert {t["kind"] for t in _tables(robot).values()} == set(TERM_KINDS)
 
 
-def test_every_term_has_finite_rows_of_its_declared_size(robot, state):
+def test_every_term_keeps_its_contract(robot, state):
+    """Rows of the declared size, finite, a positive weight; the Jacobian, the drift and (a
+    position task's) J v against finite differences."""
     q, v = state
-    for term in _terms(robot):
-        J, drift, acc = _rows(robot, term, q, v)
-        assert J.shape == (term.n_rows, robot.nv), term.name
-        assert np.shape(drift) == (term.n_rows,) and np.shape(acc) == (term.n_rows,), term.name
-        assert np.isfinite(J).all() and np.isfinite(drift).all() and np.isfinite(acc).all()
-        assert np.all(np.asarray(term.weight) > 0), term.name
+    checks = [check_term(term, robot, q, v) for term in _terms(robot)]
+    assert {c.name for c in checks} >= {"com_height", "yaw_momentum", "hand"}
+    for check in checks:
+        assert check.ok(), str(check)
+        assert check.jacobian_error < 1e-7 and check.drift_error < 1e-6, str(check)
 
 
-def test_every_terms_jacobian_and_drift_against_finite_differences(robot, state):
+class _WrongJacobian(FramePositionTask):
+    def rows(self, state):
+        J, drift, acc = super().rows(state)
+        return 1.01 * J, drift, acc
+
+
+class _WrongDrift(FramePositionTask):
+    def rows(self, state):
+        J, drift, acc = super().rows(state)
+        return J, drift + 0.01 * (1.0 + np.abs(drift)), acc
+
+
+def test_the_check_finds_a_term_that_breaks_its_contract(robot, state):
     q, v = state
-    model = robot.model
-    for term in _terms(robot):
-        J, drift, _ = _rows(robot, term, q, v)
-        # J = d(velocity)/dv: velocity is linear in v
-        dv = np.random.default_rng(1).normal(size=robot.nv)
-        dvel = (term.velocity(robot, q, v + EPS * dv) - term.velocity(robot, q, v - EPS * dv))
-        np.testing.assert_allclose(J @ dv, dvel / (2 * EPS), rtol=1e-5, atol=1e-6,
-                                   err_msg=term.name)
-        # drift = d(J(q) v)/dt along q' = v, at zero acceleration
-        ahead, behind = pin.integrate(model, q, EPS * v), pin.integrate(model, q, -EPS * v)
-        rate = (term.velocity(robot, ahead, v) - term.velocity(robot, behind, v)) / (2 * EPS)
-        np.testing.assert_allclose(drift, rate, rtol=1e-4, atol=1e-5, err_msg=term.name)
-        if isinstance(term, FramePositionTask):  # J v = d(position)/dt
-            pos = (term.position_at(robot, ahead) - term.position_at(robot, behind)) / (2 * EPS)
-            np.testing.assert_allclose(J @ v, pos, rtol=1e-5, atol=1e-6, err_msg=term.name)
+    frame = robot.model.frames[-1].name
+    wrong_j = check_term(_WrongJacobian("wrong_j", robot, frame), robot, q, v)
+    assert not wrong_j.ok() and wrong_j.jacobian_error > 1e-3 and wrong_j.position_error > 1e-3
+    wrong_d = check_term(_WrongDrift("wrong_d", robot, frame), robot, q, v)
+    assert not wrong_d.ok() and wrong_d.drift_error > 1e-3 and wrong_d.jacobian_error < 1e-7
+    nan = check_term(_WrongJacobian("nan", robot, frame, weight=float("nan")), robot, q, v)
+    assert not nan.weight_positive and not nan.ok()
 
 
 def test_the_paper_structures_tasks_rows_against_finite_differences(robot, state):

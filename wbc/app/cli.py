@@ -225,6 +225,31 @@ def _cmd_run(args: argparse.Namespace) -> int:
         return _run_into(args, scenario, out)
 
 
+def _cmd_check_terms(args: argparse.Namespace) -> int:
+    """Every QP term of a scenario against finite differences (:func:`wbc.control.term_check.
+    check_term`): 0 if all keep their contract, 1 if one does not."""
+    from wbc.app.scenario import apply_overrides, load_scenario
+    from wbc.control.qp.formulation import QpWeights
+    from wbc.control.robot_model import RobotModel
+    from wbc.control.term_check import check_term
+    from wbc.control.terms import default_terms
+
+    for path in args.task_module or []:
+        _import_task_module(path)
+    scenario = apply_overrides(load_scenario(args.name), args.set or [])
+    robot = RobotModel(scenario.robot_spec())
+    terms = default_terms(robot, scenario.balance_params().qp, QpWeights(), scenario.tasks)
+    checks = [check_term(term, robot) for term in terms]
+    if args.json:
+        _print_json([{**vars(c), "ok": c.ok()} for c in checks])
+    else:
+        print(f"{len(checks)} terms of {scenario.name!r} on {robot.spec.name} (errors relative "
+              "to finite differences; ok: Jacobian <= 1e-5, drift <= 1e-4)")
+        for check in checks:
+            print(" ", check)
+    return 0 if all(c.ok() for c in checks) else 1
+
+
 def _import_task_module(path: str) -> None:
     """Run a Python file that registers task kinds (:func:`wbc.control.terms.register_term`),
     e.g. ``examples/extend/hand_position.py``."""
@@ -601,6 +626,16 @@ def build_parser() -> argparse.ArgumentParser:
                    "the gait's searches are used when they arrive, and the summary counts "
                    "deadline misses and late plans")
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("check-terms", help="check a scenario's QP terms (its [tasks.NAME] "
+                       "tables too) against finite differences")
+    p.add_argument("name", help="a scenario (or a .toml file)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="as for wbc run")
+    _robot_option(p)
+    p.add_argument("--task-module", action="append", metavar="FILE.py",
+                   help="a Python file that registers task kinds (repeatable)")
+    p.add_argument("--json", action="store_true", help="one JSON list on stdout")
+    p.set_defaults(func=_cmd_check_terms)
 
     p = sub.add_parser("plot", help="write the paper-style figures (PNG) of a run")
     p.add_argument("dir", help="a run directory (log.npz and summary.json), e.g. "

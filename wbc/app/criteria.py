@@ -37,8 +37,11 @@ class Criterion:
 
 def recovery_time_s(log: dict[str, np.ndarray], threshold_deg: float, after_s: float) -> float:
     """Time after ``after_s`` from which the inclination stays below ``threshold_deg``
-    (s; infinite if it is above at the end)."""
+    (s; infinite if it is above at the end, or if the run ended before ``after_s``: a
+    recovery not seen is not judged a recovery)."""
     t, incl = log["time_s"], log["inclination_deg"]
+    if t.size == 0 or t[-1] < after_s:
+        return math.inf
     above = np.flatnonzero((incl >= threshold_deg) & (t >= after_s))
     if above.size == 0:
         return 0.0
