@@ -417,10 +417,11 @@ class WalkingPatternGenerator:
         left = self.phase.n_ticks - (self.tick - self.phase.start_tick)
         if left <= 0:
             self._timed("step", self._next_phase)
-        elif left == self.planner.latency_ticks + PREPARE_AHEAD_TICKS and self.prepare_ahead:
-            self._timed("ahead", self._prepare_next_step)
-        elif self.phase.kind == "walk" and self._replans.due(self.tick):
-            self._timed("virtual", self._replan_current, False)
+        else:  # a replan due on the tick the next step is prepared happens on it too
+            if self.phase.kind == "walk" and self._replans.due(self.tick):
+                self._timed("virtual", self._replan_current, False)
+            if left == self.planner.latency_ticks + PREPARE_AHEAD_TICKS and self.prepare_ahead:
+                self._timed("ahead", self._prepare_next_step)
         pending = self._pending_change
         if pending is not None and self.tick >= pending["due"]:
             self._timed("search", self._take_step_change, True)

@@ -420,3 +420,27 @@ def test_a_step_prepared_ahead_is_the_step_its_end_would_have_made(two_step):
     prepared = sum(reason == "ahead" for reason, _ in ahead.replan_log)
     assert at_end.steps_prepared_ahead == 0
     assert 8 < ahead.steps_prepared_ahead <= prepared - 2  # the late push's and command's
+
+
+def test_preparing_a_step_ahead_does_not_delay_a_replan_due_on_the_same_tick():
+    """0.51 s steps and a 3 Nm sideways virtual moment from tick 1209: a periodic replan
+    falls on the tick the next step is prepared; it happens on that tick, so the walk is the
+    same, bit for bit, with and without preparing ahead."""
+    command = replace(FORWARD, step_s=0.51)
+
+    def walk(prepare_ahead: bool):
+        gen = WalkingPatternGenerator(PARAMS, DT, FEET, np.zeros(2))
+        gen.prepare_ahead = prepare_ahead
+        gen.start(command)
+        refs = []
+        for tick in range(3000):
+            refs.append(gen.reference())
+            gen.step(np.array([0.0, 3.0]) if 1209 <= tick < 1509 else None)
+        return gen, refs
+
+    ahead, with_refs = walk(True)
+    _, without_refs = walk(False)
+    assert ahead.steps_prepared_ahead > 0
+    for a, b in zip(with_refs, without_refs, strict=True):
+        np.testing.assert_array_equal(a.zmp_m, b.zmp_m)
+        np.testing.assert_array_equal(a.com_m, b.com_m)
