@@ -137,10 +137,7 @@ class BalanceController:
         qp = WholeBodyQp(robot.nv, self.dynamics.sole_corners, contact.mu, self.weights,
                          f_min_n=contact.f_min_n, gamma_m=contact.yaw_gamma_m, leg_joints=legs,
                          general_tasks=[(t.name, t.n_rows, t.weight) for t in self.terms])
-        qp.constraints["torque"].update(self.torque_max)
-        # the model pendulum's part within friction; none with ground reaction control only
-        pend_bound = self.split.pend_limit if self.p.stabilizer.model_zmp else np.zeros(2)
-        qp.constraints["pendulum"].update(-pend_bound, pend_bound)
+        qp.constraints["torque"].update(self.torque_max)  # M_pend's bound: the split's
         return qp
 
     # -- commands (the gait manager's) -------------------------------------------------------

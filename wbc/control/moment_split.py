@@ -74,6 +74,7 @@ class MomentSplit:
                                 params.wheel_rate_max_rad_s, params.wheel_bound_horizon_s,
                                 params.wheel_moment_max_nm])
         self._plan = SplitPlan()
+        self._qp_bound: np.ndarray | None = None  # the QP's M_pend bound as last written
         self.reset()
 
     def reset(self) -> None:
@@ -121,13 +122,17 @@ class MomentSplit:
 
     def _pendulum_limit(self, qp: WholeBodyQp, gait: Gait) -> np.ndarray:
         """The model pendulum's horizontal force within friction of the planned vertical
-        force: running, it shrinks with it and is zero in flight."""
+        force: running, it shrinks with it and is zero in flight. The QP's bound on
+        ``M_pend`` is this stage's alone (zero with ground reaction control only), written
+        when it changes: back to the full bound when a run hands over to walking."""
         force_ratio = gait.vertical_force_ratio()
-        if force_ratio is None or not self.p.model_zmp:
-            return self.pend_limit
-        pend_limit = self.pend_limit * max(force_ratio, 0.0)
-        qp.constraints["pendulum"].update(-pend_limit, pend_limit)
-        return pend_limit
+        limit = (self.pend_limit if force_ratio is None or not self.p.model_zmp
+                 else self.pend_limit * max(force_ratio, 0.0))
+        bound = limit if self.p.model_zmp else np.zeros(2)
+        if self._qp_bound is None or not np.array_equal(bound, self._qp_bound):
+            qp.constraints["pendulum"].update(-bound, bound)
+            self._qp_bound = bound.copy()
+        return limit
 
     @staticmethod
     def _write_flywheel(qp: WholeBodyQp, dyn: RobotDynamics, ref: GaitReference,
