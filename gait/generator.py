@@ -48,7 +48,7 @@ from gait.reduced_models import angular_momentum_rate_point_masses, pendulum_zmp
 from gait.replan import VirtualMomentReplans
 from gait.step_plan import MoveCommand, StepLimits, plan_steps
 from gait.planner import LATE, InlinePlanner, Job, ProcessPlanner
-from gait.trajectories import heel_toe_travel, quintic_coefficients
+from gait.trajectories import quintic_coefficients
 
 __all__ = ["GaitReference", "PatternParams", "WalkingPatternGenerator"]
 
@@ -474,10 +474,6 @@ class WalkingPatternGenerator:
                            limits=self.p.limits)
         return [np.array([s.x_m, s.y_m, s.yaw_rad]) for s in steps]
 
-    def _heel_toe(self, length_m: float) -> float:
-        """:func:`gait.trajectories.heel_toe_travel` with this gait's settings."""
-        return heel_toe_travel(length_m, self.p.heel_toe_m, self.p.heel_toe_full_length_m)
-
     def _walk_phase(self, index: int, start_tick: int, support: int, feet: np.ndarray,
                     start_zmp: np.ndarray | None = None, first: bool = False,
                     landing: np.ndarray | None = None, command: MoveCommand | None = None,
@@ -502,16 +498,16 @@ class WalkingPatternGenerator:
         ss = round(single_support_s / self.dt) * self.dt
         sup = feet[support]
         d_sup = _heading(sup[2])
-        ht_sup = self._heel_toe(float(d_sup @ (landing[:2] - feet[swing, :2])) / 2.0)
+        ht_sup = self.p.heel_toe(float(d_sup @ (landing[:2] - feet[swing, :2])) / 2.0)
         if start_zmp is None:
             prev = feet[swing]
-            ht_prev = self._heel_toe(float(_heading(prev[2]) @ (sup[:2] - prev[:2])))
+            ht_prev = self.p.heel_toe(float(_heading(prev[2]) @ (sup[:2] - prev[:2])))
             q1 = prev[:2] + ht_prev * _heading(prev[2])
         else:
             q1 = np.asarray(start_zmp, float)
         length_next = float(d_sup @ (landing[:2] - sup[:2]))
         # heel to toe on a step forward, toe to heel on one backward
-        ht = self._heel_toe(max(length_next, ht_sup) if length_next >= 0
+        ht = self.p.heel_toe(max(length_next, ht_sup) if length_next >= 0
                             else min(length_next, ht_sup))
         land = np.array(feet)
         land[swing] = landing
@@ -872,7 +868,7 @@ class WalkingPatternGenerator:
         first_step = dict(
             q0=local(q_now), p_ss=local(ss_zmp), a=local(ph.zmp_toe + self.shift[0]),
             l_nom=landing_nom,
-            b_offset=-self._heel_toe(float(landing_nom[0])) * (rot.T @ heading))  # its heel
+            b_offset=-self.p.heel_toe(float(landing_nom[0])) * (rot.T @ heading))  # its heel
         t_range = (max(p.min_replan_swing_s, p.min_single_support_s - elapsed_ss) + rest_ds,
                    max(p.min_replan_swing_s, p.max_single_support_s - elapsed_ss) + rest_ds)
         key = round(command.double_support_s / self.dt)
@@ -991,7 +987,7 @@ class WalkingPatternGenerator:
         return Job("two_step_search", (self.omega, round(command.double_support_s / self.dt)
                                        * self.dt, self.dt), dict(
             **first_step, l_next_nom=l_next_nom,
-            b_offset_next=(-self._heel_toe(float(l_next_nom[0]))
+            b_offset_next=(-self.p.heel_toe(float(l_next_nom[0]))
                            * (rot.T @ _heading(float(after[2])))),
             q_offset_next=q_next - (landing_nom + l_next_nom), t_nom=t_nom, t_range=t_range,
             t_next_nom=planned.step_s - planned.double_support_s,

@@ -11,7 +11,7 @@ actually landed. Both :class:`gait.generator.WalkingPatternGenerator` and
 
 from __future__ import annotations
 
-from typing import Literal, Protocol, runtime_checkable
+from typing import Literal, Protocol
 
 import numpy as np
 
@@ -22,7 +22,6 @@ __all__ = ["Gait", "GaitKind", "step_change_record"]
 GaitKind = Literal["walk", "run"]
 
 
-@runtime_checkable
 class Gait(Protocol):
     """A gait generator, as the controller uses it."""
 

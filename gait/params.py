@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from gait.trajectories import heel_toe_travel
+
 __all__ = ["GaitParams"]
 
 
@@ -69,4 +71,8 @@ class GaitParams:
     step_change_threshold_m: float = 0.005
     min_replan_swing_s: float = 0.1
     min_width_m: float = 0.12
+
+    def heel_toe(self, length_m: float) -> float:
+        """:func:`gait.trajectories.heel_toe_travel` with these settings (m)."""
+        return heel_toe_travel(length_m, self.heel_toe_m, self.heel_toe_full_length_m)
 

@@ -20,7 +20,6 @@ from __future__ import annotations
 import atexit
 import itertools
 import logging
-import pickle
 import socket
 import subprocess
 import sys
@@ -64,7 +63,7 @@ def solve_job(job: Job, solvers: dict) -> Any:
         return sample_phase(a["phase"], np.arange(a["n"]) * a["dt"], a["model"])
     if job.kind == "cyclic_target":  # a walking generator's, built once per setting
         params, dt_s = job.setup
-        key = ("cyclic_target", pickle.dumps(job.setup))
+        key = ("cyclic_target", job.setup)  # frozen settings: hashable
         generator = solvers.get(key)
         if generator is None:
             from gait.generator import WalkingPatternGenerator
@@ -88,8 +87,8 @@ def solve_job(job: Job, solvers: dict) -> Any:
 
         kinds = {"step_search": StepSearch, "two_step_search": TwoStepSearch}
         if job.kind not in kinds:
-            raise PlannerError(f"unknown planner job {job.kind!r}; known: "
-                               f"{sorted(kinds) + ['running_cycle']}")
+            known = sorted([*kinds, "running_cycle", "cyclic_target", "sample_phase", "prepare"])
+            raise PlannerError(f"unknown planner job {job.kind!r}; known: {known}")
         solver = solvers[key] = kinds[job.kind](*job.setup)
     return None if job.arguments is None else solver.solve(**job.arguments)
 

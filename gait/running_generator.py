@@ -61,7 +61,7 @@ from gait.planner import InlinePlanner, Job, ProcessPlanner
 from gait.replan import VirtualMomentReplans
 from gait.running_cycle import RunningCycle
 from gait.step_plan import MoveCommand
-from gait.trajectories import (eval_quintic, heel_toe_travel, quintic_between,
+from gait.trajectories import (eval_quintic, quintic_between,
                                quintic_coefficients)
 from gait.variable_gains import fixed_gains, gait_variable_gains
 
@@ -574,7 +574,7 @@ class RunningPatternGenerator:
         cmd = self._command
         return dict(speed_m_s=speed, support_s=cmd.support_s, flight_s=cmd.flight_s,
                     width_m=self.p.width_m, touchdown_height_m=self.p.touchdown_height_m,
-                    mass_kg=self.m, heel_toe_m=self._heel_toe(length),
+                    mass_kg=self.m, heel_toe_m=self.p.heel_toe(length),
                     zmp_shift_max_m=self.p.zmp_shift_max_m, dt_s=self.dt)
 
     def _run_heights(self, cycle: RunningCycle) -> np.ndarray:
@@ -589,10 +589,6 @@ class RunningPatternGenerator:
             z[cycle.support_ticks:, 2] = -GRAVITY_M_S2  # flight from the support's last tick
             self._heights = {key: z}
         return self._heights[key].copy()
-
-    def _heel_toe(self, length_m: float) -> float:
-        """:func:`gait.trajectories.heel_toe_travel` with this gait's settings."""
-        return heel_toe_travel(length_m, self.p.heel_toe_m, self.p.heel_toe_full_length_m)
 
     def _foot_point(self, base_xy: np.ndarray, side: int, ahead_m: float) -> np.ndarray:
         """The sole centre ``ahead_m`` along the heading from ``base_xy`` (a point on the
@@ -708,12 +704,12 @@ class RunningPatternGenerator:
         next_speed, walks_on = self._next_speed(speed)
         land_swing = self._foot_point(centre, swing, length)
         land_support = self._foot_point(centre, support, length + next_speed * cmd.step_s)
-        heel_toe = self._heel_toe(length)
+        heel_toe = self.p.heel_toe(length)
         s = (np.arange(n_ss) + 0.5) / n_ss
         zmp = np.empty((n, 2))
         zmp[:n_ss] = f_support + ((-heel_toe + 2.0 * heel_toe * s)[:, None] * self.heading)
         zmp[n_ss:] = self._flight_zmp(f_support + heel_toe * self.heading,
-                                      land_swing[:2] - self._heel_toe(next_speed * cmd.step_s)
+                                      land_swing[:2] - self.p.heel_toe(next_speed * cmd.step_s)
                                       * self.heading, n_f)
         masks = np.zeros((n, 1))
         masks[:n_ss, 0] = 1.0
@@ -825,7 +821,7 @@ class RunningPatternGenerator:
         speed = self._speed
         length = speed * cmd.step_s
         n = round(cmd.support_s / self.dt)
-        ls = self._support_after_flight(support, length, self._heel_toe(length), n)
+        ls = self._support_after_flight(support, length, self.p.heel_toe(length), n)
         land_swing, landing = ls.landing[swing], ls.landing
         if self._walk_target is not None:
             walk = MoveCommand(forward_speed_m_s=speed, step_s=cmd.step_s,

@@ -84,11 +84,16 @@ def test_no_function_of_the_controller_or_the_gait_is_longer_than_80_lines():
 
 
 def test_the_controller_tells_no_gait_from_another_by_probing_it():
-    """The controller uses the gait through gait.interface.Gait: no isinstance or getattr
-    on it (which gait runs is the gait manager's business)."""
-    root = Path(__file__).resolve().parents[1]
-    tree = ast.parse((root / "wbc/control/controller.py").read_text())
-    probes = [node.lineno for node in ast.walk(tree) if isinstance(node, ast.Call)
-              and isinstance(node.func, ast.Name) and node.func.id in ("isinstance", "getattr",
-                                                                       "hasattr")]
-    assert not probes, probes
+    """The controller and the stages it hands the gait to use it through gait.interface.Gait:
+    no isinstance, getattr or hasattr in them (which gait runs is the gait manager's
+    business)."""
+    root = Path(__file__).resolve().parents[1] / "wbc" / "control"
+    stages = [root / name for name in ("controller.py", "moment_split.py", "task_targets.py",
+                                       "terms.py")] + sorted((root / "supervisors").glob("*.py"))
+    probes = []
+    for path in stages:
+        tree = ast.parse(path.read_text())
+        probes += [f"{path.name}:{node.lineno}" for node in ast.walk(tree)
+                   if isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+                   and node.func.id in ("isinstance", "getattr", "hasattr")]
+    assert len(stages) > 6 and not probes, probes

@@ -58,14 +58,21 @@ def test_a_period_must_be_positive():
         WallClockPacer(0.0)
 
 
-def test_a_paced_run_reports_its_slots_and_its_planner():
+def test_a_paced_run_reports_its_slots_and_its_planner(monkeypatch):
     """A short paced walk on the real clock: every tick counted (how many missed depends on
-    the host, so it is only reported), the planner told to use late answers later."""
+    the host, so it is only reported, and a miss comes with an overrun), the planner told to
+    use late answers later; unpaced, it is not, and there is no ``realtime`` entry."""
+    import wbc.app.runner as runner
+
+    made = []
+    make = runner._make_controller
+    monkeypatch.setattr(runner, "_make_controller", lambda *a: made.append(make(*a)) or made[-1])
     scenario = apply_overrides(load_scenario("push-in-place"), ["duration_s=0.4"])
     summary = run_scenario(scenario, realtime=True).summary
     assert summary["realtime"]["ticks"] == 400
-    assert 0 <= summary["realtime"]["deadline_misses"] <= 400
-    assert summary["planner"]["kind"] == "process"
-    assert summary["planner"]["latency_ticks"] == 2
+    assert (summary["realtime"]["deadline_misses"] > 0) == (
+        summary["realtime"]["worst_overrun_ms"] > 0)
+    assert summary["planner"]["kind"] == "process" and summary["planner"]["latency_ticks"] == 2
+    assert made[-1].planner.paced
     unpaced = run_scenario(scenario).summary
-    assert "realtime" not in unpaced
+    assert "realtime" not in unpaced and not made[-1].planner.paced

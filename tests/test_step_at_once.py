@@ -260,7 +260,7 @@ def test_a_push_already_beyond_the_threshold_on_the_first_walking_tick_is_handed
     p = SupervisorParams()
     host = StepAtOnce(True, p.step_at_once_dcm_error_m, p.step_at_once_max_rise_m,
                       p.step_at_once_glitch_ticks, gen.omega)
-    host._last_error_m = 0.0
+    host._last_error_m = 0.07  # an error that grew smoothly: walking, it would be handed over
     x_err, xdot_err = np.zeros(2), np.array([0.07 * gen.omega, 0.0])
     host.update(SimpleNamespace(time_s=0.0), x_err, xdot_err, SimpleNamespace(walking=standing))
     assert host.records == []  # standing: the step-out's, not the step at once's

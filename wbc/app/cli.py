@@ -213,8 +213,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from wbc.app.paths import removed_if_unused
     from wbc.app.scenario import apply_overrides, load_scenario
 
-    for path in args.task_module or []:  # before the scenario: its tables may name their kinds
-        _import_task_module(path)
+    _import_task_modules(args)  # before the scenario: its tables may name their kinds
     scenario = apply_overrides(load_scenario(args.name), args.set or [])
     if args.solver is not None:
         from wbc.control.qp.solvers import check_solver_name
@@ -234,8 +233,7 @@ def _cmd_check_terms(args: argparse.Namespace) -> int:
     from wbc.control.term_check import check_term
     from wbc.control.terms import default_terms
 
-    for path in args.task_module or []:
-        _import_task_module(path)
+    _import_task_modules(args)
     scenario = apply_overrides(load_scenario(args.name), args.set or [])
     robot = RobotModel(scenario.robot_spec())
     terms = default_terms(robot, scenario.balance_params().qp, QpWeights(), scenario.tasks)
@@ -250,17 +248,24 @@ def _cmd_check_terms(args: argparse.Namespace) -> int:
     return 0 if all(c.ok() for c in checks) else 1
 
 
-def _import_task_module(path: str) -> None:
-    """Run a Python file that registers task kinds (:func:`wbc.control.terms.register_term`),
-    e.g. ``examples/extend/hand_position.py``."""
+def _task_module_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--task-module", action="append", metavar="FILE.py",
+                   help="a Python file that registers task kinds for the scenario's "
+                   "[tasks.NAME] tables (repeatable; see the README's extend section)")
+
+
+def _import_task_modules(args: argparse.Namespace) -> None:
+    """Run each ``--task-module`` file: it registers task kinds
+    (:func:`wbc.control.terms.register_term`), e.g. ``examples/extend/hand_position.py``."""
     import importlib.util
 
-    file = Path(path)
-    if not file.is_file() or file.suffix != ".py":
-        raise ConfigError(f"--task-module {path!r}: not a Python file")
-    spec = importlib.util.spec_from_file_location(file.stem, file)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    for path in args.task_module or []:
+        file = Path(path)
+        if not file.is_file() or file.suffix != ".py":
+            raise ConfigError(f"--task-module {path!r}: not a Python file")
+        spec = importlib.util.spec_from_file_location(file.stem, file)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
 
 
 def _run_into(args: argparse.Namespace, scenario, out_dir: Path) -> int:
@@ -618,9 +623,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="save the run as one self-contained Meshcat HTML animation")
     p.add_argument("--video", metavar="FILE.mp4",
                    help="render the run offscreen with MuJoCo into an mp4 (needs ffmpeg)")
-    p.add_argument("--task-module", action="append", metavar="FILE.py",
-                   help="a Python file that registers task kinds for the scenario's "
-                   "[tasks.NAME] tables (repeatable; see the README's extend section)")
+    _task_module_option(p)
     p.add_argument("--realtime", action="store_true",
                    help="pace the loop at the control rate in wall-clock time, as on a robot: "
                    "the gait's searches are used when they arrive, and the summary counts "
@@ -632,8 +635,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("name", help="a scenario (or a .toml file)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="as for wbc run")
     _robot_option(p)
-    p.add_argument("--task-module", action="append", metavar="FILE.py",
-                   help="a Python file that registers task kinds (repeatable)")
+    _task_module_option(p)
     p.add_argument("--json", action="store_true", help="one JSON list on stdout")
     p.set_defaults(func=_cmd_check_terms)
 

@@ -289,8 +289,8 @@ def planner_summary(planner) -> dict[str, Any]:
     and ``process_failures`` (the process had died or failed the job)."""
     return {"kind": planner.kind,
             "latency_ticks": planner.latency_ticks,
-            "late_plans": getattr(planner, "late_plans", 0),
-            "process_failures": getattr(planner, "process_failures", 0)}
+            "late_plans": planner.late_plans,
+            "process_failures": planner.process_failures}
 
 
 def tick_row(sim: Simulator, meas, command, controller, controller_s: float) -> dict[str, Any]:

@@ -111,7 +111,7 @@ class BalanceController:
                                  self.planner, self.pendulum, self._feet_standing)
         self.terms = default_terms(robot, params.qp, self.weights, tasks)
         self.qp = self._make_qp()
-        self.targets = TaskTargets(params, self.weights, self.mass, self.q_nominal,
+        self.targets = TaskTargets(params, self.weights, self.q_nominal,
                                    np.array(limits.position_min_rad)[order],
                                    np.array(limits.position_max_rad)[order],
                                    np.array(limits.velocity_max_rad_s)[order], len(robot.feet))

@@ -81,7 +81,6 @@ class MomentSplit:
         self._lowpass = np.zeros(2)
         self.cmpl_feedback = np.zeros(2)  # Sec. V's correction of the M_cmpl target (Nm)
         self.m_cmpl_cmd = np.zeros(2)  # the last solved tick's M_cmpl (Nm)
-        self.gains_now = self.stab_gains
 
     def write(self, qp: WholeBodyQp, dyn: RobotDynamics, gait: Gait, ref: GaitReference,
               meas: Measurement, corner_active: np.ndarray, contact: np.ndarray,
@@ -99,7 +98,6 @@ class MomentSplit:
         scheduled = gait.stabilizing_gains(p.gains, p.stab_omega_rad_s)
         if scheduled is not None:  # running: Eq. 27 / 28 from the gait's vertical motion
             gains = PdGains(*scheduled)
-        self.gains_now = gains
         pend_limit = self._pendulum_limit(qp, gait)
         self._gains[:2] = gains.k_x, gains.k_v
         plan = self._plan

@@ -37,17 +37,15 @@ class TaskTargets:
             upper body's return (``stabilizer.wheel_*``), the bush (``contact``) and how deep
             a late foot reaches (``supervisors.late_touchdown_depth_m``).
         weights: the feet task's weights (``contact``, ``swing``).
-        mass_kg: the robot's mass.
         q_nominal: the standing configuration (the posture's target).
         q_min, q_max, dq_max: the joints' position (rad) and speed (rad/s) limits.
         n_feet: how many feet.
     """
 
-    def __init__(self, params: BalanceParams, weights: QpWeights, mass_kg: float,
+    def __init__(self, params: BalanceParams, weights: QpWeights,
                  q_nominal: np.ndarray, q_min: np.ndarray, q_max: np.ndarray,
                  dq_max: np.ndarray, n_feet: int):
-        self.p, self.weights, self.mass = params.qp, weights, mass_kg
-        self.bush = params.contact
+        self.p, self.weights, self.contact = params.qp, weights, params.contact
         self.compensate_bush = params.contact.bush and params.contact.bush_compensation
         self.late_depth_m = params.supervisors.late_touchdown_depth_m
         self.q_nominal, self.q_min, self.q_max, self.dq_max = q_nominal, q_min, q_max, dq_max
@@ -117,8 +115,8 @@ class TaskTargets:
         the desired wrench causes (Sec. V, last paragraph)."""
         if not self.compensate_bush:
             return hold
-        sink = self._force_des[k, 2] / self.bush.bush_vertical_stiffness_n_m
-        tilt = self._moment_des[k] / self.bush.bush_tilt_stiffness_nm_rad
+        sink = self._force_des[k, 2] / self.contact.bush_vertical_stiffness_n_m
+        tilt = self._moment_des[k] / self.contact.bush_tilt_stiffness_nm_rad
         # the sole stays flat; the foot above the bush is moved by the bush's deformation,
         # so the rigid model's sole frame is commanded that much lower and tilted the other way
         rot = pin.exp3(np.array([-tilt[0], -tilt[1], 0.0])) @ hold.rotation
@@ -142,9 +140,8 @@ class TaskTargets:
 
     def write_joints(self, qp: WholeBodyQp, q: np.ndarray, v: np.ndarray) -> None:
         """The joints' limits as acceleration bounds and the posture (the standing one)."""
-        p = self.p
-        lower, upper = blocks.acceleration_bounds_from_joint_limits(
-            q[7:], v[6:], self.q_min, self.q_max, self.dq_max, p.joint_acc_max_rad_s2,
-            p.joint_limit_horizon_s)
-        qp.constraints["joint"].update(lower, upper)
+        p, joint = self.p, qp.constraints["joint"]
+        blocks.acceleration_bounds_into(q[7:], v[6:], self.q_min, self.q_max, self.dq_max,
+                                        p.joint_acc_max_rad_s2, p.joint_limit_horizon_s,
+                                        joint.lower, joint.upper)
         qp.tasks["posture"].update(p.posture_kp * (self.q_nominal[7:] - q[7:]) - p.posture_kd * v[6:])

@@ -155,7 +155,7 @@ class FramePositionTask:
         drift = pin.getFrameClassicalAcceleration(model, data, self.frame_id, _LWA)
         w = motion.angular
         # p = o + arm: p' = o' + w x arm; p'' at qdd = 0 = o'' + w' x arm + w x (w x arm)
-        J = jac[:3] - _skew(arm) @ jac[3:]
+        J = jac[:3] - pin.skew(arm) @ jac[3:]
         position = pose.translation + arm
         velocity = motion.linear + np.cross(w, arm)
         jdot_v = drift.linear + np.cross(drift.angular, arm) + np.cross(w, np.cross(w, arm))
@@ -176,10 +176,6 @@ class FramePositionTask:
         pin.framesForwardKinematics(robot.model, data, q)
         pose = data.oMf[self.frame_id]
         return pose.translation + pose.rotation @ self.offset
-
-
-def _skew(a: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
 
 
 TermFactory = Callable[..., Term]

@@ -10,7 +10,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["acceleration_bounds_from_joint_limits", "acceleration_bounds_into",
-           "wheel_moment_bounds", "wheel_moment_bounds_into"]
+           "wheel_moment_bounds_into"]
 
 
 @njit(cache=True)
@@ -51,7 +51,10 @@ def acceleration_bounds_from_joint_limits(
 @njit(cache=True)
 def wheel_moment_bounds_into(angle_rad, rate_rad_s, angle_max_rad, rate_max_rad_s,
                              inertia_kgm2, horizon_s, moment_max_nm, lower, upper):
-    """:func:`wheel_moment_bounds`, written into ``lower`` and ``upper``."""
+    """Bounds on the flywheel moment (the upper body's rotation, Sec. VI-C) from the upper
+    body's angle and rate range, written into ``lower`` and ``upper`` (Nm): the joints' rule
+    (:func:`acceleration_bounds_from_joint_limits`) on the angle, scaled by the upper body's
+    inertia and capped at ``moment_max_nm``."""
     t = horizon_s
     for i in range(angle_rad.size):
         a, r = angle_rad[i], rate_rad_s[i]
@@ -63,17 +66,3 @@ def wheel_moment_bounds_into(angle_rad, rate_rad_s, angle_max_rad, rate_max_rad_
         upper[i] = min(max(hi * inertia_kgm2[i], -moment_max_nm), moment_max_nm)
 
 
-def wheel_moment_bounds(angle_rad: np.ndarray, rate_rad_s: np.ndarray, angle_max_rad: float,
-                        rate_max_rad_s: float, inertia_kgm2: np.ndarray, horizon_s: float,
-                        moment_max_nm: float) -> tuple[np.ndarray, np.ndarray]:
-    """Bounds on the flywheel moment (the upper body's rotation, Sec. VI-C) from the upper
-    body's angle and rate range: the same position/speed-to-acceleration rule as the joints
-    (:func:`acceleration_bounds_from_joint_limits`), scaled by the upper body's inertia and
-    capped at ``moment_max_nm``."""
-    angle = np.atleast_1d(np.asarray(angle_rad, float))
-    lower, upper = np.empty_like(angle), np.empty_like(angle)
-    wheel_moment_bounds_into(angle, np.atleast_1d(np.asarray(rate_rad_s, float)),
-                             float(angle_max_rad), float(rate_max_rad_s),
-                             np.broadcast_to(np.asarray(inertia_kgm2, float), angle.shape).copy(),
-                             float(horizon_s), float(moment_max_nm), lower, upper)
-    return lower, upper

@@ -45,7 +45,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from wbc.control.qp.contact import sole_contact_rows
-from wbc.control.qp.reduced import WRENCH, expand_solution, reduce_qp, reduced_size
+from wbc.control.qp.reduced import (N_REFS, REF_CMPL_HI, REF_CMPL_LO, REF_CMPL_ON, REF_DELTA,
+                                    REF_FLY_HI, REF_FLY_LO, REF_PEND_HI, REF_PEND_LO,
+                                    REF_PEND_REF, REF_STAB, REF_W_ACC, REF_W_PEND, REF_W_SPLIT,
+                                    REF_ZMP, WRENCH, expand_solution, reduce_qp, reduced_size)
 from wbc.control.qp.solvers import QpProblem
 
 __all__ = ["AccelerationTask", "QpSolution", "QpWeights", "WholeBodyQp", "corner_regularization"]
@@ -54,12 +57,17 @@ ACTIVE_TOLERANCE = 1e-4
 """A constraint is active when it is within this of its limit (its own units)."""
 _LIMIT_NAMES = ("contact", "torque", "flywheel_range", "ground_moment_limit", "joint", "pendulum")
 
-# the split's numbers in the kernel's ``refs`` (see reduce_qp)
-_ZMP, _DELTA, _STAB, _PEND_REF = slice(0, 2), slice(2, 4), slice(4, 6), slice(6, 8)
-_W_SPLIT, _W_PEND, _W_ACC = 8, 9, 10
-_FLY_LO, _FLY_HI, _PEND_LO, _PEND_HI = slice(11, 13), slice(13, 15), slice(15, 17), slice(17, 19)
-_CMPL_ON, _CMPL_LO, _CMPL_HI = 19, slice(20, 22), slice(22, 24)
-_N_REFS = 24
+def _pair(start: int) -> slice:
+    return slice(start, start + 2)
+
+
+# the split's numbers in the kernels' ``refs``, as slices of their x and y (reduced.REF_*)
+_ZMP, _DELTA, _STAB, _PEND_REF = (_pair(r) for r in (REF_ZMP, REF_DELTA, REF_STAB, REF_PEND_REF))
+_W_SPLIT, _W_PEND, _W_ACC = REF_W_SPLIT, REF_W_PEND, REF_W_ACC
+_FLY_LO, _FLY_HI, _PEND_LO, _PEND_HI = (_pair(r) for r in (REF_FLY_LO, REF_FLY_HI,
+                                                          REF_PEND_LO, REF_PEND_HI))
+_CMPL_ON, _CMPL_LO, _CMPL_HI = REF_CMPL_ON, _pair(REF_CMPL_LO), _pair(REF_CMPL_HI)
+_N_REFS = N_REFS
 
 
 @dataclass(frozen=True)
@@ -131,17 +139,14 @@ class AccelerationTask:
         """Weigh the rows by ``weight`` (one number or one per row) from the next assembly."""
         self.weight[:] = weight
 
-    def cost(self, qdd: np.ndarray) -> float:
-        e = self.J @ qdd - self.target
-        return 0.5 * float(self.weight @ (e * e))
-
 
 class _Target:
     """A task on variables that are not joint accelerations (the split, the pendulum's
     reference) or on the joints one by one (the posture): only its target changes."""
 
-    def __init__(self, name: str, target: np.ndarray, weight: np.ndarray):
-        self.name, self.target, self.weight = name, target, weight
+    def __init__(self, name: str, target: np.ndarray, weight: np.ndarray | None = None):
+        self.name, self.target = name, target
+        self.weight = weight  # a view the assembly reads (the posture's), else None
 
     def update(self, target: np.ndarray) -> None:
         self.target[:] = target
@@ -223,12 +228,10 @@ class _Pattern:
     def __init__(self, nv: int, contact: np.ndarray, n_cone_rows: int):
         n = reduced_size(nv, contact)
         m = int(contact.sum()) * n_cone_rows + (nv - 6) + 2 + 2
-        self.contact = contact.copy()
         self.H, self.g = np.zeros((n, n)), np.zeros(n)
         self.C, self.l, self.u = np.zeros((m, n)), np.zeros(m), np.zeros(m)
         self.lb, self.ub = np.zeros(n), np.zeros(n)
         self.K, self.k0 = np.zeros((6, n)), np.zeros(6)
-        self.n_rows = m
         self.n_cone = int(contact.sum()) * n_cone_rows
         self.problem: QpProblem | None = None
 
@@ -259,7 +262,6 @@ class WholeBodyQp:
                  general_tasks: list[tuple[str, int, float]] | None = None):
         self.nv, self.n_feet = nv, len(sole_corners_m)
         nj = nv - 6
-        self.weights = weights
         self.sole_corners_m = [np.asarray(c, float) for c in sole_corners_m]
         self.f_min_n, self.gamma_m = f_min_n, gamma_m
         self.wrench_reg = np.array([corner_regularization(c, weights.force,
@@ -290,10 +292,9 @@ class WholeBodyQp:
         self.posture_weights = np.where(legs, weights.posture_legs, weights.posture)
         self.posture_target = np.zeros(nj)
         self.tasks = {t.name: t for t in accel}
-        self.tasks["split"] = _Target("split", self.refs[_STAB],
-                                      np.full(2, weights.split))
-        self.tasks["pendulum_ref"] = _Target("pendulum_ref", self.refs[_PEND_REF],
-                                             np.full(2, weights.pend_ref))
+        # the split's and the pendulum reference's weights are refs[_W_SPLIT], refs[_W_PEND]
+        self.tasks["split"] = _Target("split", self.refs[_STAB])
+        self.tasks["pendulum_ref"] = _Target("pendulum_ref", self.refs[_PEND_REF])
         self.tasks["posture"] = _Target("posture", self.posture_target, self.posture_weights)
         self.WA, self.Wd = np.zeros((2, nv)), np.zeros(2)
         self.F, self.Fd = np.zeros((2, nv)), np.zeros(2)

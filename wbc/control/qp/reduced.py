@@ -34,6 +34,15 @@ __all__ = ["WRENCH", "expand_solution", "reduce_qp", "reduced_size"]
 WRENCH = 6
 """A contact wrench's size: force (3) then moment (3), world axes, at the sole centre."""
 
+# Where the split's numbers start in the kernels' ``refs`` (the x and y pairs at +0, +1):
+# the desired ZMP, the Sec. V correction delta, M_stab, the pendulum's reference, the three
+# weights, the flywheel's and the pendulum's bounds, M_cmpl's limit (on or off, then bounds).
+REF_ZMP, REF_DELTA, REF_STAB, REF_PEND_REF = 0, 2, 4, 6
+REF_W_SPLIT, REF_W_PEND, REF_W_ACC = 8, 9, 10
+REF_FLY_LO, REF_FLY_HI, REF_PEND_LO, REF_PEND_HI = 11, 13, 15, 17
+REF_CMPL_ON, REF_CMPL_LO, REF_CMPL_HI = 19, 20, 22
+N_REFS = 24
+
 
 @njit(cache=True)
 def reduced_size(nv: int, contact: np.ndarray) -> int:
@@ -90,7 +99,7 @@ def reduce_qp(M, h, Jc, contact, sole_rot, sole_pos, cone_rows, cone_upper, wren
     nj = M.shape[0] - 6
     _base_map(M, h, Jc, contact, K, k0)
     R = np.zeros((2, H.shape[0]))  # m_cmpl = R y - delta
-    _cmpl_rows(contact, sole_pos, refs[0], refs[1], nj, R)
+    _cmpl_rows(contact, sole_pos, refs[REF_ZMP], refs[REF_ZMP + 1], nj, R)
     _cost(Ja, ra, wa, WA, Wd, K, k0, R, refs, post_target, w_post, contact, sole_rot,
           wrench_reg, H, g)
     row = _contact_and_torque_rows(M, h, Jc, contact, sole_rot, cone_rows, cone_upper,
@@ -103,7 +112,7 @@ def reduce_qp(M, h, Jc, contact, sole_rot, sole_pos, cone_rows, cone_upper, wren
     for j in range(nj, col_p):
         lb[j], ub[j] = -np.inf, np.inf
     for i in range(2):
-        lb[col_p + i], ub[col_p + i] = refs[15 + i], refs[17 + i]
+        lb[col_p + i], ub[col_p + i] = refs[REF_PEND_LO + i], refs[REF_PEND_HI + i]
     return row
 
 
@@ -153,7 +162,7 @@ def _cost(Ja, ra, wa, WA, Wd, K, k0, R, refs, post_target, w_post, contact, sole
     nj = Ja.shape[1] - 6
     n = H.shape[0]
     col_p = n - 2  # the pendulum's columns
-    w_split, w_pend, w_acc = refs[8], refs[9], refs[10]
+    w_split, w_pend, w_acc = refs[REF_W_SPLIT], refs[REF_W_PEND], refs[REF_W_ACC]
     na = Ja.shape[0]
     Q = np.zeros((na + 2 + 6 + 2 + 2, n))
     r = np.zeros(Q.shape[0])
@@ -184,7 +193,7 @@ def _cost(Ja, ra, wa, WA, Wd, K, k0, R, refs, post_target, w_post, contact, sole
         for j in range(n):
             Q[na + i, j] = sw * (R[i, j] + wheel[i, j])
         Q[na + i, col_p + i] += sw
-        r[na + i] = sw * (refs[4 + i] + refs[2 + i] - wheel0[i])
+        r[na + i] = sw * (refs[REF_STAB + i] + refs[REF_DELTA + i] - wheel0[i])
     # the regularization of the eliminated variables: qdd_b, m_cmpl, m_wheel (target 0)
     sa = np.sqrt(w_acc)
     for i in range(6):
@@ -195,7 +204,7 @@ def _cost(Ja, ra, wa, WA, Wd, K, k0, R, refs, post_target, w_post, contact, sole
         for j in range(n):
             Q[na + 8 + i, j] = sa * R[i, j]
             Q[na + 10 + i, j] = sa * wheel[i, j]
-        r[na + 8 + i] = sa * refs[2 + i]
+        r[na + 8 + i] = sa * refs[REF_DELTA + i]
         r[na + 10 + i] = -sa * wheel0[i]
     # H = Q'Q + the diagonal and block terms; g = -Q'r
     H[:, :] = Q.T @ Q
@@ -205,7 +214,7 @@ def _cost(Ja, ra, wa, WA, Wd, K, k0, R, refs, post_target, w_post, contact, sole
         g[j] -= w_post[j] * post_target[j]
     for i in range(2):  # the pendulum's reference
         H[col_p + i, col_p + i] += w_pend
-        g[col_p + i] -= w_pend * refs[6 + i]
+        g[col_p + i] -= w_pend * refs[REF_PEND_REF + i]
     _wrench_regularization(contact, sole_rot, wrench_reg, nj, H)
 
 
@@ -286,15 +295,15 @@ def _flywheel_and_moment_rows(F, Fd, K, k0, R, refs, row, C, l, u) -> int:
             s += F[i, b] * k0[b]
         for j in range(n):
             C[row, j] = qa[j]
-        l[row] = refs[11 + i] - s
-        u[row] = refs[13 + i] - s
+        l[row] = refs[REF_FLY_LO + i] - s
+        u[row] = refs[REF_FLY_HI + i] - s
         row += 1
-    if refs[19] > 0.0:
+    if refs[REF_CMPL_ON] > 0.0:
         for i in range(2):
             for j in range(n):
                 C[row, j] = R[i, j]
-            l[row] = refs[20 + i] + refs[2 + i]
-            u[row] = refs[22 + i] + refs[2 + i]
+            l[row] = refs[REF_CMPL_LO + i] + refs[REF_DELTA + i]
+            u[row] = refs[REF_CMPL_HI + i] + refs[REF_DELTA + i]
             row += 1
     return row
 
@@ -356,14 +365,14 @@ def expand_solution(y, M, h, Jc, contact, sole_pos, refs, WA, Wd, K, k0, C, l, u
             for a in range(6):
                 wrench[k, a] = y[c + a]
             c += 6
-    zx, zy = refs[0], refs[1]
+    zx, zy = refs[REF_ZMP], refs[REF_ZMP + 1]
     mx = my = 0.0
     for k in range(contact.size):
         w = wrench[k]
         px, py, pz = sole_pos[k, 0], sole_pos[k, 1], sole_pos[k, 2]
         mx += (px - zx) * w[2] - pz * w[0] - w[4]
         my += (py - zy) * w[2] - pz * w[1] + w[3]
-    split[0], split[1] = mx - refs[2], my - refs[3]
+    split[0], split[1] = mx - refs[REF_DELTA], my - refs[REF_DELTA + 1]
     split[2], split[3] = y[n - 2], y[n - 1]
     for i in range(2):
         s = Wd[i]
