@@ -16,6 +16,30 @@ def robot(spec):
     return RobotModel(spec)
 
 
+def corner_wrench_map(corners) -> np.ndarray:
+    """(6, 3k): the net wrench (force; moment about the origin) of forces at the corners,
+    written out for the tests (independently of wbc.control.qp)."""
+    corners = np.asarray(corners, float).reshape(-1, 3)
+    A = np.zeros((6, 3 * len(corners)))
+    for i, c in enumerate(corners):
+        A[:3, 3 * i:3 * i + 3] = np.eye(3)
+        A[3:, 3 * i:3 * i + 3] = [[0, -c[2], c[1]], [c[2], 0, -c[0]], [-c[1], c[0], 0]]
+    return A
+
+
+def friction_pyramid_rows(k: int, mu: float) -> np.ndarray:
+    """(4k, 3k) ``P`` with ``P f <= 0``: each of ``k`` corner forces within
+    ``|f_x|, |f_y| <= mu f_z``."""
+    rows = []
+    for i in range(k):
+        for t in (0, 1):
+            for sign in (1.0, -1.0):
+                row = np.zeros(3 * k)
+                row[3 * i + t], row[3 * i + 2] = sign, -mu
+                rows.append(row)
+    return np.array(rows)
+
+
 def random_configuration(robot: RobotModel, rng: np.random.Generator) -> np.ndarray:
     """A random base pose and joint positions within the joint ranges."""
     limits = robot.spec.joint_limits()

@@ -207,6 +207,18 @@ def test_a_scenarios_settings_for_another_robot_apply_before_the_users():
     assert own.pushes()[0].force_n == 40.0 and own.pushes()[0].height_m == 1.14
 
 
+def test_every_robots_tuning_names_keys_that_exist():
+    """A misspelt key in a robot's tuning would be passed over by every scenario: each key
+    is one a walking balance scenario takes."""
+    from models import available_robots
+    from wbc.app.scenario import settable_keys
+
+    valid = settable_keys(load_scenario("walk-in-place"))
+    for name in available_robots():
+        unknown = sorted(set(get_robot_spec(name).tuning) - set(valid))
+        assert not unknown, (name, unknown)
+
+
 def test_the_command_line_says_a_moved_setting_in_one_line(capsys, tmp_path):
     assert main(["run", "stand", "--set", "controller_params.mu=0.8", "--set",
                  "duration_s=0.01", "--out", str(tmp_path / "run")]) == 0

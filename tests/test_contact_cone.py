@@ -6,6 +6,7 @@ corner forces of a wrench by a pseudo-inverse."""
 
 import numpy as np
 import pytest
+from conftest import corner_wrench_map, friction_pyramid_rows
 from scipy.optimize import linprog
 
 from wbc.control.qp.contact import (
@@ -25,18 +26,9 @@ def _realizable(corners, mu, wrench, f_min_total=0.0, gamma=None) -> bool:
     origin), with their normal forces summing to at least ``f_min_total`` and, with
     ``gamma``, ``|tau_z| <= gamma f_z`` (a linear program over the 3k corner forces)."""
     k = len(corners)
-    A = np.zeros((6, 3 * k))
-    for i, c in enumerate(corners):
-        A[:3, 3 * i:3 * i + 3] = np.eye(3)
-        A[3:, 3 * i:3 * i + 3] = [[0, -c[2], c[1]], [c[2], 0, -c[0]], [-c[1], c[0], 0]]
-    rows = []
-    for i in range(k):
-        for t in (0, 1):
-            for s in (1, -1):
-                row = np.zeros(3 * k)
-                row[3 * i + t], row[3 * i + 2] = s, -mu
-                rows.append(row)
-    res = linprog(np.zeros(3 * k), A_ub=np.array(rows), b_ub=np.zeros(len(rows)), A_eq=A,
+    A = corner_wrench_map(corners)
+    rows = friction_pyramid_rows(k, mu)
+    res = linprog(np.zeros(3 * k), A_ub=rows, b_ub=np.zeros(len(rows)), A_eq=A,
                   b_eq=wrench, bounds=[(None, None)] * (3 * k), method="highs")
     if res.status != 0:
         return False
@@ -96,10 +88,7 @@ def test_a_wrenchs_regularization_is_that_of_its_least_corner_forces():
     wn, wt = 1e-3, 1e-2
     B = corner_regularization(BIPED130_SOLE, wn, wt)
     k = len(BIPED130_SOLE)
-    A = np.zeros((6, 3 * k))
-    for i, c in enumerate(BIPED130_SOLE):
-        A[:3, 3 * i:3 * i + 3] = np.eye(3)
-        A[3:, 3 * i:3 * i + 3] = [[0, -c[2], c[1]], [c[2], 0, -c[0]], [-c[1], c[0], 0]]
+    A = corner_wrench_map(BIPED130_SOLE)
     root = np.tile([np.sqrt(wt), np.sqrt(wt), np.sqrt(wn)], k)
     for w in _random_wrenches(rng, 20, BIPED130_SOLE, 0.7):
         f = np.linalg.pinv(A / root) @ w / root  # min |W^1/2 f| with A f = w

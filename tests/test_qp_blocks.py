@@ -5,6 +5,7 @@ numpy (the QPs hypothesis and the closed loop found hard for ProxQP and OSQP).""
 
 import numpy as np
 import pytest
+from conftest import corner_wrench_map, friction_pyramid_rows
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
@@ -39,13 +40,7 @@ def _corner_rows(points, mu, gamma_m):
     """``C f <= 0``: each corner's friction pyramid ``|f_x|, |f_y| <= mu f_z`` and the set's
     yaw moment about its centre within ``gamma_m`` times the normal force."""
     k = len(points)
-    rows = []
-    for i in range(k):
-        for t in (0, 1):
-            for sign in (1.0, -1.0):
-                row = np.zeros(3 * k)
-                row[3 * i + t], row[3 * i + 2] = sign, -mu
-                rows.append(row)
+    rows = list(friction_pyramid_rows(k, mu))
     center = points.mean(axis=0)
     yaw, fz = np.zeros(3 * k), np.zeros(3 * k)
     for i, p in enumerate(points):
@@ -60,11 +55,7 @@ def _contact_qp(points, mu, f_min, wrench_target, weights=1.0):
     """A QP over the corner forces of a foot set: track a desired net force and moment (about
     the origin) in least squares, under the friction, yaw and force-floor rows."""
     k = points.shape[0]
-    g_map = np.zeros((6, 3 * k))
-    for i, p in enumerate(points):
-        g_map[:3, 3 * i : 3 * i + 3] = np.eye(3)
-        g_map[3:, 3 * i : 3 * i + 3] = np.array([[0, -p[2], p[1]], [p[2], 0, -p[0]],
-                                                 [-p[1], p[0], 0]])
+    g_map = corner_wrench_map(points)
     H = g_map.T @ g_map * weights + 1e-3 * np.eye(3 * k)
     g = -g_map.T @ wrench_target * weights
     C = _corner_rows(points, mu, 0.02)

@@ -9,7 +9,7 @@ import dataclasses
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import balance_loop
+from conftest import balance_loop, corner_wrench_map, friction_pyramid_rows
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
@@ -132,17 +132,9 @@ def _realizable_by_corners(qp: WholeBodyQp, k: int, wrench_world: np.ndarray) ->
     w = np.r_[rot.T @ wrench_world[:3], rot.T @ wrench_world[3:]]
     corners = qp.sole_corners_m[k]
     n = 3 * len(corners)
-    A = np.zeros((6, n))
-    rows = []
-    for i, c in enumerate(corners):
-        A[:3, 3 * i:3 * i + 3] = np.eye(3)
-        A[3:, 3 * i:3 * i + 3] = [[0, -c[2], c[1]], [c[2], 0, -c[0]], [-c[1], c[0], 0]]
-        for t in (0, 1):
-            for s in (1, -1):
-                row = np.zeros(n)
-                row[3 * i + t], row[3 * i + 2] = s, -qp.mu
-                rows.append(row)
-    res = linprog(np.zeros(n), A_ub=np.array(rows), b_ub=np.full(len(rows), 1e-7), A_eq=A,
+    A = corner_wrench_map(corners)
+    rows = friction_pyramid_rows(len(corners), qp.mu)
+    res = linprog(np.zeros(n), A_ub=rows, b_ub=np.full(len(rows), 1e-7), A_eq=A,
                   b_eq=w, bounds=[(None, None)] * n, method="highs")
     return res.status == 0
 

@@ -169,11 +169,8 @@ def _cost(Ja, ra, wa, WA, Wd, K, k0, R, refs, post_target, w_post, contact, sole
     qa = np.zeros(n)  # one row of a T
     # acceleration tasks: (a_b K + [a_j, 0, 0]) y = ra - a_b k0
     for row in range(na):
-        _qdd_row(Ja[row], K, k0, nj, qa)
+        shift = _qdd_row(Ja[row], 0.0, K, k0, nj, qa)
         sw = np.sqrt(wa[row])
-        shift = 0.0
-        for i in range(6):
-            shift += Ja[row, i] * k0[i]
         for j in range(n):
             Q[row, j] = sw * qa[j]
         r[row] = sw * (ra[row] - shift)
@@ -181,10 +178,7 @@ def _cost(Ja, ra, wa, WA, Wd, K, k0, R, refs, post_target, w_post, contact, sole
     wheel = np.zeros((2, n))  # m_wheel = wheel y + wheel0
     wheel0 = np.zeros(2)
     for i in range(2):
-        _qdd_row(WA[i], K, k0, nj, qa)
-        s = Wd[i]
-        for b in range(6):
-            s += WA[i, b] * k0[b]
+        s = _qdd_row(WA[i], Wd[i], K, k0, nj, qa)
         for j in range(n):
             wheel[i, j] = qa[j]
         wheel0[i] = s
@@ -262,10 +256,7 @@ def _contact_and_torque_rows(M, h, Jc, contact, sole_rot, cone_rows, cone_upper,
                 row += 1
             c += WRENCH
     for i in range(nj):
-        _qdd_row(M[6 + i], K, k0, nj, qa)
-        s = h[6 + i]
-        for b in range(6):
-            s += M[6 + i, b] * k0[b]
+        s = _qdd_row(M[6 + i], h[6 + i], K, k0, nj, qa)
         c = nj
         for k in range(contact.size):
             if contact[k]:
@@ -289,10 +280,7 @@ def _flywheel_and_moment_rows(F, Fd, K, k0, R, refs, row, C, l, u) -> int:
     nj = F.shape[1] - 6
     qa = np.zeros(n)
     for i in range(2):
-        _qdd_row(F[i], K, k0, nj, qa)
-        s = Fd[i]
-        for b in range(6):
-            s += F[i, b] * k0[b]
+        s = _qdd_row(F[i], Fd[i], K, k0, nj, qa)
         for j in range(n):
             C[row, j] = qa[j]
         l[row] = refs[REF_FLY_LO + i] - s
@@ -309,8 +297,9 @@ def _flywheel_and_moment_rows(F, Fd, K, k0, R, refs, row, C, l, u) -> int:
 
 
 @njit(cache=True)
-def _qdd_row(a, K, k0, nj, out):
-    """``a T`` for a row ``a`` over ``qdd``: ``a_b K`` plus ``a_j`` on the joint columns."""
+def _qdd_row(a, d, K, k0, nj, out):
+    """The affine row ``a qdd + d`` in the reduced variables: writes ``a T`` into ``out``
+    (``a_b K`` plus ``a_j`` on the joint columns) and returns its constant ``d + a_b k0``."""
     n = K.shape[1]
     for j in range(n):
         s = 0.0
@@ -319,6 +308,10 @@ def _qdd_row(a, K, k0, nj, out):
         out[j] = s
     for j in range(nj):
         out[j] += a[6 + j]
+    s = d
+    for b in range(6):
+        s += a[b] * k0[b]
+    return s
 
 
 @njit(cache=True)
