@@ -60,8 +60,6 @@ class PatternParams(GaitParams):
     """Settings of the walking pattern generator: :class:`gait.params.GaitParams` and these.
 
     Attributes:
-        foot_mass_kg: mass lumped at each foot (three-mass model).
-        foot_com_height_m: height of a foot's lumped mass above its sole (m).
         start_double_support_s: double support of the first step from rest (s).
         max_turn_change_rad_s: largest change of the turning rate per step.
         cycle_dt_s: sample period of the cyclic gait's prediction (s).
@@ -80,8 +78,6 @@ class PatternParams(GaitParams):
         limits: kinematic step limits.
     """
 
-    foot_mass_kg: float
-    foot_com_height_m: float = 0.03
     start_double_support_s: float = 0.3
     max_turn_change_rad_s: float = math.radians(20.0)
     cycle_dt_s: float = 0.005

@@ -51,6 +51,12 @@ class GaitParams:
         min_replan_swing_s: a change later than this before touchdown keeps the current
             landing point (s).
         min_width_m: the landing foot keeps at least this lateral distance (m).
+        foot_mass_kg: mass lumped at each foot (the three-mass model of Eq. 7-11; 0: the
+            model is its pendulum alone). A robot fact: walking's matches the leg's linear
+            momentum (:meth:`wbc.control.robot_model.RobotModel.swing_leg_mass`), running's
+            its angular momentum, at the sole (:meth:`~wbc.control.robot_model.RobotModel.
+            swing_leg_momentum_mass`).
+        foot_com_height_m: height of a foot's lumped mass above its sole (m).
     """
 
     total_mass_kg: float
@@ -71,6 +77,8 @@ class GaitParams:
     step_change_threshold_m: float = 0.005
     min_replan_swing_s: float = 0.1
     min_width_m: float = 0.12
+    foot_mass_kg: float = 0.0
+    foot_com_height_m: float = 0.03
 
     def heel_toe(self, length_m: float) -> float:
         """:func:`gait.trajectories.heel_toe_travel` with these settings (m)."""

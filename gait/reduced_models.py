@@ -1,9 +1,10 @@
 # SPDX-License-Identifier: Apache-2.0
 """ZMP equations of the reduced models the gait generator uses (paper Sec. II, VI; refs [3][4]).
 
-The generator calls :func:`pendulum_zmp` (through :mod:`gait.phases`), the inverse of the
-three-mass model's ZMP, and :func:`angular_momentum_rate_point_masses` for the model's own
-angular momentum rate, which is part of the gait the controller realizes. The forward forms (:func:`zmp_point_masses`, :func:`zmp_lipm`,
+The walking generator calls :func:`pendulum_zmp` (through :mod:`gait.phases`), the inverse of
+the three-mass model's ZMP, and :func:`angular_momentum_rate_point_masses` for the model's own
+angular momentum rate, which is part of the gait the controller realizes; the running
+generator and its cyclic gait :func:`feet_momentum_pivot`, the same model over a moving CoM. The forward forms (:func:`zmp_point_masses`, :func:`zmp_lipm`,
 :func:`zmp_three_mass`, :func:`zmp_pendulum_flywheel`) are reference forms used by the tests,
 checked there against Newton-Euler sums of the ground moment.
 
@@ -16,7 +17,8 @@ import numpy as np
 
 from gait.lipm import GRAVITY_M_S2
 
-__all__ = ["angular_momentum_rate_point_masses", "pendulum_zmp", "zmp_lipm", "zmp_pendulum_flywheel", "zmp_point_masses", "zmp_three_mass"]
+__all__ = ["angular_momentum_rate_point_masses", "feet_momentum_pivot", "pendulum_zmp", "zmp_lipm",
+           "zmp_pendulum_flywheel", "zmp_point_masses", "zmp_three_mass"]
 
 
 def zmp_point_masses(masses_kg: np.ndarray, positions_m: np.ndarray, accelerations_m_s2: np.ndarray,
@@ -127,3 +129,47 @@ def angular_momentum_rate_point_masses(masses_kg: np.ndarray, positions_m: np.nd
         ly += mi * (dz * ax - dx * az)
         lz += mi * (dx * ay - dy * ax)
     return np.array([lx, ly, lz])
+
+
+def feet_momentum_pivot(total_mass_kg: float, foot_mass_kg: float, com_m: np.ndarray,
+                        com_acc_m_s2: np.ndarray, feet_m: np.ndarray, feet_acc_m_s2: np.ndarray,
+                        carried: np.ndarray, max_offset_m: float = np.inf
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """The three-mass model over a CoM path (Eq. 7-11's ``M_feet``, running): its angular
+    momentum rate about the CoM and the pivot the CoM then moves about.
+
+    The feet's masses ``foot_mass_kg`` sit at ``feet_m`` and the pendulum's, the rest, where
+    the three have their CoM at ``com_m``; ``L' = sum m_i (r_i - c) x r_i''``. With the ground
+    carrying ``L'`` (Newton-Euler about the ZMP ``p``, ground at z = 0),
+    ``m z x'' = m (g + z'') (x - p) - L'_y`` and ``m z y'' = m (g + z'') (y - p_y) + L'_x``:
+    the CoM moves as the pendulum ``x'' = a (x - (p + d))`` about the pivot ``p + d``,
+    ``d = (L'_y, -L'_x) / (m (g + z''))``.
+
+    Args:
+        total_mass_kg, foot_mass_kg: the model's masses (kg).
+        com_m, com_acc_m_s2: (n, 3) the CoM and its acceleration (world).
+        feet_m, feet_acc_m_s2: (n, 2, 3) the feet's masses and their accelerations (world).
+        carried: (n,) the ticks whose ``L'`` the ground carries (in support); elsewhere both
+            are zero (in flight the model's flywheel takes the legs' swing).
+        max_offset_m: ``|d|`` per axis at most this (m): where the vertical force is small
+            (a running support's ends) the ground carries only ``m (g + z'') d`` of the
+            horizontal ``L'``, the rest is the flywheel's.
+
+    Returns:
+        The carried ``L'`` (n, 3; Nm, world; its yaw part whole) and ``d`` (n, 2; m).
+    """
+    m, m_f = float(total_mass_kg), float(foot_mass_kg)
+    com, com_acc = np.asarray(com_m, float), np.asarray(com_acc_m_s2, float)
+    feet, feet_acc = np.asarray(feet_m, float), np.asarray(feet_acc_m_s2, float)
+    m_p = m - 2.0 * m_f
+    pend = (m * com - m_f * feet.sum(axis=1)) / m_p
+    pend_acc = (m * com_acc - m_f * feet_acc.sum(axis=1)) / m_p
+    rate = m_p * np.cross(pend - com, pend_acc)
+    for k in range(feet.shape[1]):
+        rate += m_f * np.cross(feet[:, k] - com, feet_acc[:, k])
+    carried = np.asarray(carried, bool) & (m * (GRAVITY_M_S2 + com_acc[:, 2]) > 0.0)
+    rate[~carried] = 0.0
+    force = np.where(carried, m * (GRAVITY_M_S2 + com_acc[:, 2]), 1.0)
+    pivot = np.clip(np.c_[rate[:, 1], -rate[:, 0]] / force[:, None], -max_offset_m, max_offset_m)
+    rate[:, 1], rate[:, 0] = pivot[:, 0] * force, -pivot[:, 1] * force
+    return rate, pivot

@@ -30,8 +30,9 @@ from functools import cached_property
 import numpy as np
 
 from gait.lipm import GRAVITY_M_S2
+from gait.reduced_models import feet_momentum_pivot
 from gait.running import RunningVerticalMotion
-from gait.trajectories import eval_quintic, lift_bump, quintic_coefficients
+from gait.trajectories import eval_quintic, lift_bump, quintic_coefficients, running_swing
 from gait.variable_gains import (
     CyclicBasis,
     GainSchedule,
@@ -79,6 +80,12 @@ class RunningCycle:
         heel_toe_m: the support's ZMP runs from this far behind the foot to this far ahead.
         zmp_shift_max_m: (x, y) largest boundary shift of the support's ZMP (m).
         dt_s: tick (s).
+        foot_mass_kg: mass lumped at each foot, ``foot_com_height_m`` above its sole (kg, m):
+            the feet's angular momentum rate moves the pivot the CoM turns about in support
+            (:attr:`pivot_offset`); 0: the pendulum alone.
+        swing_height_m, touchdown_speed_m_s: the swing foot's apex height and downward
+            speed at touchdown (:func:`gait.trajectories.running_swing`), the feet's path.
+        max_pivot_offset_m: the pivot's offset bound (m, per axis).
     """
 
     speed_m_s: float
@@ -91,6 +98,11 @@ class RunningCycle:
     zmp_shift_max_m: tuple[float, float] = (0.07, 0.035)
     dt_s: float = 0.001
     g: float = GRAVITY_M_S2
+    foot_mass_kg: float = 0.0
+    foot_com_height_m: float = 0.03
+    swing_height_m: float = 0.05
+    touchdown_speed_m_s: float = 0.2
+    max_pivot_offset_m: float = 0.1
 
     def __post_init__(self):
         for name in ("support_s", "width_m", "touchdown_height_m", "mass_kg", "dt_s"):
@@ -184,9 +196,44 @@ class RunningCycle:
         return c
 
     @cached_property
+    def pivot_offset(self) -> np.ndarray:
+        """(N, 2) the offset of the pivot the CoM moves about from the desired ZMP in each
+        tick of the step (m; :func:`gait.reduced_models.feet_momentum_pivot`), zero in flight
+        and without feet masses. The feet: the support foot at rest; the other one swinging
+        from its lift-off a flight before this touchdown, a stride behind, to its landing at
+        the step's end (:func:`gait.trajectories.running_swing`, its apex mid-swing). The
+        CoM: the cyclic gait's of the pendulum alone, at its touchdown velocity, at the
+        vertical motion's height; its acceleration the pendulum's over the desired ZMP."""
+        n, n_s = self.step_ticks, self.support_ticks
+        if self.foot_mass_kg <= 0.0:
+            return np.zeros((n, 2))
+        t = np.arange(n) * self.dt_s
+        stride, duration = 2.0 * self.step_length_m, self.support_s + 2.0 * self.flight_s
+        lift = np.zeros((3, 3))
+        lift[0, :2] = (self.step_length_m - stride, -self.width_m)
+        feet = np.zeros((n, 2, 3, 3))  # the support foot at rest at the origin
+        feet[:, 1] = running_swing(lift, (self.step_length_m, -self.width_m), duration,
+                                   t + self.flight_s, self.swing_height_m,
+                                   self.touchdown_speed_m_s, 0.5 * duration)
+        start = self._cyclic_start_for(self._zmp_response(self.zmp()))
+        com = np.empty((n, 3))
+        com[:, :2] = start[:, 0] + np.outer(t, start[:, 1])
+        com[:, 2] = self.vertical.height_m(t)
+        com_acc = np.empty_like(com)
+        com_acc[:, 2] = self.vertical.acceleration_m_s2(t)
+        com_acc[:, 2][n_s:] = -self.g
+        stiffness = (self.g + com_acc[:, 2]) / com[:, 2]
+        com_acc[:, :2] = stiffness[:, None] * (com[:, :2] - self.zmp())
+        masses = feet[:, :, 0].copy()
+        masses[..., 2] += self.foot_com_height_m
+        return feet_momentum_pivot(self.mass_kg, self.foot_mass_kg, com, com_acc, masses,
+                                   feet[:, :, 2], t < n_s * self.dt_s - 1e-12,
+                                   self.max_pivot_offset_m)[1]
+
+    @cached_property
     def _free_response(self) -> np.ndarray:
-        """``c`` of the unshifted ZMP (2 states, 2 axes)."""
-        return self._zmp_response(self.zmp())
+        """``c`` of the unshifted ZMP, about the feet's pivot (2 states, 2 axes)."""
+        return self._zmp_response(self.zmp() + self.pivot_offset)
 
     @cached_property
     def _shift_response(self) -> np.ndarray:
@@ -203,8 +250,11 @@ class RunningCycle:
         start again: ``Phi s + c_x = s + (L, 0)``. Sideways (the left foot supporting, the
         next support the right foot ``width`` across) it is the start's mirror image:
         ``Phi s + c_y = -s - (width, 0)``."""
+        return self._cyclic_start_for(self._free_response)
+
+    def _cyclic_start_for(self, c: np.ndarray) -> np.ndarray:
+        """:attr:`cyclic_start` of the ZMP response ``c`` (2 states, 2 axes)."""
         phi = self.basis.phi
-        c = self._free_response
         x = np.linalg.solve(phi - np.eye(2), np.array([self.step_length_m, 0.0]) - c[:, 0])
         # y relative to the next foot (at -width) is the mirror image: y_N + w = -y_0
         y = np.linalg.solve(phi + np.eye(2), np.array([-self.width_m, 0.0]) - c[:, 1])

@@ -35,9 +35,13 @@ rest of the segment is replanned from the pendulum as it is every ``replan_perio
 
 The swing feet land on their points at rest horizontally (a quintic from wherever the foot is)
 and vertically at ``touchdown_speed_m_s`` down, after a profile through the swing's apex at
-mid-swing. The model holds no foot masses: the
-swinging legs' momentum is the flywheel's to take in the controller (the paper's running
-model is the pendulum and the flywheel alone, Sec. VI-C, Fig. 8).
+mid-swing (:func:`gait.trajectories.running_swing`). The model holds the feet's masses
+(Eq. 11's ``M_feet``, ``feet_momentum``): their angular momentum rate about the CoM, which
+the ground carries in support, moves the pivot the CoM turns about away from the ZMP
+(:meth:`RunningPatternGenerator._plan_feet_momentum`; the cyclic gait's the same,
+:attr:`gait.running_cycle.RunningCycle.pivot_offset`), and the reference hands it to the
+controller, whose flywheel then takes only the rest (and, in flight, the legs' whole swing:
+the flywheel of the paper's running model, Sec. VI-C, Fig. 8).
 
 Straight running only (no turning or side-stepping): the steps go along the initial heading.
 Frames: world, z up, ground at z = 0; feet poses are sole centres (x, y, yaw), 0 = left,
@@ -58,11 +62,11 @@ from gait.lipm import GRAVITY_M_S2, natural_frequency
 from gait.params import GaitParams
 from gait.pendulum import pendulum_step, pendulum_transitions
 from gait.planner import InlinePlanner, Job, ProcessPlanner
+from gait.reduced_models import feet_momentum_pivot
 from gait.replan import VirtualMomentReplans
 from gait.running_cycle import RunningCycle
 from gait.step_plan import MoveCommand
-from gait.trajectories import (eval_quintic, quintic_between,
-                               quintic_coefficients)
+from gait.trajectories import eval_quintic, quintic_between, running_swing
 from gait.variable_gains import fixed_gains, gait_variable_gains
 
 __all__ = ["RunCommand", "RunningParams", "RunningPatternGenerator", "WalkHandover"]
@@ -143,6 +147,14 @@ class RunningParams(GaitParams):
         timing_search_step_s: the support durations searched are this far apart (s).
         max_width_m: the landing foot's lateral distance from the support foot stays below
             this (m): no crossed legs (and above ``min_width_m``).
+        feet_momentum: the model holds the feet's masses (``foot_mass_kg``, Eq. 11's
+            ``M_feet``): their angular momentum rate about the CoM is planned, and carried
+            by the ground in support (:meth:`RunningPatternGenerator._plan_feet_momentum`);
+            off: the pendulum alone, the legs' swing left to the controller's flywheel.
+        max_pivot_offset_m: the ground carries the feet's angular momentum rate up to a
+            pivot this far from the ZMP (m, per axis; the rest is the flywheel's): near a
+            running support's ends the vertical force goes to zero, and so does what it can
+            carry.
     """
 
     min_width_m: float = 0.1
@@ -155,6 +167,13 @@ class RunningParams(GaitParams):
     max_force_ratio: float = 3.0
     timing_search_step_s: float = 0.01
     max_width_m: float = 0.35
+    feet_momentum: bool = True
+    max_pivot_offset_m: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not 0 <= 2 * self.foot_mass_kg < self.total_mass_kg:
+            raise ValueError(f"foot_mass_kg={self.foot_mass_kg!r} must be >= 0 and leave mass "
+                             f"for the pendulum of total_mass_kg={self.total_mass_kg!r}")
 
     @property
     def touchdown_height_m(self) -> float:
@@ -224,6 +243,16 @@ class _Segment:
     speed: float = 0.0  # the segment's running speed (m/s)
     support_end: int = 0  # ticks of the shifted support ZMP (set by _begin from the masks)
     gains: tuple | None = None  # ((design, rate), (k_x, k_v)) per tick, when asked for
+    # the feet's angular momentum rate about the CoM (n, 3; Nm, world) and the pivot's offset
+    # from the ZMP it makes the CoM move about (n, 2; m): _plan_feet_momentum
+    feet_momentum_rate: np.ndarray | None = None
+    pivot_offset: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.feet_momentum_rate is None:
+            self.feet_momentum_rate = np.zeros((self.n, 3))
+        if self.pivot_offset is None:
+            self.pivot_offset = np.zeros((self.n, 2))
 
     @property
     def end_tick(self) -> int:
@@ -271,6 +300,7 @@ class RunningPatternGenerator:
                  walk_target=None, planner: InlinePlanner | ProcessPlanner | None = None):
         self.p, self.dt = params, dt_s
         self.m = params.total_mass_kg
+        self._feet_in_model = params.feet_momentum and params.foot_mass_kg > 0.0
         self.h0 = params.com_height_m
         self.omega0 = natural_frequency(self.h0)
         self.feet0 = np.asarray(feet, float).copy()
@@ -377,19 +407,21 @@ class RunningPatternGenerator:
         p = self._zmp_now(i)
         z, zd, zdd = seg.z[i]
         a = (GRAVITY_M_S2 + zdd) / z
+        pivot = p + seg.pivot_offset[i]
         feet = seg.feet[i]
         yaw = self.feet0[:, 2].copy()
         return GaitReference(
             time_s=self.time_s, phase=seg.phase[i], step_index=seg.index,
             com_m=np.array([self.x[0], self.x[1], z]),
             com_vel_m_s=np.array([self.xdot[0], self.xdot[1], zd]),
-            com_acc_m_s2=np.array([*(a * (self.x - p)), zdd]),
+            com_acc_m_s2=np.array([*(a * (self.x - pivot)), zdd]),
             pendulum_m=self.x.copy(), pendulum_vel_m_s=self.xdot.copy(),
             dcm_m=self.x + self.xdot / self.omega0, zmp_m=p,
             feet_pos_m=feet[:, 0].copy(), feet_vel_m_s=feet[:, 1].copy(),
             feet_acc_m_s2=feet[:, 2].copy(), feet_yaw_rad=yaw, feet_yaw_rate_rad_s=np.zeros(2),
             feet_yaw_acc_rad_s2=np.zeros(2), contact=seg.contact[i].copy(),
-            landing_m=seg.landing.copy(), body_yaw_rad=self.yaw0, body_yaw_rate_rad_s=0.0)
+            landing_m=seg.landing.copy(), body_yaw_rad=self.yaw0, body_yaw_rate_rad_s=0.0,
+            angular_momentum_rate_nm=seg.feet_momentum_rate[i].copy())
 
     def stabilizing_gains(self, design: str, rate_rad_s: float) -> tuple[float, float] | None:
         """Eq. 1's gains at this tick (k_x in N, k_v in N s, the controller's sign: ``M_stab =
@@ -440,11 +472,13 @@ class RunningPatternGenerator:
         if seg.support == foot and i < seg.support_end:  # the support came down late
             seg.feet[:, foot, 0, :2] += delta  # the next segment replans its swing from here
             seg.zmp[:seg.support_end] += delta
+            self._plan_feet_momentum(seg, i)
             self._timed("landed", self._solve_boundary, seg, i)
         else:  # down before its planned touchdown (early, in the flight): it stays there
             seg.feet[i:, foot, 0, :2] = position
             seg.feet[i:, foot, 0, 2] = 0.0
             seg.feet[i:, foot, 1:] = 0.0
+            self._plan_feet_momentum(seg, i)
 
     def vertical_force_ratio(self) -> float:
         """The planned vertical ground reaction over the weight at this tick (0 in flight)."""
@@ -460,7 +494,7 @@ class RunningPatternGenerator:
         if force > 0.5 and self._replans.acting(m_virtual_nm, self.tick):
             # x'' = a (x - p) + M / (m z) = a (x - (p - M / (m (g + z''))))
             p = p - np.asarray(m_virtual_nm, float) / (self.m * force)
-        self.x, self.xdot = pendulum_step(self.x, self.xdot, p, seg.A[i])
+        self.x, self.xdot = pendulum_step(self.x, self.xdot, p + seg.pivot_offset[i], seg.A[i])
         self.tick += 1
         if seg.kind != "stand" and self.tick >= seg.end_tick:
             self._timed("step", self._next_segment)
@@ -527,6 +561,7 @@ class RunningPatternGenerator:
         active = np.flatnonzero(np.any(seg.masks != 0.0, axis=1))  # the shifted support
         seg.support_end = int(active[-1]) + 1 if active.size else 0
         self._seg = seg
+        self._plan_feet_momentum(seg, 0)
         self._solve_boundary(seg, 0)
         self._replans.acted = False
 
@@ -575,7 +610,12 @@ class RunningPatternGenerator:
         return dict(speed_m_s=speed, support_s=cmd.support_s, flight_s=cmd.flight_s,
                     width_m=self.p.width_m, touchdown_height_m=self.p.touchdown_height_m,
                     mass_kg=self.m, heel_toe_m=self.p.heel_toe(length),
-                    zmp_shift_max_m=self.p.zmp_shift_max_m, dt_s=self.dt)
+                    zmp_shift_max_m=self.p.zmp_shift_max_m, dt_s=self.dt,
+                    foot_mass_kg=self.p.foot_mass_kg if self._feet_in_model else 0.0,
+                    foot_com_height_m=self.p.foot_com_height_m,
+                    swing_height_m=self.p.swing_height_m,
+                    touchdown_speed_m_s=self.p.touchdown_speed_m_s,
+                    max_pivot_offset_m=self.p.max_pivot_offset_m)
 
     def _run_heights(self, cycle: RunningCycle) -> np.ndarray:
         """(n, 3) height, vertical velocity and acceleration of a running step's ticks (the
@@ -869,7 +909,7 @@ class RunningPatternGenerator:
         in the parameters (one sweep per parameter); with two acting they are solved for the
         whole state (``full_state``), with one for the divergent component."""
         k = seg.params.shape[0]
-        base = self._sweep(seg, i0, seg.zmp[i0:], self.x, self.xdot)
+        base = self._sweep(seg, i0, seg.zmp[i0:] + seg.pivot_offset[i0:], self.x, self.xdot)
         acting = [j for j in range(k) if np.any(seg.masks[i0:, j] != 0.0)]
         cols = {j: self._sweep(seg, i0, np.outer(seg.masks[i0:, j], np.ones(2)), np.zeros(2),
                                np.zeros(2)) for j in acting}
@@ -915,7 +955,8 @@ class RunningPatternGenerator:
             return False
         retimed = self._retimed(seg, i0, best, feet=True)
         for name in ("n", "z", "stiffness", "zmp", "masks", "feet", "contact", "phase", "A", "b",
-                     "products", "support_end", "swing_apex_s"):
+                     "products", "support_end", "swing_apex_s", "feet_momentum_rate",
+                     "pivot_offset"):
             setattr(seg, name, getattr(retimed, name))
         seg.gains = None
         self.landing_changes.append(step_change_record(
@@ -953,7 +994,8 @@ class RunningPatternGenerator:
         suffix[i0:], w[i0:] = self._products(A[i0:], b[i0:])
         trial = replace(seg, n=n, z=z, stiffness=stiffness, zmp=zmp, masks=masks, A=A, b=b,
                         products=(suffix, w), support_end=n_ss, gains=None,
-                        landing=seg.landing.copy(), target=seg.target.copy())
+                        landing=seg.landing.copy(), target=seg.target.copy(),
+                        feet_momentum_rate=None, pivot_offset=None)
         if feet:
             f = self._feet_samples(n)
             f[:i0 + 1] = seg.feet[:i0 + 1]
@@ -967,6 +1009,10 @@ class RunningPatternGenerator:
             trial.feet, trial.contact = f, contact
             trial.phase = ["single"] * n_ss + ["flight"] * n_f
             trial.swing_apex_s = i0 * self.dt + max(apex, 0.0)
+        else:  # the feet's samples as planned, the support's end earlier
+            trial.feet = np.concatenate([seg.feet[:n_ss], seg.feet[end:]])
+            trial.contact = np.concatenate([seg.contact[:n_ss], seg.contact[end:]])
+        self._plan_feet_momentum(trial, i0)
         return trial
 
     def _landing_move(self, seg: _Segment, shift_m: np.ndarray) -> np.ndarray:
@@ -998,6 +1044,7 @@ class RunningPatternGenerator:
         apex = seg.swing_apex_s - i0 * self.dt
         self._swing(seg.feet, swing, i0, seg.n, state, seg.landing[swing], seg.n - i0,
                     apex_s=apex if apex > self.dt else 0.0)
+        self._plan_feet_momentum(seg, i0)
         flight = slice(max(seg.support_end, i0), seg.n)
         if flight.stop > flight.start:  # the flight's ZMP line ends where the foot lands
             start = seg.zmp[flight.start]
@@ -1005,6 +1052,35 @@ class RunningPatternGenerator:
         self.landing_changes.append(step_change_record(
             seg.index, self.time_s, ("left", "right")[swing], moved,
             support_s=seg.support_end * self.dt))
+
+    def _plan_feet_momentum(self, seg: _Segment, i0: int) -> None:
+        """Eq. 11's ``M_feet`` over the segment's ticks from ``i0`` on: the angular momentum
+        rate ``L'`` (Nm, world) of the three-mass model about its CoM (the feet's masses,
+        ``foot_com_height_m`` above their soles, and the pendulum's, the rest, placed so that
+        their CoM is the model's), ``sum m_i (r_i - c) x r_i''``, and the offset of the pivot
+        the CoM then moves about from the ZMP ``p``: with the ground carrying ``L'``,
+        ``m z x'' = m (g + z'') (x - p) - L'_y`` and ``m z y'' = m (g + z'') (y - p_y) + L'_x``,
+        so ``x'' = a (x - (p + d))`` with ``d = (L'_y, -L'_x) / (m (g + z''))``.
+
+        The CoM's path in ``L'`` is taken at its present velocity from tick ``i0`` and its
+        horizontal acceleration as the pendulum's over the unshifted ZMP (the feet's masses
+        dominate ``L'``); in flight nothing carries ``L'`` (the flywheel, the upper body,
+        takes the legs' swing) and both are zero."""
+        if not self._feet_in_model or i0 >= seg.n:
+            return
+        n = seg.n
+        t = np.arange(n - i0) * self.dt
+        com = np.empty((n - i0, 3))
+        com[:, :2] = self.x + np.outer(t, self.xdot)
+        com[:, 2] = seg.z[i0:, 0]
+        com_acc = np.empty_like(com)
+        com_acc[:, :2] = seg.stiffness[i0:, None] * (com[:, :2] - seg.zmp[i0:])
+        com_acc[:, 2] = seg.z[i0:, 2]
+        feet = seg.feet[i0:n, :, 0].copy()
+        feet[..., 2] += self.p.foot_com_height_m
+        seg.feet_momentum_rate[i0:], seg.pivot_offset[i0:] = feet_momentum_pivot(
+            self.m, self.p.foot_mass_kg, com, com_acc, feet, seg.feet[i0:n, :, 2],
+            seg.contact[i0:n].any(axis=1), self.p.max_pivot_offset_m)
 
     def _sweep(self, seg: _Segment, i0: int, zmp: np.ndarray, x0: np.ndarray,
                v0: np.ndarray) -> np.ndarray:
@@ -1076,29 +1152,9 @@ class RunningPatternGenerator:
         velocity, acceleration at tick ``i_from``) to ``landing`` at rest ``n_total`` ticks
         later: a quintic horizontally; vertically a quintic up to the apex at ``apex_s``
         (default: mid-swing) and one down to the ground (none up once past the apex)."""
-        dt, h, v_land = self.dt, self.p.swing_height_m, self.p.touchdown_speed_m_s
-        duration = n_total * dt
-        t = np.arange(i_to + 1 - i_from) * dt
-        i_to += 1
-        horizontal = quintic_coefficients(state[0, :2], state[1, :2], state[2, :2],
-                                          np.asarray(landing, float)[:2], duration)
-        pos, vel, acc = eval_quintic(horizontal, t)
-        feet[i_from:i_to, foot, 0, :2], feet[i_from:i_to, foot, 1, :2] = pos, vel
-        feet[i_from:i_to, foot, 2, :2] = acc
+        duration = n_total * self.dt
+        t = np.arange(i_to + 1 - i_from) * self.dt
         apex = 0.5 * duration if apex_s is None else apex_s
-        z = np.empty((t.size, 3))
-        if apex > dt:
-            up = quintic_between([state[0, 2]], [state[1, 2]], [state[2, 2]], [h], [0.0], [0.0],
-                                 apex)
-            down = quintic_between([h], [0.0], [0.0], [0.0], [-v_land], [0.0], duration - apex)
-            early = t < apex
-            for sel, coeffs, t0 in ((early, up, 0.0), (~early, down, apex)):
-                if sel.any():
-                    zp, zv, za = eval_quintic(coeffs, t[sel] - t0)
-                    z[sel] = np.c_[zp, zv, za]
-        else:
-            down = quintic_between([state[0, 2]], [state[1, 2]], [state[2, 2]], [0.0],
-                                   [-v_land], [0.0], duration)
-            zp, zv, za = eval_quintic(down, t)
-            z[:] = np.c_[zp, zv, za]
-        feet[i_from:i_to, foot, :, 2] = z
+        feet[i_from:i_to + 1, foot] = running_swing(
+            state, landing, duration, t, self.p.swing_height_m, self.p.touchdown_speed_m_s,
+            apex if apex > self.dt else 0.0)

@@ -13,7 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["eval_quintic", "heel_toe_travel", "lift_bump", "quintic", "quintic_between",
-           "quintic_coefficients", "swing_foot", "zmp_double_support", "zmp_single_support"]
+           "quintic_coefficients", "running_swing", "swing_foot", "zmp_double_support",
+           "zmp_single_support"]
 
 
 def heel_toe_travel(length_m: float, heel_toe_m: float, full_length_m: float) -> float:
@@ -138,3 +139,37 @@ def lift_bump(height_m: float, duration_s: float, t_s: np.ndarray
     vel = 64.0 * height_m * 3.0 * s**2 * u**2 * (u - s) / duration_s
     acc = 64.0 * height_m * 6.0 * s * u * (u * u - 3.0 * s * u + s * s) / duration_s**2
     return pos, vel, acc
+
+
+def running_swing(state: np.ndarray, landing_xy: np.ndarray, duration_s: float, t_s: np.ndarray,
+                  height_m: float, touchdown_speed_m_s: float, apex_s: float) -> np.ndarray:
+    """A running swing foot at times ``t_s`` (from 0 to ``duration_s``): (n, 3, 3) position,
+    velocity and acceleration (world, m, m/s, m/s^2), from ``state`` (3, 3: the same, at
+    time 0) to ``landing_xy`` at ``duration_s``: a quintic horizontally, landing at rest;
+    vertically a quintic up to ``height_m`` at rest at ``apex_s`` and one down to the ground
+    at ``touchdown_speed_m_s`` downward (none up when ``apex_s`` is not after time 0)."""
+    state = np.asarray(state, float)
+    t = np.asarray(t_s, float)
+    out = np.empty((t.size, 3, 3))
+    horizontal = quintic_coefficients(state[0, :2], state[1, :2], state[2, :2],
+                                      np.asarray(landing_xy, float)[:2], duration_s)
+    pos, vel, acc = eval_quintic(horizontal, t)
+    out[:, 0, :2], out[:, 1, :2], out[:, 2, :2] = pos, vel, acc
+    z = np.empty((t.size, 3))
+    if apex_s > 0.0:
+        up = quintic_between([state[0, 2]], [state[1, 2]], [state[2, 2]], [height_m], [0.0],
+                             [0.0], apex_s)
+        down = quintic_between([height_m], [0.0], [0.0], [0.0], [-touchdown_speed_m_s], [0.0],
+                               duration_s - apex_s)
+        early = t < apex_s
+        for sel, coeffs, t0 in ((early, up, 0.0), (~early, down, apex_s)):
+            if sel.any():
+                zp, zv, za = eval_quintic(coeffs, t[sel] - t0)
+                z[sel] = np.c_[zp, zv, za]
+    else:
+        down = quintic_between([state[0, 2]], [state[1, 2]], [state[2, 2]], [0.0],
+                               [-touchdown_speed_m_s], [0.0], duration_s)
+        zp, zv, za = eval_quintic(down, t)
+        z[:] = np.c_[zp, zv, za]
+    out[:, :, 2] = z
+    return out

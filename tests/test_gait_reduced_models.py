@@ -6,6 +6,7 @@ import pytest
 
 from gait.reduced_models import (
     angular_momentum_rate_point_masses,
+    feet_momentum_pivot,
     pendulum_zmp,
     zmp_lipm,
     zmp_pendulum_flywheel,
@@ -93,3 +94,56 @@ def test_angular_momentum_rate_is_the_derivative_of_the_momentum_about_the_com(s
     numeric = (momentum(t + h) - momentum(t - h)) / (2 * h)
     np.testing.assert_allclose(angular_momentum_rate_point_masses(m, pos, acc), numeric,
                                rtol=1e-6, atol=1e-6)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_feet_pivot_is_where_the_three_masses_zmp_goes(seed):
+    """feet_momentum_pivot: its rate is the three masses' angular momentum rate about their
+    CoM (angular_momentum_rate_point_masses), and a CoM that moves about the pivot,
+    x'' = a (x - (p + d)), puts the three masses' Newton-Euler ZMP on p."""
+    rng = np.random.default_rng(seed)
+    m, m_f, n = 50.0, 2.6, 6
+    com = np.c_[rng.uniform(-0.2, 0.2, (n, 2)), rng.uniform(0.6, 0.8, n)]
+    com_acc_z = rng.uniform(-5.0, 15.0, n)
+    feet = np.c_[rng.uniform(-0.4, 0.4, (n, 2, 2)), rng.uniform(0.0, 0.15, (n, 2, 1))]
+    feet_acc = rng.normal(scale=20.0, size=(n, 2, 3))
+    p = rng.uniform(-0.1, 0.1, (n, 2))
+    a = (G + com_acc_z) / com[:, 2]
+    # the CoM's horizontal acceleration depends on d, d on it (through the pendulum mass):
+    # iterate to the fixed point, which the model's own d must reproduce
+    com_acc = np.c_[np.zeros((n, 2)), com_acc_z]
+    for _ in range(60):
+        rate, d = feet_momentum_pivot(m, m_f, com, com_acc, feet, feet_acc, np.ones(n, bool))
+        com_acc[:, :2] = a[:, None] * (com[:, :2] - p - d)
+    for k in range(n):
+        pend = (m * com[k] - m_f * feet[k].sum(axis=0)) / (m - 2 * m_f)
+        pend_acc = (m * com_acc[k] - m_f * feet_acc[k].sum(axis=0)) / (m - 2 * m_f)
+        masses, pos = [m - 2 * m_f, m_f, m_f], np.vstack([pend, feet[k]])
+        acc = np.vstack([pend_acc, feet_acc[k]])
+        np.testing.assert_allclose(rate[k], angular_momentum_rate_point_masses(
+            np.array(masses), pos, acc), atol=1e-9)
+        np.testing.assert_allclose(zmp_point_masses(np.array(masses), pos, acc), p[k],
+                                   atol=1e-9)
+
+
+def test_feet_pivot_is_bounded_and_zero_off_the_ground():
+    """Where the ground does not carry the rate (flight), the rate and the pivot are zero;
+    the pivot is clipped to its bound and the rate carried is what the clipped pivot
+    carries, m (g + z'') d."""
+    m, m_f = 50.0, 2.6
+    com = np.array([[0.0, 0.0, 0.7]] * 3)
+    com_acc = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -9.0], [0.0, 0.0, 0.0]])
+    feet = np.array([[[0.3, 0.08, 0.0], [-0.3, -0.08, 0.05]]] * 3)
+    feet_acc = np.array([[[0.0, 0.0, 0.0], [40.0, 0.0, 10.0]]] * 3)
+    rate, d = feet_momentum_pivot(m, m_f, com, com_acc, feet, feet_acc,
+                                  np.array([True, True, False]), max_offset_m=0.05)
+    np.testing.assert_array_equal(rate[2], 0.0)
+    np.testing.assert_array_equal(d[2], 0.0)
+    assert np.all(np.abs(d) <= 0.05 + 1e-15)
+    assert abs(d[1, 0]) == pytest.approx(0.05)  # 0.81 m/s^2 of support: clipped
+    for k in range(2):
+        force = m * (G + com_acc[k, 2])
+        assert rate[k, 1] == pytest.approx(d[k, 0] * force)
+        assert rate[k, 0] == pytest.approx(-d[k, 1] * force)
+    zero, _ = feet_momentum_pivot(m, 0.0, com, com_acc, feet, feet_acc, np.ones(3, bool))
+    np.testing.assert_allclose(zero, 0.0, atol=1e-12)

@@ -81,6 +81,27 @@ def test_the_cyclic_gait_is_periodic(speed_kmh):
     np.testing.assert_allclose(continuous, end, atol=2e-4)
 
 
+@pytest.mark.parametrize("speed_kmh", [3.0, 10.0])
+def test_the_cycle_with_the_feet_masses_is_periodic_about_their_pivot(speed_kmh):
+    """With the feet's masses the CoM moves about the pivot, ZMP plus the feet's offset
+    (zero in flight, within its bound, nonzero in support): from the cyclic start an RK4
+    integration about it ends one stride ahead, forward, and mirrored, sideways; the same
+    cycle without them has no offset and another start."""
+    args = dict(speed_m_s=speed_kmh / 3.6, support_s=0.26, flight_s=0.1, width_m=0.16,
+                touchdown_height_m=0.70, mass_kg=49.9)
+    cycle = RunningCycle(**args, foot_mass_kg=2.6, foot_com_height_m=0.0)
+    pivot, n_s = cycle.pivot_offset, cycle.support_ticks
+    np.testing.assert_array_equal(pivot[n_s:], 0.0)
+    assert np.all(np.abs(pivot) <= cycle.max_pivot_offset_m) and np.abs(pivot[:n_s, 0]).max() > 0.01
+    start = cycle.cyclic_start
+    end = _rk4_step(cycle, start, cycle.zmp() + pivot, _held_stiffness(cycle))
+    np.testing.assert_allclose(end[0], start[0] + (cycle.step_length_m, 0.0), atol=1e-6)
+    np.testing.assert_allclose(end[1], -start[1] - (cycle.width_m, 0.0), atol=1e-6)
+    alone = RunningCycle(**args)
+    np.testing.assert_array_equal(alone.pivot_offset, 0.0)
+    assert np.abs(alone.cyclic_start - start).max() > 1e-3
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_a_perturbed_start_returns_to_the_cycle_within_two_steps(seed):
     rng = np.random.default_rng(seed)

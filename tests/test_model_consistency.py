@@ -72,3 +72,29 @@ def test_one_loader_builds_both_models_from_one_file(spec):
     assert loaded.mujoco.nv == loaded.pinocchio.nv
     assert loaded.state_map.joint_names == loaded.pinocchio.joint_names
     assert float(np.sum(loaded.mujoco.body_mass)) == pytest.approx(loaded.pinocchio.mass_kg)
+
+
+def test_swing_leg_momentum_mass_swings_as_the_leg(robot):
+    """The running model's foot mass: a hip pitch rate alone (the rest of the robot still)
+    gives the whole body an angular momentum about its CoM (Pinocchio's centroidal
+    momentum) that the mass at the sole, moving as the sole does, matches."""
+    model, data = robot.model, robot.model.createData()
+    q0 = robot.nominal_configuration()
+    mass = robot.swing_leg_momentum_mass(q0)
+    hip = model.getJointId(robot.spec.feet[0].pitch_joints[0])
+    v = np.zeros(model.nv)
+    v[model.joints[hip].idx_v] = 1.0
+    pin.computeCentroidalMomentum(model, data, q0, v)
+    momentum = data.hg.angular.copy()
+    com = pin.centerOfMass(model, data, q0)
+    pin.forwardKinematics(model, data, q0, v)
+    pin.updateFramePlacements(model, data)
+    sole_id = robot.feet[0].sole_center
+    sole_vel = pin.getFrameVelocity(model, data, sole_id, pin.LOCAL_WORLD_ALIGNED).linear
+    lumped = mass * np.cross(data.oMf[sole_id].translation - com, sole_vel)
+    axis = data.oMi[hip].rotation[:, 1]
+    assert axis @ lumped == pytest.approx(axis @ momentum, rel=1e-6)
+    legs = sum(model.inertias[j].mass for j in range(hip, model.njoints)
+               if hip in model.supports[j])
+    walking, _ = robot.swing_leg_mass(q0)
+    assert 0.0 < mass < legs and mass != pytest.approx(walking, rel=0.05)

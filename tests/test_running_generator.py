@@ -88,6 +88,33 @@ def test_the_gait_settles_on_its_cycle(in_place):
     assert 0.01 < y.max() < 0.08 and -0.08 < y.min() < -0.01
 
 
+def test_with_the_feet_masses_a_run_settles_on_its_cycle_about_their_pivot():
+    """Running at 2 m/s with the feet's masses in the model (Eq. 11's M_feet): the CoM's
+    state at each left touchdown, relative to the foot, repeats (to 1e-5) without a landing
+    change (the cyclic target and the segments agree about the pivot); the reference
+    hands the controller the feet's angular momentum rate in support, none in flight, and a
+    CoM acceleration about the pivot, a (x - (p + d)), not the ZMP."""
+    gen = _generator(foot_mass_kg=2.6, foot_com_height_m=0.0, max_length_m=1.0)
+    gen.start(RunCommand(2.0, 0.36, 0.08))
+    rows = _record(gen, 12000)
+    states = []
+    for k in _touchdowns(rows, 0)[-4:]:
+        ref, _, x, xdot = rows[k]
+        states.append(np.r_[x - ref.feet_pos_m[0, :2], xdot])
+    np.testing.assert_allclose(np.diff(states, axis=0), 0.0, atol=1e-5)
+    assert gen.landing_changes == []
+    rates = np.array([r[0].angular_momentum_rate_nm for r in rows[3000:]])
+    flight = np.array([r[0].phase == "flight" for r in rows[3000:]])
+    np.testing.assert_array_equal(rates[flight], 0.0)
+    assert np.abs(rates[~flight, 1]).max() > 20.0  # the swing leg's, about y
+    ref = next(r[0] for r in rows[5000:] if r[0].phase == "single"
+               and r[0].com_acc_m_s2[2] > 0.0 and abs(r[0].angular_momentum_rate_nm[1]) > 5.0)
+    a = (GRAVITY_M_S2 + ref.com_acc_m_s2[2]) / ref.com_m[2]
+    pivot = ref.zmp_m + ref.angular_momentum_rate_nm[[1, 0]] * (1.0, -1.0) / (
+        MASS * (GRAVITY_M_S2 + ref.com_acc_m_s2[2]))
+    np.testing.assert_allclose(ref.com_acc_m_s2[:2], a * (ref.com_m[:2] - pivot), atol=1e-9)
+
+
 def test_a_perturbed_run_returns_to_its_cycle():
     """A virtual moment for 100 ms (a push of the model, Sec. VI-B) displaces the pendulum;
     the replans hold its divergent component on the cycle, so at each touchdown after it the

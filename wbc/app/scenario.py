@@ -55,10 +55,11 @@ force_n" = 27.0``) applied when the scenario runs on that robot, before any ``--
 scenario's pushes and criteria scale to a robot other than the one it was written for."""
 
 
-_PATTERN_KEYS = (set(PatternParams.__dataclass_fields__) - {
-    "total_mass_kg", "foot_mass_kg", "com_height_m", "width_m", "limits"}) | set(
-    StepLimits.__dataclass_fields__) | (set(RunningParams.__dataclass_fields__) - {
-        "total_mass_kg", "com_height_m", "width_m", "max_length_m"})
+_ROBOT_FACTS = {"total_mass_kg", "foot_mass_kg", "foot_com_height_m", "com_height_m",
+                "width_m"}
+_PATTERN_KEYS = (set(PatternParams.__dataclass_fields__) - _ROBOT_FACTS - {"limits"}) | set(
+    StepLimits.__dataclass_fields__) | (set(RunningParams.__dataclass_fields__) - _ROBOT_FACTS
+                                        - {"max_length_m"})
 
 SCHEDULE_KEYS = ("speed_kmh", "lateral_kmh", "turn_deg_s", "step_s", "double_support_s",
                  "start_s", "stop_s", "first_swing", "min_knee_deg", "mode", "flight_s",

@@ -171,6 +171,38 @@ class RobotModel:
             moment += share * model.inertias[j].mass * (com_z - sole_z)
         return mass, moment / mass
 
+    def swing_leg_momentum_mass(self, q: np.ndarray) -> float:
+        """The mass at the left sole whose angular momentum about the whole body's CoM
+        equals the left leg's when the leg swings about its hip pitch axis (kg), at
+        configuration ``q``: the running model's foot mass (its angular momentum rate is
+        what the ground carries in support, :func:`gait.reduced_models.feet_momentum_pivot`).
+
+        For a unit hip pitch rate each body below the hip moves at ``w x (r_i - r_hip)`` and
+        turns at ``w``; the leg's momentum about the CoM ``c``, ``sum R I_i R' w + m_i (r_i -
+        c) x v_i``, over the sole point's per kilogram. It is larger than
+        :meth:`swing_leg_mass` makes of the leg (which matches its linear momentum): the
+        thigh's and shank's own inertia turn with the swing.
+        """
+        model, data = self.model, self.model.createData()
+        pin.framesForwardKinematics(model, data, q)
+        com = pin.centerOfMass(model, data, q)
+        foot = self.spec.feet[0]
+        hip_joint = model.getJointId(foot.pitch_joints[0])
+        hip = data.oMi[hip_joint]
+        axis = hip.rotation[:, 1]  # the hip pitch joint's axis (its frame's y), world
+        momentum = 0.0
+        for j in range(hip_joint, model.njoints):
+            if hip_joint not in model.supports[j]:
+                continue
+            inertia, place = model.inertias[j], data.oMi[j]
+            r = place.act(inertia.lever)
+            v = np.cross(axis, r - hip.translation)
+            spin = place.rotation @ inertia.inertia @ place.rotation.T @ axis
+            momentum += axis @ (spin + inertia.mass * np.cross(r - com, v))
+        sole = data.oMf[self.feet[0].sole_center].translation
+        per_kg = axis @ np.cross(sole - com, np.cross(axis, sole - hip.translation))
+        return float(momentum / per_kg)
+
     def joint_vector(self, values_by_name: dict[str, float]) -> np.ndarray:
         """Actuated-joint vector (``q[7:]`` order) from a dict by joint name."""
         return np.array([values_by_name[j] for j in self.joint_names])
