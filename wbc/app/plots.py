@@ -363,12 +363,44 @@ def balance_figure(log: dict[str, np.ndarray], summary: dict[str, Any]) -> Figur
 
 # --- running.png (Fig. 15) ----------------------------------------------------------------------
 
+def _plot_flywheel_moments(ax: Axes, log: dict[str, np.ndarray]) -> None:
+    """Fig. 15's moment into the flywheel (Nm): what the split puts into it, model ZMP
+    control's share and the return to upright (``m_wheel_ref``, dashed), and what the QP
+    realized, the robot's angular momentum rate beyond the gait model's (``M_wheel``)."""
+    t = log["time_s"]
+    _xy(ax, t, log["m_wheel"], "M_wheel", lw=0.9)
+    if "m_wheel_ref" in log:
+        _xy(ax, t, log["m_wheel_ref"], "M_wheel,ref", ls="--", lw=1.4)
+    _finish(ax, "flywheel\nmoment (Nm)")
+
+
+def _plot_vertical_force(ax: Axes, log: dict[str, np.ndarray]) -> None:
+    """The feet's vertical force over the weight (the first 0.3 s, standing, give it)."""
+    fz = log["contact_force_world"][:, :, 2].sum(axis=1)
+    dt = float(np.median(np.diff(log["time_s"])))
+    weight = float(np.median(fz[:max(round(0.3 / dt), 1)]))
+    ax.plot(log["time_s"], fz / weight, color="k", lw=0.9, label=r"$F_z$ / weight")
+    _finish(ax, "vertical\nforce (bw)", legend=False)
+
+
+def _plot_speed(ax: Axes, log: dict[str, np.ndarray]) -> None:
+    """The true CoM's forward speed (km/h)."""
+    ax.plot(log["time_s"], 3.6 * log["com_vel_world"][:, 0], color="k", lw=0.9,
+            label="CoM forward")
+    _finish(ax, "speed\n(km/h)", legend=False)
+
+
 def running_figure(log: dict[str, np.ndarray], summary: dict[str, Any]) -> Figure:
     """Fig. 15's traces of a run with flight phases, over time (s): the upper body's
-    inclination error against upright (deg; true and estimated), the flywheel angle (deg,
-    the upper body's pitch and minus its roll) and the flywheel moment from model ZMP
-    control (Nm); the measured flights (:func:`wbc.app.summary.measured_flights`) shaded."""
-    rows = (_plot_inclination, _plot_flywheel_angle, _plot_wheel_moment)  # Fig. 15's rows
+    inclination error against upright, the desired one (deg; true and estimated), the
+    flywheel angle (deg, the upper body's pitch and minus its roll) and the moment into the
+    flywheel (Nm, :func:`_plot_flywheel_moments`), and under them the vertical force (body
+    weights) and the forward speed (km/h); the measured flights
+    (:func:`wbc.app.summary.measured_flights`) shaded."""
+    rows = (_plot_inclination, _plot_flywheel_angle, _plot_flywheel_moments,
+            _plot_vertical_force)
+    if "com_vel_world" in log:
+        rows += (_plot_speed,)
     fig = Figure(figsize=(11, 1.6 * len(rows) + 1.2), dpi=DPI, layout="constrained")
     axes = fig.subplots(len(rows), 1, sharex=True, squeeze=False)[:, 0]
     for ax, row in zip(axes, rows):

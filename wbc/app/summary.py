@@ -184,10 +184,13 @@ def running_statistics(log: dict[str, np.ndarray], params: dict[str, Any]) -> di
     ``steps_without_flight`` those without; the supports are the stretches between two
     flights. The inclination
     error is the upper body's inclination (true: the simulator's; estimated: the
-    controller's tilt) against upright, the desired one, over the running ticks (from the
-    first planned flight's support to the last flight's landing); the flywheel angle is the
-    upper body's pitch. Forces in body weights; ``speed_kmh_max`` the largest forward speed
-    of the true CoM averaged over one step."""
+    controller's tilt) against upright, the desired one (the gaits plan the upper body
+    upright: its error and its deviation from upright are one), over the running ticks (from
+    the first planned flight's support to the last flight's landing), and ``..._at_speed``
+    over the ticks whose one-step mean speed is within 5 % of the top speed (a run forward:
+    without the launch, the speed changes and the walk-on); the flywheel angle is the upper
+    body's pitch. Forces in body weights; ``speed_kmh_max`` the largest forward speed of the
+    true CoM averaged over one step."""
     time_s = log["time_s"]
     dt = float(np.median(np.diff(time_s))) if time_s.size > 1 else 0.0
     fz = log["contact_force_world"][:, :, 2]
@@ -223,8 +226,12 @@ def running_statistics(log: dict[str, np.ndarray], params: dict[str, Any]) -> di
     step = max(round(float(params.get("gait.step_s", 0.36)) / dt), 1)
     com_x = log["com_world"][rows, 0]
     if com_x.size > step:
-        out["speed_kmh_max"] = float(np.max(np.abs(com_x[step:] - com_x[:-step])) / (step * dt)
-                                     * 3.6)
+        speed = np.abs(com_x[step:] - com_x[:-step]) / (step * dt) * 3.6  # one step's mean
+        out["speed_kmh_max"] = float(np.max(speed))
+        if out["speed_kmh_max"] > 1.0:  # running forward: the ticks at speed
+            at_speed = incl_true[step // 2:step // 2 + speed.size][speed >= 0.95 * speed.max()]
+            out["inclination_error_deg_max_at_speed"] = float(np.max(at_speed))
+            out["inclination_error_deg_rms_at_speed"] = float(np.sqrt(np.mean(at_speed**2)))
     out["gains"] = str(params.get("stabilizer.gains", "critical"))
     return out
 
@@ -426,8 +433,11 @@ def running_lines(summary: dict) -> list[str]:
             f"{r['flight_s_min'] * 1e3:.0f} ms shortest, {r['flight_s_mean'] * 1e3:.0f} ms mean; "
             f"top speed {r.get('speed_kmh_max', math.nan):.2f} km/h; peak vertical force "
             f"{r['peak_vertical_force_bw']:.2f} x weight")
+    at_speed = (f" (at speed {r['inclination_error_deg_max_at_speed']:.1f} max, "
+                f"{r['inclination_error_deg_rms_at_speed']:.1f} rms)"
+                if "inclination_error_deg_max_at_speed" in r else "")
     incline = (f"inclination {r['inclination_error_deg_max']:.1f} deg max, "
-               f"{r['inclination_error_deg_rms']:.1f} deg rms; gains {r['gains']}; "
+               f"{r['inclination_error_deg_rms']:.1f} deg rms{at_speed}; gains {r['gains']}; "
                f"{len(r.get('landing_changes', []))} landing changes")
     return [line, incline]
 

@@ -38,7 +38,9 @@ class TickReport:
     """One tick of :class:`~wbc.control.controller.BalanceController`.
 
     The split (Sec. IV-VI): ``m_stab`` (Eq. 1), ``m_cmpl``, ``m_pend``, ``m_wheel`` (the QP's,
-    NaN on a failed tick), ``m_model_zmp = m_stab - m_cmpl`` (Eq. 2), the polygon's
+    NaN on a failed tick: the robot's angular momentum rate beyond the gait model's),
+    ``m_wheel_ref`` (the moment the split puts into the flywheel: model ZMP control's share
+    and the return to upright, Eq. 11-12), ``m_model_zmp = m_stab - m_cmpl`` (Eq. 2), the polygon's
     prediction of it ``m_model_zmp_predicted``, the pendulum's own stabilization
     ``m_pend_stab`` (Eq. 5), the measured ground moment about the desired ZMP ``m_act`` and
     the Sec. V correction ``cmpl_feedback``, the split's planned bounds on ``m_cmpl``
@@ -57,6 +59,7 @@ class TickReport:
     m_cmpl: np.ndarray
     m_pend: np.ndarray
     m_wheel: np.ndarray
+    m_wheel_ref: np.ndarray
     m_model_zmp: np.ndarray
     m_model_zmp_predicted: np.ndarray
     m_pend_stab: np.ndarray
@@ -128,7 +131,7 @@ def tick_report(ctrl: BalanceController, est, ref: GaitReference, split: TickSpl
     t = clock
     return TickReport(
         m_stab=plan.m_stab, m_cmpl=m_cmpl, m_pend=nan2 if failed else solution.m_pend.copy(),
-        m_wheel=nan2 if failed else solution.m_wheel.copy(),
+        m_wheel=nan2 if failed else solution.m_wheel.copy(), m_wheel_ref=plan.wheel_ref,
         m_model_zmp=plan.m_stab - m_cmpl, m_model_zmp_predicted=plan.predicted,
         m_pend_stab=plan.m_pend_stab, m_act=split.m_act,
         cmpl_feedback=ctrl.split.cmpl_feedback, cmpl_lower=plan.cmpl_lower,
