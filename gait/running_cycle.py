@@ -102,7 +102,7 @@ class RunningCycle:
     foot_com_height_m: float = 0.03
     swing_height_m: float = 0.05
     touchdown_speed_m_s: float = 0.2
-    max_pivot_offset_m: float = 0.1
+    max_pivot_offset_m: float = 0.2
 
     def __post_init__(self):
         for name in ("support_s", "width_m", "touchdown_height_m", "mass_kg", "dt_s"):

@@ -62,14 +62,18 @@ from gait.lipm import GRAVITY_M_S2, natural_frequency
 from gait.params import GaitParams
 from gait.pendulum import pendulum_step, pendulum_transitions
 from gait.planner import InlinePlanner, Job, ProcessPlanner
-from gait.reduced_models import feet_momentum_pivot
+from gait.reduced_models import angular_momentum_rate_point_masses, feet_momentum_pivot
 from gait.replan import VirtualMomentReplans
 from gait.running_cycle import RunningCycle
 from gait.step_plan import MoveCommand
 from gait.trajectories import eval_quintic, quintic_between, running_swing
 from gait.variable_gains import fixed_gains, gait_variable_gains
 
-__all__ = ["RunCommand", "RunningParams", "RunningPatternGenerator", "WalkHandover"]
+__all__ = ["FLYWHEEL_DRIVES", "RunCommand", "RunningParams", "RunningPatternGenerator",
+           "WalkHandover"]
+
+FLYWHEEL_DRIVES = ("off", "flight", "always")
+"""When the running model's flywheel turns (:attr:`RunningParams.flywheel`)."""
 
 
 @dataclass(frozen=True)
@@ -154,7 +158,22 @@ class RunningParams(GaitParams):
         max_pivot_offset_m: the ground carries the feet's angular momentum rate up to a
             pivot this far from the ZMP (m, per axis; the rest is the flywheel's): near a
             running support's ends the vertical force goes to zero, and so does what it can
-            carry.
+            carry. 0.2 m measured: with 0.1 m and the flywheel ``always`` the 120 N side push
+            at 6 km/h fell (the flywheel turned 5 deg back).
+        flywheel: the model's flywheel, the reference's desired upper-body tilt (Sec. VI-C,
+            Fig. 8): it turns against the feet's angular momentum rate the ground does not
+            carry: in flight all of it (in the air the momentum is conserved, so the upper
+            body must take the legs' swing: "the flywheel accelerates around the flight
+            phases", Fig. 15) and in support what the pivot's bound leaves, where the
+            vertical force is small (``always``, the paper's first rule of Sec. VI-C); in
+            flight only (``flight``); or not at all (``off``: the upper body planned
+            upright). Measured in docs/results.md (running): ``always`` holds the upper body
+            best at 4.5-6 km/h.
+        flywheel_inertia_kgm2: the upper body's inertia about world x and y (kg m^2, a
+            robot fact: :meth:`wbc.control.robot_model.RobotModel.upper_body_inertia`; an
+            axis without it has no flywheel).
+        flywheel_return_rad_s: the flywheel's return to upright, critically damped at this
+            rate (rad/s).
     """
 
     min_width_m: float = 0.1
@@ -168,12 +187,18 @@ class RunningParams(GaitParams):
     timing_search_step_s: float = 0.01
     max_width_m: float = 0.35
     feet_momentum: bool = True
-    max_pivot_offset_m: float = 0.1
+    max_pivot_offset_m: float = 0.2
+    flywheel: str = "always"
+    flywheel_inertia_kgm2: tuple[float, float] = (0.0, 0.0)
+    flywheel_return_rad_s: float = 20.0
 
     def __post_init__(self) -> None:
         if not 0 <= 2 * self.foot_mass_kg < self.total_mass_kg:
             raise ValueError(f"foot_mass_kg={self.foot_mass_kg!r} must be >= 0 and leave mass "
                              f"for the pendulum of total_mass_kg={self.total_mass_kg!r}")
+        if self.flywheel not in FLYWHEEL_DRIVES:
+            raise ValueError(f"flywheel must be one of {list(FLYWHEEL_DRIVES)}, got "
+                             f"{self.flywheel!r}")
 
     @property
     def touchdown_height_m(self) -> float:
@@ -301,6 +326,11 @@ class RunningPatternGenerator:
         self.p, self.dt = params, dt_s
         self.m = params.total_mass_kg
         self._feet_in_model = params.feet_momentum and params.foot_mass_kg > 0.0
+        self._flywheel_on = (params.flywheel != "off" and self._feet_in_model
+                             and max(params.flywheel_inertia_kgm2) > 0.0)
+        # the model's flywheel, the upper body's desired tilt (about world x, y): angle (rad),
+        # rate (rad/s), acceleration (rad/s^2)
+        self.wheel = np.zeros((3, 2))
         self.h0 = params.com_height_m
         self.omega0 = natural_frequency(self.h0)
         self.feet0 = np.asarray(feet, float).copy()
@@ -421,7 +451,10 @@ class RunningPatternGenerator:
             feet_acc_m_s2=feet[:, 2].copy(), feet_yaw_rad=yaw, feet_yaw_rate_rad_s=np.zeros(2),
             feet_yaw_acc_rad_s2=np.zeros(2), contact=seg.contact[i].copy(),
             landing_m=seg.landing.copy(), body_yaw_rad=self.yaw0, body_yaw_rate_rad_s=0.0,
-            angular_momentum_rate_nm=seg.feet_momentum_rate[i].copy())
+            angular_momentum_rate_nm=seg.feet_momentum_rate[i].copy(),
+            upper_body_tilt_rad=self.wheel[0].copy(),
+            upper_body_tilt_rate_rad_s=self.wheel[1].copy(),
+            upper_body_tilt_acc_rad_s2=self.wheel[2].copy())
 
     def stabilizing_gains(self, design: str, rate_rad_s: float) -> tuple[float, float] | None:
         """Eq. 1's gains at this tick (k_x in N, k_v in N s, the controller's sign: ``M_stab =
@@ -494,6 +527,10 @@ class RunningPatternGenerator:
         if force > 0.5 and self._replans.acting(m_virtual_nm, self.tick):
             # x'' = a (x - p) + M / (m z) = a (x - (p - M / (m (g + z''))))
             p = p - np.asarray(m_virtual_nm, float) / (self.m * force)
+        if self._flywheel_on:
+            driven = self.p.flywheel == "always" or not seg.contact[i].any()
+            self._turn_flywheel(self._feet_rate_now(seg, i, p + seg.pivot_offset[i])
+                                - seg.feet_momentum_rate[i, :2] if driven else np.zeros(2))
         self.x, self.xdot = pendulum_step(self.x, self.xdot, p + seg.pivot_offset[i], seg.A[i])
         self.tick += 1
         if seg.kind != "stand" and self.tick >= seg.end_tick:
@@ -1052,6 +1089,44 @@ class RunningPatternGenerator:
         self.landing_changes.append(step_change_record(
             seg.index, self.time_s, ("left", "right")[swing], moved,
             support_s=seg.support_end * self.dt))
+
+    def _feet_rate_now(self, seg: _Segment, i: int, pivot: np.ndarray) -> np.ndarray:
+        """The three-mass model's angular momentum rate about its CoM at tick ``i`` of
+        ``seg`` (Nm, world x and y), from the pendulum as it is and the feet as planned,
+        the CoM moving about ``pivot`` (ballistic in flight)."""
+        if not self._feet_in_model:
+            return np.zeros(2)
+        z, _, zdd = seg.z[i]
+        a = seg.stiffness[i]
+        m_f, m_p = self.p.foot_mass_kg, self.m - 2.0 * self.p.foot_mass_kg
+        com = (float(self.x[0]), float(self.x[1]), float(z))
+        com_acc = (a * (self.x[0] - pivot[0]), a * (self.x[1] - pivot[1]), float(zdd))
+        feet = seg.feet[i, :, 0].tolist()
+        feet_acc = seg.feet[i, :, 2].tolist()
+        lift = self.p.foot_com_height_m
+        masses = [(f[0], f[1], f[2] + lift) for f in feet]
+        pend = tuple((self.m * c - m_f * (masses[0][k] + masses[1][k])) / m_p
+                     for k, c in enumerate(com))
+        pend_acc = tuple((self.m * c - m_f * (feet_acc[0][k] + feet_acc[1][k])) / m_p
+                         for k, c in enumerate(com_acc))
+        rate = angular_momentum_rate_point_masses(
+            (m_p, m_f, m_f), (pend, *masses), (pend_acc, *[tuple(f) for f in feet_acc]))
+        return rate[:2]
+
+    def _turn_flywheel(self, moment_nm: np.ndarray) -> None:
+        """One tick of the model's flywheel (Sec. VI-C, Fig. 8): the upper body turns against
+        the feet's angular momentum rate the ground does not carry, ``moment_nm`` (Nm, world
+        x and y), so that the model's momentum about its CoM changes by what the ground
+        carries alone, and returns to upright critically damped at
+        ``flywheel_return_rad_s``; semi-implicit Euler."""
+        inertia = self.p.flywheel_inertia_kgm2
+        w = self.p.flywheel_return_rad_s
+        angle, rate, acc = self.wheel
+        for k in range(2):  # an axis without inertia has no flywheel
+            acc[k] = -moment_nm[k] / inertia[k] if inertia[k] > 0.0 else 0.0
+        acc -= w * w * angle + 2.0 * w * rate
+        rate += self.dt * acc
+        angle += self.dt * rate
 
     def _plan_feet_momentum(self, seg: _Segment, i0: int) -> None:
         """Eq. 11's ``M_feet`` over the segment's ticks from ``i0`` on: the angular momentum

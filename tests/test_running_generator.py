@@ -266,3 +266,72 @@ def test_a_side_push_beyond_the_width_limit_shortens_the_support():
             assert ref.com_acc_m_s2[2] == pytest.approx(-GRAVITY_M_S2)
     offset, velocity, timed, _ = ends[False]
     assert not timed and np.linalg.norm(velocity) > 10.0
+
+
+def test_the_flywheel_turns_against_the_feet_and_returns():
+    """The model's flywheel (the upper body's desired tilt): under a constant moment and no
+    return it turns as -M t^2 / (2 I) (closed form, to the semi-implicit Euler's O(dt)); with
+    the return it settles at -M / (I w^2); with no inertia it stays upright."""
+    inertia, moment, t_s = (1.2, 1.5), np.array([3.0, -6.0]), 0.2
+    free = _generator(flywheel_inertia_kgm2=inertia, flywheel_return_rad_s=0.0)
+    for _ in range(round(t_s / DT)):
+        free._turn_flywheel(moment)
+    np.testing.assert_allclose(free.wheel[0], -moment / inertia * t_s**2 / 2, rtol=0.01)
+    np.testing.assert_allclose(free.wheel[1], -moment / inertia * t_s, rtol=1e-9)
+    held = _generator(flywheel_inertia_kgm2=inertia, flywheel_return_rad_s=20.0)
+    for _ in range(2000):
+        held._turn_flywheel(moment)
+    np.testing.assert_allclose(held.wheel[0], -moment / inertia / 400.0, rtol=1e-6)
+    none = _generator()
+    none._turn_flywheel(moment)
+    np.testing.assert_array_equal(none.wheel, 0.0)
+
+
+@pytest.mark.parametrize("drive", ["flight", "always"])
+def test_in_flight_the_flywheel_takes_the_feet_swing(drive):
+    """Running at 2 m/s with the feet and the flywheel (no return): over each flight the
+    model's angular momentum about its CoM, the three masses' (from the reference's CoM,
+    feet and their velocities) plus the flywheel's I w, stays within 5 % of how far the
+    feet's alone sweep (what is left is the flywheel's Euler step, O(dt)); in support the
+    flywheel's rate holds (``flight``) or moves too (``always``: what the pivot's bound
+    leaves)."""
+    inertia = (1.2, 1.5)
+    gen = _generator(foot_mass_kg=2.6, foot_com_height_m=0.0, max_length_m=1.0,
+                     flywheel_inertia_kgm2=inertia, flywheel_return_rad_s=0.0, flywheel=drive)
+    gen.start(RunCommand(2.0, 0.36, 0.08))
+    rows = _record(gen, 8000)
+    m_f, m_p = 2.6, MASS - 5.2
+
+    def momenta(ref):
+        com, vel = ref.com_m, ref.com_vel_m_s
+        feet, feet_vel = ref.feet_pos_m, ref.feet_vel_m_s
+        pend_vel = (MASS * vel - m_f * feet_vel.sum(axis=0)) / m_p
+        pend = (MASS * com - m_f * feet.sum(axis=0)) / m_p
+        points = m_p * np.cross(pend - com, pend_vel - vel) + sum(
+            m_f * np.cross(feet[k] - com, feet_vel[k] - vel) for k in range(2))
+        return points[:2], np.asarray(inertia) * ref.upper_body_tilt_rate_rad_s
+
+    flights = [k for k in range(5000, len(rows)) if rows[k][0].phase == "flight"
+               and rows[k - 1][0].phase != "flight"]
+    assert len(flights) >= 5
+    for start in flights[:5]:
+        end = start
+        while rows[end + 1][0].phase == "flight":
+            end += 1
+        points, wheel = map(np.array, zip(*(momenta(rows[k][0]) for k in range(start, end + 1))))
+        sweep = np.ptp(points, axis=0).max()
+        assert sweep > 0.5  # the swing moves the feet's momentum about
+        assert np.abs(points + wheel - points[0] - wheel[0]).max() < 0.05 * sweep
+    held = np.array([np.array_equal(a[0].upper_body_tilt_rate_rad_s,
+                                    b[0].upper_body_tilt_rate_rad_s)
+                     for a, b in zip(rows[5000:], rows[5001:])
+                     if a[0].phase == b[0].phase == "single"])
+    if drive == "flight":
+        assert held.all()
+    else:
+        assert not held.all()
+
+
+def test_a_flywheel_drive_that_is_not_one_is_named():
+    with pytest.raises(ValueError, match="flywheel must be one of"):
+        _generator(flywheel="sometimes")

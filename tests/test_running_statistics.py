@@ -43,3 +43,17 @@ def test_in_place_has_no_at_speed_figures():
     log["com_world"][:] = 0.0
     stats = running_statistics(log, {"gait.step_s": STEP_S})
     assert "inclination_error_deg_max_at_speed" not in stats
+
+
+def test_the_error_against_the_desired_tilt_is_the_flywheel_s():
+    """With the desired tilt logged, the error is the controller's tilt against it: a tilt
+    that follows a turning desired one has none, though it deviates from upright."""
+    log = _log()
+    turn = np.radians(2.0) * np.sin(2 * np.pi * log["time_s"] / STEP_S)
+    log["upper_body_tilt_des_rad"] = np.c_[np.zeros(turn.size), turn]
+    log["upper_body_tilt_rad"] = log["upper_body_tilt_des_rad"] + np.radians([0.0, 0.5])
+    stats = running_statistics(log, {"gait.step_s": STEP_S})
+    assert stats["desired_error_deg_max"] == pytest.approx(0.5, rel=1e-3)
+    assert stats["desired_error_deg_rms"] == pytest.approx(0.5, rel=1e-3)
+    assert stats["desired_tilt_deg_max"] == pytest.approx(2.0, rel=1e-3)
+    assert stats["inclination_error_deg_max_estimated"] == pytest.approx(2.5, rel=1e-2)

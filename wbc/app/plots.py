@@ -281,15 +281,40 @@ def _plot_pendulum_displacement(ax: Axes, log: dict[str, np.ndarray]) -> None:
     _finish(ax, "pendulum\ndispl. (mm)")
 
 
+def _wheel_angle_deg(tilt: np.ndarray) -> np.ndarray:
+    """The flywheel's angle (deg, per moment axis) of a tilt (roll, pitch): the pitch for
+    the x moment, minus the roll for the y moment."""
+    return np.degrees(np.arcsin(np.clip(np.c_[tilt[:, 1], -tilt[:, 0]], -1.0, 1.0)))
+
+
 def _plot_flywheel_angle(ax: Axes, log: dict[str, np.ndarray]) -> None:
     """Flywheel angle (deg): the upper body is the flywheel; its angle for the x moment is the
-    upper body's pitch, for the y moment minus its roll (the controller's tilt estimate)."""
-    tilt = log["upper_body_tilt_rad"]  # (roll, pitch)
-    wheel = np.degrees(np.arcsin(np.clip(np.c_[tilt[:, 1], -tilt[:, 0]], -1.0, 1.0)))
-    _xy(ax, log["time_s"], wheel, "wheel")
+    upper body's pitch, for the y moment minus its roll (the controller's tilt estimate);
+    dashed, the desired one (the running model's flywheel), when the log has it."""
+    _xy(ax, log["time_s"], _wheel_angle_deg(log["upper_body_tilt_rad"]), "wheel")
     ax.lines[-2].set_label("x: pitch")
     ax.lines[-1].set_label("y: -roll")
+    if "upper_body_tilt_des_rad" in log:
+        _xy(ax, log["time_s"], _wheel_angle_deg(log["upper_body_tilt_des_rad"]), "wheel",
+            ls="--", lw=1.4)
+        ax.lines[-2].set_label("x: desired")
+        ax.lines[-1].set_label("y: desired")
     _finish(ax, "flywheel\nangle (deg)")
+
+
+def _plot_desired_error(ax: Axes, log: dict[str, np.ndarray]) -> None:
+    """Fig. 15's upper-body angle error (deg): the estimated tilt against the desired one,
+    per flywheel axis (without a desired tilt in the log: against upright), and the true
+    inclination from upright."""
+    t = log["time_s"]
+    desired = log.get("upper_body_tilt_des_rad", np.zeros_like(log["upper_body_tilt_rad"]))
+    error = _wheel_angle_deg(log["upper_body_tilt_rad"]) - _wheel_angle_deg(desired)
+    _xy(ax, t, error, "theta_err")
+    ax.lines[-2].set_label(r"$\theta^{err}$ x")
+    ax.lines[-1].set_label(r"$\theta^{err}$ y")
+    if "inclination_deg" in log:
+        ax.plot(t, log["inclination_deg"], color="k", lw=0.8, label=r"$|\theta|$ true")
+    _finish(ax, "upper body\nerror (deg)")
 
 
 def _plot_pendulum_moment(ax: Axes, log: dict[str, np.ndarray]) -> None:
@@ -391,13 +416,13 @@ def _plot_speed(ax: Axes, log: dict[str, np.ndarray]) -> None:
 
 
 def running_figure(log: dict[str, np.ndarray], summary: dict[str, Any]) -> Figure:
-    """Fig. 15's traces of a run with flight phases, over time (s): the upper body's
-    inclination error against upright, the desired one (deg; true and estimated), the
-    flywheel angle (deg, the upper body's pitch and minus its roll) and the moment into the
-    flywheel (Nm, :func:`_plot_flywheel_moments`), and under them the vertical force (body
-    weights) and the forward speed (km/h); the measured flights
+    """Fig. 15's traces of a run with flight phases, over time (s): the upper body's angle
+    error against the desired one (deg, :func:`_plot_desired_error`), the flywheel angle
+    (deg, the upper body's pitch and minus its roll, and the desired one) and the moment
+    into the flywheel (Nm, :func:`_plot_flywheel_moments`), and under them the vertical
+    force (body weights) and the forward speed (km/h); the measured flights
     (:func:`wbc.app.summary.measured_flights`) shaded."""
-    rows = (_plot_inclination, _plot_flywheel_angle, _plot_flywheel_moments,
+    rows = (_plot_desired_error, _plot_flywheel_angle, _plot_flywheel_moments,
             _plot_vertical_force)
     if "com_vel_world" in log:
         rows += (_plot_speed,)

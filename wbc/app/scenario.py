@@ -26,7 +26,7 @@ from typing import Any
 
 from gait.cadence import stance_knee_for_step, step_duration_for_speed
 from gait.generator import PatternParams
-from gait.running_generator import RunCommand, RunningParams
+from gait.running_generator import FLYWHEEL_DRIVES, RunCommand, RunningParams
 from gait.step_plan import MoveCommand, StepLimits
 from models import RobotSpec, get_robot_spec
 from wbc.app.criteria import criteria_for, did_you_mean
@@ -56,7 +56,7 @@ scenario's pushes and criteria scale to a robot other than the one it was writte
 
 
 _ROBOT_FACTS = {"total_mass_kg", "foot_mass_kg", "foot_com_height_m", "com_height_m",
-                "width_m"}
+                "width_m", "flywheel_inertia_kgm2"}
 _PATTERN_KEYS = (set(PatternParams.__dataclass_fields__) - _ROBOT_FACTS - {"limits"}) | set(
     StepLimits.__dataclass_fields__) | (set(RunningParams.__dataclass_fields__) - _ROBOT_FACTS
                                         - {"max_length_m"})
@@ -129,6 +129,10 @@ class GaitSchedule:
         mode = str(table.get("mode", "walk"))
         if mode not in ("walk", "run"):
             raise ConfigError(f"{source}: gait.mode must be 'walk' or 'run', got {mode!r}")
+        flywheel = table.get("flywheel", "flight")
+        if flywheel not in FLYWHEEL_DRIVES:
+            raise ConfigError(f"{source}: gait.flywheel must be one of {list(FLYWHEEL_DRIVES)}, "
+                              f"got {flywheel!r}")
         run_command = None
         if mode == "run":
             run_command = RunCommand(speed_m_s=speed, step_s=get("step_s", 0.36),

@@ -182,15 +182,15 @@ def running_statistics(log: dict[str, np.ndarray], params: dict[str, Any]) -> di
 
     The flights are :func:`measured_flights`: ``flights`` counts the running steps with one,
     ``steps_without_flight`` those without; the supports are the stretches between two
-    flights. The inclination
-    error is the upper body's inclination (true: the simulator's; estimated: the
-    controller's tilt) against upright, the desired one (the gaits plan the upper body
-    upright: its error and its deviation from upright are one), over the running ticks (from
-    the first planned flight's support to the last flight's landing), and ``..._at_speed``
-    over the ticks whose one-step mean speed is within 5 % of the top speed (a run forward:
-    without the launch, the speed changes and the walk-on); the flywheel angle is the upper
-    body's pitch. Forces in body weights; ``speed_kmh_max`` the largest forward speed of the
-    true CoM averaged over one step."""
+    flights. ``inclination_error_*`` is the upper body's deviation from upright (true: the
+    simulator's; ``..._estimated``: the controller's tilt) over the running ticks (from the
+    first planned flight's support to the last flight's landing), and ``..._at_speed`` over
+    the ticks whose one-step mean speed is within 5 % of the top speed (a run forward:
+    without the launch, the speed changes and the walk-on); ``desired_error_*`` the
+    controller's tilt against the desired one, the running model's flywheel (Fig. 15's
+    error; the log's ``upper_body_tilt_des_rad``), and ``desired_tilt_deg_max`` how far that
+    turns; the flywheel angle is the upper body's pitch. Forces in body weights;
+    ``speed_kmh_max`` the largest forward speed of the true CoM averaged over one step."""
     time_s = log["time_s"]
     dt = float(np.median(np.diff(time_s))) if time_s.size > 1 else 0.0
     fz = log["contact_force_world"][:, :, 2]
@@ -223,6 +223,15 @@ def running_statistics(log: dict[str, np.ndarray], params: dict[str, Any]) -> di
             "inclination_error_deg_rms_estimated": float(np.sqrt(np.mean(est**2))),
             "flywheel_angle_deg_range": [float(pitch.min()), float(pitch.max())],
         })
+        if "upper_body_tilt_des_rad" in log:
+            desired = log["upper_body_tilt_des_rad"][rows]
+            error = np.degrees(np.linalg.norm(tilt - desired, axis=1))
+            out.update({
+                "desired_error_deg_max": float(np.max(error)),
+                "desired_error_deg_rms": float(np.sqrt(np.mean(error**2))),
+                "desired_tilt_deg_max": float(np.degrees(np.max(np.linalg.norm(desired,
+                                                                               axis=1)))),
+            })
     step = max(round(float(params.get("gait.step_s", 0.36)) / dt), 1)
     com_x = log["com_world"][rows, 0]
     if com_x.size > step:
@@ -439,7 +448,12 @@ def running_lines(summary: dict) -> list[str]:
     incline = (f"inclination {r['inclination_error_deg_max']:.1f} deg max, "
                f"{r['inclination_error_deg_rms']:.1f} deg rms{at_speed}; gains {r['gains']}; "
                f"{len(r.get('landing_changes', []))} landing changes")
-    return [line, incline]
+    lines = [line, incline]
+    if "desired_error_deg_max" in r:
+        lines.append(f"against the desired tilt (the model's flywheel, up to "
+                     f"{r['desired_tilt_deg_max']:.1f} deg): {r['desired_error_deg_max']:.1f} "
+                     f"deg max, {r['desired_error_deg_rms']:.1f} deg rms")
+    return lines
 
 
 def criteria_lines(summary: dict) -> list[str]:

@@ -108,6 +108,7 @@ class BalanceController:
                         else InlinePlanner(latency))
         self.gaits = GaitManager(self.mass, robot.swing_leg_mass(self.q_nominal),
                                  robot.swing_leg_momentum_mass(self.q_nominal),
+                                 robot.upper_body_inertia(self.q_nominal),
                                  robot.spec.zmp_shift_max_m, control_period_s, gait_options or {},
                                  self.planner, self.pendulum, self._feet_standing)
         self.terms = default_terms(robot, params.qp, self.weights, tasks)

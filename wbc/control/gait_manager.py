@@ -29,16 +29,17 @@ __all__ = ["GaitManager", "feet_width", "pattern_options", "running_options"]
 log = logging.getLogger(__name__)
 
 # the robot's facts: the controller takes them from its model, a scenario cannot set them
-_ROBOT_FACTS = {"total_mass_kg", "foot_mass_kg", "foot_com_height_m", "com_height_m", "width_m"}
+_ROBOT_FACTS = {"total_mass_kg", "foot_mass_kg", "foot_com_height_m", "com_height_m", "width_m",
+                "flywheel_inertia_kgm2"}
 _GAIT_KEYS = {f.name for f in fields(PatternParams)} - _ROBOT_FACTS - {"limits"}
 _LIMIT_KEYS = {f.name for f in fields(StepLimits)}
 _RUN_KEYS = {f.name for f in fields(RunningParams)} - _ROBOT_FACTS - {"max_length_m"}
 
 
 def _typed(value):
-    """A scenario value as a generator setting: a bool as it is, a list as a tuple of floats,
-    anything else as a float."""
-    if isinstance(value, bool):
+    """A scenario value as a generator setting: a bool or a string as it is, a list as a
+    tuple of floats, anything else as a float."""
+    if isinstance(value, (bool, str)):
         return value
     return tuple(float(x) for x in value) if isinstance(value, (list, tuple)) else float(value)
 
@@ -78,6 +79,8 @@ class GaitManager:
             m: :meth:`~wbc.control.robot_model.RobotModel.swing_leg_mass`).
         running_leg_mass_kg: the running model's, at the sole (kg: :meth:`~wbc.control.
             robot_model.RobotModel.swing_leg_momentum_mass`; the leg's angular momentum).
+        flywheel_inertia_kgm2: the upper body's inertia about world x and y (kg m^2), the
+            running model's flywheel.
         zmp_shift_max_m: the soles' ZMP shift bound (x, y; m), unless the options set one.
         dt_s: the control period.
         gait_options: a scenario's ``gait`` table (:func:`pattern_options`).
@@ -88,7 +91,8 @@ class GaitManager:
     """
 
     def __init__(self, mass_kg: float, swing_leg: tuple[float, float],
-                 running_leg_mass_kg: float, zmp_shift_max_m: tuple[float, float], dt_s: float,
+                 running_leg_mass_kg: float, flywheel_inertia_kgm2: tuple[float, float],
+                 zmp_shift_max_m: tuple[float, float], dt_s: float,
                  gait_options: dict, planner, pendulum: ModelPendulum,
                  feet_standing: Callable[[], np.ndarray]):
         self.walking_options = pattern_options(gait_options)
@@ -96,6 +100,7 @@ class GaitManager:
         self.mass, self.dt, self.planner = mass_kg, dt_s, planner
         self._swing_leg, self._zmp_shift_max = swing_leg, tuple(zmp_shift_max_m)
         self._running_leg_mass = running_leg_mass_kg
+        self._flywheel_inertia = tuple(float(i) for i in flywheel_inertia_kgm2)
         self._pendulum, self._feet_standing = pendulum, feet_standing
         self.gait: Gait | None = None
         self.standing_height_m = math.nan
@@ -283,7 +288,8 @@ class GaitManager:
     def _running_params(self, feet: np.ndarray) -> RunningParams:
         """The running generator's settings on ``feet`` (2, 3: x, y, yaw)."""
         return RunningParams(total_mass_kg=self.mass, foot_mass_kg=self._running_leg_mass,
-                             foot_com_height_m=0.0, com_height_m=self.standing_height_m,
+                             foot_com_height_m=0.0, flywheel_inertia_kgm2=self._flywheel_inertia,
+                             com_height_m=self.standing_height_m,
                              width_m=feet_width(feet), max_length_m=self.step_limits.max_length_m,
                              **self._sole_default(self.running_options))
 

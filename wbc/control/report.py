@@ -53,6 +53,9 @@ class TickReport:
     the controller's standing model pendulum (Eq. 3; zero while walking, when the gait
     generator's pendulum takes the model ZMP's part: ``gait_com``, ``gait_dcm``). ``active``: which limits of the QP were active, by name.
     ``stab_k_x``, ``stab_k_v``: Eq. 1's gains this tick (N, N s; :attr:`StabilizerParams.gains`).
+    ``upper_body_tilt_rad``: the upper body's estimated tilt (rad, about world x and y,
+    :func:`wbc.control.estimator.tilt_of`), ``upper_body_tilt_des_rad`` the gait's desired
+    one (the running model's flywheel; zero: upright).
     """
 
     m_stab: np.ndarray
@@ -76,6 +79,7 @@ class TickReport:
     zmp_des: np.ndarray
     zmp_meas: np.ndarray
     upper_body_tilt_rad: np.ndarray
+    upper_body_tilt_des_rad: np.ndarray
     est_q: np.ndarray
     est_v: np.ndarray
     qp_failed: bool
@@ -140,7 +144,8 @@ def tick_report(ctrl: BalanceController, est, ref: GaitReference, split: TickSpl
                  else centre_of_pressure(ctrl.dynamics.foot_position, solution.wrench)),
         x_err=plan.x_err, xdot_err=plan.xdot_err, x_pend=ctrl.pendulum.x.copy(),
         xdot_pend=ctrl.pendulum.xdot.copy(), zmp_des=ctrl.zmp_des, zmp_meas=split.zmp_meas,
-        upper_body_tilt_rad=split.tilt, est_q=est.q, est_v=est.v, qp_failed=failed,
+        upper_body_tilt_rad=split.tilt, upper_body_tilt_des_rad=ref.upper_body_tilt_rad,
+        est_q=est.q, est_v=est.v, qp_failed=failed,
         qp_iterations=result.info.get("iter", math.nan) if result.ok else math.nan,
         sensor_faults=ctrl.sensors.faults, com_ref=ctrl.com_ref, gait_com=ref.com_m,
         gait_dcm=ref.dcm_m, gait_dcm_target=ctrl.gait.dcm_target.copy(),

@@ -124,16 +124,20 @@ class TaskTargets:
 
     def write_upper_body(self, qp: WholeBodyQp, dyn: RobotDynamics, ref: GaitReference
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The upper body's orientation task (upright, the gait's yaw); returns its tilt
-        (rad, :func:`tilt_of`), angular velocity (rad/s, world) and the task's angular
-        acceleration (rad/s^2, world), which the flywheel's return to upright follows."""
+        """The upper body's orientation task (the gait's tilt, upright unless its model's
+        flywheel turns it, and the gait's yaw; its acceleration feed-forward); returns its
+        tilt (rad, :func:`tilt_of`), angular velocity (rad/s, world) and the task's angular
+        acceleration (rad/s^2, world), which the flywheel's return follows."""
         rot, rate = dyn.upper_body_rotation, dyn.upper_body_rate
         tilt = tilt_of(rot)
         yaw_err = math.remainder(yaw_of(rot) - ref.body_yaw_rad, math.tau)
         kp, kd = self._wheel_gains
         kp_pitch, kd_pitch = self._pitch_gains
-        acc = np.array([-kp * tilt[0] - kd * rate[0],
-                        -kp_pitch * tilt[1] - kd_pitch * rate[1],
+        tilt_des, rate_des = ref.upper_body_tilt_rad, ref.upper_body_tilt_rate_rad_s
+        acc_des = ref.upper_body_tilt_acc_rad_s2
+        acc = np.array([acc_des[0] + kp * (tilt_des[0] - tilt[0]) + kd * (rate_des[0] - rate[0]),
+                        acc_des[1] + kp_pitch * (tilt_des[1] - tilt[1])
+                        + kd_pitch * (rate_des[1] - rate[1]),
                         -kp * yaw_err - kd * (rate[2] - ref.body_yaw_rate_rad_s)])
         qp.tasks["upper_body"].update(dyn.upper_body_jacobian, dyn.upper_body_drift, acc)
         return tilt, rate, acc
