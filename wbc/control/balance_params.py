@@ -218,6 +218,10 @@ class QpTaskGains(_Section):
         posture_kp, posture_kd: joint posture PD (1/s^2, 1/s).
         joint_limit_horizon_s: horizon of the joint-limit acceleration bounds (s).
         joint_acc_max_rad_s2: largest joint acceleration those bounds allow (rad/s^2).
+        upper_body_flight_weight: the upper body task's weight while the gait plans no foot
+            on the ground (``None``: :attr:`~wbc.control.qp.formulation.QpWeights.
+            upper_body`, as on the ground). In flight the swing feet's tracking and the
+            upper body compete for the legs' momentum, which nothing outside changes.
     """
 
     table: ClassVar[str] = "qp"
@@ -231,6 +235,13 @@ class QpTaskGains(_Section):
     posture_kd: float = 14.0
     joint_limit_horizon_s: float = 0.05
     joint_acc_max_rad_s2: float = 500.0
+    upper_body_flight_weight: float | None = None
+
+    def validate(self) -> None:
+        super().validate()
+        if self.upper_body_flight_weight is not None and not self.upper_body_flight_weight > 0:
+            raise ConfigError(f"qp.upper_body_flight_weight must be > 0 (or unset), got "
+                              f"{self.upper_body_flight_weight!r}")
 
 
 @dataclass(frozen=True, kw_only=True)

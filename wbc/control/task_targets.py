@@ -49,6 +49,9 @@ class TaskTargets:
         self.compensate_bush = params.contact.bush and params.contact.bush_compensation
         self.late_depth_m = params.supervisors.late_touchdown_depth_m
         self.q_nominal, self.q_min, self.q_max, self.dq_max = q_nominal, q_min, q_max, dq_max
+        flight = params.qp.upper_body_flight_weight
+        self._upper_body_weights = (weights.upper_body,
+                                    weights.upper_body if flight is None else flight)
         self._foot_acc = np.zeros(6 * n_feet)
         self.target_pos = np.zeros((n_feet, 3))  # the feet task's last position targets
         # the upper body's return: about roll and yaw wheel_kp / wheel_kd, about pitch
@@ -65,6 +68,7 @@ class TaskTargets:
         self._force_des = np.zeros((n_feet, 3))  # the last solution's wrenches, for the bush
         self._moment_des = np.zeros((n_feet, 2))
         self._weighted_for: np.ndarray | None = None  # the contacts the feet task weighs
+        self._upper_body_in_flight: bool | None = None  # which weight the upper body has
 
     def set_desired_wrench(self, wrench: np.ndarray) -> None:
         """The solved wrenches (feet, 6): on compliant soles the stance targets are offset by
@@ -139,7 +143,12 @@ class TaskTargets:
                         acc_des[1] + kp_pitch * (tilt_des[1] - tilt[1])
                         + kd_pitch * (rate_des[1] - rate[1]),
                         -kp * yaw_err - kd * (rate[2] - ref.body_yaw_rate_rad_s)])
-        qp.tasks["upper_body"].update(dyn.upper_body_jacobian, dyn.upper_body_drift, acc)
+        task = qp.tasks["upper_body"]
+        in_flight = not ref.contact.any()
+        if in_flight is not self._upper_body_in_flight:  # only when the gait lands or lifts
+            task.set_weight(self._upper_body_weights[in_flight])
+            self._upper_body_in_flight = in_flight
+        task.update(dyn.upper_body_jacobian, dyn.upper_body_drift, acc)
         return tilt, rate, acc
 
     def write_joints(self, qp: WholeBodyQp, q: np.ndarray, v: np.ndarray) -> None:
