@@ -20,7 +20,8 @@ class GaitReference:
     ``zmp_m`` the desired ZMP, ``dcm_m`` the pendulum's divergent component; ``feet_*`` the
     sole centres (2, 3) and yaws (2,) of the left and right foot, ``landing_m`` where each foot
     stands or will land (2, 3: x, y, yaw); ``contact`` which feet support the robot;
-    ``upper_body_tilt_*`` the upper body's desired tilt (rad, about world x and y, as
+    ``angular_momentum_nms`` the model's angular momentum about its CoM (N m s, world; zero
+    where a generator does not give it); ``upper_body_tilt_*`` the upper body's desired tilt (rad, about world x and y, as
     :func:`wbc.control.estimator.tilt_of`), its rate and acceleration: the model's flywheel
     (zero: upright).
     """
@@ -46,6 +47,7 @@ class GaitReference:
     body_yaw_rad: float
     body_yaw_rate_rad_s: float
     angular_momentum_rate_nm: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    angular_momentum_nms: np.ndarray = field(default_factory=lambda: np.zeros(3))
     upper_body_tilt_rad: np.ndarray = field(default_factory=lambda: np.zeros(2))
     upper_body_tilt_rate_rad_s: np.ndarray = field(default_factory=lambda: np.zeros(2))
     upper_body_tilt_acc_rad_s2: np.ndarray = field(default_factory=lambda: np.zeros(2))

@@ -452,6 +452,7 @@ class RunningPatternGenerator:
             feet_yaw_acc_rad_s2=np.zeros(2), contact=seg.contact[i].copy(),
             landing_m=seg.landing.copy(), body_yaw_rad=self.yaw0, body_yaw_rate_rad_s=0.0,
             angular_momentum_rate_nm=seg.feet_momentum_rate[i].copy(),
+            angular_momentum_nms=self._momentum_now(seg, i, zd),
             upper_body_tilt_rad=self.wheel[0].copy(),
             upper_body_tilt_rate_rad_s=self.wheel[1].copy(),
             upper_body_tilt_acc_rad_s2=self.wheel[2].copy())
@@ -1112,6 +1113,25 @@ class RunningPatternGenerator:
         rate = angular_momentum_rate_point_masses(
             (m_p, m_f, m_f), (pend, *masses), (pend_acc, *[tuple(f) for f in feet_acc]))
         return rate[:2]
+
+    def _momentum_now(self, seg: _Segment, i: int, zd: float) -> np.ndarray:
+        """The model's angular momentum about its CoM at tick ``i`` (N m s, world): the three
+        masses' (the pendulum as it is, the feet as planned) and the flywheel's."""
+        out = np.zeros(3)
+        if not self._feet_in_model:
+            return out
+        m_f, m_p = self.p.foot_mass_kg, self.m - 2.0 * self.p.foot_mass_kg
+        com = np.array([self.x[0], self.x[1], seg.z[i, 0]])
+        vel = np.array([self.xdot[0], self.xdot[1], zd])
+        feet, feet_vel = seg.feet[i, :, 0].copy(), seg.feet[i, :, 1]
+        feet[:, 2] += self.p.foot_com_height_m
+        pend = (self.m * com - m_f * feet.sum(axis=0)) / m_p
+        pend_vel = (self.m * vel - m_f * feet_vel.sum(axis=0)) / m_p
+        out += m_p * np.cross(pend - com, pend_vel - vel)
+        for k in range(2):
+            out += m_f * np.cross(feet[k] - com, feet_vel[k] - vel)
+        out[:2] += np.asarray(self.p.flywheel_inertia_kgm2) * self.wheel[1]
+        return out
 
     def _turn_flywheel(self, moment_nm: np.ndarray) -> None:
         """One tick of the model's flywheel (Sec. VI-C, Fig. 8): the upper body turns against

@@ -319,6 +319,8 @@ def test_in_flight_the_flywheel_takes_the_feet_swing(drive):
         while rows[end + 1][0].phase == "flight":
             end += 1
         points, wheel = map(np.array, zip(*(momenta(rows[k][0]) for k in range(start, end + 1))))
+        model = np.array([rows[k][0].angular_momentum_nms[:2] for k in range(start, end + 1)])
+        np.testing.assert_allclose(model, points + wheel, atol=1e-9)  # what the reference says
         sweep = np.ptp(points, axis=0).max()
         assert sweep > 0.5  # the swing moves the feet's momentum about
         assert np.abs(points + wheel - points[0] - wheel[0]).max() < 0.05 * sweep

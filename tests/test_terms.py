@@ -60,7 +60,8 @@ def _tables(robot) -> dict:
 
 def _terms(robot):
     _load_example()
-    return default_terms(robot, BalanceParams().qp, QpWeights(), _tables(robot))
+    qp = BalanceParams.from_tables({"qp": {"momentum_weight": 10.0}}).qp
+    return default_terms(robot, qp, QpWeights(), _tables(robot))
 
 
 def _dynamics(robot, q, v) -> RobotDynamics:
@@ -81,7 +82,8 @@ def test_every_term_keeps_its_contract(robot, state):
     position task's) J v against finite differences."""
     q, v = state
     checks = [check_term(term, robot, q, v) for term in _terms(robot)]
-    assert {c.name for c in checks} >= {"com_height", "yaw_momentum", "hand"}
+    assert {c.name for c in checks} >= {"com_height", "yaw_momentum", "liftoff_momentum",
+                                          "hand"}
     for check in checks:
         assert check.ok(), str(check)
         assert check.jacobian_error < 1e-7 and check.drift_error < 1e-6, str(check)
@@ -133,3 +135,25 @@ def test_the_paper_structures_tasks_rows_against_finite_differences(robot, state
                              for k in range(len(robot.feet))])
     np.testing.assert_allclose(linear, (positions[0] - positions[1]) / (2 * EPS), rtol=1e-5,
                                atol=1e-6)
+
+
+def test_the_liftoff_momentum_task_steers_to_the_plan_in_support_only(robot, state):
+    """In support it asks L'_plan + k (L_plan - L) of the whole body's momentum about x and
+    y (L from Pinocchio's centroidal momentum); in flight a zero rate."""
+    from types import SimpleNamespace
+
+    from wbc.control.terms import LiftOffMomentumTask, TickState
+    q, v = state
+    dyn = _dynamics(robot, q, v)
+    task = LiftOffMomentumTask(10.0, 30.0)
+    data = robot.model.createData()
+    pin.computeCentroidalMomentum(robot.model, data, q, v)
+    momentum = data.hg.angular[:2]
+    ref = SimpleNamespace(contact=np.array([True, False]),
+                          angular_momentum_rate_nm=np.array([5.0, -7.0, 1.0]),
+                          angular_momentum_nms=np.array([0.2, -0.1, 0.0]))
+    _, _, target = task.rows(TickState(q, v, dyn, ref))
+    np.testing.assert_allclose(target, [5.0, -7.0] + 30.0 * ([0.2, -0.1] - momentum), rtol=1e-9)
+    ref.contact = np.array([False, False])
+    _, _, target = task.rows(TickState(q, v, dyn, ref))
+    np.testing.assert_array_equal(target, 0.0)

@@ -218,6 +218,11 @@ class QpTaskGains(_Section):
         posture_kp, posture_kd: joint posture PD (1/s^2, 1/s).
         joint_limit_horizon_s: horizon of the joint-limit acceleration bounds (s).
         joint_acc_max_rad_s2: largest joint acceleration those bounds allow (rad/s^2).
+        momentum_weight: weight of the task that steers the whole body's angular momentum
+            about the CoM (about world x and y) in support toward the gait model's: the
+            rate ``L'_plan + momentum_rate_1_s (L_plan - L)`` (0: no such task), so that the
+            robot lifts off with the momentum the plan has and the flight does not turn it.
+        momentum_rate_1_s: that task's rate (1/s).
         upper_body_flight_weight: the upper body task's weight while the gait plans no foot
             on the ground (``None``: :attr:`~wbc.control.qp.formulation.QpWeights.
             upper_body`, as on the ground). In flight the swing feet's tracking and the
@@ -225,7 +230,9 @@ class QpTaskGains(_Section):
     """
 
     table: ClassVar[str] = "qp"
-    positive: ClassVar[tuple[str, ...]] = ("joint_limit_horizon_s", "joint_acc_max_rad_s2")
+    positive: ClassVar[tuple[str, ...]] = ("joint_limit_horizon_s", "joint_acc_max_rad_s2",
+                                           "momentum_rate_1_s")
+    non_negative: ClassVar[tuple[str, ...]] = ("momentum_weight",)
 
     com_height_kp: float = 100.0
     com_height_kd: float = 20.0
@@ -236,6 +243,8 @@ class QpTaskGains(_Section):
     joint_limit_horizon_s: float = 0.05
     joint_acc_max_rad_s2: float = 500.0
     upper_body_flight_weight: float | None = None
+    momentum_weight: float = 0.0
+    momentum_rate_1_s: float = 30.0
 
     def validate(self) -> None:
         super().validate()

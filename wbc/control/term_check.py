@@ -116,3 +116,6 @@ class _StillReference:
 
     com_acc_m_s2 = np.zeros(3)
     com_vel_m_s = np.zeros(3)
+    contact = np.ones(2, bool)
+    angular_momentum_nms = np.zeros(3)
+    angular_momentum_rate_nm = np.zeros(3)

@@ -116,6 +116,33 @@ class YawMomentumTask:
         return pin.computeCentroidalMap(robot.model, robot.model.createData(), q)[5:6] @ v
 
 
+class LiftOffMomentumTask:
+    """The whole body's angular momentum about its CoM, about world x and y, steered in
+    support to the gait model's (``ref.angular_momentum_nms``): ``J = A_g[3:5]``, the rate
+    ``L'_plan + k (L_plan - L)`` (Nm), so that the robot lifts off with the momentum the
+    plan has; in flight (no foot planned down) the rate asked is zero, which the robot's
+    momentum, conserved there, has anyway."""
+
+    name, n_rows = "liftoff_momentum", 2
+
+    def __init__(self, weight: float, rate_1_s: float):
+        self.weight, self.k = weight, rate_1_s
+
+    def reset(self, state: TickState) -> None:
+        pass
+
+    def rows(self, state: TickState):
+        ag, drift, ref = state.dyn.centroidal_map, state.dyn.centroidal_drift, state.ref
+        if ref is None or not ref.contact.any():
+            return ag[3:5], drift[3:5], np.zeros(2)
+        momentum = ag[3:5] @ state.v
+        return ag[3:5], drift[3:5], (ref.angular_momentum_rate_nm[:2]
+                                     + self.k * (ref.angular_momentum_nms[:2] - momentum))
+
+    def velocity(self, robot: RobotModel, q, v):
+        return pin.computeCentroidalMap(robot.model, robot.model.createData(), q)[3:5] @ v
+
+
 class FramePositionTask:
     """A point fixed in a frame (``offset_m`` in the frame's axes) held at a target: where it
     is when the controller resets, moved by ``target_offset_m`` (world axes). A PD with gains
@@ -199,6 +226,8 @@ def default_terms(robot: RobotModel, params: QpTaskGains, weights: QpWeights,
     terms: list[Term] = [ComHeightTask(robot.mass_kg, weights.com_height, params.com_height_kp,
                                        params.com_height_kd),
                          YawMomentumTask(weights.yaw_momentum)]
+    if params.momentum_weight > 0:
+        terms.append(LiftOffMomentumTask(params.momentum_weight, params.momentum_rate_1_s))
     for name, table in (tables or {}).items():
         table = dict(table)
         kind = table.pop("kind", None)
