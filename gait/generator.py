@@ -99,9 +99,6 @@ class PatternParams(GaitParams):
                 - 2.0 * self.foot_mass_kg * self.foot_com_height_m) / self.pendulum_mass_kg
 
     def validate(self) -> None:
-        if not 0 <= 2 * self.foot_mass_kg < self.total_mass_kg:
-            raise ValueError(f"foot_mass_kg={self.foot_mass_kg!r} must be >= 0 and leave mass "
-                             f"for the pendulum of total_mass_kg={self.total_mass_kg!r}")
         for name in ("com_height_m", "width_m", "start_double_support_s",
                      "terminal_double_support_s", "replan_period_s", "cycle_dt_s",
                      "stand_dcm_rate_rad_s"):

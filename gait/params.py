@@ -12,7 +12,12 @@ from dataclasses import dataclass
 
 from gait.trajectories import heel_toe_travel
 
-__all__ = ["GaitParams"]
+__all__ = ["ROBOT_FACTS", "GaitParams"]
+
+ROBOT_FACTS = frozenset({"total_mass_kg", "foot_mass_kg", "foot_com_height_m", "com_height_m",
+                         "width_m", "flywheel_inertia_kgm2"})
+"""Generator settings the controller takes from the robot's model: a scenario cannot set
+them."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -79,6 +84,11 @@ class GaitParams:
     min_width_m: float = 0.12
     foot_mass_kg: float = 0.0
     foot_com_height_m: float = 0.03
+
+    def __post_init__(self) -> None:
+        if not 0 <= 2 * self.foot_mass_kg < self.total_mass_kg:
+            raise ValueError(f"foot_mass_kg={self.foot_mass_kg!r} must be >= 0 and leave mass "
+                             f"for the pendulum of total_mass_kg={self.total_mass_kg!r}")
 
     def heel_toe(self, length_m: float) -> float:
         """:func:`gait.trajectories.heel_toe_travel` with these settings (m)."""

@@ -17,8 +17,9 @@ import numpy as np
 
 from gait.lipm import GRAVITY_M_S2
 
-__all__ = ["angular_momentum_rate_point_masses", "feet_momentum_pivot", "pendulum_zmp", "zmp_lipm",
-           "zmp_pendulum_flywheel", "zmp_point_masses", "zmp_three_mass"]
+__all__ = ["angular_momentum_rate_point_masses", "feet_momentum_pivot", "pendulum_zmp",
+           "straight_com_path", "zmp_lipm", "zmp_pendulum_flywheel", "zmp_point_masses",
+           "zmp_three_mass"]
 
 
 def zmp_point_masses(masses_kg: np.ndarray, positions_m: np.ndarray, accelerations_m_s2: np.ndarray,
@@ -106,7 +107,9 @@ def angular_momentum_rate_point_masses(masses_kg: np.ndarray, positions_m: np.nd
     zero because ``sum m_i v_i = m c'``), so positions and accelerations are enough. In the
     three-mass model a swinging foot's mass, moving relative to the model's CoM, makes this
     nonzero: the desired ZMP already includes it, so the controller's flywheel moment is the
-    robot's momentum rate beyond it (Sec. VI-C).
+    robot's momentum rate beyond it (Sec. VI-C). Given velocities instead of accelerations it
+    is the angular momentum itself (N m s), ``sum m_i (r_i - c) x r_i'``: the CoM's velocity
+    drops out the same way.
 
     Args:
         masses_kg: (n,); positions_m, accelerations_m_s2: (n, 3) (arrays, or tuples of floats).
@@ -173,3 +176,22 @@ def feet_momentum_pivot(total_mass_kg: float, foot_mass_kg: float, com_m: np.nda
     pivot = np.clip(np.c_[rate[:, 1], -rate[:, 0]] / force[:, None], -max_offset_m, max_offset_m)
     rate[:, 1], rate[:, 0] = pivot[:, 0] * force, -pivot[:, 1] * force
     return rate, pivot
+
+
+def straight_com_path(com_xy_m: np.ndarray, vel_xy_m_s: np.ndarray, t_s: np.ndarray,
+                      heights: np.ndarray, stiffness_1_s2: np.ndarray, zmp_m: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """The CoM path :func:`feet_momentum_pivot` is taken along before its pivot is known:
+    horizontally from ``com_xy_m`` at the constant velocity ``vel_xy_m_s`` over the times
+    ``t_s`` (n,), accelerating as the pendulum over the ZMP, ``a (x - p)`` (``a``:
+    ``stiffness_1_s2`` (n,), ``p``: ``zmp_m`` (n, 2)); vertically the planned ``heights``
+    (n, 3: height, vertical velocity, acceleration). Returns the CoM (n, 3; m) and its
+    acceleration (n, 3; m/s^2), world."""
+    heights = np.asarray(heights, float)
+    com = np.empty((heights.shape[0], 3))
+    com[:, :2] = np.asarray(com_xy_m, float) + np.outer(t_s, vel_xy_m_s)
+    com[:, 2] = heights[:, 0]
+    com_acc = np.empty_like(com)
+    com_acc[:, :2] = np.asarray(stiffness_1_s2, float)[:, None] * (com[:, :2] - zmp_m)
+    com_acc[:, 2] = heights[:, 2]
+    return com, com_acc

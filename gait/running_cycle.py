@@ -30,7 +30,7 @@ from functools import cached_property
 import numpy as np
 
 from gait.lipm import GRAVITY_M_S2
-from gait.reduced_models import feet_momentum_pivot
+from gait.reduced_models import feet_momentum_pivot, straight_com_path
 from gait.running import RunningVerticalMotion
 from gait.trajectories import eval_quintic, lift_bump, quintic_coefficients, running_swing
 from gait.variable_gains import (
@@ -137,6 +137,17 @@ class RunningCycle:
                                      self.touchdown_height_m, self.g)
 
     @cached_property
+    def heights(self) -> np.ndarray:
+        """(N, 3) the height, vertical velocity and acceleration at each tick of the step (the
+        vertical motion at ``k dt``; from the support's last tick on the flight's ``-g``)."""
+        t = np.arange(self.step_ticks) * self.dt_s
+        vertical = self.vertical
+        z = np.stack([vertical.height_m(t), vertical.velocity_m_s(t),
+                      vertical.acceleration_m_s2(t)], axis=1)
+        z[self.support_ticks:, 2] = -self.g
+        return z
+
+    @cached_property
     def stiffness(self) -> np.ndarray:
         """``a(k) = (g + z'') / z`` at each tick's midpoint (1/s^2); 0 exactly in flight."""
         t = (np.arange(self.step_ticks) + 0.5) * self.dt_s
@@ -216,14 +227,8 @@ class RunningCycle:
                                    t + self.flight_s, self.swing_height_m,
                                    self.touchdown_speed_m_s, 0.5 * duration)
         start = self._cyclic_start_for(self._zmp_response(self.zmp()))
-        com = np.empty((n, 3))
-        com[:, :2] = start[:, 0] + np.outer(t, start[:, 1])
-        com[:, 2] = self.vertical.height_m(t)
-        com_acc = np.empty_like(com)
-        com_acc[:, 2] = self.vertical.acceleration_m_s2(t)
-        com_acc[:, 2][n_s:] = -self.g
-        stiffness = (self.g + com_acc[:, 2]) / com[:, 2]
-        com_acc[:, :2] = stiffness[:, None] * (com[:, :2] - self.zmp())
+        com, com_acc = straight_com_path(start[:, 0], start[:, 1], t, self.heights,
+                                         self.stiffness, self.zmp())
         masses = feet[:, :, 0].copy()
         masses[..., 2] += self.foot_com_height_m
         return feet_momentum_pivot(self.mass_kg, self.foot_mass_kg, com, com_acc, masses,

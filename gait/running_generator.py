@@ -62,7 +62,8 @@ from gait.lipm import GRAVITY_M_S2, natural_frequency
 from gait.params import GaitParams
 from gait.pendulum import pendulum_step, pendulum_transitions
 from gait.planner import InlinePlanner, Job, ProcessPlanner
-from gait.reduced_models import angular_momentum_rate_point_masses, feet_momentum_pivot
+from gait.reduced_models import (angular_momentum_rate_point_masses, feet_momentum_pivot,
+                                 straight_com_path)
 from gait.replan import VirtualMomentReplans
 from gait.running_cycle import RunningCycle
 from gait.step_plan import MoveCommand
@@ -193,9 +194,7 @@ class RunningParams(GaitParams):
     flywheel_return_rad_s: float = 20.0
 
     def __post_init__(self) -> None:
-        if not 0 <= 2 * self.foot_mass_kg < self.total_mass_kg:
-            raise ValueError(f"foot_mass_kg={self.foot_mass_kg!r} must be >= 0 and leave mass "
-                             f"for the pendulum of total_mass_kg={self.total_mass_kg!r}")
+        super().__post_init__()
         if self.flywheel not in FLYWHEEL_DRIVES:
             raise ValueError(f"flywheel must be one of {list(FLYWHEEL_DRIVES)}, got "
                              f"{self.flywheel!r}")
@@ -357,7 +356,6 @@ class RunningPatternGenerator:
         self.planner = planner or InlinePlanner()
         self._prefetched: dict = {}  # cycles being built ahead: (ticket, job) by key
         self._transitions: dict[bytes, tuple] = {}
-        self._heights: dict[tuple, np.ndarray] = {}
         self._seg = self._stand_segment(0, 0)
 
     # -- commands --------------------------------------------------------------------------
@@ -530,8 +528,13 @@ class RunningPatternGenerator:
             p = p - np.asarray(m_virtual_nm, float) / (self.m * force)
         if self._flywheel_on:
             driven = self.p.flywheel == "always" or not seg.contact[i].any()
-            self._turn_flywheel(self._feet_rate_now(seg, i, p + seg.pivot_offset[i])
-                                - seg.feet_momentum_rate[i, :2] if driven else np.zeros(2))
+            if driven:  # the rate the ground does not carry, the CoM about the pivot
+                a, pivot = seg.stiffness[i], p + seg.pivot_offset[i]
+                acc = (a * (self.x[0] - pivot[0]), a * (self.x[1] - pivot[1]), seg.z[i, 2])
+                self._turn_flywheel(self._three_masses(seg, i, acc, 2)[:2]
+                                    - seg.feet_momentum_rate[i, :2])
+            else:
+                self._turn_flywheel(np.zeros(2))
         self.x, self.xdot = pendulum_step(self.x, self.xdot, p + seg.pivot_offset[i], seg.A[i])
         self.tick += 1
         if seg.kind != "stand" and self.tick >= seg.end_tick:
@@ -634,7 +637,7 @@ class RunningPatternGenerator:
         # of the same timing at another speed already has them (cached properties)
         for other in self._cycles.values():
             if (other.support_s, other.flight_s) == (cmd.support_s, cmd.flight_s):
-                for name in ("stiffness", "transitions", "basis", "vertical"):
+                for name in ("heights", "stiffness", "transitions", "basis", "vertical"):
                     if name in other.__dict__:
                         cycle.__dict__[name] = other.__dict__[name]
                 break
@@ -655,18 +658,12 @@ class RunningPatternGenerator:
                     touchdown_speed_m_s=self.p.touchdown_speed_m_s,
                     max_pivot_offset_m=self.p.max_pivot_offset_m)
 
-    def _run_heights(self, cycle: RunningCycle) -> np.ndarray:
+    @staticmethod
+    def _run_heights(cycle: RunningCycle) -> np.ndarray:
         """(n, 3) height, vertical velocity and acceleration of a running step's ticks (the
-        cycle's vertical motion, the same for every step of one timing: kept)."""
-        key = (cycle.support_s, cycle.flight_s, cycle.touchdown_height_m)
-        if key not in self._heights:
-            t = np.arange(cycle.step_ticks) * self.dt
-            vertical = cycle.vertical
-            z = np.stack([vertical.height_m(t), vertical.velocity_m_s(t),
-                          vertical.acceleration_m_s2(t)], axis=1)
-            z[cycle.support_ticks:, 2] = -GRAVITY_M_S2  # flight from the support's last tick
-            self._heights = {key: z}
-        return self._heights[key].copy()
+        cycle's :attr:`~gait.running_cycle.RunningCycle.heights`, shared by the cycles of
+        one timing)."""
+        return cycle.heights.copy()
 
     def _foot_point(self, base_xy: np.ndarray, side: int, ahead_m: float) -> np.ndarray:
         """The sole centre ``ahead_m`` along the heading from ``base_xy`` (a point on the
@@ -1091,45 +1088,30 @@ class RunningPatternGenerator:
             seg.index, self.time_s, ("left", "right")[swing], moved,
             support_s=seg.support_end * self.dt))
 
-    def _feet_rate_now(self, seg: _Segment, i: int, pivot: np.ndarray) -> np.ndarray:
-        """The three-mass model's angular momentum rate about its CoM at tick ``i`` of
-        ``seg`` (Nm, world x and y), from the pendulum as it is and the feet as planned,
-        the CoM moving about ``pivot`` (ballistic in flight)."""
-        if not self._feet_in_model:
-            return np.zeros(2)
-        z, _, zdd = seg.z[i]
-        a = seg.stiffness[i]
+    def _three_masses(self, seg: _Segment, i: int, com_derivative, order: int) -> np.ndarray:
+        """``sum m_i (r_i - c) x r_i^(order)`` of the model's three masses about their CoM at
+        tick ``i`` of ``seg`` (world; :func:`gait.reduced_models.
+        angular_momentum_rate_point_masses`): order 1 their angular momentum (N m s), 2 its
+        rate (Nm), from the pendulum as it is (``com_derivative``: the CoM's velocity or
+        acceleration) and the feet as planned. Plain floats: it runs every tick."""
         m_f, m_p = self.p.foot_mass_kg, self.m - 2.0 * self.p.foot_mass_kg
-        com = (float(self.x[0]), float(self.x[1]), float(z))
-        com_acc = (a * (self.x[0] - pivot[0]), a * (self.x[1] - pivot[1]), float(zdd))
-        feet = seg.feet[i, :, 0].tolist()
-        feet_acc = seg.feet[i, :, 2].tolist()
         lift = self.p.foot_com_height_m
-        masses = [(f[0], f[1], f[2] + lift) for f in feet]
-        pend = tuple((self.m * c - m_f * (masses[0][k] + masses[1][k])) / m_p
-                     for k, c in enumerate(com))
-        pend_acc = tuple((self.m * c - m_f * (feet_acc[0][k] + feet_acc[1][k])) / m_p
-                         for k, c in enumerate(com_acc))
-        rate = angular_momentum_rate_point_masses(
-            (m_p, m_f, m_f), (pend, *masses), (pend_acc, *[tuple(f) for f in feet_acc]))
-        return rate[:2]
+        com = (float(self.x[0]), float(self.x[1]), float(seg.z[i, 0]))
+        feet = [(f[0], f[1], f[2] + lift) for f in seg.feet[i, :, 0].tolist()]
+        feet_d = [tuple(f) for f in seg.feet[i, :, order].tolist()]
+        pend = tuple((self.m * com[k] - m_f * (feet[0][k] + feet[1][k])) / m_p
+                     for k in range(3))
+        pend_d = tuple((self.m * com_derivative[k] - m_f * (feet_d[0][k] + feet_d[1][k])) / m_p
+                       for k in range(3))
+        return angular_momentum_rate_point_masses((m_p, m_f, m_f), (pend, *feet),
+                                                  (pend_d, *feet_d))
 
     def _momentum_now(self, seg: _Segment, i: int, zd: float) -> np.ndarray:
         """The model's angular momentum about its CoM at tick ``i`` (N m s, world): the three
-        masses' (the pendulum as it is, the feet as planned) and the flywheel's."""
-        out = np.zeros(3)
+        masses' and the flywheel's."""
         if not self._feet_in_model:
-            return out
-        m_f, m_p = self.p.foot_mass_kg, self.m - 2.0 * self.p.foot_mass_kg
-        com = np.array([self.x[0], self.x[1], seg.z[i, 0]])
-        vel = np.array([self.xdot[0], self.xdot[1], zd])
-        feet, feet_vel = seg.feet[i, :, 0].copy(), seg.feet[i, :, 1]
-        feet[:, 2] += self.p.foot_com_height_m
-        pend = (self.m * com - m_f * feet.sum(axis=0)) / m_p
-        pend_vel = (self.m * vel - m_f * feet_vel.sum(axis=0)) / m_p
-        out += m_p * np.cross(pend - com, pend_vel - vel)
-        for k in range(2):
-            out += m_f * np.cross(feet[k] - com, feet_vel[k] - vel)
+            return np.zeros(3)
+        out = self._three_masses(seg, i, (float(self.xdot[0]), float(self.xdot[1]), zd), 1)
         out[:2] += np.asarray(self.p.flywheel_inertia_kgm2) * self.wheel[1]
         return out
 
@@ -1164,13 +1146,8 @@ class RunningPatternGenerator:
         if not self._feet_in_model or i0 >= seg.n:
             return
         n = seg.n
-        t = np.arange(n - i0) * self.dt
-        com = np.empty((n - i0, 3))
-        com[:, :2] = self.x + np.outer(t, self.xdot)
-        com[:, 2] = seg.z[i0:, 0]
-        com_acc = np.empty_like(com)
-        com_acc[:, :2] = seg.stiffness[i0:, None] * (com[:, :2] - seg.zmp[i0:])
-        com_acc[:, 2] = seg.z[i0:, 2]
+        com, com_acc = straight_com_path(self.x, self.xdot, np.arange(n - i0) * self.dt,
+                                         seg.z[i0:], seg.stiffness[i0:], seg.zmp[i0:])
         feet = seg.feet[i0:n, :, 0].copy()
         feet[..., 2] += self.p.foot_com_height_m
         seg.feet_momentum_rate[i0:], seg.pivot_offset[i0:] = feet_momentum_pivot(

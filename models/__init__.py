@@ -311,11 +311,6 @@ _G1_TUNING = {
     # 1.99 s of the 2 s allowed with the default, at 2.3 deg in 0.18 s with this
     "stabilizer.wheel_kp": 400.0,
     "stabilizer.wheel_kd": 40.0,
-    # running without the feet's masses in the model: running in place with them (1.97 kg at
-    # each sole) the flights fell to 41 ms and the upper body pitched 7.6 deg with 16
-    # landing changes; without them 61 ms flights, 1.5 deg, none (biped130's runs in place
-    # come out the same either way)
-    "gait.feet_momentum": False,
 }
 """The G1's own settings (:attr:`RobotSpec.tuning`), each measured on its scenarios."""
 

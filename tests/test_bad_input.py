@@ -135,7 +135,8 @@ def test_bad_running_settings_are_named():
 
     with pytest.raises(ConfigError, match="gait.mode .*'hop'"):
         apply_overrides(load_scenario("run-in-place"), ["gait.mode=hop"])
-    with pytest.raises(ConfigError, match="gait.flywheel must be one of .*'sometimes'"):
+    with pytest.raises(ConfigError,
+                       match="gait \\(running\\): flywheel must be one of .*'sometimes'"):
         apply_overrides(load_scenario("run-in-place"), ["gait.flywheel=sometimes"])
     with pytest.raises(ConfigError, match="flight_s=0.5"):
         apply_overrides(load_scenario("run-in-place"), ["gait.flight_s=0.5"])

@@ -76,25 +76,29 @@ def test_one_loader_builds_both_models_from_one_file(spec):
 
 def test_swing_leg_momentum_mass_swings_as_the_leg(robot):
     """The running model's foot mass: a hip pitch rate alone (the rest of the robot still)
-    gives the whole body an angular momentum about its CoM (Pinocchio's centroidal
-    momentum) that the mass at the sole, moving as the sole does, matches."""
+    gives the leg's bodies, summed one by one (each turning at the rate and moving at
+    w x (r_i - r_hip), about the whole body's CoM), the angular momentum that the mass at the
+    sole, moving as the sole point does, has."""
     model, data = robot.model, robot.model.createData()
     q0 = robot.nominal_configuration()
     mass = robot.swing_leg_momentum_mass(q0)
-    hip = model.getJointId(robot.spec.feet[0].pitch_joints[0])
-    v = np.zeros(model.nv)
-    v[model.joints[hip].idx_v] = 1.0
-    pin.computeCentroidalMomentum(model, data, q0, v)
-    momentum = data.hg.angular.copy()
+    pin.framesForwardKinematics(model, data, q0)
     com = pin.centerOfMass(model, data, q0)
-    pin.forwardKinematics(model, data, q0, v)
-    pin.updateFramePlacements(model, data)
-    sole_id = robot.feet[0].sole_center
-    sole_vel = pin.getFrameVelocity(model, data, sole_id, pin.LOCAL_WORLD_ALIGNED).linear
-    lumped = mass * np.cross(data.oMf[sole_id].translation - com, sole_vel)
-    axis = data.oMi[hip].rotation[:, 1]
-    assert axis @ lumped == pytest.approx(axis @ momentum, rel=1e-6)
-    legs = sum(model.inertias[j].mass for j in range(hip, model.njoints)
-               if hip in model.supports[j])
+    hip = model.getJointId(robot.spec.feet[0].pitch_joints[0])
+    hip_place = data.oMi[hip]
+    axis = hip_place.rotation[:, 1]
+    legs = momentum = 0.0
+    for j in range(hip, model.njoints):
+        if hip not in model.supports[j]:
+            continue
+        inertia, place = model.inertias[j], data.oMi[j]
+        r = place.act(inertia.lever)
+        v = np.cross(axis, r - hip_place.translation)
+        spin = place.rotation @ inertia.inertia @ place.rotation.T @ axis
+        momentum += axis @ (spin + inertia.mass * np.cross(r - com, v))
+        legs += inertia.mass
+    sole = data.oMf[robot.feet[0].sole_center].translation
+    sole_vel = np.cross(axis, sole - hip_place.translation)
+    assert mass * (axis @ np.cross(sole - com, sole_vel)) == pytest.approx(momentum, rel=1e-9)
     walking, _ = robot.swing_leg_mass(q0)
     assert 0.0 < mass < legs and mass != pytest.approx(walking, rel=0.05)

@@ -26,7 +26,8 @@ from typing import Any
 
 from gait.cadence import stance_knee_for_step, step_duration_for_speed
 from gait.generator import PatternParams
-from gait.running_generator import FLYWHEEL_DRIVES, RunCommand, RunningParams
+from gait.params import ROBOT_FACTS
+from gait.running_generator import RunCommand, RunningParams
 from gait.step_plan import MoveCommand, StepLimits
 from models import RobotSpec, get_robot_spec
 from wbc.app.criteria import criteria_for, did_you_mean
@@ -55,10 +56,9 @@ force_n" = 27.0``) applied when the scenario runs on that robot, before any ``--
 scenario's pushes and criteria scale to a robot other than the one it was written for."""
 
 
-_ROBOT_FACTS = {"total_mass_kg", "foot_mass_kg", "foot_com_height_m", "com_height_m",
-                "width_m", "flywheel_inertia_kgm2"}
-_PATTERN_KEYS = (set(PatternParams.__dataclass_fields__) - _ROBOT_FACTS - {"limits"}) | set(
-    StepLimits.__dataclass_fields__) | (set(RunningParams.__dataclass_fields__) - _ROBOT_FACTS
+_RUN_SETTINGS = set(RunningParams.__dataclass_fields__) - ROBOT_FACTS
+_PATTERN_KEYS = (set(PatternParams.__dataclass_fields__) - ROBOT_FACTS - {"limits"}) | set(
+    StepLimits.__dataclass_fields__) | (set(RunningParams.__dataclass_fields__) - ROBOT_FACTS
                                         - {"max_length_m"})
 
 SCHEDULE_KEYS = ("speed_kmh", "lateral_kmh", "turn_deg_s", "step_s", "double_support_s",
@@ -129,18 +129,16 @@ class GaitSchedule:
         mode = str(table.get("mode", "walk"))
         if mode not in ("walk", "run"):
             raise ConfigError(f"{source}: gait.mode must be 'walk' or 'run', got {mode!r}")
-        flywheel = table.get("flywheel", "flight")
-        if flywheel not in FLYWHEEL_DRIVES:
-            raise ConfigError(f"{source}: gait.flywheel must be one of {list(FLYWHEEL_DRIVES)}, "
-                              f"got {flywheel!r}")
         run_command = None
         if mode == "run":
             run_command = RunCommand(speed_m_s=speed, step_s=get("step_s", 0.36),
                                      flight_s=get("flight_s", 0.06),
                                      walk_run_speed_m_s=get("walk_run_kmh", 0.0) / 3.6,
                                      walk_double_support_s=get("double_support_s", 0.1))
+            settings = {k: v for k, v in table.items() if k in _RUN_SETTINGS}
             try:
                 run_command.validate(limits.max_length_m)
+                RunningParams(total_mass_kg=1.0, com_height_m=1.0, **settings)
             except ValueError as exc:
                 raise ConfigError(f"{source}: gait (running): {exc}") from None
         else:

@@ -19,6 +19,7 @@ import numpy as np
 
 from gait.generator import PatternParams, WalkingPatternGenerator
 from gait.interface import Gait
+from gait.params import ROBOT_FACTS
 from gait.running_generator import RunCommand, RunningParams, RunningPatternGenerator
 from gait.step_plan import MoveCommand, StepLimits
 from wbc.control.stabilizer import ModelPendulum
@@ -28,12 +29,9 @@ __all__ = ["GaitManager", "feet_width", "pattern_options", "running_options"]
 
 log = logging.getLogger(__name__)
 
-# the robot's facts: the controller takes them from its model, a scenario cannot set them
-_ROBOT_FACTS = {"total_mass_kg", "foot_mass_kg", "foot_com_height_m", "com_height_m", "width_m",
-                "flywheel_inertia_kgm2"}
-_GAIT_KEYS = {f.name for f in fields(PatternParams)} - _ROBOT_FACTS - {"limits"}
+_GAIT_KEYS = {f.name for f in fields(PatternParams)} - ROBOT_FACTS - {"limits"}
 _LIMIT_KEYS = {f.name for f in fields(StepLimits)}
-_RUN_KEYS = {f.name for f in fields(RunningParams)} - _ROBOT_FACTS - {"max_length_m"}
+_RUN_KEYS = {f.name for f in fields(RunningParams)} - ROBOT_FACTS - {"max_length_m"}
 
 
 def _typed(value):

@@ -177,31 +177,24 @@ class RobotModel:
         configuration ``q``: the running model's foot mass (its angular momentum rate is
         what the ground carries in support, :func:`gait.reduced_models.feet_momentum_pivot`).
 
-        For a unit hip pitch rate each body below the hip moves at ``w x (r_i - r_hip)`` and
-        turns at ``w``; the leg's momentum about the CoM ``c``, ``sum R I_i R' w + m_i (r_i -
-        c) x v_i``, over the sole point's per kilogram. It is larger than
-        :meth:`swing_leg_mass` makes of the leg (which matches its linear momentum): the
-        thigh's and shank's own inertia turn with the swing.
+        The whole body's momentum for a unit hip pitch rate is the centroidal momentum
+        map's column of that joint (Pinocchio's ``computeCentroidalMap``); the sole point
+        moves at the sole frame's Jacobian column. It is larger than :meth:`swing_leg_mass`
+        makes of the leg (which matches its linear momentum): the thigh's and shank's own
+        inertia turn with the swing.
         """
         model, data = self.model, self.model.createData()
-        pin.framesForwardKinematics(model, data, q)
-        com = pin.centerOfMass(model, data, q)
-        foot = self.spec.feet[0]
-        hip_joint = model.getJointId(foot.pitch_joints[0])
-        hip = data.oMi[hip_joint]
-        axis = hip.rotation[:, 1]  # the hip pitch joint's axis (its frame's y), world
-        momentum = 0.0
-        for j in range(hip_joint, model.njoints):
-            if hip_joint not in model.supports[j]:
-                continue
-            inertia, place = model.inertias[j], data.oMi[j]
-            r = place.act(inertia.lever)
-            v = np.cross(axis, r - hip.translation)
-            spin = place.rotation @ inertia.inertia @ place.rotation.T @ axis
-            momentum += axis @ (spin + inertia.mass * np.cross(r - com, v))
-        sole = data.oMf[self.feet[0].sole_center].translation
-        per_kg = axis @ np.cross(sole - com, np.cross(axis, sole - hip.translation))
-        return float(momentum / per_kg)
+        centroidal = pin.computeCentroidalMap(model, data, q)  # also the CoM, data.com[0]
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        hip_joint = model.getJointId(self.spec.feet[0].pitch_joints[0])
+        column = model.joints[hip_joint].idx_v
+        axis = data.oMi[hip_joint].rotation[:, 1]  # the hip pitch joint's axis, world
+        sole_id = self.feet[0].sole_center
+        sole_vel = pin.getFrameJacobian(model, data, sole_id,
+                                        pin.LOCAL_WORLD_ALIGNED)[:3, column]
+        per_kg = axis @ np.cross(data.oMf[sole_id].translation - data.com[0], sole_vel)
+        return float(axis @ centroidal[3:6, column] / per_kg)
 
     def joint_vector(self, values_by_name: dict[str, float]) -> np.ndarray:
         """Actuated-joint vector (``q[7:]`` order) from a dict by joint name."""
