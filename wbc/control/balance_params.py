@@ -89,23 +89,35 @@ def _typed(key: str, value: Any, hint: Any) -> Any:
 
 @dataclass(frozen=True, kw_only=True)
 class EstimatorParams(_Section):
-    """The floating-base estimate (:mod:`wbc.control.estimator`) and the gyro's sanity check
-    (:class:`wbc.control.supervisors.SensorGuard`).
+    """The floating-base estimate (:mod:`wbc.control.estimator`) and the gyro's check
+    against the legs (:class:`wbc.control.supervisors.GyroCheck`).
 
     Attributes:
         tilt_time_constant_s: how slowly the estimated tilt follows the accelerometer (s).
+        gyro_kinematics_onset_rad_s, gyro_kinematics_agree_rad_s,
+            gyro_kinematics_load_ratio: the gyro checked against the stance legs
+            (:class:`wbc.control.supervisors.GyroCheck`): with a foot down carrying more
+            than this share of the weight, a reading (less its estimated bias) further than
+            the onset from the rate the joint encoders give for such feet is rejected, and
+            the legs' rate used, until it is within the agreement again (rad/s).
         gyro_jump_max_rad_s, gyro_reject_max_ticks: a gyro reading that differs from the
             last one accepted by more than this on an axis (rad/s in one tick: 1000 rad/s^2
-            at 1 kHz, four times the largest change seen running and landing) is a spike and
-            the last one accepted is used, for at most this many ticks in a row (a real
-            change that fast is then taken).
+            at 1 kHz, four times the largest change seen running and landing) is a spike:
+            rejected until it agrees with the legs, or with no loaded foot down the last
+            one accepted used, for at most this many ticks in a row (a real change that
+            fast is then taken).
     """
 
     table: ClassVar[str] = "estimator"
     positive: ClassVar[tuple[str, ...]] = ("tilt_time_constant_s",)
-    non_negative: ClassVar[tuple[str, ...]] = ("gyro_jump_max_rad_s", "gyro_reject_max_ticks")
+    non_negative: ClassVar[tuple[str, ...]] = (
+        "gyro_kinematics_onset_rad_s", "gyro_kinematics_agree_rad_s",
+        "gyro_kinematics_load_ratio", "gyro_jump_max_rad_s", "gyro_reject_max_ticks")
 
     tilt_time_constant_s: float = 1.0
+    gyro_kinematics_onset_rad_s: float = 4.0
+    gyro_kinematics_agree_rad_s: float = 1.0
+    gyro_kinematics_load_ratio: float = 0.4
     gyro_jump_max_rad_s: float = 1.0
     gyro_reject_max_ticks: int = 20
 

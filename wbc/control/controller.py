@@ -33,7 +33,7 @@ import time
 import numpy as np
 import pinocchio as pin
 
-from gait.lipm import critical_damping_gains, natural_frequency
+from gait.lipm import GRAVITY_M_S2, critical_damping_gains, natural_frequency
 from gait.planner import InlinePlanner, ProcessPlanner
 from gait.running_generator import RunCommand
 from gait.step_plan import MoveCommand
@@ -50,7 +50,15 @@ from wbc.control.report import TickReport, tick_report
 from wbc.control.robot_model import RobotModel
 from wbc.control.small_math import yaw_of
 from wbc.control.stabilizer import ModelPendulum
-from wbc.control.supervisors import SensorGuard, StepAtOnce, StepOut, TorqueFallback, Touchdown
+from wbc.control.supervisors import (
+    ForceSensorCheck,
+    GyroCheck,
+    SensorGuard,
+    StepAtOnce,
+    StepOut,
+    TorqueFallback,
+    Touchdown,
+)
 from wbc.control.task_targets import TaskTargets
 from wbc.control.terms import TickState, default_terms
 
@@ -87,7 +95,8 @@ class BalanceController:
         self.estimator = KinematicInertialEstimator(
             robot, tilt_time_constant_s=params.estimator.tilt_time_constant_s,
             bush_stiffness_n_m=(params.contact.bush_vertical_stiffness_n_m if params.contact.bush
-                                else None))
+                                else None),
+            gyro_check=GyroCheck.from_params(params.estimator))
         limits = robot.spec.joint_limits()
         order = [robot.spec.actuated_joints.index(j) for j in robot.joint_names]
         self.torque_max = np.array(limits.torque_max_nm)[order]
@@ -117,7 +126,8 @@ class BalanceController:
                                    np.array(limits.position_min_rad)[order],
                                    np.array(limits.position_max_rad)[order],
                                    np.array(limits.velocity_max_rad_s)[order], len(robot.feet))
-        self.sensors = SensorGuard.from_params(params.estimator, control_period_s)
+        self.sensors = SensorGuard(control_period_s)
+        self.force_sensors = ForceSensorCheck(robot.mass_kg * GRAVITY_M_S2, control_period_s)
         supervisors = params.supervisors
         self.touchdown = Touchdown.from_params(supervisors, len(robot.feet),
                                                self.dynamics.corner_rows, control_period_s)
@@ -198,7 +208,10 @@ class BalanceController:
 
     @property
     def sensor_faults(self) -> int:
-        return self.sensors.faults
+        """Ticks with a reading replaced: non-finite, a six-axis sensor that read nothing
+        under a foot in support, or a gyro that lied (each counted)."""
+        return (self.sensors.faults + self.force_sensors.flagged
+                + self.estimator.gyro_check.rejected)
 
     @property
     def foot_targets(self) -> list[pin.SE3]:
@@ -228,6 +241,7 @@ class BalanceController:
         for stage in (self.split, self.targets, self.fallback, self.step_out, self.step_at_once):
             stage.reset()
         self.sensors.reset(measurement)
+        self.force_sensors.reset()
         self.touchdown.reset(holds)
         self.dynamics.update(est.q, est.v)  # a term that holds a pose takes it here
         for term in self.terms:
@@ -237,7 +251,7 @@ class BalanceController:
     def compute(self, measurement: Measurement) -> Command:
         """One tick: the joint torques (Nm) for ``measurement``; :attr:`report` describes it."""
         clock = [time.perf_counter()]
-        meas = self.sensors.clean(measurement)
+        meas = self.force_sensors.check(self.sensors.clean(measurement), self.touchdown.contact)
         est = self.estimator.update(meas)
         clock.append(time.perf_counter())
         ref = self.gait.reference()

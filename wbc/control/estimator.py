@@ -40,6 +40,7 @@ from gait.lipm import GRAVITY_M_S2
 from wbc.control.estimator_kernels import finish_estimate, leg_odometry, tilt_filter_step
 from wbc.control.measurement import Measurement
 from wbc.control.robot_model import RobotModel
+from wbc.control.supervisors.sensors import GyroCheck
 from wbc.control.small_math import (
     clamp,
     cross3,
@@ -278,6 +279,8 @@ class KinematicInertialEstimator:
             the IMU rate of the leg kinematics with the feet in contact held still. Not used
             with compliant soles (``bush_stiffness_n_m``): the bushes tilt under the settling
             load unseen by the kinematics, and the calibration would take that for bias.
+        gyro_check: the gyro's reading checked against the legs' rate before it is used
+            (:class:`wbc.control.supervisors.GyroCheck`; ``None``: taken as read).
     """
 
     def __init__(self, robot: RobotModel, contact_force_n: float = 30.0,
@@ -287,8 +290,10 @@ class KinematicInertialEstimator:
                  gyro_bias_max_rad_s: float = 0.1,
                  gyro_calibration_s: float = DEFAULT_GYRO_CALIBRATION_S,
                  gyro_bias_stand_s: float = 0.5,
-                 touchdown_settle_s: float = 0.02, flat_load_ratio: float = 0.6):
+                 touchdown_settle_s: float = 0.02, flat_load_ratio: float = 0.6,
+                 gyro_check: GyroCheck | None = None):
         self.robot = robot
+        self.gyro_check = gyro_check
         self.touchdown_settle_s = touchdown_settle_s
         self.flat_load_ratio = flat_load_ratio
         self._touchdown_s = np.full(len(robot.feet), -math.inf)
@@ -345,6 +350,8 @@ class KinematicInertialEstimator:
         self._com_flight = None
         self._com_vel_forces = None
         self._flat_state = None
+        if self.gyro_check is not None:
+            self.gyro_check.reset()
         return self.update(measurement)
 
     def update(self, measurement: Measurement) -> BaseEstimate:
@@ -357,17 +364,26 @@ class KinematicInertialEstimator:
         contact = (fz[0] > self.contact_force_n, fz[1] > self.contact_force_n)
 
         filt = self.tilt_filter
-        rate_ref = (self._stance_imu_rate(rot_imu_rel, omega_imu_rel, np.array(fz),
+        fz_array = np.array(fz)
+        rate_ref = (self._stance_imu_rate(rot_imu_rel, omega_imu_rel, fz_array,
                                           np.array(contact)) if filt.calibrating else None)
+        gyro = measurement.gyro_rad_s
+        if self.gyro_check is not None:  # the feet that carry most of the weight do not turn
+            loaded = fz_array > self.gyro_check.load_ratio * self._weight_n
+            legs_rate = (self._stance_imu_rate(rot_imu_rel, omega_imu_rel, fz_array, loaded)
+                         if loaded.any() else None)
+            gyro = self.gyro_check.check(gyro, filt.gyro_bias_rad_s, legs_rate,
+                                         measurement.time_s)
         # the bias integral only while standing: walking leaves systematic errors in the
         # acceleration taken out of the accelerometer, which it would take for bias
         self._stand_s = self._stand_s + dt if all(contact) else 0.0
-        filt.update(measurement.gyro_rad_s, measurement.accel_m_s2, dt, self._acc_imu_world,
-                    rate_reference=rate_ref, estimate_bias=self._stand_s >= self.gyro_bias_stand_s)
+        filt.update(gyro, measurement.accel_m_s2, dt, self._acc_imu_world,
+                    rate_reference=rate_ref,
+                    estimate_bias=self._stand_s >= self.gyro_bias_stand_s)
         held = self._hold_feet(measurement.time_s, fz, contact)
         n_feet = len(robot.feet)
         rot_base, omega_world, sums = np.empty((3, 3)), np.empty(3), self._sums
-        leg_odometry(filt.rotation, measurement.gyro_rad_s - filt.gyro_bias_rad_s, rot_imu_rel,
+        leg_odometry(filt.rotation, gyro - filt.gyro_bias_rad_s, rot_imu_rel,
                      omega_imu_rel, self._sole_rel, self._sole_vel_rel, self._fz,
                      self._in_contact, held, self._anchor_pos, self.bush_stiffness_n_m or 0.0,
                      rot_base, omega_world, sums)

@@ -15,7 +15,7 @@ from numba import njit
 
 from gait.lipm import GRAVITY_M_S2
 
-__all__ = ["check_readings", "finish_estimate", "leg_odometry", "tilt_filter_step"]
+__all__ = ["all_finite", "finish_estimate", "leg_odometry", "tilt_filter_step"]
 
 _G = GRAVITY_M_S2
 
@@ -211,16 +211,11 @@ def finish_estimate(rot_base, lin_world, omega_world, imu_rel, imu_vel_rel, ub_r
 
 
 @njit(cache=True)
-def check_readings(joint_pos, joint_vel, gyro, accel, f_left, t_left, f_right, t_right,
-                   previous_gyro, has_previous):
-    """Whether every reading is finite, and the largest change of the gyro's reading from
-    ``previous_gyro`` (rad/s; 0 without a previous one): the sanitizer's test per tick."""
+def all_finite(joint_pos, joint_vel, gyro, accel, f_left, t_left, f_right, t_right):
+    """Whether every reading is finite (a sum is finite only if every term is): the
+    sanitizer's test per tick."""
     total = 0.0
     for a in (joint_pos, joint_vel, gyro, accel, f_left, t_left, f_right, t_right):
         for i in range(a.size):
             total += a[i]
-    jump = 0.0
-    if has_previous:
-        for i in range(3):
-            jump = max(jump, abs(gyro[i] - previous_gyro[i]))
-    return math.isfinite(total), jump
+    return math.isfinite(total)

@@ -24,7 +24,7 @@ from numba.core import types
 __all__ = ["KERNELS", "kernel_signature", "load_kernels"]
 
 KERNELS: tuple[tuple[str, str, str], ...] = (  # (module, kernel, argument types)
-    ("wbc.control.estimator_kernels", "check_readings", "f1C*9 b"),
+    ("wbc.control.estimator_kernels", "all_finite", "f1C*8"),
     ("wbc.control.estimator_kernels", "tilt_filter_step", "f1C*4 f2C f1C*2 f f1C f*6 b"),
     ("wbc.control.estimator_kernels", "leg_odometry",
      "f2C f1C f2F f1C f2C*2 f1C b1C*2 f2C f f2C f1C*2"),

@@ -85,6 +85,7 @@ class TickReport:
     qp_failed: bool
     qp_iterations: float
     sensor_faults: int
+    gyro_disagreement_rad_s: float
     com_ref: np.ndarray
     gait_com: np.ndarray
     gait_dcm: np.ndarray
@@ -147,7 +148,8 @@ def tick_report(ctrl: BalanceController, est, ref: GaitReference, split: TickSpl
         upper_body_tilt_rad=split.tilt, upper_body_tilt_des_rad=ref.upper_body_tilt_rad,
         est_q=est.q, est_v=est.v, qp_failed=failed,
         qp_iterations=result.info.get("iter", math.nan) if result.ok else math.nan,
-        sensor_faults=ctrl.sensors.faults, com_ref=ctrl.com_ref, gait_com=ref.com_m,
+        sensor_faults=ctrl.sensor_faults,
+        gyro_disagreement_rad_s=ctrl.estimator.gyro_check.disagreement_rad_s, com_ref=ctrl.com_ref, gait_com=ref.com_m,
         gait_dcm=ref.dcm_m, gait_dcm_target=ctrl.gait.dcm_target.copy(),
         gait_phase=_PHASE_INDEX[ref.phase], gait_step=gait_step,
         stab_k_x=split.gains.k_x, stab_k_v=split.gains.k_v, contact_plan=ref.contact,

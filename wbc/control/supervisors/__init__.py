@@ -4,8 +4,11 @@
 Every supervisor has ``reset(...)``, called when the controller resets, and one method the
 tick calls at its place in the pipeline (:mod:`wbc.control.controller`):
 
-- :class:`SensorGuard` (``clean``, first): non-finite readings and gyro spikes replaced,
-  counted and logged.
+- :class:`SensorGuard` (``clean``, first): non-finite readings replaced, counted and logged;
+  :class:`ForceSensorCheck` (``check``, next): a six-axis sensor reading nothing under a
+  foot in support flagged and the model's force used.
+  :class:`GyroCheck` (``check``, inside the estimator, which has the legs' kinematics): a
+  gyro that disagrees with the stance legs rejected while it does, counted and logged.
 - :class:`Touchdown` (``update``, before the QP): which feet support, the plan's or the
   six-axis sensors' when a foot lands early or late; a landed foot is held where it landed.
 - :class:`TorqueFallback` (``failed`` / ``solved``, after the solve): the torques sent when
@@ -16,8 +19,8 @@ tick calls at its place in the pipeline (:mod:`wbc.control.controller`):
 """
 
 from wbc.control.supervisors.fallback import TorqueFallback
-from wbc.control.supervisors.sensors import SensorGuard
+from wbc.control.supervisors.sensors import ForceSensorCheck, GyroCheck, SensorGuard
 from wbc.control.supervisors.stepping import StepAtOnce, StepOut
 from wbc.control.supervisors.touchdown import Touchdown
 
-__all__ = ["SensorGuard", "StepAtOnce", "StepOut", "TorqueFallback", "Touchdown"]
+__all__ = ["ForceSensorCheck", "GyroCheck", "SensorGuard", "StepAtOnce", "StepOut", "TorqueFallback", "Touchdown"]
