@@ -53,15 +53,15 @@ def test_without_a_foot_down_the_last_good_rate_is_held_for_a_while_only():
 
 
 def test_a_slow_drift_away_from_the_legs_is_caught_at_the_onset_and_held_to_agreement():
-    p = EstimatorParams()
-    check = _check()
+    p = EstimatorParams(gyro_kinematics_onset_rad_s=4.0)  # off by default
+    check = GyroCheck.from_params(p)
     drift = np.linspace(0.0, 6.0, 601)  # 10 rad/s^2: never a jump in one tick
     rates = np.column_stack([np.zeros(601), drift, np.zeros(601)])
     _feed(check, rates, [np.zeros(3)] * 601)
     first = int(np.argmax(drift > p.gyro_kinematics_onset_rad_s))
     assert check.rejected == 601 - first
     back = np.column_stack([np.zeros(601), drift[::-1], np.zeros(601)])
-    check_back = _check()
+    check_back = GyroCheck.from_params(p)
     check_back._lying = True  # mid-lie: believed again only within the agreement
     _feed(check_back, back, [np.zeros(3)] * 601)
     assert check_back.rejected == int(np.sum(drift[::-1] > p.gyro_kinematics_agree_rad_s))

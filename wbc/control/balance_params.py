@@ -22,6 +22,7 @@ Pinocchio.
 
 from __future__ import annotations
 
+import math
 import typing
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
@@ -97,9 +98,12 @@ class EstimatorParams(_Section):
         gyro_kinematics_onset_rad_s, gyro_kinematics_agree_rad_s,
             gyro_kinematics_load_ratio: the gyro checked against the stance legs
             (:class:`wbc.control.supervisors.GyroCheck`): with a foot down carrying more
-            than this share of the weight, a reading (less its estimated bias) further than
-            the onset from the rate the joint encoders give for such feet is rejected, and
-            the legs' rate used, until it is within the agreement again (rad/s).
+            than this share of the weight, a reading (less its estimated bias) that jumped
+            (below), or strays further than the onset from the rate the joint encoders give
+            for such feet, is rejected, and the legs' rate used, until it is within the
+            agreement again (rad/s). The onset is off by default: at the edge of the capture
+            bound (push-in-place, 420 N) a loaded sole tips at up to 10 rad/s against the
+            legs, and a 4 rad/s onset took that for a lie and the robot did not recover.
         gyro_jump_max_rad_s, gyro_reject_max_ticks: a gyro reading that differs from the
             last one accepted by more than this on an axis (rad/s in one tick: 1000 rad/s^2
             at 1 kHz, four times the largest change seen running and landing) is a spike:
@@ -115,7 +119,7 @@ class EstimatorParams(_Section):
         "gyro_kinematics_load_ratio", "gyro_jump_max_rad_s", "gyro_reject_max_ticks")
 
     tilt_time_constant_s: float = 1.0
-    gyro_kinematics_onset_rad_s: float = 4.0
+    gyro_kinematics_onset_rad_s: float = math.inf
     gyro_kinematics_agree_rad_s: float = 1.0
     gyro_kinematics_load_ratio: float = 0.4
     gyro_jump_max_rad_s: float = 1.0

@@ -147,12 +147,14 @@ class GyroCheck:
     away from it, for at most ``reject_max_ticks`` ticks in a row (a real change that fast
     is then believed). :attr:`rejected` counts the ticks with the reading replaced.
 
-    The two thresholds, measured on the stance legs with an exact gyro: the corrected rate
-    and the legs' differ by up to 0.9 rad/s (biped130 standing, walking, pushed, running
-    at 6 km/h: 1.8 rad/s at a landing; 0.66 rad/s at the 99th percentile) and on the G1
-    walking by up to 3.3 rad/s (its loaded sole tipping, a few ticks a step), so a reading
-    that jumped is believed again within ``agree_rad_s`` = 1 rad/s of the legs, and without
-    a jump only ``onset_rad_s`` = 4 rad/s away counts as a lie.
+    The thresholds, measured on the stance legs with an exact gyro: the corrected rate and
+    the legs' differ by up to 0.9 rad/s on biped130 standing, walking and pushed (running at
+    6 km/h 1.8 rad/s at a landing, 0.59 at the 99th percentile), by up to 3.3 rad/s on the G1
+    walking (its loaded sole tipping, a few ticks a step), and by up to 10 rad/s at the edge
+    of the capture bound (a 420 N push, the sole tipping as the robot steps out): a reading
+    that jumped is believed again within ``agree_rad_s`` = 1 rad/s of the legs, and the
+    onset without a jump is off by default (``onset_rad_s`` infinite; 4 rad/s made the
+    420 N push fail).
 
     Args:
         onset_rad_s, agree_rad_s: the disagreement with the legs that starts a lie without a
