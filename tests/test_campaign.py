@@ -14,7 +14,8 @@ import pytest
 
 from wbc.app.ablation import capture_bound
 from wbc.app.campaign import COLUMNS, band_table, draw_sample, read_rows, run_campaign, run_sample
-from wbc.app.capture import DirectionalBound, ray_distance
+from wbc.app.capture import DirectionalBound
+from wbc.control.step_out import ray_distance
 from wbc.app.scenario import apply_overrides, load_scenario
 from wbc.errors import ConfigError
 

@@ -13,7 +13,12 @@ from gait.generator import PatternParams, WalkingPatternGenerator
 from gait.step_plan import MoveCommand
 from wbc.app.runner import run_scenario
 from wbc.app.scenario import apply_overrides, load_scenario
-from wbc.control.step_out import dcm_beyond_polygon_m, polygon_edges, swing_foot_for
+from wbc.control.step_out import (
+    dcm_beyond_polygon_m,
+    one_step_gain_m,
+    polygon_edges,
+    swing_foot_for,
+)
 
 
 def _segment_distance(p, a, b):
@@ -66,6 +71,29 @@ def test_the_foot_on_the_pushed_side_steps_and_between_the_feet_the_lighter_one(
     # the same in a frame turned by 90 deg: the feet's left is then the world's -x
     turned = np.array([[-0.08, 0.0, math.pi / 2], [0.08, 0.0, math.pi / 2]])
     assert swing_foot_for(np.array([-0.2, 0.0]), turned, heavy_left) == 0
+
+
+@pytest.mark.parametrize("heading_deg", [0.0, 30.0])
+def test_a_step_gains_its_reach_forward_and_loses_half_the_stance_sideways(heading_deg):
+    """Closed forms on rectangular soles (0.22 x 0.12 m, 0.16 m apart): along the feet, one
+    step's region reaches the step's length times ``e^{-w t_1}`` beyond the toes; across,
+    from the stepping sole's middle half a sole width plus its lateral reach, where the feet
+    reach half their distance and half a sole width from their middle."""
+    h = math.radians(heading_deg)
+    rot = np.array([[math.cos(h), -math.sin(h)], [math.sin(h), math.cos(h)]])
+    corners = _feet_corners() @ rot.T + np.array([0.4, -0.2])  # anywhere, turned
+    decay, reach = 0.35, (0.3, 0.1)
+    forward = one_step_gain_m(h, corners, 1, h, reach, decay)
+    assert forward == pytest.approx(decay * 0.3)
+    backward = one_step_gain_m(h + math.pi, corners, 0, h, reach, decay)
+    assert backward == pytest.approx(decay * 0.3)
+    left = one_step_gain_m(h + math.pi / 2, corners, 0, h, reach, decay)
+    assert left == pytest.approx((0.06 + decay * 0.1) - (0.08 + 0.06))
+    right = one_step_gain_m(h - math.pi / 2, corners, 1, h, reach, decay)
+    assert right == pytest.approx(left)
+    # with twice the lateral reach in a third of the time a step sideways does gain
+    assert one_step_gain_m(h + math.pi / 2, corners, 0, h, (0.3, 0.2), 1.0) == pytest.approx(
+        (0.06 + 0.2) - (0.08 + 0.06))
 
 
 def test_the_first_double_support_can_be_cut_short():
@@ -124,3 +152,17 @@ def test_stand_push_at_80_percent_of_the_standing_one_step_bound_recovers_by_ste
     s = result.summary
     assert result.passed, s["criteria"]
     assert not s["fell"] and len(s["step_outs"]) >= 1 and len(s["steps"]) >= 2
+
+
+@pytest.mark.parametrize("direction_deg", [90.0, 270.0])
+def test_a_side_push_no_step_helps_is_held_standing(direction_deg):
+    """A 200 N push from the side (79 % of the standing 0-step bound): a step would reach
+    less far than the feet do (:func:`one_step_gain_m`, -46 mm), so the feet and the
+    flywheel hold it; stepping out at the usual margin it fell."""
+    overrides = ["push.force_n=200", f"push.direction_deg={direction_deg}", "duration_s=3.0"]
+    held = run_scenario(apply_overrides(load_scenario("stand-push"), overrides))
+    assert held.passed, held.summary["criteria"]
+    assert "step_outs" not in held.summary
+    stepping = run_scenario(apply_overrides(load_scenario("stand-push"), [
+        *overrides, "supervisors.step_out_no_gain_margin_m=-0.03"]))  # the old rule
+    assert stepping.summary["fell"]

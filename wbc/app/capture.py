@@ -7,7 +7,7 @@
 capture point along its direction, and it is caught while the capture point stays inside the
 region the centre of pressure can reach, now (the support polygon) or after the steps (the
 polygon grown by the step limits): the bound is where the push's ray leaves that region
-(:func:`ray_distance`).
+(:func:`wbc.control.step_out.ray_distance`, shared with the controller's step-out).
 """
 
 from __future__ import annotations
@@ -16,7 +16,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import ConvexHull
 
 from gait.generator import PatternParams
 from gait.lipm import GRAVITY_M_S2
@@ -24,25 +23,9 @@ from gait.step_plan import MoveCommand, StepLimits
 from wbc.app.ablation import CaptureBound, capture_bound
 from wbc.app.scenario import Scenario
 from wbc.control.robot_model import RobotModel
+from wbc.control.step_out import ray_distance, step_region_distance_m
 
-__all__ = ["DirectionalBound", "ray_distance", "scenario_capture_bound"]
-
-
-def ray_distance(points_xy: np.ndarray, center_xy: np.ndarray, direction_rad: float) -> float:
-    """How far (m) the ray from ``center_xy`` along the unit vector at ``direction_rad`` runs
-    inside the convex hull of ``points_xy`` (k, 2) before it leaves it; ``center_xy`` inside.
-
-    Not the hull's support function ``max_i (p_i - c) . u``: a capture point must lie in the
-    region, not only project into its reach (for a diagonal push the support function of a
-    0.3 m x 0.1 m step box reaches twice as far as the box does along the ray)."""
-    u = np.array([math.cos(direction_rad), math.sin(direction_rad)])
-    # the hull's facets n . x + b <= 0 (unit outward normals n)
-    facets = ConvexHull(np.asarray(points_xy, float)).equations
-    slack = -(facets[:, :2] @ np.asarray(center_xy, float) + facets[:, 2])
-    if np.any(slack < -1e-12):
-        raise ValueError(f"the ray's origin {center_xy!r} is outside the hull")
-    along = facets[:, :2] @ u
-    return float(np.min(slack[along > 1e-12] / along[along > 1e-12]))
+__all__ = ["DirectionalBound", "scenario_capture_bound"]
 
 
 def _step_setting(scenario: Scenario) -> tuple[StepLimits, float, float]:
@@ -159,10 +142,7 @@ class DirectionalBound:
         if steps not in (1, 2):
             raise ValueError(f"steps={steps}: the 0-, 1- and 2-step bounds are defined")
         decay = self.step_decay * sum(self.next_step_decay ** i for i in range(steps))
-        box = np.array([[sx, sy] for sx in (-1.0, 1.0) for sy in (-1.0, 1.0)]) * (
-            decay * np.asarray(self.step_reach_m, float))
-        region = (self.sole_xy[:, None, :] + box[None, :, :]).reshape(-1, 2)  # S + e B
-        return max(d0, ray_distance(region, np.zeros(2), a))
+        return max(d0, step_region_distance_m(self.sole_xy, self.step_reach_m, decay, a))
 
     def force_n(self, direction_deg: float, steps: int) -> float:
         """The push force (N) over ``push_duration_s`` whose impulse moves the capture point

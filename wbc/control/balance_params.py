@@ -289,6 +289,13 @@ class SupervisorParams(_Section):
             before the robot steps: what the flywheel can still hold.
         step_out_double_support_s: the weight shift to the stance foot before the swing foot
             lifts (s), the first step's double support.
+        step_out_min_gain_m, step_out_no_gain_margin_m: a step is taken at
+            ``step_out_margin_m`` only if it reaches at least this much further (m; negative:
+            less far) along the divergent component's direction than the feet do
+            (:func:`wbc.control.step_out.one_step_gain_m`, with the step's shortest time:
+            the weight shift and the shortest single support); else (sideways) the feet and
+            the flywheel hold on until the divergent component is this far beyond the
+            polygon (m; 0: at its edge, where no moment of the feet can bring it back).
         step_at_once: walking, hand a push to the gait generator's model at once when the
             divergent component measured is ``step_at_once_dcm_error_m`` (m) off the model's:
             the step search then moves the landing and the touchdown, and may cut the double
@@ -320,6 +327,8 @@ class SupervisorParams(_Section):
     step_out: bool = True
     step_out_margin_m: float = -0.03
     step_out_double_support_s: float = 0.05
+    step_out_min_gain_m: float = -0.03
+    step_out_no_gain_margin_m: float = 0.0
     step_at_once: bool = True
     step_at_once_dcm_error_m: float = 0.06
     step_at_once_max_rise_m: float = 0.02

@@ -17,7 +17,12 @@ from wbc.control.balance_params import SupervisorParams
 from wbc.control.dynamics import RobotDynamics
 from wbc.control.gait_manager import GaitManager
 from wbc.control.measurement import Measurement
-from wbc.control.step_out import dcm_beyond_polygon_m, polygon_edges, swing_foot_for
+from wbc.control.step_out import (
+    dcm_beyond_polygon_m,
+    one_step_gain_m,
+    polygon_edges,
+    swing_foot_for,
+)
 
 __all__ = ["StepAtOnce", "StepOut"]
 
@@ -26,7 +31,15 @@ log = logging.getLogger(__name__)
 
 class StepOut:
     """Standing, step when the measured divergent component is beyond the feet
-    (:mod:`wbc.control.step_out`) by more than ``margin_m``: the walking generator starts in
+    (:mod:`wbc.control.step_out`) by more than ``margin_m`` and a step reaches at least
+    ``min_gain_m`` further along its direction than the feet do
+    (:func:`wbc.control.step_out.one_step_gain_m`), or by more than ``no_gain_margin_m``
+    whatever a step reaches (sideways the feet's polygon reaches further than a step does
+    in its time, and stepping costs: on biped130 a 200 N push toward 90 deg fell stepping
+    out and is held standing). ``min_gain_m`` is negative, -30 mm: the gain is the LIPM's
+    with the centre of pressure held over the stepping sole, which toward 45 deg counts
+    -23 mm where a step measured pays (225 N recovered stepping, 156 N standing), and
+    toward 90 deg -46 mm. Then the walking generator starts in
     place from the robot's measured CoM state (the push handed to its pendulum, so that the
     step search sees it at once and moves the first landing, Sec. VI-A/B), its first double
     support cut to ``double_support_s``; the step after the one that catches the push puts the
@@ -38,21 +51,24 @@ class StepOut:
         omega0: the LIPM's natural frequency (1/s).
     """
 
-    def __init__(self, enabled: bool, margin_m: float, double_support_s: float, omega0: float):
+    def __init__(self, enabled: bool, margin_m: float, double_support_s: float, omega0: float,
+                 min_gain_m: float = -0.03, no_gain_margin_m: float = 0.0):
         self.enabled, self.margin_m = enabled, margin_m
         self.double_support_s, self.omega0 = double_support_s, omega0
+        self.min_gain_m, self.no_gain_margin_m = min_gain_m, no_gain_margin_m
         self.reset()
 
     @classmethod
     def from_params(cls, params: SupervisorParams, omega0: float) -> StepOut:
         """From the supervisors' settings."""
         return cls(params.step_out, params.step_out_margin_m, params.step_out_double_support_s,
-                   omega0)
+                   omega0, params.step_out_min_gain_m, params.step_out_no_gain_margin_m)
 
     def reset(self) -> None:
         self.records: list[dict] = []
         self._edges: np.ndarray | None = None  # the standing polygon, once per stand
         self._stepping = False  # stepping out now (its steps: records[-1]["steps"])
+        self._holding = False  # a push no step would help: the feet hold on
 
     def update(self, meas: Measurement, x_err: np.ndarray, xdot_err: np.ndarray,
                dyn: RobotDynamics, contact: np.ndarray, gaits: GaitManager,
@@ -78,7 +94,18 @@ class StepOut:
         if beyond <= self.margin_m:
             return False
         fz = np.array([meas.ft_left.force_n[2], meas.ft_right.force_n[2]])
-        swing = ("left", "right")[swing_foot_for(q, feet_standing(), fz)]
+        feet = feet_standing()
+        stepping = swing_foot_for(q, feet, fz)
+        if beyond <= self.no_gain_margin_m:
+            gain = self._step_gain_m(q, dyn.corner_points[:, :2], stepping, feet, gait)
+            if gain < self.min_gain_m:
+                if not self._holding:
+                    log.info("t=%.3f s: a step reaches %.0f mm further than the feet along the "
+                             "push: the feet hold on", meas.time_s, 1000 * gain)
+                self._holding = True
+                return False
+        self._holding = False
+        swing = ("left", "right")[stepping]
         gaits.start_walking(MoveCommand(), swing, com_error_m=x_err, com_vel_error_m_s=xdot_err,
                             first_double_support_s=self.double_support_s)
         self._stepping = True
@@ -88,6 +115,19 @@ class StepOut:
         log.info("stepping out at t=%.3f s: the divergent component %.0f mm beyond the feet, "
                  "%s foot", meas.time_s, 1000 * beyond, swing)
         return True
+
+    def _step_gain_m(self, q: np.ndarray, corners_xy: np.ndarray, stepping: int,
+                     feet: np.ndarray, gait) -> float:
+        """How much further (m) a step of foot ``stepping`` reaches than the feet along the
+        divergent component ``q``'s direction from the feet's middle, in the step's
+        shortest time (the weight shift and the gait's shortest single support)."""
+        middle = corners_xy.mean(axis=0)
+        direction = math.atan2(q[1] - middle[1], q[0] - middle[0])
+        heading = math.atan2(float(np.sin(feet[:, 2]).sum()), float(np.cos(feet[:, 2]).sum()))
+        limits = gait.p.limits
+        decay = math.exp(-self.omega0 * (self.double_support_s + gait.p.min_single_support_s))
+        return one_step_gain_m(direction, corners_xy, stepping, heading,
+                               (limits.max_length_m, limits.max_lateral_m), decay)
 
     def _follow(self, gait, dyn: RobotDynamics) -> None:
         """A step has landed: stop (this step puts the feet side by side) once the divergent
