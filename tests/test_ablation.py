@@ -114,21 +114,25 @@ def test_the_ablation_by_direction_runs_each_search_on_a_cluster_beside_its_boun
     on stand-push: recovered within its 2 s), beside the directional bounds."""
     from wbc.app.ablation_directions import ablation_by_direction, direction_table
     from wbc.app.capture import DirectionalBound
+    from wbc.app.phase_bound import PhaseAwareBound
 
     rows = ablation_by_direction("stand-push", [0.0, 90.0], assignments=["duration_s=3.2"],
                                  variants=["integrated", "ground-reaction"], step_n=40.0,
                                  max_n=40.0, workers=2)
     bound = DirectionalBound.for_scenario(load_scenario("stand-push"))
+    phased = PhaseAwareBound.for_scenario(load_scenario("stand-push"))
     assert [r["direction_deg"] for r in rows] == [0.0, 90.0]
     for row in rows:
         assert row["bound_n"] == pytest.approx([bound.force_n(row["direction_deg"], n)
                                                 for n in (0, 1, 2)])
         assert row["bound_n"][0] <= row["bound_n"][1] <= row["bound_n"][2]
+        assert row["phase_bound_n"] == pytest.approx(phased.force_n(row["direction_deg"], 1))
         for variant in ("integrated", "ground-reaction"):
             found = row["variants"][variant]
             assert found["runs"] == [(40.0, True)] and found["largest_recovered_n"] == 40.0
     table = direction_table(rows)
     assert len(table) == 4 and table[2].startswith("| 0 |") and table[3].startswith("| 90 |")
+    assert "phase-aware 1-step" in table[0]
     assert table[2].rstrip().endswith("| 1.00 |")  # 40 N both: the ratio of the variants
     with pytest.raises(ConfigError, match="unknown variants"):
         ablation_by_direction("stand-push", [0.0], variants=["flywheel-only"])

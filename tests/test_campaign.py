@@ -15,8 +15,9 @@ import pytest
 from wbc.app.ablation import capture_bound
 from wbc.app.campaign import COLUMNS, band_table, draw_sample, read_rows, run_campaign, run_sample
 from wbc.app.capture import DirectionalBound
-from wbc.control.step_out import ray_distance
+from wbc.app.phase_bound import PhaseAwareBound
 from wbc.app.scenario import apply_overrides, load_scenario
+from wbc.control.step_out import ray_distance
 from wbc.errors import ConfigError
 
 # stand-push made short: the push at 0.3 s (runs of 2.7 s)
@@ -214,8 +215,14 @@ def test_a_campaign_on_a_local_cluster_resumes_where_it_stopped(tmp_path):
         drawn = draw_sample(scenario, bound, int(r["sample"]), 11, ("ft", "latency"), 0.4)
         assert float(r["force_n"]) == pytest.approx(drawn["push.force_n"])
         assert int(r["sim.latency_ticks"]) == drawn["sim.latency_ticks"]
-    bands = band_table(rows, 0)
+    bands = band_table(rows, "bound0_n")
     assert sum(b["runs"] for b in bands) == 8
+    # standing, each run's phase-aware bound is the direction's standing one
+    phased = PhaseAwareBound.for_scenario(scenario)
+    for r in rows:
+        assert float(r["bound1_phase_n"]) == pytest.approx(
+            phased.force_n(float(r["direction_deg"]), 1))
+    assert sum(b["runs"] for b in band_table(rows, "bound1_phase_n")) == 8
     with pytest.raises(ConfigError, match="seed"):  # another campaign's directory
         run_campaign("stand-push", 8, 12, out, **options)
 

@@ -15,6 +15,8 @@ from typing import Any
 from wbc.app.ablation import VARIANTS, search_variant
 from wbc.app.capture import DirectionalBound
 from wbc.app.cluster import dask_client
+from wbc.app.phase_bound import PhaseAwareBound, gait_phase_at
+from wbc.app.runner import run_scenario
 from wbc.app.scenario import apply_overrides, load_scenario
 from wbc.errors import ConfigError
 
@@ -44,7 +46,8 @@ def ablation_by_direction(name: str, directions_deg: Sequence[float], *,
                           progress: Callable[[dict[str, Any]], Any] | None = None
                           ) -> list[dict[str, Any]]:
     """Each direction's bounds and each variant's search; one dict per direction:
-    ``direction_deg``, ``bound_n`` (0-, 1- and 2-step, N) and ``variants`` (name ->
+    ``direction_deg``, ``bound_n`` (0-, 1- and 2-step, N), ``phase_bound_n`` (the
+    phase-aware 1-step bound, N, or ``None``) and ``variants`` (name ->
     ``largest_recovered_n``, ``first_failed_n``, ``runs``). ``progress`` is called with each
     search's result as it finishes."""
     variants = list(variants or VARIANTS)
@@ -57,6 +60,7 @@ def ablation_by_direction(name: str, directions_deg: Sequence[float], *,
     if "push" not in scenario.tree:
         raise ConfigError(f"scenario {name!r} has no push to vary")
     bound = DirectionalBound.for_scenario(scenario)
+    phased = _phase_aware(scenario)
     search = {"step_n": step_n, "max_n": max_n, "tolerance_n": tolerance_n}
     with dask_client(workers, scheduler) as client:
         keys = {client.submit(search_direction, name, list(assignments), float(d), v,
@@ -73,6 +77,7 @@ def ablation_by_direction(name: str, directions_deg: Sequence[float], *,
     for d in directions_deg:
         rows.append({"direction_deg": float(d),
                      "bound_n": [bound.force_n(float(d), n) for n in (0, 1, 2)],
+                     "phase_bound_n": None if phased is None else phased(float(d)),
                      "variants": {r["variant"]: {k: r[k] for k in
                                                  ("largest_recovered_n", "first_failed_n", "runs",
                                                   "error") if k in r}
@@ -93,21 +98,46 @@ def _search_result(future, direction_deg: float, variant: str) -> dict[str, Any]
                 "error": f"{type(exc).__name__}: {exc}"}
 
 
+def _phase_aware(scenario) -> Callable[[float], float] | None:
+    """The phase-aware 1-step bound (N) of the scenario's push by direction (standing, or at
+    the gait's phase at the push's start, from a run to it without the push); ``None`` for
+    a moving gait, where it is not defined."""
+    try:
+        bound = PhaseAwareBound.for_scenario(scenario)
+    except ConfigError:
+        return None
+    phase = None
+    if scenario.gait_schedule is not None:
+        start = float(scenario.tree["push"]["start_s"])
+        quiet = apply_overrides(scenario, ["push.force_n=0", f"duration_s={start + 0.5}"])
+        phase = gait_phase_at(run_scenario(quiet).log, start)
+    return lambda direction_deg: bound.force_n(direction_deg, 1, phase)
+
+
 def direction_table(rows: Sequence[dict[str, Any]]) -> list[str]:
-    """The rows of :func:`ablation_by_direction` as a Markdown table."""
+    """The rows of :func:`ablation_by_direction` as a Markdown table; each variant's share is
+    of the phase-aware 1-step bound where the row has one, else of the 1-step bound."""
     variants = list(rows[0]["variants"])
+    phased = rows[0].get("phase_bound_n") is not None
+    of = "phase-aware 1-step" if phased else "1-step"
     head = ("| push toward (deg) | 0-step bound (N) | 1-step | 2-step | "
-            + " | ".join(f"{v} (N, of 1-step)" for v in variants)
+            + ("phase-aware 1-step | " if phased else "")
+            + " | ".join(f"{v} (N, of {of})" for v in variants)
             + (" | integrated / ground reaction |" if {"integrated", "ground-reaction"}
                <= set(variants) else " |"))
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for row in rows:
         b0, b1, b2 = row["bound_n"]
         cells = [f"{row['direction_deg']:g}", f"{b0:.0f}", f"{b1:.0f}", f"{b2:.0f}"]
+        reference = b1
+        if phased:
+            reference = row["phase_bound_n"]
+            cells.append(f"{reference:.0f}")
         for v in variants:
             entry = row["variants"][v]
             largest = entry["largest_recovered_n"]
-            cells.append("error" if "error" in entry else f"{largest:.0f} ({100 * largest / b1:.0f} %)")
+            cells.append("error" if "error" in entry
+                         else f"{largest:.0f} ({100 * largest / reference:.0f} %)")
         if {"integrated", "ground-reaction"} <= set(variants):
             grf = row["variants"]["ground-reaction"]["largest_recovered_n"]
             integrated = row["variants"]["integrated"]["largest_recovered_n"]

@@ -37,11 +37,12 @@ from wbc.app.capture import DirectionalBound
 from wbc.app.cluster import dask_client
 from wbc.app.criteria import recovery_time_s
 from wbc.app.paths import check_out_dir
+from wbc.app.phase_bound import PhaseAwareBound, gait_phase_at
 from wbc.app.runner import run_scenario
 from wbc.app.scenario import Scenario, apply_overrides, load_scenario
 from wbc.errors import ConfigError
 
-__all__ = ["COLUMNS", "VARY", "CampaignResult", "band_table", "draw_sample", "read_rows",
+__all__ = ["BOUNDS", "COLUMNS", "VARY", "CampaignResult", "band_table", "draw_sample", "read_rows",
            "run_campaign", "run_sample"]
 
 VARY: dict[str, str] = {
@@ -57,7 +58,7 @@ VARY: dict[str, str] = {
 """What ``--vary`` can draw (``model`` is all of them)."""
 
 _PUSH_COLUMNS = ("sample", "force_n", "direction_deg", "start_s", "height_m", "phase",
-                 "bound0_n", "bound1_n")
+                 "bound0_n", "bound1_n", "bound1_phase_n")
 _VARY_COLUMNS = ("sim.mass_error", "sim.com_offset_m", "sim.model_seed", "sim.friction",
                  "sim.imu_gyro_noise_rad_s", "sim.imu_gyro_bias_rad_s",
                  "sim.imu_accel_noise_m_s2", "sim.imu_accel_bias_m_s2", "sim.imu_seed",
@@ -173,6 +174,20 @@ def _gait_phase(log: dict[str, np.ndarray], at_s: float, step_s: float) -> float
     return float((k % 2 + min((t[i] - began) / step_s, 0.999)) / 2.0)
 
 
+def _phase_aware_bound_n(scenario: Scenario, log: dict[str, np.ndarray], push_start_s: float
+                         ) -> float | str:
+    """The push's phase-aware 1-step bound (N, :class:`wbc.app.phase_bound.PhaseAwareBound`)
+    at the gait's phase when it came (standing: the standing one); empty for a moving gait,
+    for which it is not defined."""
+    try:
+        bound = PhaseAwareBound.for_scenario(scenario)
+    except ConfigError:
+        return ""
+    phase = (gait_phase_at(log, push_start_s) if scenario.gait_schedule is not None
+             else None)
+    return bound.force_n(float(scenario.tree["push"]["direction_deg"]), 1, phase)
+
+
 def run_sample(name: str, assignments: Sequence[str], sample: dict[str, Any]) -> dict[str, Any]:
     """One run of a campaign (what a Dask worker executes): the scenario ``name`` with the
     campaign's ``assignments`` and the sample's keys, simulated until ``recover_within_s``
@@ -200,6 +215,7 @@ def run_sample(name: str, assignments: Sequence[str], sample: dict[str, Any]) ->
         walking = summary.get("walking", {})
         if scenario.gait_schedule is not None and "gait_step" in log:
             row["phase"] = _gait_phase(log, start, scenario.gait_schedule.command.step_s)
+        row["bound1_phase_n"] = _phase_aware_bound_n(scenario, log, start)
         row.update({
             "recovered": (not fell) and recovery <= within,
             "fell": fell,
@@ -337,14 +353,22 @@ def _cell(value: Any) -> Any:
     return value
 
 
-def band_table(rows: Sequence[dict[str, str]], steps: int = 0,
+BOUNDS = {"bound0_n": "0-step", "bound1_n": "1-step",
+          "bound1_phase_n": "phase-aware 1-step"}
+"""The capture bounds a campaign's row holds (its columns) and their names."""
+
+
+def band_table(rows: Sequence[dict[str, str]], bound: str = "bound0_n",
                edges: Sequence[float] = (0.8, 1.0)) -> list[dict[str, Any]]:
-    """Recovered fraction per band of push force over the direction's ``steps``-step bound:
-    below ``edges[0]``, between, above ``edges[-1]`` (runs with an error left out)."""
-    key = f"bound{steps}_n"
+    """Recovered fraction per band of push force over a capture bound (a column of
+    :data:`BOUNDS`): below ``edges[0]``, between, above ``edges[-1]`` (runs with an error or
+    without that bound left out)."""
+    if bound not in BOUNDS:
+        raise ConfigError(f"unknown bound {bound!r}; valid: {sorted(BOUNDS)}")
+    key = bound
     ratios, recovered = [], []
     for r in rows:
-        if r["error"]:
+        if r["error"] or not r.get(key):
             continue
         ratios.append(float(r["force_n"]) / float(r[key]))
         recovered.append(r["recovered"] == "True")

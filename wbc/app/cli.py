@@ -555,7 +555,7 @@ def _ablation_by_direction(args: argparse.Namespace, variants: list[str]) -> int
 def _cmd_campaign(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from wbc.app.campaign import band_table, run_campaign
+    from wbc.app.campaign import BOUNDS, band_table, run_campaign
 
     out_dir = Path(args.out) if args.out else Path("campaigns") / args.name
     vary = args.vary.split(",") if args.vary else []
@@ -569,15 +569,16 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     if args.json:
         _print_json({**counts, "interrupted": result.interrupted,
                      "out": str(result.out_dir),
-                     "bands_0_step": band_table(result.rows, 0),
-                     "bands_1_step": band_table(result.rows, 1)})
+                     "bands_0_step": band_table(result.rows, "bound0_n"),
+                     "bands_1_step": band_table(result.rows, "bound1_n"),
+                     "bands_phase_1_step": band_table(result.rows, "bound1_phase_n")})
     else:
         print(f"{counts['samples']} runs in {result.out_dir / 'runs.csv'} ({counts['ran']} "
               f"run now, {counts['reused']} reused): {counts['recovered']} recovered, "
               f"{counts['fell']} fell, {counts['errors']} raised")
-        for steps in (0, 1):
-            print(f"recovered by push force over the direction's {steps}-step capture bound:")
-            for band in band_table(result.rows, steps):
+        for column, bound_name in BOUNDS.items():
+            print(f"recovered by push force over the direction's {bound_name} capture bound:")
+            for band in band_table(result.rows, column):
                 print(f"  {band['from']:.1f}-{band['to']:.1f}: {band['recovered']} of "
                       f"{band['runs']} ({100 * band['fraction']:.1f} %)" if band["runs"] else
                       f"  {band['from']:.1f}-{band['to']:.1f}: no runs")
