@@ -53,3 +53,26 @@ def test_ground_reaction_control_only_leaves_the_pendulum_no_moment():
         split._pendulum_limit(qp, _gait(ratio))
         np.testing.assert_array_equal(qp.constraints["pendulum"].upper, 0.0)
         np.testing.assert_array_equal(qp.constraints["pendulum"].lower, 0.0)
+
+
+def test_the_moment_limit_never_leaves_the_qp_an_empty_band():
+    """With a 20 mm moment limit the ground moment's band is the limit's where the support
+    box reaches that far from the desired ZMP, and the box's own where the desired ZMP lies
+    further outside it (an empty band made the QP infeasible after a changed step landed)."""
+    from wbc.control.split import _CMPL_HI, _CMPL_LO, _SIZE, _polygon_bound
+
+    corners = np.array([[-0.09, -0.05, 0.0], [0.13, -0.05, 0.0], [0.13, 0.05, 0.0],
+                        [-0.09, 0.05, 0.0]])
+    active = np.ones(4, bool)
+    weight, margin, limit = 500.0, 0.01, 0.02
+    bound = np.array([margin, limit, weight, 1.0, 0.0])
+    out = np.zeros(_SIZE)
+    _polygon_bound(corners, active, np.array([0.0, 0.0]), bound, out)  # inside: the limit
+    np.testing.assert_allclose(out[_CMPL_LO:_CMPL_LO + 2], [-weight * limit] * 2)
+    np.testing.assert_allclose(out[_CMPL_HI:_CMPL_HI + 2], [weight * limit] * 2)
+    _polygon_bound(corners, active, np.array([0.2, 0.0]), bound, out)  # 70 mm beyond the toe
+    lo, hi = out[_CMPL_LO], out[_CMPL_HI]
+    assert lo <= hi  # a band the QP can meet
+    assert lo == pytest.approx(weight * (-0.09 + margin - 0.2))  # the box's own
+    assert hi == pytest.approx(weight * (0.13 - margin - 0.2))
+    assert out[_CMPL_LO + 1] == pytest.approx(-weight * limit)  # y keeps the limit

@@ -72,6 +72,19 @@ def test_with_the_feet_limited_as_in_fig_14_the_papers_100_n_push_changes_the_st
     assert order.index("pendulum") < order.index("step change")
 
 
+def test_at_200_n_with_the_moment_limit_the_step_is_taken_sooner_and_further():
+    """Fig. 10's step change at the 20 mm moment limit: the push of 200 N is answered by a
+    step that lands more than 50 mm further and sooner than the nominal 400 ms single support
+    (the QP stays feasible after that landing, where the desired ZMP is still outside the
+    new support)."""
+    limited = _run("duration_s=5.0", "stabilizer.cmpl_limit_m=0.02", "push.force_n=200")
+    s = limited.summary
+    assert limited.passed and s["qp_failures"] == 0, s["criteria"]
+    change = s["walking"]["step_changes"][0]
+    assert change["landing_change_m"][0] > 0.05
+    assert change["single_support_s"] < 0.39
+
+
 def test_a_push_near_the_one_step_bound_is_caught():
     """400, 410 and 420 N from behind, 88-92 % of the one-step capture bound (455 N): the
     recovery steps swing the feet up to 0.6 m in a quarter of a second, and the robot

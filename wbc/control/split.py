@@ -139,7 +139,13 @@ def plan_split(com, com_vel, com_ref, com_vel_ref, pend_x, pend_xdot, gains, cor
 def _polygon_bound(corners, active, zmp_des, bound, out) -> bool:
     """The supporting corners' box and the bound on ``M_cmpl`` (Sec. IV: the weight times the
     desired ZMP's distance to the box's edges, less the margin, within the moment limit when
-    set), written into ``out``; returns whether no corner supports (in flight: no box)."""
+    set), written into ``out``; returns whether no corner supports (in flight: no box).
+
+    On an axis where the desired ZMP lies further outside the box than the moment limit
+    (just after a changed step lands, the gait's ZMP still on its way to the new foot) the
+    limit's band and the box's do not meet: the box's bound is kept there, not the empty
+    band (with it the QP had no solution: push-in-place at 200 N and the 20 mm limit, three
+    ticks 28 ms after the landing)."""
     margin, limit, weight = bound[0], bound[1], bound[2]
     lo0 = lo1 = np.inf
     hi0 = hi1 = -np.inf
@@ -157,8 +163,10 @@ def _polygon_bound(corners, active, zmp_des, bound, out) -> bool:
         lo_x, lo_y = lo0 + margin - zmp_des[0], lo1 + margin - zmp_des[1]
         hi_x, hi_y = hi0 - margin - zmp_des[0], hi1 - margin - zmp_des[1]
     if limit > 0:
-        lo_x, lo_y = max(lo_x, -limit), max(lo_y, -limit)
-        hi_x, hi_y = min(hi_x, limit), min(hi_y, limit)
+        if max(lo_x, -limit) <= min(hi_x, limit):
+            lo_x, hi_x = max(lo_x, -limit), min(hi_x, limit)
+        if max(lo_y, -limit) <= min(hi_y, limit):
+            lo_y, hi_y = max(lo_y, -limit), min(hi_y, limit)
     out[_CMPL_LO], out[_CMPL_LO + 1] = weight * lo_x, weight * lo_y
     out[_CMPL_HI], out[_CMPL_HI + 1] = weight * hi_x, weight * hi_y
     return airborne
