@@ -108,7 +108,8 @@ def one_step_gain_m(direction_rad: float, corners_xy: np.ndarray, stepping_foot:
     """
     c, s = math.cos(heading_rad), math.sin(heading_rad)
     to_feet = np.array([[c, s], [-s, c]])  # world -> the feet's frame
-    corners = (np.asarray(corners_xy, float) - np.asarray(corners_xy, float).mean(axis=0)) @ to_feet.T
+    corners = np.asarray(corners_xy, float)
+    corners = (corners - corners.mean(axis=0)) @ to_feet.T
     n = corners.shape[0] // 2
     a = direction_rad - heading_rad
     standing = ray_distance(corners, np.zeros(2), a)

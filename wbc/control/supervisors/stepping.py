@@ -24,7 +24,10 @@ from wbc.control.step_out import (
     swing_foot_for,
 )
 
-__all__ = ["StepAtOnce", "StepOut"]
+__all__ = ["RECHECK_S", "StepAtOnce", "StepOut"]
+
+RECHECK_S = 0.01
+"""Holding a push on the feet, how often the step-out asks again whether a step helps (s)."""
 
 log = logging.getLogger(__name__)
 
@@ -69,6 +72,7 @@ class StepOut:
         self._edges: np.ndarray | None = None  # the standing polygon, once per stand
         self._stepping = False  # stepping out now (its steps: records[-1]["steps"])
         self._holding = False  # a push no step would help: the feet hold on
+        self._recheck_s = -math.inf  # holding, when to ask again whether a step helps
 
     def update(self, meas: Measurement, x_err: np.ndarray, xdot_err: np.ndarray,
                dyn: RobotDynamics, contact: np.ndarray, gaits: GaitManager,
@@ -92,7 +96,11 @@ class StepOut:
         q = dcm(dyn.com[:2], dyn.com_vel[:2], self.omega0)
         beyond = dcm_beyond_polygon_m(q, self._edges)
         if beyond <= self.margin_m:
+            self._holding = False
             return False
+        if (self._holding and beyond <= self.no_gain_margin_m
+                and meas.time_s < self._recheck_s):
+            return False  # asked again every RECHECK_S (the question costs 0.16 ms)
         fz = np.array([meas.ft_left.force_n[2], meas.ft_right.force_n[2]])
         feet = feet_standing()
         stepping = swing_foot_for(q, feet, fz)
@@ -100,9 +108,9 @@ class StepOut:
             gain = self._step_gain_m(q, dyn.corner_points[:, :2], stepping, feet, gait)
             if gain < self.min_gain_m:
                 if not self._holding:
-                    log.info("t=%.3f s: a step reaches %.0f mm further than the feet along the "
-                             "push: the feet hold on", meas.time_s, 1000 * gain)
-                self._holding = True
+                    log.info("t=%.3f s: a step reaches %.0f mm further than the feet along "
+                             "the push: the feet hold on", meas.time_s, 1000 * gain)
+                self._holding, self._recheck_s = True, meas.time_s + RECHECK_S
                 return False
         self._holding = False
         swing = ("left", "right")[stepping]
