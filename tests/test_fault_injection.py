@@ -9,6 +9,7 @@ import pytest
 
 from wbc.app.runner import run_scenario
 from wbc.app.scenario import apply_overrides, load_scenario
+from wbc.control.balance_params import EstimatorParams
 from wbc.errors import ConfigError
 from wbc.sim import Fault
 
@@ -44,7 +45,9 @@ def test_a_six_axis_sensor_reading_zero_under_a_foot_in_support_is_flagged(foot,
 def test_an_imu_spike_is_rejected_for_as_long_as_it_lasts_and_counted(duration_s):
     result = _walk_with("fault.kind=imu_spike", f"fault.duration_s={duration_s}")
     s, log = result.summary, result.log
-    assert not s["fell"] and s["sensor_faults"] == round(duration_s * 1000)  # every tick
+    # every tick of it, and the legs' rate kept while the reading agrees with them again
+    agree = EstimatorParams().gyro_kinematics_agree_ticks
+    assert not s["fell"] and s["sensor_faults"] == round(duration_s * 1000) + agree - 1
     assert s["max_inclination_deg"] < 4.0
     assert s["walking"]["max_landing_error_m"] < 0.02
 

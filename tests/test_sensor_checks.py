@@ -35,10 +35,12 @@ def test_a_spike_with_a_foot_down_is_replaced_by_the_legs_rate_while_it_lasts():
     check = _check()
     used = np.array([check.check(r + BIAS, BIAS, l, 0.001 * i)
                      for i, (r, l) in enumerate(zip(read, legs))])
-    np.testing.assert_allclose(used[spike] - BIAS, legs[spike])  # the legs' rate throughout
-    outside = np.r_[0:100, 300:n]
+    agree = EstimatorParams().gyro_kinematics_agree_ticks  # then believed once it agrees
+    held = slice(100, 300 + agree - 1)  # this long
+    np.testing.assert_allclose(used[held] - BIAS, legs[held])  # the legs' rate throughout
+    outside = np.r_[0:100, 300 + agree - 1:n]
     np.testing.assert_allclose(used[outside] - BIAS, read[outside])  # believed otherwise
-    assert check.rejected == 200
+    assert check.rejected == 200 + agree - 1
 
 
 def test_without_a_foot_down_the_last_good_rate_is_held_for_a_while_only():
@@ -50,6 +52,20 @@ def test_without_a_foot_down_the_last_good_rate_is_held_for_a_while_only():
     np.testing.assert_allclose(used[10:10 + limit], np.tile(BIAS, (limit, 1)))
     np.testing.assert_allclose(used[10 + limit:], rates[10 + limit:] + BIAS)
     assert check.rejected == limit
+
+
+def test_a_spike_that_outlasts_a_flight_is_rejected_from_the_landing_on():
+    check = _check()
+    rates = np.zeros((80, 3))
+    rates[10:70] += 5.0  # 60 ticks: 30 in the air, 30 on a loaded foot
+    legs = [None] * 40 + [np.zeros(3)] * 40
+    used = _feed(check, rates, legs)
+    limit = EstimatorParams().gyro_reject_max_ticks
+    np.testing.assert_allclose(used[10:10 + limit], np.tile(BIAS, (limit, 1)))  # held
+    np.testing.assert_allclose(used[10 + limit:40], rates[10 + limit:40] + BIAS)  # believed
+    np.testing.assert_allclose(used[40:], np.tile(BIAS, (40, 1)))  # the legs' from the landing
+    agree = EstimatorParams().gyro_kinematics_agree_ticks
+    assert check.rejected == limit + 30 + agree - 1
 
 
 def test_a_slow_drift_away_from_the_legs_is_caught_at_the_onset_and_held_to_agreement():
@@ -64,7 +80,24 @@ def test_a_slow_drift_away_from_the_legs_is_caught_at_the_onset_and_held_to_agre
     check_back = GyroCheck.from_params(p)
     check_back._lying = True  # mid-lie: believed again only within the agreement
     _feed(check_back, back, [np.zeros(3)] * 601)
-    assert check_back.rejected == int(np.sum(drift[::-1] > p.gyro_kinematics_agree_rad_s))
+    assert check_back.rejected == int(np.sum(drift[::-1] > p.gyro_kinematics_agree_rad_s)) + (
+        p.gyro_kinematics_agree_ticks - 1)
+
+
+def test_a_lie_confirmed_by_the_legs_is_held_through_a_flight_until_it_ends():
+    check = _check()
+    rates = np.zeros((120, 3))
+    rates[10:100] += 5.0  # on a loaded foot 20 ticks, then 60 in the air, then landed
+    legs = [np.zeros(3)] * 30 + [None] * 60 + [np.zeros(3)] * 30
+    used = _feed(check, rates, legs)
+    np.testing.assert_allclose(used[10:100], np.tile(BIAS, (90, 1)))  # never the spike
+    assert check.rejected == 90 + EstimatorParams().gyro_kinematics_agree_ticks - 1
+    # one tick of chance agreement at a lift-off does not end it
+    check = _check()
+    legs = [np.zeros(3)] * 29 + [np.full(3, 5.0)] + [None] * 60 + [np.zeros(3)] * 30
+    used = _feed(check, rates, legs)
+    assert np.all(np.abs(used[10:100] - BIAS) < 5.0 + 1e-9)
+    np.testing.assert_allclose(used[30:90], np.tile(BIAS, (60, 1)))
 
 
 def test_normal_disagreement_and_a_jump_that_the_legs_confirm_are_believed():

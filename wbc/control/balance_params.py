@@ -96,6 +96,7 @@ class EstimatorParams(_Section):
     Attributes:
         tilt_time_constant_s: how slowly the estimated tilt follows the accelerometer (s).
         gyro_kinematics_onset_rad_s, gyro_kinematics_agree_rad_s,
+            gyro_kinematics_agree_ticks,
             gyro_kinematics_load_ratio: the gyro checked against the stance legs
             (:class:`wbc.control.supervisors.GyroCheck`): with a foot down carrying more
             than this share of the weight, a reading (less its estimated bias) that jumped
@@ -116,11 +117,13 @@ class EstimatorParams(_Section):
     positive: ClassVar[tuple[str, ...]] = ("tilt_time_constant_s",)
     non_negative: ClassVar[tuple[str, ...]] = (
         "gyro_kinematics_onset_rad_s", "gyro_kinematics_agree_rad_s",
-        "gyro_kinematics_load_ratio", "gyro_jump_max_rad_s", "gyro_reject_max_ticks")
+        "gyro_kinematics_load_ratio", "gyro_kinematics_agree_ticks", "gyro_jump_max_rad_s",
+        "gyro_reject_max_ticks")
 
     tilt_time_constant_s: float = 1.0
     gyro_kinematics_onset_rad_s: float = math.inf
     gyro_kinematics_agree_rad_s: float = 1.0
+    gyro_kinematics_agree_ticks: int = 5
     gyro_kinematics_load_ratio: float = 0.4
     gyro_jump_max_rad_s: float = 1.0
     gyro_reject_max_ticks: int = 20

@@ -140,12 +140,14 @@ class GyroCheck:
     with a foot down that carries more than ``load_ratio`` of the weight, from the tick its
     corrected rate is more than ``onset_rad_s`` away on an axis from the rate the joint
     encoders give for such feet taken not to turn (:meth:`check`'s ``legs_rate_rad_s``).
-    From there, with such a foot down, it lies for as long as it is more than
-    ``agree_rad_s`` away from the legs' rate, whose rate is used meanwhile; with none (a
-    flight, a foot lightly loaded as it lands or rolls onto its toe) there is no second
-    opinion: the last reading accepted is used while the reading stays ``jump_max_rad_s``
-    away from it, for at most ``reject_max_ticks`` ticks in a row (a real change that fast
-    is then believed). :attr:`rejected` counts the ticks with the reading replaced.
+    From there, with such a foot down, it lies until it has been within ``agree_rad_s`` of
+    the legs' rate for ``agree_ticks`` ticks in a row (a foot rolling off its toe at lift-off
+    can turn as fast as a spike for a tick or two), the legs' rate used meanwhile. With no
+    such foot down (a flight, a foot lightly loaded as it lands or rolls onto its toe) the
+    last reading accepted is used while the reading stays ``jump_max_rad_s`` away from it:
+    through the whole flight if the legs saw the lie, else for at most ``reject_max_ticks``
+    ticks in a row, when a real change that fast is believed until a loaded foot is down to
+    judge it. :attr:`rejected` counts the ticks with the reading replaced.
 
     The thresholds, measured on the stance legs with an exact gyro: the corrected rate and
     the legs' differ by up to 0.9 rad/s on biped130 standing, walking and pushed (running at
@@ -163,14 +165,16 @@ class GyroCheck:
         reject_max_ticks: the longest rejection without the legs' rate (ticks).
         load_ratio: a foot's share of the weight (its vertical force over m g) above which
             it is taken not to turn.
+        agree_ticks: how long a lying reading agrees with the legs before it is believed.
     """
 
     def __init__(self, onset_rad_s: float, agree_rad_s: float, jump_max_rad_s: float,
-                 reject_max_ticks: int, load_ratio: float):
+                 reject_max_ticks: int, load_ratio: float, agree_ticks: int = 5):
         self.onset_rad_s, self.agree_rad_s = onset_rad_s, agree_rad_s
         self.jump_max_rad_s = jump_max_rad_s
         self.reject_max_ticks = reject_max_ticks
         self.load_ratio = load_ratio
+        self.agree_ticks = agree_ticks
         self.reset()
 
     @classmethod
@@ -178,7 +182,7 @@ class GyroCheck:
         """From the estimator's settings."""
         return cls(params.gyro_kinematics_onset_rad_s, params.gyro_kinematics_agree_rad_s,
                    params.gyro_jump_max_rad_s, params.gyro_reject_max_ticks,
-                   params.gyro_kinematics_load_ratio)
+                   params.gyro_kinematics_load_ratio, params.gyro_kinematics_agree_ticks)
 
     def reset(self) -> None:
         self.rejected = 0
@@ -186,6 +190,9 @@ class GyroCheck:
         self._last_gyro = None  # the last reading accepted (rad/s, IMU frame)
         self._in_a_row = 0  # readings rejected in a row without the legs' rate
         self._lying = False
+        self._confirmed = False  # the legs have seen the lie: no cap without them
+        self._agreeing = 0  # ticks in a row a lying reading has agreed with the legs
+        self._unjudged = False  # a jump believed with no foot down, not yet judged by the legs
 
     def check(self, gyro_rad_s: np.ndarray, bias_rad_s: np.ndarray,
               legs_rate_rad_s: np.ndarray | None, time_s: float) -> np.ndarray:
@@ -198,14 +205,27 @@ class GyroCheck:
         if legs_rate_rad_s is not None:
             self.disagreement_rad_s = float(np.max(np.abs(gyro_rad_s - bias_rad_s
                                                           - legs_rate_rad_s)))
-            limit = self.agree_rad_s if (self._lying or jumped) else self.onset_rad_s
+            limit = (self.agree_rad_s if (self._lying or jumped or self._unjudged)
+                     else self.onset_rad_s)
+            self._unjudged = False
             self._in_a_row = 0
-            if self.disagreement_rad_s <= limit:
-                return self._accept(gyro_rad_s, time_s)
-            return self._reject(legs_rate_rad_s + bias_rad_s, time_s, (
-                f"{self.disagreement_rad_s:.2f} rad/s off the legs' rate: using theirs"))
+            legs = legs_rate_rad_s + bias_rad_s
+            if self.disagreement_rad_s > limit:
+                self._confirmed, self._agreeing = True, 0
+                return self._reject(legs, time_s, (
+                    f"{self.disagreement_rad_s:.2f} rad/s off the legs' rate: using theirs"))
+            if self._lying:  # believed again once it has agreed a while, not by chance
+                self._agreeing += 1
+                if self._agreeing < self.agree_ticks:
+                    return self._reject(legs, time_s, "")
+            return self._accept(gyro_rad_s, time_s)
         self.disagreement_rad_s = 0.0
-        if not jumped or self._in_a_row >= self.reject_max_ticks:
+        if not jumped:  # back within a tick's change of the last good reading
+            return self._accept(gyro_rad_s, time_s)
+        if self._lying and self._confirmed:  # the legs saw it lie: held through the flight
+            return self._reject(last, time_s, "")
+        if self._in_a_row >= self.reject_max_ticks:  # believed, to be judged at the landing
+            self._unjudged = True
             return self._accept(gyro_rad_s, time_s)
         self._in_a_row += 1
         return self._reject(last, time_s, "a jump, no loaded foot down: the last good rate")
@@ -214,13 +234,13 @@ class GyroCheck:
         if self._lying:
             log.warning("gyro believed again at t=%.3f s (%d ticks rejected so far)", time_s,
                         self.rejected)
-        self._lying, self._in_a_row = False, 0
+        self._lying, self._confirmed, self._agreeing, self._in_a_row = False, False, 0, 0
         self._last_gyro = gyro_rad_s
         return gyro_rad_s
 
     def _reject(self, used: np.ndarray, time_s: float, why: str) -> np.ndarray:
         self.rejected += 1
-        if not self._lying:
+        if not self._lying:  # (a lie goes on with ``why`` empty)
             log.warning("gyro rejected at t=%.3f s (%s)", time_s, why)
         self._lying = True
         return used
