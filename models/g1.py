@@ -19,7 +19,9 @@ What the build adds to the URDF, for this controller and its simulation:
 * an IMU site (gyro, accelerometer, and a ground-truth orientation for logging) at the URDF's
   ``imu_in_torso`` link;
 * a torque motor per joint, limited by the URDF's effort (the joints' ``actuatorfrcrange``);
-* joint armature and damping (the URDF has none), a floor, and the simulation's options;
+* joint armature and damping (the URDF has none), a floor, and the simulation's options
+  (elliptic friction cones with no-slip iterations: the soles do not creep, see
+  ``_add_simulation``);
 * collision: the other links' collision meshes touch only the floor (a fall), not each other.
 """
 
@@ -39,7 +41,7 @@ G1_URDF_RELATIVE = Path("robots/g1_description/urdf/g1_29dof_rev_1_0.urdf")
 """The URDF inside example-robot-data's share folder."""
 
 _PACKAGE_URL = "package://example-robot-data/robots/g1_description/"
-_BUILD_VERSION = "1"  # bump when the build below changes
+_BUILD_VERSION = "2"  # bump when the build below changes
 
 ARMATURE_KG_M2 = 0.01
 """Rotor inertia at each joint (kg m^2): the URDF gives none; of the order of the G1's own
@@ -167,7 +169,15 @@ def _body(root: ET.Element, name: str) -> ET.Element:
 
 
 def _add_simulation(root: ET.Element) -> None:
-    option = ET.Element("option", timestep="0.001", integrator="implicitfast")
+    # elliptic friction cones, impratio 10 and 10 noslip iterations: with MuJoCo's defaults
+    # (pyramidal cones, no noslip) the loaded soles crept 1.2 mm forward in every support
+    # at 0.5 km/h (the four sole spheres alike, tangential forces below 0.2 of the normal),
+    # the leg odometry took the creep for the base's motion, and walk-forward failed its
+    # 20 mm at 0.5 and 1.0 km/h (33.7 / 32.4 mm); with these, 13.4 / 10.7 mm. (Each alone,
+    # at the G1's first, wider stance, slid more; elliptic with impratio 10 alone: 26.4 mm,
+    # with 100: 20.4 mm, at 0.5 km/h.)
+    option = ET.Element("option", timestep="0.001", integrator="implicitfast",
+                        cone="elliptic", impratio="10", noslip_iterations="10")
     root.insert(1, option)
     asset = root.find("asset")
     ET.SubElement(asset, "texture", name="grid", type="2d", builtin="checker", width="512",

@@ -20,3 +20,17 @@ def test_g1_stands_through_a_push():
     weight = 33.34 * 9.81
     fz = result.log["contact_force_world"][-200:, :, 2].mean(axis=0)
     assert abs(fz.sum() - weight) < 0.05 * weight and min(fz) > 0.3 * weight
+
+
+def test_g1_walks_slowly_within_its_20_mm():
+    """`walk-forward --robot g1` at 0.5 km/h, the speed where the soles crept most: with
+    MuJoCo's pyramidal cones the loaded soles crept 1.2 mm forward a support, the leg odometry
+    took it for the base's motion, and the landings ended 33.7 mm off the plan; with the G1
+    model's elliptic cones and no-slip iterations the whole walk stays within 20 mm."""
+    scenario = apply_overrides(load_scenario("walk-forward"), ["robot=g1",
+                                                               "gait.speed_kmh=0.5"])
+    result = run_scenario(scenario)
+    s = result.summary
+    assert result.passed, s["criteria"]
+    assert s["walking"]["max_landing_error_m"] < 0.02
+    assert s["estimate_drift_m"]["final"] < 0.02
