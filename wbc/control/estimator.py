@@ -9,6 +9,9 @@ with the six-axis sensors telling which feet are on the ground.
   An integral term on the same correction estimates the gyro's bias (Mahony et al., "Nonlinear
   complementary filters on the special orthogonal group", IEEE TAC 2008): without it a bias b
   leaves a steady tilt error of b x ``tilt_time_constant_s`` and a false angular velocity b.
+* Before the gyro is used it is checked against the rate the joint encoders give for the
+  loaded stance feet (``gyro_check``, :class:`wbc.control.supervisors.GyroCheck`): a spike
+  is replaced by the legs' rate for as long as it lasts.
 * Upper-body inclination (paper Sec. III): the estimated tilt of the upper body,
   :attr:`BaseEstimate.upper_body_tilt_rad`, and the horizontal displacement x_err = h theta of
   an inverted pendulum of height h tilted by it, :meth:`BaseEstimate.pendulum_displacement_m`.
@@ -32,6 +35,7 @@ from __future__ import annotations
 import heapq
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -40,11 +44,13 @@ from gait.lipm import GRAVITY_M_S2
 from wbc.control.estimator_kernels import finish_estimate, leg_odometry, tilt_filter_step
 from wbc.control.measurement import Measurement
 from wbc.control.robot_model import RobotModel
-from wbc.control.supervisors.sensors import GyroCheck
 from wbc.control.small_math import (
     clamp,
     cross3,
 )
+
+if TYPE_CHECKING:
+    from wbc.control.supervisors.sensors import GyroCheck
 
 __all__ = ["BaseEstimate", "ImuTiltFilter", "KinematicInertialEstimator", "tilt_of"]
 
