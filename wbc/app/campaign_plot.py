@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """The capability map of a push campaign: the recovered fraction over push force and
-direction, per gait phase, under the direction's 0-step and 1-step capture bounds."""
+direction, per gait phase, under the direction's 0-step and 1-step capture bounds and the
+phase-aware 1-step bound (standing and walking in place)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from matplotlib.lines import Line2D
 
 from wbc.app.campaign import read_rows
 from wbc.app.capture import DirectionalBound
+from wbc.app.phase_bound import GaitPhase, PhaseAwareBound
 from wbc.app.scenario import apply_overrides, load_scenario
 from wbc.errors import ConfigError
 
@@ -36,19 +38,22 @@ def load_campaign(campaign_dir: Path) -> tuple[dict, list[dict[str, str]]]:
     return meta, rows
 
 
-def _phase_bins(rows, first_swing: str) -> list[tuple[str, list[dict[str, str]]]]:
+def _phase_bins(rows, first_swing: str, step_s: float = 0.5
+                ) -> list[tuple[str, list[dict[str, str]], GaitPhase | None]]:
     """The runs by the gait phase of their push (``phase``: the gait's odd steps, the first
-    one among them, swing ``first_swing``, and fill the cycle's second half)."""
+    one among them, swing ``first_swing``, and fill the cycle's second half), each bin with
+    the gait phase at its middle (``None`` standing)."""
     if all(r["phase"] == "" for r in rows):
-        return [("standing", rows)]
+        return [("standing", rows, None)]
     swings = ("left" if first_swing == "right" else "right", first_swing)
     out = []
     for k in range(PHASE_BINS):
         lo, hi = k / PHASE_BINS, (k + 1) / PHASE_BINS
         chosen = [r for r in rows if r["phase"] != "" and lo <= float(r["phase"]) < hi]
         step, half = divmod(k, 2)
+        middle = GaitPhase(1 if swings[step] == "left" else 0, (0.25 + 0.5 * half) * step_s)
         out.append((f"{swings[step]} foot swinging, {'first' if half == 0 else 'second'} half "
-                    f"of its step", chosen))
+                    f"of its step", chosen, middle))
     return out
 
 
@@ -59,7 +64,12 @@ def capability_map_figure(meta: dict, rows: list[dict[str, str]]) -> Figure:
     scenario = apply_overrides(load_scenario(meta["scenario"]), list(meta.get("set", [])))
     bound = DirectionalBound.for_scenario(scenario)
     schedule = scenario.gait_schedule
-    panels = _phase_bins(rows, schedule.first_swing if schedule is not None else "right")
+    panels = (_phase_bins(rows, "right") if schedule is None
+              else _phase_bins(rows, schedule.first_swing, schedule.command.step_s))
+    try:
+        phased = PhaseAwareBound.for_scenario(scenario)
+    except ConfigError:  # a moving gait: not defined
+        phased = None
     force = np.array([float(r["force_n"]) for r in rows])
     f_max = float(np.max(force)) * 1.02
     f_edges = np.linspace(0.0, f_max, FORCE_BINS + 1)
@@ -71,7 +81,7 @@ def capability_map_figure(meta: dict, rows: list[dict[str, str]]) -> Figure:
     nrows = math.ceil(len(panels) / cols)
     fig = Figure(figsize=(6.2 * cols, 5.6 * nrows + 0.8), layout="constrained")
     mesh = None
-    for i, (label, chosen) in enumerate(panels):
+    for i, (label, chosen, phase) in enumerate(panels):
         ax = fig.add_subplot(nrows, cols, i + 1, projection="polar")
         ax.set_theta_zero_location("N")  # forward (+x) up, the robot's left (+y) to the left
         frac = np.full((DIRECTION_BINS, FORCE_BINS), np.nan)
@@ -91,17 +101,27 @@ def capability_map_figure(meta: dict, rows: list[dict[str, str]]) -> Figure:
                              shading="flat")
         ax.plot(np.radians(angles), b0, color="k", lw=1.6, ls="--")
         ax.plot(np.radians(angles), b1, color="k", lw=1.6)
-        ax.set_ylim(0.0, max(f_max, max(b1) * 1.02))
+        top = max(b1)
+        if phased is not None:  # at the bin's middle
+            bp = [phased.force_n(a, 1, phase) for a in angles]
+            ax.plot(np.radians(angles), bp, color="tab:blue", lw=1.6, ls=":")
+            top = max(top, max(bp))
+        ax.set_ylim(0.0, max(f_max, top * 1.02))
         ax.set_title(f"{label}: {len(chosen)} runs, "
                      f"{sum(r['recovered'] == 'True' for r in chosen)} recovered", fontsize=10)
         ax.tick_params(labelsize=8)
     handles = [Line2D([], [], color="k", ls="--", label="0-step capture bound (LIPM)"),
                Line2D([], [], color="k", label="1-step capture bound")]
-    fig.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=9)
+    if phased is not None:
+        walking = panels[0][2] is not None
+        handles.append(Line2D([], [], color="tab:blue", ls=":", label=(
+            "phase-aware 1-step bound" + (" (mid-panel)" if walking else ""))))
+    fig.legend(handles=handles, loc="outside lower center", ncols=min(len(handles), 2),
+               fontsize=9)
     if mesh is not None:
         fig.colorbar(mesh, ax=fig.axes, shrink=0.6, label="recovered fraction")
     vary = ", ".join(meta.get("vary", [])) or "none"
     fig.suptitle(f"{meta['scenario']} on {meta.get('robot', '')}: {len(rows)} random pushes "
-                 f"of {bound.push_duration_s * 1000:.0f} ms (radius: force, N; angle: where "
-                 f"the push goes, forward up); model errors: {vary}", fontsize=11)
+                 f"of {bound.push_duration_s * 1000:.0f} ms; model errors: {vary}\n(radius: "
+                 "force, N; angle: where the push goes, forward up)", fontsize=11)
     return fig
