@@ -101,7 +101,7 @@ def test_standing_one_step_bound_matches_a_simulated_stepping_pendulum(standing,
         stance = b.soles_xy[stays] + [0.0, -side * half]
         schedule = [(_grid(feet), b.shift_s), (_grid(stance), b.min_single_support_s)]
         landings = _grid(b._landing_box(side, -side * half), 13)
-        best = max(best, _largest_caught(np.zeros(2), a, schedule, landings,
+        best = max(best, _largest_caught(b.standing_dcm_xy, a, schedule, landings,
                                          b.soles_xy[stepping], b.omega_rad_s))
     d0 = b.distance_m(direction_deg, 0)
     assert b.distance_m(direction_deg, 1) == pytest.approx(max(best, d0), abs=0.012)

@@ -28,7 +28,7 @@ is further (no step needed).
 Walking is modelled in place (the gait's ZMP at the support foot's ankle in single support,
 moving linearly from one ankle to the other over a double support), which is what
 ``push-in-place`` walks; a gait that moves is refused. Frames: the feet's (x forward, y left),
-about the support foot's ankle walking and the feet's middle standing.
+about the support foot's ankle walking and the ankles' middle standing.
 """
 
 from __future__ import annotations
@@ -113,6 +113,8 @@ class PhaseAwareBound:
             step, and the shortest swing left when a step changes mid-swing (s).
         cuts_double_support: whether a step change may end a double support at once.
         push_duration_s: the push's duration (s), for the force.
+        standing_dcm_xy: standing, where the divergent component rests: the CoM's ground
+            point about the ankles' middle (m; biped130's is 10.6 mm ahead of its ankles).
     """
 
     mass_kg: float
@@ -128,6 +130,7 @@ class PhaseAwareBound:
     min_replan_swing_s: float
     cuts_double_support: bool
     push_duration_s: float
+    standing_dcm_xy: np.ndarray
 
     @classmethod
     def for_scenario(cls, scenario: Scenario) -> PhaseAwareBound:
@@ -160,7 +163,8 @@ class PhaseAwareBound:
             get("min_replan_swing_s", PatternParams.min_replan_swing_s),
             bool(gait.get("step_change_cuts_double_support",
                           PatternParams.step_change_cuts_double_support)),
-            float(scenario.tree.get("push", {}).get("duration_s", 0.1)))
+            float(scenario.tree.get("push", {}).get("duration_s", 0.1)),
+            robot.com_world(q0)[:2] - ankles.mean(axis=0))
 
     # -- the geometry, in the frame of the support foot's ankle (walking) -----------------
 
@@ -199,6 +203,7 @@ class PhaseAwareBound:
         return np.array([0.0, q])
 
     def _walking_region(self, phase: GaitPhase, direction_rad: float) -> np.ndarray:
+        """Walking in place at ``phase``, the 1-step region about the support foot's ankle."""
         side = 1.0 if phase.support == 1 else -1.0  # the swing foot's side
         other_y = side * self.width_m
         swing = 1 - phase.support
@@ -219,8 +224,10 @@ class PhaseAwareBound:
         return minkowski((1.0 - e_a, both), (e_a * (1.0 - e_b), stance),
                          (e_a * e_b, box_and_sole))
 
-    def _standing_region(self, direction_rad: float) -> tuple[np.ndarray, np.ndarray]:
-        """The feet's polygon and the 1-step region about the feet's middle, standing."""
+    def _standing_region(self, direction_rad: float) -> tuple[np.ndarray, list[np.ndarray]]:
+        """Standing, the feet's polygon and the 1-step region of each foot that may step
+        (the pushed side's; either for a push straight along the feet), about the ankles'
+        middle."""
         half = 0.5 * self.width_m
         feet = np.vstack([self._sole(0, half), self._sole(1, -half)])
         lateral = math.sin(direction_rad)
@@ -249,10 +256,11 @@ class PhaseAwareBound:
         a = math.radians(direction_deg)
         if phase is None:
             feet, regions = self._standing_region(a)
-            d0 = ray_distance(feet, np.zeros(2), a)
+            rest = self.standing_dcm_xy
+            d0 = ray_distance(feet, rest, a)
             if steps == 0:
                 return d0
-            return max([d0] + [_ray_or_zero(r, np.zeros(2), a) for r in regions])
+            return max([d0] + [_ray_or_zero(r, rest, a) for r in regions])
         q = self.nominal_dcm(phase)
         side = 1.0 if phase.support == 1 else -1.0
         in_double = phase.time_in_step_s < self.double_support_s
