@@ -196,10 +196,10 @@ class PhaseAwareBound:
         here = np.where(k % 2 == 0, 0.0, side * self.width_m)
         before = np.where(k % 2 == 0, side * self.width_m, 0.0)
         y = np.where(tau < ds, before + (here - before) * np.minimum(tau / ds, 1.0), here)
-        decay = math.exp(-w * dt)
-        q = y[-1]
-        for p in y[::-1]:  # the exact step of a ZMP held over dt, backward
-            q = p + (q - p) * decay
+        # backward, q_i = y_i + (q_{i+1} - y_i) d with d = e^{-w dt} (the exact step of a ZMP
+        # held over dt), unrolled: q_0 = (1 - d) sum_i d^i y_i + d^n y_end
+        decay = np.exp(-w * dt * np.arange(y.size))
+        q = (1.0 - math.exp(-w * dt)) * float(decay @ y) + math.exp(-w * dt * y.size) * y[-1]
         return np.array([0.0, q])
 
     def _walking_region(self, phase: GaitPhase, direction_rad: float) -> np.ndarray:
