@@ -256,3 +256,14 @@ def test_recovery_is_measured_from_the_inclination_before_the_push():
     assert _recovery(log, 1.0, 1.1, 0.2) == pytest.approx(expected, abs=2e-3)
     # measured from zero, the same run would never count as upright again
     assert _recovery({"time_s": t, "inclination_deg": incl}, 0.0, 1.1, 0.2) == math.inf
+
+
+def test_the_bands_leave_out_runs_without_a_positive_bound():
+    """A row whose bound is empty (a moving gait's phase-aware bound) or zero is not
+    counted (a zero once ended `wbc campaign` with a ZeroDivisionError after its runs)."""
+    base = {k: "" for k in COLUMNS}
+    rows = [{**base, "force_n": "100", "bound0_n": "200", "bound1_phase_n": value,
+             "recovered": "True"} for value in ("", "0.0", "250")]
+    bands = band_table(rows, "bound1_phase_n")
+    assert sum(b["runs"] for b in bands) == 1 and bands[0]["recovered"] == 1
+    assert sum(b["runs"] for b in band_table(rows, "bound0_n")) == 3

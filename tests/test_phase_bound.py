@@ -15,7 +15,7 @@ import pytest
 from scipy.spatial import Delaunay
 
 from wbc.app.phase_bound import GaitPhase, PhaseAwareBound, gait_phase_at, minkowski
-from wbc.app.scenario import load_scenario
+from wbc.app.scenario import apply_overrides, load_scenario
 
 
 @pytest.fixture(scope="module")
@@ -71,17 +71,24 @@ def test_walking_one_step_bound_matches_a_simulated_stepping_pendulum(
     swing = 1 - support
     stance = b.soles_xy[support]
     both = np.vstack([stance, b.soles_xy[swing] + [0.0, side * b.width_m]])
-    if tau_s < b.double_support_s:  # the rule: a push toward the swing foot keeps the double support
+    # the rule: a push toward the swing foot keeps the double support; the touchdown any
+    # time in the search's range after it
+    if tau_s < b.double_support_s:
         cut = b.cuts_double_support and not side * math.sin(a) > 0.0
-        schedule = ([] if cut else [(_grid(both), b.double_support_s - tau_s)]) + [
-            (_grid(stance), b.min_single_support_s)]
+        held = 0.0 if cut else b.double_support_s - tau_s
+        times = (b.min_single_support_s, b.max_single_support_s)
     else:
-        schedule = [(_grid(stance), max(b.min_replan_swing_s, b.min_single_support_s
-                                        - (tau_s - b.double_support_s)))]
-    box = b._landing_box(side, 0.0)
-    landings = _grid(box, 13)
-    simulated = _largest_caught(b.nominal_dcm(phase), a, schedule, landings, b.soles_xy[swing],
-                                b.omega_rad_s)
+        held, elapsed = 0.0, tau_s - b.double_support_s
+        times = tuple(max(b.min_replan_swing_s, t - elapsed)
+                      for t in (b.min_single_support_s, b.max_single_support_s))
+    got_held, got_times = b.walking_schedule(phase, a)
+    assert got_held == pytest.approx(held) and got_times == pytest.approx(times)
+    landings = _grid(b._landing_box(side, 0.0), 13)
+    simulated = 0.0
+    for t_b in np.linspace(*times, 8):
+        schedule = ([(_grid(both), held)] if held > 0 else []) + [(_grid(stance), t_b)]
+        simulated = max(simulated, _largest_caught(b.nominal_dcm(phase), a, schedule, landings,
+                                                   b.soles_xy[swing], b.omega_rad_s))
     # the grids catch a little less than the region (a few mm); never more
     d0 = b.distance_m(direction_deg, 0, phase)
     assert b.distance_m(direction_deg, 1, phase) == pytest.approx(max(simulated, d0), abs=0.012)
@@ -160,3 +167,18 @@ def test_the_gait_phase_is_read_from_the_plan_in_the_log():
     assert gait_phase_at(log, 1.3).support == 0
     log["gait_step"] = np.where(t < 0.7, 0.0, step)  # not walking yet at 0.55 s
     assert gait_phase_at(log, 0.55) is None
+
+
+@pytest.fixture(scope="module")
+def g1_walking() -> PhaseAwareBound:
+    return PhaseAwareBound.for_scenario(apply_overrides(load_scenario("push-in-place"),
+                                                        ["robot=g1"]))
+
+
+@pytest.mark.parametrize("support", [0, 1])
+@pytest.mark.parametrize("tau_s", [0.0, 0.05, 0.15, 0.25, 0.35, 0.45])
+def test_the_g1s_bound_holds_its_own_nominal_step(g1_walking, support, tau_s):
+    """The G1 stands 0.11 m wide, inside the 0.12 m a changed step keeps: the bound is still
+    positive in every direction at every phase (its nominal step catches its own gait)."""
+    for direction in range(0, 360, 30):
+        assert g1_walking.force_n(direction, 1, GaitPhase(support, tau_s)) > 0.0

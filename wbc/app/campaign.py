@@ -362,13 +362,13 @@ def band_table(rows: Sequence[dict[str, str]], bound: str = "bound0_n",
                edges: Sequence[float] = (0.8, 1.0)) -> list[dict[str, Any]]:
     """Recovered fraction per band of push force over a capture bound (a column of
     :data:`BOUNDS`): below ``edges[0]``, between, above ``edges[-1]`` (runs with an error or
-    without that bound left out)."""
+    without a positive bound in that column left out)."""
     if bound not in BOUNDS:
         raise ConfigError(f"unknown bound {bound!r}; valid: {sorted(BOUNDS)}")
     key = bound
     ratios, recovered = [], []
     for r in rows:
-        if r["error"] or not r.get(key):
+        if r["error"] or not r.get(key) or not float(r[key]) > 0.0:
             continue
         ratios.append(float(r["force_n"]) / float(r[key]))
         recovered.append(r["recovered"] == "True")

@@ -8,14 +8,16 @@ on the pushed side must first give its weight to the other one (``supervisors.
 step_out_double_support_s``) and then swing for at least the shortest single support while
 the centre of pressure stays in the *other* sole; walking, only the current swing foot can
 land next, at the earliest after what is left of the shortest single support (and, in a double
-support the push does not let the gait cut, after what is left of it), while the capture point
-moves on along the gait's own path. Per interval of constant support the linear inverted
-pendulum's divergent component obeys ``q(t + T) = p + (q(t) - p) e^{w T}`` for a centre of
+support the push does not let the gait cut, after what is left of it) and at the latest after
+what is left of the longest, while the capture point moves on along the gait's own path. Per
+interval of constant support the linear inverted pendulum's divergent component obeys ``q(t + T) = p + (q(t) - p) e^{w T}`` for a centre of
 pressure ``p`` held in that support's polygon, and the push is caught when the divergent
 component at the touchdown lies in the landed sole. Backwards, the divergent components
 just after the push from which a step is caught form the region
 
 ``R = (1 - e_a) P_a + e_a (1 - e_b) P_b + e_a e_b (B + S)``
+
+(walking, one per touchdown time on a grid of its range, the bound the furthest of them)
 
 (Minkowski sums of convex polygons: ``P_a`` held for ``T_a``, then ``P_b`` for ``T_b``,
 ``e_a = e^{-w T_a}``, ``e_b = e^{-w T_b}``; ``B`` the landing box of the step limits about the
@@ -47,7 +49,12 @@ from wbc.control.robot_model import RobotModel
 from wbc.control.step_out import ray_distance
 from wbc.errors import ConfigError
 
-__all__ = ["GaitPhase", "PhaseAwareBound", "gait_phase_at", "minkowski"]
+__all__ = ["TOUCHDOWN_TIMES", "GaitPhase", "PhaseAwareBound", "gait_phase_at", "minkowski"]
+
+TOUCHDOWN_TIMES = 8
+"""Walking, the touchdown times the 1-step region is taken at, over the step search's range
+(the earliest is not always the best: a push away from the swing foot's side can need the
+divergent component to swing out first)."""
 
 
 def minkowski(*parts: tuple[float, np.ndarray]) -> np.ndarray:
@@ -109,8 +116,9 @@ class PhaseAwareBound:
             other one (m).
         shift_s: standing, the weight shift before the stepping foot lifts (s).
         double_support_s, single_support_s: walking, the nominal step's (s).
-        min_single_support_s, min_replan_swing_s: the shortest single support of a changed
-            step, and the shortest swing left when a step changes mid-swing (s).
+        min_single_support_s, max_single_support_s, min_replan_swing_s: the range of a
+            changed step's single support, and the shortest swing left when a step changes
+            mid-swing (s).
         cuts_double_support: whether a step change may end a double support at once.
         push_duration_s: the push's duration (s), for the force.
         standing_dcm_xy: standing, where the divergent component rests: the CoM's ground
@@ -127,6 +135,7 @@ class PhaseAwareBound:
     double_support_s: float
     single_support_s: float
     min_single_support_s: float
+    max_single_support_s: float
     min_replan_swing_s: float
     cuts_double_support: bool
     push_duration_s: float
@@ -160,6 +169,7 @@ class PhaseAwareBound:
             scenario.balance_params().supervisors.step_out_double_support_s,
             command.double_support_s, command.step_s - command.double_support_s,
             get("min_single_support_s", PatternParams.min_single_support_s),
+            get("max_single_support_s", PatternParams.max_single_support_s),
             get("min_replan_swing_s", PatternParams.min_replan_swing_s),
             bool(gait.get("step_change_cuts_double_support",
                           PatternParams.step_change_cuts_double_support)),
@@ -173,13 +183,15 @@ class PhaseAwareBound:
 
     def _landing_box(self, side: float, ankle_y: float) -> np.ndarray:
         """The box (4, 2) of landings of the foot on ``side`` (+1 left) of the other one's
-        ankle at ``ankle_y``, within the step limits, kept ``min_width_m`` from it."""
+        ankle at ``ankle_y``, within the step limits, kept ``min_width_m`` from it, and
+        holding the nominal landing (the G1 stands 0.11 m wide, inside the 0.12 m a changed
+        step keeps: its nominal step is still there to take)."""
         nominal = ankle_y + side * self.width_m
         lo, hi = nominal - self.limits.max_lateral_m, nominal + self.limits.max_lateral_m
         if side > 0:
-            lo = max(lo, ankle_y + self.min_width_m)
+            lo = min(max(lo, ankle_y + self.min_width_m), nominal)
         else:
-            hi = min(hi, ankle_y - self.min_width_m)
+            hi = max(min(hi, ankle_y - self.min_width_m), nominal)
         length = self.limits.max_length_m
         return np.array([[x, y] for x in (-length, length) for y in (lo, hi)])
 
@@ -202,27 +214,38 @@ class PhaseAwareBound:
         q = (1.0 - math.exp(-w * dt)) * float(decay @ y) + math.exp(-w * dt * y.size) * y[-1]
         return np.array([0.0, q])
 
-    def _walking_region(self, phase: GaitPhase, direction_rad: float) -> np.ndarray:
-        """Walking in place at ``phase``, the 1-step region about the support foot's ankle."""
+    def walking_schedule(self, phase: GaitPhase, direction_rad: float
+                         ) -> tuple[float, tuple[float, float]]:
+        """Walking in place at ``phase``, for a push toward ``direction_rad``: how long the
+        double support still holds (s; 0 once it is over, or when the gait cuts it: a push
+        not toward the swing foot's side) and the range of the single support's time to the
+        touchdown from then (s), as the step search has it."""
         side = 1.0 if phase.support == 1 else -1.0  # the swing foot's side
-        other_y = side * self.width_m
-        swing = 1 - phase.support
-        stance = self._sole(phase.support, 0.0)
-        both = np.vstack([stance, self._sole(swing, other_y)])
-        box_and_sole = minkowski((1.0, self._landing_box(side, 0.0)), (1.0, self.soles_xy[swing]))
-        w, tau, ds = self.omega_rad_s, phase.time_in_step_s, self.double_support_s
+        tau, ds = phase.time_in_step_s, self.double_support_s
         if tau < ds:
             toward_swing = side * math.sin(direction_rad) > 0.0
-            if self.cuts_double_support and not toward_swing:  # the swing foot lifts at once
-                t_a, t_b = 0.0, self.min_single_support_s
-            else:
-                t_a, t_b = ds - tau, self.min_single_support_s
-        else:
-            t_a = 0.0
-            t_b = max(self.min_replan_swing_s, self.min_single_support_s - (tau - ds))
-        e_a, e_b = math.exp(-w * t_a), math.exp(-w * t_b)
-        return minkowski((1.0 - e_a, both), (e_a * (1.0 - e_b), stance),
-                         (e_a * e_b, box_and_sole))
+            t_a = 0.0 if self.cuts_double_support and not toward_swing else ds - tau
+            return t_a, (self.min_single_support_s, self.max_single_support_s)
+        elapsed = tau - ds
+        return 0.0, (max(self.min_replan_swing_s, self.min_single_support_s - elapsed),
+                     max(self.min_replan_swing_s, self.max_single_support_s - elapsed))
+
+    def _walking_regions(self, phase: GaitPhase, direction_rad: float) -> list[np.ndarray]:
+        """Walking in place at ``phase``, the 1-step regions about the support foot's ankle,
+        one per touchdown time on a grid of the range (``TOUCHDOWN_TIMES`` of them)."""
+        side = 1.0 if phase.support == 1 else -1.0  # the swing foot's side
+        swing = 1 - phase.support
+        stance = self._sole(phase.support, 0.0)
+        both = np.vstack([stance, self._sole(swing, side * self.width_m)])
+        box_and_sole = minkowski((1.0, self._landing_box(side, 0.0)), (1.0, self.soles_xy[swing]))
+        t_a, (t_lo, t_hi) = self.walking_schedule(phase, direction_rad)
+        e_a = math.exp(-self.omega_rad_s * t_a)
+        regions = []
+        for t_b in np.linspace(t_lo, t_hi, TOUCHDOWN_TIMES):
+            e_b = math.exp(-self.omega_rad_s * t_b)
+            regions.append(minkowski((1.0 - e_a, both), (e_a * (1.0 - e_b), stance),
+                                     (e_a * e_b, box_and_sole)))
+        return regions
 
     def _standing_region(self, direction_rad: float) -> tuple[np.ndarray, list[np.ndarray]]:
         """Standing, the feet's polygon and the 1-step region of each foot that may step
@@ -270,7 +293,7 @@ class PhaseAwareBound:
         d0 = _ray_or_zero(support, q, a)
         if steps == 0:
             return d0
-        return max(d0, _ray_or_zero(self._walking_region(phase, a), q, a))
+        return max([d0] + [_ray_or_zero(r, q, a) for r in self._walking_regions(phase, a)])
 
     def force_n(self, direction_deg: float, steps: int, phase: GaitPhase | None = None
                 ) -> float:
