@@ -42,8 +42,8 @@ from wbc.app.runner import run_scenario
 from wbc.app.scenario import Scenario, apply_overrides, load_scenario
 from wbc.errors import ConfigError
 
-__all__ = ["BOUNDS", "COLUMNS", "VARY", "CampaignResult", "band_table", "draw_sample", "read_rows",
-           "run_campaign", "run_sample"]
+__all__ = ["BOUNDS", "COLUMNS", "VARY", "CampaignResult", "band_table", "draw_sample",
+           "read_rows", "run_campaign", "run_sample"]
 
 VARY: dict[str, str] = {
     "mass": "each body's mass and inertia within +-10 %",
