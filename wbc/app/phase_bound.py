@@ -10,8 +10,9 @@ the centre of pressure stays in the *other* sole; walking, only the current swin
 land next, at the earliest after what is left of the shortest single support (and, in a double
 support the push does not let the gait cut, after what is left of it) and at the latest after
 what is left of the longest, while the capture point moves on along the gait's own path. Per
-interval of constant support the linear inverted pendulum's divergent component obeys ``q(t + T) = p + (q(t) - p) e^{w T}`` for a centre of
-pressure ``p`` held in that support's polygon, and the push is caught when the divergent
+interval of constant support the linear inverted pendulum's divergent component obeys
+``q(t + T) = p + (q(t) - p) e^{w T}`` for a centre of pressure ``p`` held in that support's
+polygon, and the push is caught when the divergent
 component at the touchdown lies in the landed sole. Backwards, the divergent components
 just after the push from which a step is caught form the region
 
