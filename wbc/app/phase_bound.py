@@ -240,13 +240,8 @@ class PhaseAwareBound:
         both = np.vstack([stance, self._sole(swing, side * self.width_m)])
         box_and_sole = minkowski((1.0, self._landing_box(side, 0.0)), (1.0, self.soles_xy[swing]))
         t_a, (t_lo, t_hi) = self.walking_schedule(phase, direction_rad)
-        e_a = math.exp(-self.omega_rad_s * t_a)
-        regions = []
-        for t_b in np.linspace(t_lo, t_hi, TOUCHDOWN_TIMES):
-            e_b = math.exp(-self.omega_rad_s * t_b)
-            regions.append(minkowski((1.0 - e_a, both), (e_a * (1.0 - e_b), stance),
-                                     (e_a * e_b, box_and_sole)))
-        return regions
+        return [self._one_step_region(both, t_a, stance, t_b, box_and_sole)
+                for t_b in np.linspace(t_lo, t_hi, TOUCHDOWN_TIMES)]
 
     def _standing_region(self, direction_rad: float) -> tuple[np.ndarray, list[np.ndarray]]:
         """Standing, the feet's polygon and the 1-step region of each foot that may step
@@ -260,12 +255,18 @@ class PhaseAwareBound:
             side, stays = (1.0, 1) if stepping == 0 else (-1.0, 0)
             stance = self._sole(stays, -side * half)
             box = self._landing_box(side, -side * half)
-            e_a = math.exp(-self.omega_rad_s * self.shift_s)
-            e_b = math.exp(-self.omega_rad_s * self.min_single_support_s)
-            regions.append(minkowski((1.0 - e_a, feet), (e_a * (1.0 - e_b), stance),
-                                     (e_a * e_b, minkowski((1.0, box),
-                                                           (1.0, self.soles_xy[stepping])))))
+            regions.append(self._one_step_region(
+                feet, self.shift_s, stance, self.min_single_support_s,
+                minkowski((1.0, box), (1.0, self.soles_xy[stepping]))))
         return feet, regions
+
+    def _one_step_region(self, first: np.ndarray, first_s: float, then: np.ndarray,
+                         then_s: float, landed: np.ndarray) -> np.ndarray:
+        """The module docstring's ``R``: the centre of pressure in ``first`` for ``first_s``,
+        then in ``then`` for ``then_s`` (s), the touchdown anywhere in ``landed`` (B + S)."""
+        e_a = math.exp(-self.omega_rad_s * first_s)
+        e_b = math.exp(-self.omega_rad_s * then_s)
+        return minkowski((1.0 - e_a, first), (e_a * (1.0 - e_b), then), (e_a * e_b, landed))
 
     # -- the bounds ------------------------------------------------------------------------
 

@@ -334,6 +334,7 @@ class KinematicInertialEstimator:
         self._weight_n = robot.mass_kg * GRAVITY_M_S2
         n_feet = len(robot.feet)  # the leg odometry kernel's inputs, written per tick
         self._sole_rel, self._sole_vel_rel = np.zeros((n_feet, 3)), np.zeros((n_feet, 3))
+        self._sole_omega_rel = np.zeros((n_feet, 3))
         self._fz, self._sums = np.zeros(n_feet), np.zeros(9)
         self._in_contact, self._held = np.zeros(n_feet, bool), np.zeros(n_feet, bool)
 
@@ -429,7 +430,8 @@ class KinematicInertialEstimator:
 
     def _leg_kinematics(self, measurement: Measurement):
         """The legs' kinematics with the base at the origin (everything in the base frame):
-        the IMU's orientation, position and velocity (LOCAL_WORLD_ALIGNED) relative to it."""
+        the IMU's orientation, position and velocity (LOCAL_WORLD_ALIGNED) relative to it;
+        the soles' positions and velocities are kept for the gyro check and the odometry."""
         robot, model, data = self.robot, self.robot.model, self.data
         q_rel, v_rel = self._q_rel, self._v_rel
         q_rel[7:] = measurement.joint_pos_rad
@@ -437,6 +439,10 @@ class KinematicInertialEstimator:
         pin.forwardKinematics(model, data, q_rel, v_rel)
         for frame in self._frames:
             pin.updateFramePlacement(model, data, frame)
+        for k, foot in enumerate(robot.feet):  # once a tick, for the gyro check and the odometry
+            sole_vel = pin.getFrameVelocity(model, data, foot.sole_center, _LWA)
+            self._sole_rel[k] = data.oMf[foot.sole_center].translation
+            self._sole_vel_rel[k], self._sole_omega_rel[k] = sole_vel.linear, sole_vel.angular
         base_imu = data.oMf[robot.imu_frame]
         return (base_imu.rotation, base_imu.translation,
                 pin.getFrameVelocity(model, data, robot.imu_frame, _LWA))
@@ -446,9 +452,8 @@ class KinematicInertialEstimator:
         """Which feet hold the base (in contact since the last tick and settled, or settling
         with no settled foot): the base where each one's anchor puts it, weighted by its
         load; every foot in contact gives the velocity. Also keeps each sole's position and
-        velocity relative to the base, for the odometry."""
-        robot, model, data = self.robot, self.robot.model, self.data
-        n_feet = len(robot.feet)
+        velocity relative to the base (from :meth:`_leg_kinematics`), for the odometry."""
+        n_feet = len(self.robot.feet)
         for k in range(n_feet):
             if contact[k] and not self._contact[k]:
                 self._touchdown_s[k] = now
@@ -457,12 +462,9 @@ class KinematicInertialEstimator:
                    for k in range(n_feet)]
         any_settled = any(settled)
         held = self._held
-        for k, foot in enumerate(robot.feet):
+        for k in range(n_feet):
             held[k] = contact[k] and self._contact[k] and (settled[k] or not any_settled)
             self._fz[k], self._in_contact[k] = fz[k], contact[k]
-            self._sole_rel[k] = data.oMf[foot.sole_center].translation
-            self._sole_vel_rel[k] = pin.getFrameVelocity(model, data, foot.sole_center,
-                                                         _LWA).linear
         return held
 
     def _carry_com_velocity(self, measurement: Measurement, rot_base: np.ndarray,
@@ -519,13 +521,9 @@ class KinematicInertialEstimator:
         """The IMU's angular velocity (rad/s, IMU frame) the joint encoders give if the feet
         in contact do not turn (force-weighted over them), or ``None`` with no foot down: what
         an exact gyro would read while the robot stands."""
-        rates, weights = [], []
-        for k, foot in enumerate(self.robot.feet):
-            if contact[k]:
-                w_foot = pin.getFrameVelocity(self.robot.model, self.data, foot.sole_center,
-                                              pin.LOCAL_WORLD_ALIGNED).angular
-                rates.append(rot_imu_rel.T @ (omega_imu_rel - w_foot))
-                weights.append(fz[k])
-        if not weights:
+        rates = [rot_imu_rel.T @ (omega_imu_rel - self._sole_omega_rel[k])
+                 for k in range(len(contact)) if contact[k]]
+        if not rates:
             return None
+        weights = [fz[k] for k in range(len(contact)) if contact[k]]
         return sum(w * r for w, r in zip(weights, rates)) / sum(weights)

@@ -20,7 +20,7 @@ import math
 import numpy as np
 from scipy.spatial import ConvexHull
 
-__all__ = ["dcm_beyond_polygon_m", "one_step_gain_m", "polygon_edges", "ray_distance",
+__all__ = ["dcm_beyond_polygon_m", "feet_heading", "one_step_gain_m", "polygon_edges", "ray_distance",
            "step_region_distance_m", "swing_foot_for"]
 
 
@@ -38,6 +38,12 @@ def dcm_beyond_polygon_m(dcm_xy: np.ndarray, edges: np.ndarray) -> float:
     return float(np.max(edges[:, :2] @ np.asarray(dcm_xy, float)[:2] + edges[:, 2]))
 
 
+def feet_heading(feet: np.ndarray) -> float:
+    """The feet's mean heading (rad) of their ``(k, 3)`` poses (x, y, yaw)."""
+    feet = np.asarray(feet, float)
+    return math.atan2(float(np.sin(feet[:, 2]).sum()), float(np.cos(feet[:, 2]).sum()))
+
+
 def swing_foot_for(dcm_xy: np.ndarray, feet: np.ndarray, vertical_force_n: np.ndarray) -> int:
     """Which foot steps (0 left, 1 right) to catch a divergent component at ``dcm_xy``.
 
@@ -47,7 +53,7 @@ def swing_foot_for(dcm_xy: np.ndarray, feet: np.ndarray, vertical_force_n: np.nd
     (a push from the front or behind) the foot with less vertical force ``vertical_force_n``
     (N, left and right) steps: it is the one the weight leaves sooner."""
     feet = np.asarray(feet, float)
-    yaw = math.atan2(float(np.sin(feet[:, 2]).sum()), float(np.cos(feet[:, 2]).sum()))
+    yaw = feet_heading(feet)
     lateral = np.array([-math.sin(yaw), math.cos(yaw)])  # the feet frame's y axis (left)
     middle = feet[:, :2].mean(axis=0)
     y_dcm = float(lateral @ (np.asarray(dcm_xy, float)[:2] - middle))

@@ -94,7 +94,6 @@ class ForceSensorCheck:
     def reset(self) -> None:
         self.flagged = 0
         self._quiet_ticks = [0, 0]  # ticks in a row each has read nothing under support
-        self._dead = [False, False]
         self._read = [False, False]  # whether each has read anything since the reset
 
     def check(self, m: Measurement, in_support) -> Measurement:
@@ -103,9 +102,10 @@ class ForceSensorCheck:
         judged only once it has read something (a simulation's first reading, before any
         contact force, is zero)."""
         readings = (m.ft_left, m.ft_right)
-        dead, any_before = [False, False], any(self._dead)
+        dead = [False, False]
+        any_before = max(self._quiet_ticks) >= self.dead_after_ticks
         for k, (r, side) in enumerate(zip(readings, ("left", "right"))):
-            quiet = float(np.linalg.norm(r.force_n)) < self.dead_force_n
+            quiet = math.hypot(*r.force_n.tolist()) < self.dead_force_n
             was = self._quiet_ticks[k] >= self.dead_after_ticks
             self._quiet_ticks[k] = (self._quiet_ticks[k] + 1
                                     if quiet and in_support[k] and self._read[k] else 0)
@@ -119,7 +119,6 @@ class ForceSensorCheck:
                 log.warning("six-axis sensor %s at t=%.3f s: reads again", side, m.time_s)
         if any(dead) and not any_before:  # the ticks it was believed count too
             self.flagged += self.dead_after_ticks - 1
-        self._dead = dead
         if not any(dead):
             return m
         self.flagged += 1

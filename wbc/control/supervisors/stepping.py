@@ -19,6 +19,7 @@ from wbc.control.gait_manager import GaitManager
 from wbc.control.measurement import Measurement
 from wbc.control.step_out import (
     dcm_beyond_polygon_m,
+    feet_heading,
     one_step_gain_m,
     polygon_edges,
     swing_foot_for,
@@ -131,7 +132,7 @@ class StepOut:
         shortest time (the weight shift and the gait's shortest single support)."""
         middle = corners_xy.mean(axis=0)
         direction = math.atan2(q[1] - middle[1], q[0] - middle[0])
-        heading = math.atan2(float(np.sin(feet[:, 2]).sum()), float(np.cos(feet[:, 2]).sum()))
+        heading = feet_heading(feet)
         limits = gait.p.limits
         decay = math.exp(-self.omega0 * (self.double_support_s + gait.p.min_single_support_s))
         return one_step_gain_m(direction, corners_xy, stepping, heading,
