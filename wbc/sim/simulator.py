@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from gait.terrain import Terrain
 from models import ModelError, ModelFileNotFoundError, RobotSpec, get_robot_spec
 from wbc.control.measurement import ForceTorque, GroundTruth, Measurement
 from wbc.control.robot_model import RobotModel
@@ -25,6 +26,7 @@ from wbc.sim.faults import Fault
 from wbc.sim.model_errors import ModelErrors, apply_model_errors
 from wbc.sim.push import Push
 from wbc.sim.state_map import StateMap
+from wbc.sim.terrain import add_terrain
 
 __all__ = [
     "ImuNoise", "LoadedRobot", "Simulator", "SoleBush", "load_mujoco_model", "load_robot",
@@ -114,10 +116,12 @@ def mj_id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
 
 
 def load_mujoco_model(
-    spec: RobotSpec, *, bush: SoleBush | None = None, timestep_s: float = 0.001
+    spec: RobotSpec, *, bush: SoleBush | None = None, timestep_s: float = 0.001,
+    terrain: Terrain | None = None,
 ) -> mujoco.MjModel:
     """Compile the spec's MJCF file; with ``bush`` the two soles get passive spring-damper
-    joints (slide along z, hinges about x and y) under the force sensors."""
+    joints (slide along z, hinges about x and y) under the force sensors; with ``terrain``
+    its blocks and ramps stand on the floor (:func:`wbc.sim.terrain.add_terrain`)."""
     if not spec.mjcf_path.is_file():
         raise ModelFileNotFoundError(f"model file not found: {spec.mjcf_path}")
     try:
@@ -125,6 +129,8 @@ def load_mujoco_model(
     except ValueError as exc:
         raise ModelError(f"MuJoCo cannot load {spec.mjcf_path}: {exc}") from None
     mj_spec.option.timestep = timestep_s
+    if terrain is not None:
+        add_terrain(mj_spec, terrain)
     if bush is not None:
         for foot in spec.feet:
             sole = mj_spec.body(foot.sole_frame)
@@ -196,6 +202,7 @@ class Simulator:
         model_errors: how the simulated robot differs from the nominal one the controller
             knows (masses, friction, torque limits, six-axis sensor bias, latency).
         faults: sensor faults to inject into the measurements (:class:`wbc.sim.faults.Fault`).
+        terrain: the ground off the flat floor (:class:`gait.terrain.Terrain`), or ``None``.
     """
 
     def __init__(
@@ -211,11 +218,14 @@ class Simulator:
         imu_noise: ImuNoise | None = None,
         model_errors: ModelErrors | None = None,
         faults: tuple[Fault, ...] = (),
+        terrain: Terrain | None = None,
     ):
         self.spec = spec
+        self.terrain = terrain
         self.imu_noise = imu_noise
         self._imu_rng = None if imu_noise is None else np.random.default_rng(imu_noise.seed)
-        self.model = load_mujoco_model(spec, bush=bush, timestep_s=timestep_s)
+        self.model = load_mujoco_model(spec, bush=bush, timestep_s=timestep_s,
+                                       terrain=terrain)
         self.model_errors = model_errors or ModelErrors()
         if self.model_errors.changes_model:
             apply_model_errors(self.model, self.model_errors)
