@@ -75,6 +75,15 @@ class PatternParams(GaitParams):
         min_single_support_s, max_single_support_s: range of a changed single support (s).
         last_step_change_m: a step change larger than this (m) of the step that ends a walk
             keeps the walk going one more step, which puts the feet side by side.
+        swing_horizontal_window: the shares (start, end) of the single support over which
+            a fresh swing's horizontal motion (and its turn) happens: from lift-off to the
+            start the foot only rises, from the end to touchdown it only comes down onto its
+            landing point ((0, 1): the whole swing). Off a flat floor
+            (:class:`gait.ground.GroundOverlay`): up clear of a riser before the toe moves
+            over it, down onto a foothold higher than planned where it was to land.
+        step_clearance_m, unknown_ground_lift_m: off a flat floor, the swing foot's extra
+            lift over a step's edge and over unknown ground (m; :class:`gait.ground.
+            GroundOverlay`, which puts the gait on the ground).
         limits: kinematic step limits.
     """
 
@@ -86,6 +95,9 @@ class PatternParams(GaitParams):
     min_single_support_s: float = 0.25
     max_single_support_s: float = 0.7
     last_step_change_m: float = 0.05
+    swing_horizontal_window: tuple[float, float] = (0.0, 1.0)
+    step_clearance_m: float = 0.03
+    unknown_ground_lift_m: float = 0.0
     limits: StepLimits = field(default_factory=StepLimits)
 
     @property
@@ -106,9 +118,15 @@ class PatternParams(GaitParams):
                 raise ValueError(f"gait parameter {name} must be > 0, got {getattr(self, name)!r}")
         for name in ("heel_toe_m", "swing_height_m", "max_speed_change_m_s",
                      "max_turn_change_rad_s", "min_replan_swing_s", "virtual_moment_deadband_nm",
-                     "virtual_moment_hold_s", "last_step_change_m"):
+                     "virtual_moment_hold_s", "last_step_change_m", "step_clearance_m",
+                     "unknown_ground_lift_m"):
             if getattr(self, name) < 0:
                 raise ValueError(f"gait parameter {name} must be >= 0, got {getattr(self, name)!r}")
+        start, end = self.swing_horizontal_window
+        if not (0.0 <= start and end <= 1.0 and end - start >= 0.5):
+            raise ValueError("gait parameter swing_horizontal_window must be (start, end) "
+                             "within [0, 1], at least 0.5 apart, got "
+                             f"{self.swing_horizontal_window!r}")
 
 
 def _heading(yaw: float) -> np.ndarray:
@@ -373,6 +391,14 @@ class WalkingPatternGenerator:
                                      feet_acc.tolist())
         y0, y1 = yaw.tolist()
         r0, r1 = rate.tolist()
+        progress, progress_rate = np.full(2, np.nan), np.zeros(2)
+        ph = self.phase
+        walking = ph.kind == "walk" and ph.ss_s > 0.0
+        if walking:
+            t_ss = i * self.dt - ph.ds_s
+            if t_ss >= -1e-12:
+                progress[1 - ph.support] = min(t_ss / ph.ss_s, 1.0)
+                progress_rate[1 - ph.support] = 1.0 / ph.ss_s
         return GaitReference(
             time_s=self.time_s, phase=PHASES[c["phase"][i]], step_index=self.phase.index,
             com_m=com, com_vel_m_s=com_vel, com_acc_m_s2=com_acc,
@@ -383,7 +409,11 @@ class WalkingPatternGenerator:
             feet_yaw_rate_rad_s=rate.copy(), feet_yaw_acc_rad_s2=c["yaw_acc"][i].copy(),
             contact=c["contact"][i].copy(), landing_m=self.phase.landing.copy(),
             body_yaw_rad=0.5 * (y0 + y1), body_yaw_rate_rad_s=0.5 * (r0 + r1),
-            angular_momentum_rate_nm=l_rate)
+            angular_momentum_rate_nm=l_rate, swing_progress=progress,
+            swing_rate_per_s=progress_rate, support_foot=ph.support if walking else -1,
+            phase_time_s=i * self.dt if walking else math.nan,
+            double_support_s=ph.ds_s if walking else math.nan,
+            single_support_s=ph.ss_s if walking else math.nan)
 
     def _momentum_rate(self, pend_pos, pend_acc, feet_pos, feet_acc) -> np.ndarray:
         """The three-mass model's angular momentum rate about its CoM (Nm, world):
@@ -534,7 +564,18 @@ class WalkingPatternGenerator:
                                       np.array([target[0], target[1], 0.0, target[2]]), duration)
         fresh = duration >= 0.5 * phase.ss_s
         height = max(0.0, self.p.swing_height_m - z) if fresh else 0.0
-        return SwingPlan(t0_s, duration, coeffs, height)
+        first, last = self.p.swing_horizontal_window
+        if (first, last) == (0.0, 1.0):
+            return SwingPlan(t0_s, duration, coeffs, height)
+        # a fresh swing's horizontal motion starts late (a replanned one at once: it moves),
+        # and ends early, but never in less than half the time left
+        start_s = first * phase.ss_s if fresh else 0.0
+        end_s = max(duration - (1.0 - last) * phase.ss_s, start_s + 0.5 * (duration - start_s))
+        coeffs_h = quintic_coefficients(coeffs[0], np.array([vel[0], vel[1], vz, vel[2]]),
+                                        np.array([acc[0], acc[1], az, acc[2]]),
+                                        np.array([target[0], target[1], 0.0, target[2]]),
+                                        end_s - start_s)
+        return SwingPlan(t0_s, duration, coeffs, height, (start_s, end_s), coeffs_h)
 
     # -- sampling --------------------------------------------------------------------------
 

@@ -49,12 +49,16 @@ class ThreeMassModel:
 @dataclass
 class SwingPlan:
     """A swing foot's plan: quintics in (x, y, z, yaw) from ``t0_s`` (phase time) to
-    touchdown at the phase's end, plus the lift bump of ``height_m`` on z."""
+    touchdown at the phase's end, plus the lift bump of ``height_m`` on z; with
+    ``horizontal_s`` (start, end; s after ``t0_s``), x, y and yaw follow ``coeffs_h``
+    instead: at rest until the start, on the quintic to the landing by the end, then there."""
 
     t0_s: float
     duration_s: float
     coeffs: np.ndarray  # (6, 4)
     height_m: float
+    horizontal_s: tuple[float, float] | None = None
+    coeffs_h: np.ndarray | None = None  # (6, 4), its z column unused
 
 
 @dataclass
@@ -88,6 +92,11 @@ def swing_motion(plan: SwingPlan, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarr
     """Position, velocity and acceleration (m, 4: x, y, z, yaw) of a swing plan at times
     ``t_s`` since its start: the quintics plus the lift bump on z."""
     pos, vel, acc = eval_quintic(plan.coeffs, t_s)
+    if plan.horizontal_s is not None:
+        start, end = plan.horizontal_s
+        horizontal = eval_quintic(plan.coeffs_h, np.clip(t_s - start, 0.0, end - start))
+        for out, h in zip((pos, vel, acc), horizontal):
+            out[:, [0, 1, 3]] = h[:, [0, 1, 3]]
     bump = lift_bump(plan.height_m, plan.duration_s, t_s)
     for out, b in zip((pos, vel, acc), bump):
         out[:, 2] += b

@@ -1,0 +1,192 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The gait lifted off the flat floor: footholds with heights and slopes.
+
+The pattern generators plan on a floor at height 0 (the pendulum's dynamics in x and y do
+not change with the ground's height under it). :class:`GroundOverlay` takes their reference
+and puts it on the ground: each foot's foothold height (where it stands, or lands next), the
+swing foot's height moved from its lift-off foothold to its landing one - up early on a
+step up, so that the toe clears the riser before it comes over it, down late on a step down -
+and the CoM raised or lowered with the support foot's foothold as the weight comes onto it.
+Each height change is a quintic in the step's progress (zero velocity and acceleration at
+its ends), and its velocity and acceleration are added to the reference's feed-forward.
+
+Where the footholds' heights come from:
+
+* known terrain (:class:`gait.terrain.Terrain`): the ground's height and slope at each
+  planned landing;
+* unknown ground (``terrain=None``): the height where each foot last touched down
+  (:meth:`GroundOverlay.foot_landed`, the controller's touchdown); the next landing is
+  planned at the height of the support foot: the plan re-anchored on the ground the robot
+  stands on.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gait.reference import GaitReference
+from gait.terrain import Terrain
+
+__all__ = ["GroundOverlay", "blend", "height_blend"]
+
+RISE_END = 0.5
+"""Stepping up, the foot reaches its landing height (plus the swing's lift) by this share of
+the swing; stepping down it leaves its lift-off height after ``1 - RISE_END`` of it. The CoM
+reaches its new support's height by this share of the single support."""
+
+UNKNOWN_LIFT_RISE = 0.3
+"""Over unknown ground, the swing foot is up by the ground's uncertainty after this share of
+the swing."""
+
+
+def blend(s: float, a: float, b: float) -> tuple[float, float, float]:
+    """A quintic step from 0 (``s <= a``) to 1 (``s >= b``), zero slope and curvature at both
+    ends, and its first two derivatives in ``s``."""
+    u = (s - a) / (b - a)
+    if u <= 0.0:
+        return 0.0, 0.0, 0.0
+    if u >= 1.0:
+        return 1.0, 0.0, 0.0
+    k = 1.0 / (b - a)
+    return (u**3 * (10.0 - 15.0 * u + 6.0 * u * u),
+            30.0 * u * u * (1.0 - u) ** 2 * k,
+            60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) * k * k)
+
+
+def height_blend(s: float, up: bool) -> tuple[float, float, float]:
+    """The share (0..1) of a height change done at swing progress ``s``, and its first two
+    derivatives in ``s``: over ``[0, RISE_END]`` up, over ``[1 - RISE_END, 1]`` down."""
+    return blend(s, 0.0, RISE_END) if up else blend(s, 1.0 - RISE_END, 1.0)
+
+
+class GroundOverlay:
+    """Puts a flat-floor gait reference on the ground (see the module's docstring).
+
+    Args:
+        terrain: the ground the gait knows, or ``None`` (unknown: it learns the footholds'
+            heights from the touchdowns).
+        clearance_m: stepping up or down, how far (m) the swing foot is lifted above the
+            higher of its two footholds besides the generator's own lift.
+        unknown_lift_m: over unknown ground, how much higher (m) the swing foot is carried
+            (the foothold may be that much higher than planned): up by
+            :data:`UNKNOWN_LIFT_RISE` of the swing, down again from ``descent_start`` on.
+        descent_start: the share of the swing after which the foot only comes down (the
+            end of the generator's ``swing_horizontal_window``).
+    """
+
+    def __init__(self, terrain: Terrain | None, clearance_m: float = 0.03,
+                 unknown_lift_m: float = 0.0, descent_start: float = 1.0):
+        if clearance_m < 0.0 or unknown_lift_m < 0.0:
+            raise ValueError(f"clearance_m={clearance_m!r} and unknown_lift_m="
+                             f"{unknown_lift_m!r} must be >= 0")
+        if not UNKNOWN_LIFT_RISE < descent_start <= 1.0 or (
+                unknown_lift_m > 0.0 and descent_start == 1.0):
+            raise ValueError(f"descent_start={descent_start!r} must be within "
+                             f"({UNKNOWN_LIFT_RISE}, 1), or 1 without an unknown_lift_m")
+        self.terrain = terrain
+        self.clearance_m = clearance_m
+        self.unknown_lift_m = 0.0 if terrain is not None else unknown_lift_m
+        self.descent_start = descent_start
+        self.reset()
+
+    @classmethod
+    def from_options(cls, terrain: Terrain | None, options: dict) -> GroundOverlay:
+        """From a walking generator's settings (:class:`gait.generator.PatternParams`'
+        ``step_clearance_m``, ``unknown_ground_lift_m`` and ``swing_horizontal_window``;
+        their defaults where ``options`` leaves them out)."""
+        from gait.generator import PatternParams  # its defaults: one place for them
+
+        defaults = PatternParams.__dataclass_fields__
+        get = lambda key: options.get(key, defaults[key].default)
+        return cls(terrain, float(get("step_clearance_m")), float(get("unknown_ground_lift_m")),
+                   float(get("swing_horizontal_window")[1]))
+
+    def reset(self) -> None:
+        """Both feet on ground of height 0 (where the robot starts)."""
+        self.stand_z = np.zeros(2)  # each foot's last foothold height (m)
+        self.stand_pitch = np.zeros(2)  # and its slope (rad)
+        self._lift_z = np.zeros(2)  # the foothold a swinging foot lifted off from
+        self._lift_pitch = np.zeros(2)
+
+    def foot_landed(self, foot: int, position_m: np.ndarray) -> None:
+        """Foot ``foot`` touched down with its sole centre at ``position_m`` (m, world): its
+        foothold is that high, sloped as the known terrain is there (flat if unknown)."""
+        self.stand_z[foot] = float(position_m[2])
+        known = self.terrain is not None
+        self.stand_pitch[foot] = (self.terrain.slope_at(float(position_m[0]),
+                                                        float(position_m[1])) if known else 0.0)
+
+    def landing(self, ref: GaitReference, foot: int) -> tuple[float, float]:
+        """Where foot ``foot`` lands next: the ground's height (m) and slope (rad)."""
+        if self.terrain is None:  # unknown: at the height of the foot it steps from
+            return float(self.stand_z[1 - foot]), 0.0
+        x, y = float(ref.landing_m[foot, 0]), float(ref.landing_m[foot, 1])
+        return self.terrain.height_at(x, y), self.terrain.slope_at(x, y)
+
+    def apply(self, ref: GaitReference) -> GaitReference:
+        """``ref`` (changed in place, and returned) on the ground."""
+        for k in range(2):
+            s = float(ref.swing_progress[k])
+            if ref.contact[k] or math.isnan(s):
+                self._lift_z[k], self._lift_pitch[k] = self.stand_z[k], self.stand_pitch[k]
+                foothold, lift = np.array([self.stand_z[k], 0.0, 0.0]), np.zeros(3)
+                ref.landing_z_m[k], ref.feet_pitch_rad[k] = self.stand_z[k], self.stand_pitch[k]
+            else:
+                z1, pitch1 = self.landing(ref, k)
+                foothold, lift, share = self._swing_offset(k, s, float(ref.swing_rate_per_s[k]),
+                                                           z1)
+                ref.landing_z_m[k] = z1
+                ref.feet_pitch_rad[k] = self._lift_pitch[k] + share * (pitch1 - self._lift_pitch[k])
+            ref.feet_pos_m[k, 2] += foothold[0] + lift[0]  # foothold: (height, rate, acc)
+            ref.feet_vel_m_s[k, 2] += foothold[1] + lift[1]
+            ref.feet_acc_m_s2[k, 2] += foothold[2] + lift[2]
+        com = self._com_offset(ref)
+        ref.com_m[2] += com[0]
+        ref.com_vel_m_s[2] += com[1]
+        ref.com_acc_m_s2[2] += com[2]
+        return ref
+
+    def _com_offset(self, ref: GaitReference) -> np.ndarray:
+        """The CoM's height offset (m), its rate and acceleration: a step's support foot's
+        foothold height, reached from the previous support's over the double support and
+        the first half of the single support (the new stance leg lifts or lowers the body
+        as the weight comes onto it); standing, the feet's mean."""
+        k = ref.support_foot
+        if k < 0:
+            return np.array([float(np.mean(self.stand_z)), 0.0, 0.0])
+        swing = 1 - k
+        z_prev = float(self._lift_z[swing])  # where the previous step's support foot stood
+        z_new = float(self.stand_z[k])
+        rise_s = ref.double_support_s + RISE_END * ref.single_support_s
+        b, db, ddb = height_blend(ref.phase_time_s / rise_s, True)
+        dz = z_new - z_prev
+        return np.array([z_prev + dz * b, dz * db / rise_s, dz * ddb / rise_s**2])
+
+    def _swing_offset(self, k: int, s: float, rate: float, z1: float
+                      ) -> tuple[np.ndarray, np.ndarray, float]:
+        """At swing progress ``s`` toward a landing at height ``z1``: the height offset of
+        the swing foot's foothold (m, its rate and acceleration), the extra lift over the
+        step's edge (the same) and the share of the height change done."""
+        z0 = float(self._lift_z[k])
+        b, db, ddb = height_blend(s, z1 >= z0)
+        dz = z1 - z0
+        foothold = np.array([z0 + dz * b, dz * db * rate, dz * ddb * rate * rate])
+        lift = np.zeros(3)
+        if abs(dz) > 1e-3:  # over the step's edge: a lift of its own
+            bump, dbump, ddbump = _bump(s)
+            lift += self.clearance_m * np.array([bump, dbump * rate, ddbump * rate * rate])
+        if self.unknown_lift_m > 0.0:  # up early, down only after the horizontal motion
+            up = np.array(blend(s, 0.0, UNKNOWN_LIFT_RISE))
+            down = np.array(blend(s, self.descent_start, 1.0)) if self.descent_start < 1.0 \
+                else np.zeros(3)
+            lift += self.unknown_lift_m * (up - down) * (1.0, rate, rate * rate)
+        return foothold, lift, b
+
+
+def _bump(s: float) -> tuple[float, float, float]:
+    """``64 s^3 (1-s)^3`` (1 mid-swing, flat at both ends) and its derivatives in s."""
+    u = 1.0 - s
+    return (64.0 * s**3 * u**3, 192.0 * s * s * u * u * (u - s),
+            384.0 * s * u * (u * u - 3.0 * s * u + s * s))
