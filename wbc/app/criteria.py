@@ -72,6 +72,12 @@ def _dcm_error_after_push(summary, log, criteria) -> float:
     return max(errors) if errors else math.inf
 
 
+def _height_estimate_error(summary, log, criteria) -> float:
+    if "est_q" not in log or not log["time_s"].size:
+        return math.inf
+    return float(np.max(np.abs(log["est_q"][:, 2] - log["q"][:, 2])))
+
+
 def _min_flight(summary, log, criteria) -> float:
     running = summary.get("running", {})
     return (running.get("flight_s_min", 0.0)
@@ -118,6 +124,14 @@ CRITERIA: dict[str, Criterion] = {
     "max_landing_error_m": Criterion(
         "largest distance of a landing from its plan (m; infinite before the first landing)",
         lambda s, log, c: s.get("walking", {}).get("max_landing_error_m", math.inf)),
+    "min_distance_m": Criterion(
+        "horizontal distance of the CoM at the end from where it started (m)",
+        lambda s, log, c: float(np.linalg.norm(log["com_world"][-1, :2]
+                                               - log["com_world"][0, :2]))
+        if log["time_s"].size else 0.0),
+    "max_height_estimate_error_m": Criterion(
+        "largest error of the estimated base height against the truth (m): the leg odometry "
+        "over ground off the flat floor", _height_estimate_error),
     "max_com_tracking_error_m": Criterion(
         "largest horizontal distance of the CoM from its reference while walking (m)",
         lambda s, log, c: s.get("walking", {}).get("com_tracking_max_m", math.inf)),

@@ -15,6 +15,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from gait.terrain import Terrain
 from wbc.app.criteria import check_criteria, recovery_time_s
 from wbc.app.jumping import run_jumping_pendulum
 from wbc.app.log import TickLog, written_whole
@@ -87,9 +88,12 @@ def _make_controller(scenario: Scenario, robot: RobotModel, sim: Simulator, solv
         from wbc.control.controller import BalanceController
 
         gait_options = {k: v for k, v in scenario.gait.items() if k not in SCHEDULE_KEYS}
+        terrain = scenario.terrain()  # the controller is told of known terrain only
         return BalanceController(robot, scenario.balance_params(), solver,
                                  sim.control_period_s, gait_options=gait_options,
-                                 tasks=scenario.tasks)
+                                 tasks=scenario.tasks,
+                                 terrain=terrain if terrain is not None and terrain.known
+                                 else None)
     raise ConfigError(f"unknown controller {scenario.controller!r} in scenario {scenario.name!r}")
 
 
@@ -185,6 +189,7 @@ def run_scenario(
         imu_noise=_imu_noise(sim_params),
         model_errors=_model_errors(sim_params),
         faults=(fault,) if (fault := scenario.fault()) is not None else (),
+        terrain=scenario.terrain(),
     )
     schedule = scenario.gait_schedule
     controller = _make_controller(scenario, robot, sim, solver)
@@ -318,14 +323,17 @@ def tick_row(sim: Simulator, meas, command, controller, controller_s: float) -> 
     return row
 
 
-def has_fallen(row: dict[str, Any], com_height0_m: float) -> bool:
-    """The upper body tilted past 45 deg, or the CoM sank below 60 % of its standing height,
-    or the simulated state is not finite (the physics diverged: the robot is lost)."""
+def has_fallen(row: dict[str, Any], com_height0_m: float, terrain: Terrain | None = None
+               ) -> bool:
+    """The upper body tilted past 45 deg, or the CoM sank below 60 % of its standing height
+    above the ground under it (``terrain``'s; the floor at 0 without), or the simulated state
+    is not finite (the physics diverged: the robot is lost)."""
     inclination, com = row["inclination_deg"], row["com_world"]
     if not (math.isfinite(inclination) and np.isfinite(com).all()):
         return True
+    ground = 0.0 if terrain is None else terrain.height_at(float(com[0]), float(com[1]))
     return (inclination > FALL_INCLINATION_DEG
-            or com[2] < FALL_COM_HEIGHT_RATIO * com_height0_m)
+            or com[2] - ground < FALL_COM_HEIGHT_RATIO * com_height0_m)
 
 
 @dataclass(frozen=True)
@@ -376,7 +384,7 @@ def _ticks(scenario, sim, controller, driver, append, n_ticks, com_height0, prog
             observer.on_tick(row)
         if recorder is not None:
             recorder.capture()
-        if has_fallen(row, com_height0) or sim.diverged:
+        if has_fallen(row, com_height0, sim.terrain) or sim.diverged:
             return True  # the tick that fell is not stepped: it simulated nothing
         sim.step(command.torque_nm)
         if progress is not None and tick % report_every == 0:

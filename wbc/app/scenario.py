@@ -29,6 +29,7 @@ from gait.generator import PatternParams
 from gait.params import ROBOT_FACTS
 from gait.running_generator import RunCommand, RunningParams
 from gait.step_plan import MoveCommand, StepLimits
+from gait.terrain import Terrain
 from models import RobotSpec, get_robot_spec
 from wbc.app.criteria import criteria_for, did_you_mean
 from wbc.app.criteria import check_names as check_criteria_names
@@ -45,7 +46,7 @@ __all__ = ["SCHEDULE_KEYS", "GaitSchedule", "Scenario", "apply_overrides", "avai
 
 _TOP_KEYS = {"name", "description", "robot", "controller", "duration_s"}
 _TABLES = {"sim", "push", "criteria", "controller_params", "gait", "fault", "tasks",
-           *CONCERNS}
+           "terrain", *CONCERNS}
 LEGACY_TABLE = "controller_params"
 """The one table the balance controller's settings used to share; its keys are still taken,
 each moved to its concern's table with a warning (:func:`wbc.control.balance_params.
@@ -219,6 +220,8 @@ class Scenario:
         scenario sets it."""
         tables = {name: dict(self.tree.get(name, {})) for name in CONCERNS}
         tables["contact"].setdefault("bush", bool(self.sim.get("bush", False)))
+        terrain = self.terrain()
+        tables["contact"].setdefault("flat_floor", terrain is None or terrain.flat)
         try:
             return BalanceParams.from_tables(tables)
         except ConfigError as exc:
@@ -264,6 +267,12 @@ class Scenario:
         if not table or float(table.get("force_n", 0.0)) == 0.0:
             return ()
         return (_push_from_table(table, self.name),)
+
+    def terrain(self) -> Terrain | None:
+        """The ``[terrain]`` table's ground (:class:`gait.terrain.Terrain`), or ``None``
+        without one (the flat floor)."""
+        table = self.tree.get("terrain")
+        return None if table is None else terrain_from_table(table, self.name)
 
     def fault(self) -> Fault | None:
         """The ``[fault]`` table's fault, or ``None`` without one (or with an empty kind)."""
@@ -348,8 +357,19 @@ def _validate(tree: dict[str, Any], source: str) -> None:
         _push_from_table(tree["push"], source)
     if "fault" in tree:
         fault_from_table(tree["fault"], source)
+    if "terrain" in tree:
+        terrain_from_table(tree["terrain"], source)
     if "gait" in tree:
         GaitSchedule.from_table(tree["gait"], source)
+
+
+def terrain_from_table(table: dict[str, Any], source: str) -> Terrain:
+    """The ``[terrain]`` table as a :class:`Terrain` (a :class:`ConfigError` naming
+    ``source`` and the bad key or value)."""
+    try:
+        return Terrain.from_table(table)
+    except ValueError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
 
 
 def fault_from_table(table: dict[str, Any], source: str) -> Fault:

@@ -27,10 +27,13 @@ def detect_steps(
     sole_center_world: np.ndarray,
     contact_fz_n: float = CONTACT_FZ_N,
     min_air_s: float = 0.03,
+    min_lift_m: float = 0.01,
 ) -> list[dict[str, float]]:
     """Steps from the contact forces: a step is a foot's lift-off followed by its touchdown
-    at least ``min_air_s`` later (a shorter dip of the force below the threshold, as when a
-    foot is unloaded before it lifts, is not a step).
+    at least ``min_air_s`` later, the sole having moved at least ``min_lift_m`` from where
+    it lifted off in between (a shorter dip of the force below the threshold, as when a foot
+    is unloaded before it lifts, is not a step; nor is a longer one where the foot stays: a
+    foot on the lower step of a stair unloads for 60 ms as the weight goes to the upper one).
 
     Args:
         time_s: (T,) tick times.
@@ -54,6 +57,9 @@ def detect_steps(
                 break
             t_land = later[0]
             if time_s[t_land] - time_s[t_lift] < min_air_s:
+                continue
+            moved = sole_center_world[t_lift:t_land + 1, k] - sole_center_world[t_lift, k]
+            if np.max(np.linalg.norm(moved, axis=1)) < min_lift_m:
                 continue
             rel = sole_center_world[t_land, k] - sole_center_world[t_land, 1 - k]
             steps.append({

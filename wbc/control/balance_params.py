@@ -111,6 +111,9 @@ class EstimatorParams(_Section):
             rejected until it agrees with the legs, or with no loaded foot down the last
             one accepted used, for at most this many ticks in a row (a real change that
             fast is then taken).
+        touchdown_settle_s: a landing foot is followed, not held, this long after its
+            touchdown while another foot holds the base (s): longer where soles land on
+            edges and corners and settle over tens of milliseconds (rough ground).
     """
 
     table: ClassVar[str] = "estimator"
@@ -118,7 +121,7 @@ class EstimatorParams(_Section):
     non_negative: ClassVar[tuple[str, ...]] = (
         "gyro_kinematics_onset_rad_s", "gyro_kinematics_agree_rad_s",
         "gyro_kinematics_load_ratio", "gyro_kinematics_agree_ticks", "gyro_jump_max_rad_s",
-        "gyro_reject_max_ticks")
+        "gyro_reject_max_ticks", "touchdown_settle_s")
 
     tilt_time_constant_s: float = 1.0
     gyro_kinematics_onset_rad_s: float = math.inf
@@ -127,6 +130,7 @@ class EstimatorParams(_Section):
     gyro_kinematics_load_ratio: float = 0.4
     gyro_jump_max_rad_s: float = 1.0
     gyro_reject_max_ticks: int = 20
+    touchdown_settle_s: float = 0.02
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -143,6 +147,11 @@ class ContactParams(_Section):
             desired wrench causes (Sec. V, last paragraph).
         bush_vertical_stiffness_n_m, bush_tilt_stiffness_nm_rad: the bush the controller
             assumes.
+        flat_floor: the feet stand and land on a level floor at height 0: the estimator
+            anchors each landed foot at height 0 and the touchdown holds it there, level (no
+            drift of the base's height over the steps). Off (a scenario with terrain, known
+            or not): a foot is held, and the gait's next footholds planned
+            (:class:`gait.ground.GroundOverlay`), where it touched down.
     """
 
     table: ClassVar[str] = "contact"
@@ -157,6 +166,7 @@ class ContactParams(_Section):
     bush_compensation: bool = True
     bush_vertical_stiffness_n_m: float = 2.0e5
     bush_tilt_stiffness_nm_rad: float = 3.0e3
+    flat_floor: bool = True
 
 
 @dataclass(frozen=True, kw_only=True)

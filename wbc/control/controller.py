@@ -33,10 +33,12 @@ import time
 import numpy as np
 import pinocchio as pin
 
+from gait.ground import GroundOverlay
 from gait.lipm import GRAVITY_M_S2, critical_damping_gains, natural_frequency
 from gait.planner import InlinePlanner, ProcessPlanner
 from gait.running_generator import RunCommand
 from gait.step_plan import MoveCommand
+from gait.terrain import Terrain
 from wbc.control.balance_params import BalanceParams
 from wbc.control.dynamics import RobotDynamics
 from wbc.control.estimator import KinematicInertialEstimator
@@ -76,6 +78,9 @@ class BalanceController:
         weights: QP cost weights.
         gait_options: pattern-generator settings (a scenario's ``gait`` table).
         tasks: the scenario's ``[tasks.NAME]`` tables (:func:`wbc.control.terms.default_terms`).
+        terrain: the ground the gait is told of (:class:`gait.terrain.Terrain`); ``None``
+            with ``contact.flat_floor`` off: unknown ground, its footholds learnt from the
+            touchdowns (:class:`gait.ground.GroundOverlay`).
 
     Attributes:
         report: the last tick's :class:`~wbc.control.report.TickReport`.
@@ -87,7 +92,8 @@ class BalanceController:
 
     def __init__(self, robot: RobotModel, params: BalanceParams, solver: str | None,
                  control_period_s: float, weights: QpWeights | None = None,
-                 gait_options: dict | None = None, tasks: dict | None = None):
+                 gait_options: dict | None = None, tasks: dict | None = None,
+                 terrain: Terrain | None = None):
         self.robot, self.p, self.dt = robot, params, control_period_s
         load_kernels()  # compiled or loaded now, not on the first tick
         self.weights = weights or QpWeights()
@@ -96,7 +102,9 @@ class BalanceController:
             robot, tilt_time_constant_s=params.estimator.tilt_time_constant_s,
             bush_stiffness_n_m=(params.contact.bush_vertical_stiffness_n_m if params.contact.bush
                                 else None),
-            gyro_check=GyroCheck.from_params(params.estimator))
+            gyro_check=GyroCheck.from_params(params.estimator),
+            flat_floor=params.contact.flat_floor,
+            touchdown_settle_s=params.estimator.touchdown_settle_s)
         limits = robot.spec.joint_limits()
         order = [robot.spec.actuated_joints.index(j) for j in robot.joint_names]
         self.torque_max = np.array(limits.torque_max_nm)[order]
@@ -130,7 +138,11 @@ class BalanceController:
         self.force_sensors = ForceSensorCheck(robot.mass_kg * GRAVITY_M_S2, control_period_s)
         supervisors = params.supervisors
         self.touchdown = Touchdown.from_params(supervisors, len(robot.feet),
-                                               self.dynamics.corner_rows, control_period_s)
+                                               self.dynamics.corner_rows, control_period_s,
+                                               params.contact.flat_floor)
+        # off the flat floor, the gait's reference put on the footholds (known or learnt)
+        self.ground = (None if params.contact.flat_floor and terrain is None
+                       else GroundOverlay.from_options(terrain, self.gaits.walking_options))
         self.fallback = TorqueFallback.from_params(supervisors, self.q_nominal[7:],
                                                    self.torque_max)
         self.step_out = StepOut.from_params(supervisors, self.omega0)
@@ -243,6 +255,8 @@ class BalanceController:
         self.sensors.reset(measurement)
         self.force_sensors.reset()
         self.touchdown.reset(holds)
+        if self.ground is not None:
+            self.ground.reset()
         self.dynamics.update(est.q, est.v)  # a term that holds a pose takes it here
         for term in self.terms:
             term.reset(TickState(est.q, est.v, self.dynamics))
@@ -255,6 +269,8 @@ class BalanceController:
         est = self.estimator.update(meas)
         clock.append(time.perf_counter())
         ref = self.gait.reference()
+        if self.ground is not None:
+            ref = self.ground.apply(ref)
         clock.append(time.perf_counter())
         split = self._write_qp(est.q, est.v, meas, ref)
         clock.append(time.perf_counter())
@@ -286,6 +302,9 @@ class BalanceController:
         dyn.update(q, v)
         for k in touchdown.update(ref, meas, dyn.foot_pose):  # the running plan goes on from
             self.gait.foot_landed(k, touchdown.holds[k].translation[:2])  # where it landed
+        if self.ground is not None:  # the gait's footholds from where the feet settle
+            for k in touchdown.retaken:
+                self.ground.foot_landed(k, touchdown.holds[k].translation)
         contact = touchdown.contact
         targets.write_feet(qp, dyn, ref, contact, touchdown.late_s, touchdown.holds)
         tilt, ub_rate, ub_acc_des = targets.write_upper_body(qp, dyn, ref)

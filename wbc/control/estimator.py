@@ -287,6 +287,8 @@ class KinematicInertialEstimator:
             load unseen by the kinematics, and the calibration would take that for bias.
         gyro_check: the gyro's reading checked against the legs' rate before it is used
             (:class:`wbc.control.supervisors.GyroCheck`; ``None``: taken as read).
+        flat_floor: a landed foot's anchor is put at height 0 (the floor); off, at the
+            height the legs give it where it touched down (ground off the flat floor).
     """
 
     def __init__(self, robot: RobotModel, contact_force_n: float = 30.0,
@@ -297,8 +299,9 @@ class KinematicInertialEstimator:
                  gyro_calibration_s: float = DEFAULT_GYRO_CALIBRATION_S,
                  gyro_bias_stand_s: float = 0.5,
                  touchdown_settle_s: float = 0.02, flat_load_ratio: float = 0.6,
-                 gyro_check: GyroCheck | None = None):
+                 gyro_check: GyroCheck | None = None, flat_floor: bool = True):
         self.robot = robot
+        self.flat_floor = flat_floor
         self.gyro_check = gyro_check
         self.touchdown_settle_s = touchdown_settle_s
         self.flat_load_ratio = flat_load_ratio
@@ -415,7 +418,8 @@ class KinematicInertialEstimator:
             self._com_flight = None
         for k, r in landed:  # touchdown or settling: anchor where this tick's base puts it
             self._anchor_pos[k] = q[:3] + r
-            self._anchor_pos[k, 2] = 0.0
+            if self.flat_floor:
+                self._anchor_pos[k, 2] = 0.0
         self._rot_base = rot_base
         q[7:] = measurement.joint_pos_rad
         v[6:] = measurement.joint_vel_rad_s

@@ -9,8 +9,8 @@ import math
 
 import numpy as np
 
-__all__ = ["clamp", "cross3", "quat_wxyz_of_matrix", "quat_wxyz_to_matrix", "yaw_of",
-           "yaw_rotation"]
+__all__ = ["clamp", "cross3", "pitch_rotation", "quat_wxyz_of_matrix", "quat_wxyz_to_matrix",
+           "yaw_of", "yaw_rotation"]
 
 
 def clamp(x, lower, upper):
@@ -61,6 +61,13 @@ def yaw_rotation(yaw_rad: float) -> np.ndarray:
     """The rotation (3x3) by ``yaw_rad`` about the world's z axis."""
     c, s = math.cos(yaw_rad), math.sin(yaw_rad)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def pitch_rotation(pitch_rad: float) -> np.ndarray:
+    """The rotation (3x3) that turns a sole's toe up by ``pitch_rad`` (a rotation by
+    ``-pitch_rad`` about its y axis: its x axis goes to (cos, 0, sin))."""
+    c, s = math.cos(pitch_rad), math.sin(pitch_rad)
+    return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
 
 
 def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -24,7 +24,7 @@ from wbc.control.dynamics import RobotDynamics
 from wbc.control.estimator import tilt_of
 from wbc.control.qp import blocks
 from wbc.control.qp.formulation import QpWeights, WholeBodyQp
-from wbc.control.small_math import yaw_of, yaw_rotation
+from wbc.control.small_math import pitch_rotation, yaw_of, yaw_rotation
 
 __all__ = ["TaskTargets"]
 
@@ -100,9 +100,9 @@ class TaskTargets:
                 target_pos[k], target_rot = target.translation, target.rotation
             elif not math.isnan(late_s[k]):  # late: on down below the planned landing
                 target_pos[k] = ref.feet_pos_m[k] - (0.0, 0.0, self.late_depth_m)
-                target_rot = yaw_rotation(ref.feet_yaw_rad[k])
+                target_rot = _sole_rotation(ref, k)
             else:  # swing: the gait's trajectory, its velocity and acceleration feed-forward
-                target_pos[k], target_rot = ref.feet_pos_m[k], yaw_rotation(ref.feet_yaw_rad[k])
+                target_pos[k], target_rot = ref.feet_pos_m[k], _sole_rotation(ref, k)
                 acc[k, :3] += ref.feet_acc_m_s2[k] + p.foot_kd * ref.feet_vel_m_s[k]
                 acc[k, 5] += ref.feet_yaw_acc_rad_s2[k] + p.foot_kd * ref.feet_yaw_rate_rad_s[k]
             acc[k, 3:] -= p.foot_kp * pin.log3(dyn.foot_pose[k].rotation @ target_rot.T)
@@ -158,3 +158,10 @@ class TaskTargets:
                                         p.joint_acc_max_rad_s2, p.joint_limit_horizon_s,
                                         joint.lower, joint.upper)
         qp.tasks["posture"].update(p.posture_kp * (self.q_nominal[7:] - q[7:]) - p.posture_kd * v[6:])
+
+
+def _sole_rotation(ref: GaitReference, k: int) -> np.ndarray:
+    """Foot ``k``'s planned sole orientation: its yaw, turned to the ground's slope."""
+    rotation = yaw_rotation(ref.feet_yaw_rad[k])
+    pitch = float(ref.feet_pitch_rad[k])
+    return rotation if pitch == 0.0 else rotation @ pitch_rotation(pitch)
