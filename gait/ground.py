@@ -29,12 +29,20 @@ import numpy as np
 from gait.reference import GaitReference
 from gait.terrain import Terrain
 
-__all__ = ["GroundOverlay", "blend", "height_blend"]
+__all__ = ["GroundOverlay", "blend"]
 
 RISE_END = 0.5
-"""Stepping up, the foot reaches its landing height (plus the swing's lift) by this share of
-the swing; stepping down it leaves its lift-off height after ``1 - RISE_END`` of it. The CoM
-reaches its new support's height by this share of the single support."""
+"""Stepping up, the swing foot reaches its landing height (plus the swing's lift) by this
+share of the swing, and the CoM its new support's height by this share of the single
+support."""
+
+DESCENT_LEAD = 0.2
+"""Stepping down, the swing foot leaves its lift-off height this share of the swing before
+its horizontal motion ends (``descent_start``), when the heel is nearly past the edge."""
+
+STEP_DOWN_LOWERING = 0.8
+"""Stepping down, the share of the drop the CoM is lowered by before the swing foot lands:
+the swing leg could not otherwise reach a foothold a riser or two below the stance foot."""
 
 UNKNOWN_LIFT_RISE = 0.3
 """Over unknown ground, the swing foot is up by the ground's uncertainty after this share of
@@ -53,12 +61,6 @@ def blend(s: float, a: float, b: float) -> tuple[float, float, float]:
     return (u**3 * (10.0 - 15.0 * u + 6.0 * u * u),
             30.0 * u * u * (1.0 - u) ** 2 * k,
             60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) * k * k)
-
-
-def height_blend(s: float, up: bool) -> tuple[float, float, float]:
-    """The share (0..1) of a height change done at swing progress ``s``, and its first two
-    derivatives in ``s``: over ``[0, RISE_END]`` up, over ``[1 - RISE_END, 1]`` down."""
-    return blend(s, 0.0, RISE_END) if up else blend(s, 1.0 - RISE_END, 1.0)
 
 
 class GroundOverlay:
@@ -109,11 +111,18 @@ class GroundOverlay:
         self.stand_pitch = np.zeros(2)  # and its slope (rad)
         self._lift_z = np.zeros(2)  # the foothold a swinging foot lifted off from
         self._lift_pitch = np.zeros(2)
+        self._swinging = [False, False]  # the plan swings the foot
+        self._touched = [True, True]  # the foot touched down since it lifted off
+        self._planned = [(0.0, 0.0), (0.0, 0.0)]  # the swing's landing: height, slope
+        self._com_step = None  # (support foot, step index) of the step the CoM blends in
+        self._com_from = None  # the CoM offset (m) when that step began
+        self._com_last = None  # the CoM offset of the last tick
 
     def foot_landed(self, foot: int, position_m: np.ndarray) -> None:
         """Foot ``foot`` touched down with its sole centre at ``position_m`` (m, world): its
         foothold is that high, sloped as the known terrain is there (flat if unknown)."""
         self.stand_z[foot] = float(position_m[2])
+        self._touched[foot] = True
         known = self.terrain is not None
         self.stand_pitch[foot] = (self.terrain.slope_at(float(position_m[0]),
                                                         float(position_m[1])) if known else 0.0)
@@ -130,11 +139,18 @@ class GroundOverlay:
         for k in range(2):
             s = float(ref.swing_progress[k])
             if ref.contact[k] or math.isnan(s):
+                if self._swinging[k] and not self._touched[k]:  # the plan's touchdown, not
+                    # yet the foot's (late): on the planned foothold until it is felt
+                    self.stand_z[k], self.stand_pitch[k] = self._planned[k]
+                self._swinging[k] = False
                 self._lift_z[k], self._lift_pitch[k] = self.stand_z[k], self.stand_pitch[k]
                 foothold, lift = np.array([self.stand_z[k], 0.0, 0.0]), np.zeros(3)
                 ref.landing_z_m[k], ref.feet_pitch_rad[k] = self.stand_z[k], self.stand_pitch[k]
             else:
                 z1, pitch1 = self.landing(ref, k)
+                if not self._swinging[k]:  # lift-off
+                    self._swinging[k], self._touched[k] = True, False
+                self._planned[k] = (z1, pitch1)
                 foothold, lift, share = self._swing_offset(k, s, float(ref.swing_rate_per_s[k]),
                                                            z1)
                 ref.landing_z_m[k] = z1
@@ -149,20 +165,34 @@ class GroundOverlay:
         return ref
 
     def _com_offset(self, ref: GaitReference) -> np.ndarray:
-        """The CoM's height offset (m), its rate and acceleration: a step's support foot's
-        foothold height, reached from the previous support's over the double support and
-        the first half of the single support (the new stance leg lifts or lowers the body
-        as the weight comes onto it); standing, the feet's mean."""
+        """The CoM's height offset (m), its rate and acceleration: from where it was when
+        the step began to the support foot's foothold height over the double support and
+        the first :data:`RISE_END` of the single support (the new stance leg lifts or lowers
+        the body as the weight comes onto it); stepping down, lowered further in the single
+        support toward the landing (:data:`STEP_DOWN_LOWERING`); standing, the feet's
+        mean."""
         k = ref.support_foot
         if k < 0:
-            return np.array([float(np.mean(self.stand_z)), 0.0, 0.0])
-        swing = 1 - k
-        z_prev = float(self._lift_z[swing])  # where the previous step's support foot stood
+            self._com_step, self._com_last = None, float(np.mean(self.stand_z))
+            return np.array([self._com_last, 0.0, 0.0])
+        if (k, ref.step_index) != self._com_step:  # a new step: blend on from where it is
+            self._com_step = (k, ref.step_index)
+            self._com_from = (self._com_last if self._com_last is not None
+                              else float(self.stand_z[1 - k]))
         z_new = float(self.stand_z[k])
         rise_s = ref.double_support_s + RISE_END * ref.single_support_s
-        b, db, ddb = height_blend(ref.phase_time_s / rise_s, True)
-        dz = z_new - z_prev
-        return np.array([z_prev + dz * b, dz * db / rise_s, dz * ddb / rise_s**2])
+        b, db, ddb = blend(ref.phase_time_s / rise_s, 0.0, 1.0)
+        dz = z_new - self._com_from
+        out = np.array([self._com_from + dz * b, dz * db / rise_s, dz * ddb / rise_s**2])
+        swing = 1 - k
+        s = float(ref.swing_progress[swing])
+        drop = float(ref.landing_z_m[swing]) - z_new
+        if drop < 0.0 and not math.isnan(s):
+            rate = float(ref.swing_rate_per_s[swing])
+            b, db, ddb = blend(s, 0.0, 1.0)
+            out += STEP_DOWN_LOWERING * drop * np.array([b, db * rate, ddb * rate * rate])
+        self._com_last = float(out[0])
+        return out
 
     def _swing_offset(self, k: int, s: float, rate: float, z1: float
                       ) -> tuple[np.ndarray, np.ndarray, float]:
@@ -170,7 +200,8 @@ class GroundOverlay:
         the swing foot's foothold (m, its rate and acceleration), the extra lift over the
         step's edge (the same) and the share of the height change done."""
         z0 = float(self._lift_z[k])
-        b, db, ddb = height_blend(s, z1 >= z0)
+        b, db, ddb = (blend(s, 0.0, RISE_END) if z1 >= z0 else
+                      blend(s, max(self.descent_start - DESCENT_LEAD, 0.0), 1.0))
         dz = z1 - z0
         foothold = np.array([z0 + dz * b, dz * db * rate, dz * ddb * rate * rate])
         lift = np.zeros(3)
