@@ -76,10 +76,14 @@ class GroundOverlay:
             :data:`UNKNOWN_LIFT_RISE` of the swing, down again from ``descent_start`` on.
         descent_start: the share of the swing after which the foot only comes down (the
             end of the generator's ``swing_horizontal_window``).
+        sole_heel_toe_m: how far the sole reaches behind and ahead of its centre (m): a
+            foothold on known terrain is where the whole sole rests
+            (:meth:`gait.terrain.Terrain.foothold`).
     """
 
     def __init__(self, terrain: Terrain | None, clearance_m: float = 0.03,
-                 unknown_lift_m: float = 0.0, descent_start: float = 1.0):
+                 unknown_lift_m: float = 0.0, descent_start: float = 1.0,
+                 sole_heel_toe_m: tuple[float, float] = (0.09, 0.13)):
         if clearance_m < 0.0 or unknown_lift_m < 0.0:
             raise ValueError(f"clearance_m={clearance_m!r} and unknown_lift_m="
                              f"{unknown_lift_m!r} must be >= 0")
@@ -91,10 +95,12 @@ class GroundOverlay:
         self.clearance_m = clearance_m
         self.unknown_lift_m = 0.0 if terrain is not None else unknown_lift_m
         self.descent_start = descent_start
+        self.sole_heel_toe_m = tuple(float(v) for v in sole_heel_toe_m)
         self.reset()
 
     @classmethod
-    def from_options(cls, terrain: Terrain | None, options: dict) -> GroundOverlay:
+    def from_options(cls, terrain: Terrain | None, options: dict,
+                     sole_heel_toe_m: tuple[float, float] = (0.09, 0.13)) -> GroundOverlay:
         """From a walking generator's settings (:class:`gait.generator.PatternParams`'
         ``step_clearance_m``, ``unknown_ground_lift_m`` and ``swing_horizontal_window``;
         their defaults where ``options`` leaves them out)."""
@@ -103,7 +109,7 @@ class GroundOverlay:
         defaults = PatternParams.__dataclass_fields__
         get = lambda key: options.get(key, defaults[key].default)
         return cls(terrain, float(get("step_clearance_m")), float(get("unknown_ground_lift_m")),
-                   float(get("swing_horizontal_window")[1]))
+                   float(get("swing_horizontal_window")[1]), sole_heel_toe_m)
 
     def reset(self) -> None:
         """Both feet on ground of height 0 (where the robot starts)."""
@@ -123,16 +129,15 @@ class GroundOverlay:
         foothold is that high, sloped as the known terrain is there (flat if unknown)."""
         self.stand_z[foot] = float(position_m[2])
         self._touched[foot] = True
-        known = self.terrain is not None
-        self.stand_pitch[foot] = (self.terrain.slope_at(float(position_m[0]),
-                                                        float(position_m[1])) if known else 0.0)
+        # the slope it was planned to land on (the sole is held turned to it)
+        self.stand_pitch[foot] = self._planned[foot][1] if self.terrain is not None else 0.0
 
     def landing(self, ref: GaitReference, foot: int) -> tuple[float, float]:
         """Where foot ``foot`` lands next: the ground's height (m) and slope (rad)."""
         if self.terrain is None:  # unknown: at the height of the foot it steps from
             return float(self.stand_z[1 - foot]), 0.0
-        x, y = float(ref.landing_m[foot, 0]), float(ref.landing_m[foot, 1])
-        return self.terrain.height_at(x, y), self.terrain.slope_at(x, y)
+        x, y, yaw = (float(v) for v in ref.landing_m[foot])
+        return self.terrain.foothold(x, y, yaw, *self.sole_heel_toe_m)
 
     def apply(self, ref: GaitReference) -> GaitReference:
         """``ref`` (changed in place, and returned) on the ground."""

@@ -194,6 +194,21 @@ class Terrain:
                 z, pitch = ramp.height_at(x), math.radians(ramp.angle_deg)
         return pitch
 
+    def foothold(self, x: float, y: float, yaw: float, heel_m: float, toe_m: float,
+                 samples: int = 12) -> tuple[float, float]:
+        """Where a sole centred at (x, y) (m), heading ``yaw`` (rad), reaching ``heel_m``
+        behind and ``toe_m`` ahead of its centre (m), comes to rest: its centre's height (m)
+        and its pitch (rad, toe up). The sole lies on the chord from its heel's ground to
+        its toe's, raised until no ground under it is above it (a sole across a ramp's
+        foot rests on the floor and the ramp; on a plain ramp, its plane)."""
+        c, s = math.cos(yaw), math.sin(yaw)
+        along = np.linspace(-heel_m, toe_m, samples)
+        ground = np.array([self.height_at(x + d * c, y + d * s) for d in along])
+        slope = (ground[-1] - ground[0]) / (heel_m + toe_m)
+        chord = ground[0] + slope * (along + heel_m)
+        lift = float(np.max(ground - chord))
+        return float(ground[0] + slope * heel_m + lift), math.atan(slope)
+
     @classmethod
     def from_table(cls, table: dict[str, Any]) -> Terrain:
         """A scenario's ``[terrain]`` table: ``known`` (default true), ``floor_m``,

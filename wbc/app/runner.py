@@ -29,6 +29,7 @@ from wbc.control.report import report_row
 from wbc.control.robot_model import RobotModel
 from wbc.errors import ConfigError
 from wbc.sim import FailingSolver, ImuNoise, ModelErrors, Simulator, SoleBush, VideoRecorder
+from wbc.sim.simulator import ContactSolver
 from wbc.sim.model_errors import SIM_KEYS
 
 __all__ = ["GaitDriver", "RunInterrupted", "RunResult", "TickObserver", "check_criteria",
@@ -133,6 +134,16 @@ def _imu_noise(sim_params: dict[str, Any]) -> ImuNoise | None:
     return ImuNoise(**{_IMU_KEYS[k]: v for k, v in given.items()})
 
 
+def contact_solver(sim_params: dict[str, Any]) -> ContactSolver | None:
+    """MuJoCo's contact options from the ``[sim]`` table's ``friction_cone``, ``impratio``
+    and ``noslip_iterations`` (``None`` without any: the model file's)."""
+    given = {k: sim_params[k] for k in CONTACT_SOLVER_KEYS if k in sim_params}
+    return ContactSolver(**given) if given else None
+
+
+CONTACT_SOLVER_KEYS = tuple(ContactSolver.__dataclass_fields__)
+
+
 def _model_errors(sim_params: dict[str, Any]) -> ModelErrors | None:
     """The simulated robot's errors from the ``[sim]`` table's keys of
     :data:`wbc.sim.model_errors.SIM_KEYS` (``None`` without any: the nominal robot)."""
@@ -190,6 +201,7 @@ def run_scenario(
         model_errors=_model_errors(sim_params),
         faults=(fault,) if (fault := scenario.fault()) is not None else (),
         terrain=scenario.terrain(),
+        contact_solver=contact_solver(sim_params),
     )
     schedule = scenario.gait_schedule
     controller = _make_controller(scenario, robot, sim, solver)

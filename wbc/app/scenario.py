@@ -38,7 +38,7 @@ from wbc.control.robot_model import RobotModel
 from wbc.errors import ConfigError, UnknownScenarioError
 from wbc.sim.faults import Fault
 from wbc.sim.model_errors import SIM_KEYS, ModelErrors
-from wbc.sim.simulator import ImuNoise
+from wbc.sim.simulator import ContactSolver, ImuNoise
 from wbc.sim.push import Push
 
 __all__ = ["SCHEDULE_KEYS", "GaitSchedule", "Scenario", "apply_overrides", "available_scenarios",
@@ -448,6 +448,7 @@ def _settable_defaults(scenario: Scenario) -> dict[str, Any]:
         defaults = {key: ModelErrors.__dataclass_fields__[name].default
                     for key, name in SIM_KEYS.items()}
         defaults.update({f"imu_{f.name}": f.default for f in fields(ImuNoise)})
+        defaults.update({f.name: f.default for f in fields(ContactSolver)})
         for key, default in defaults.items():
             out[f"sim.{key}"] = list(default) if isinstance(default, tuple) else default
     if scenario.gait:

@@ -142,7 +142,8 @@ class BalanceController:
                                                params.contact.flat_floor)
         # off the flat floor, the gait's reference put on the footholds (known or learnt)
         self.ground = (None if params.contact.flat_floor and terrain is None
-                       else GroundOverlay.from_options(terrain, self.gaits.walking_options))
+                       else GroundOverlay.from_options(terrain, self.gaits.walking_options,
+                                                       robot.sole_heel_toe_m()))
         self.fallback = TorqueFallback.from_params(supervisors, self.q_nominal[7:],
                                                    self.torque_max)
         self.step_out = StepOut.from_params(supervisors, self.omega0)

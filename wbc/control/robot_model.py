@@ -257,6 +257,16 @@ class RobotModel:
         """Centre of mass (m, world)."""
         return pin.centerOfMass(self.model, self.data, q).copy()
 
+    def sole_heel_toe_m(self) -> tuple[float, float]:
+        """How far a sole's corners reach behind and ahead of its centre (m, along the
+        sole's x axis)."""
+        q = self.nominal_configuration()
+        pin.framesForwardKinematics(self.model, self.data, q)
+        foot = self.feet[0]
+        centre = self.data.oMf[foot.sole_center]
+        x = np.array([centre.actInv(self.data.oMf[c]).translation[0] for c in foot.corners])
+        return float(-x.min()), float(x.max())
+
     def sole_size_m(self) -> tuple[float, float]:
         """(length, width) of a sole (m), from its corner frames."""
         q = self.nominal_configuration()

@@ -29,7 +29,7 @@ from wbc.sim.state_map import StateMap
 from wbc.sim.terrain import add_terrain
 
 __all__ = [
-    "ImuNoise", "LoadedRobot", "Simulator", "SoleBush", "load_mujoco_model", "load_robot",
+    "ContactSolver", "ImuNoise", "LoadedRobot", "Simulator", "SoleBush", "load_mujoco_model", "load_robot",
     "state_map_for",
 ]
 
@@ -54,6 +54,46 @@ class SoleBush:
     tilt_damping_nms_rad: float = 100.0
     vertical_armature_kg: float = 0.5
     tilt_armature_kgm2: float = 0.005
+
+
+@dataclass(frozen=True)
+class ContactSolver:
+    """MuJoCo's contact options, where a scenario changes those of the robot's model file.
+
+    Attributes:
+        friction_cone: ``"pyramidal"`` or ``"elliptic"`` (``""``: the model's).
+        impratio: the frictional-to-normal impedance ratio (0: the model's).
+        noslip_iterations: the no-slip solver's iterations (-1: the model's).
+
+    With the defaults of biped130's model (pyramidal cones, no no-slip) loaded soles creep
+    on a slope in MuJoCo's soft contacts: about 1.4 mm downhill a step on a 10 deg ramp,
+    which the leg odometry takes for the base's motion (``slope`` sets all three).
+    """
+
+    friction_cone: str = ""
+    impratio: float = 0.0
+    noslip_iterations: int = -1
+
+    def __post_init__(self):
+        if self.friction_cone not in ("", "pyramidal", "elliptic"):
+            raise ConfigError(f"sim.friction_cone={self.friction_cone!r}: expected "
+                              "'pyramidal' or 'elliptic'")
+        if not (_is_number(self.impratio) and self.impratio >= 0.0):
+            raise ConfigError(f"sim.impratio={self.impratio!r}: expected a number >= 0")
+        if isinstance(self.noslip_iterations, bool) or not isinstance(
+                self.noslip_iterations, int) or self.noslip_iterations < -1:
+            raise ConfigError(f"sim.noslip_iterations={self.noslip_iterations!r}: expected "
+                              "an integer >= 0 (or -1: the model's)")
+
+    def apply(self, mj_spec: mujoco.MjSpec) -> None:
+        """Set what it changes on ``mj_spec``."""
+        if self.friction_cone:
+            mj_spec.option.cone = (mujoco.mjtCone.mjCONE_ELLIPTIC if self.friction_cone
+                                   == "elliptic" else mujoco.mjtCone.mjCONE_PYRAMIDAL)
+        if self.impratio > 0.0:
+            mj_spec.option.impratio = self.impratio
+        if self.noslip_iterations >= 0:
+            mj_spec.option.noslip_iterations = self.noslip_iterations
 
 
 def _is_number(value) -> bool:
@@ -117,11 +157,12 @@ def mj_id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
 
 def load_mujoco_model(
     spec: RobotSpec, *, bush: SoleBush | None = None, timestep_s: float = 0.001,
-    terrain: Terrain | None = None,
+    terrain: Terrain | None = None, contact_solver: ContactSolver | None = None,
 ) -> mujoco.MjModel:
     """Compile the spec's MJCF file; with ``bush`` the two soles get passive spring-damper
     joints (slide along z, hinges about x and y) under the force sensors; with ``terrain``
-    its blocks and ramps stand on the floor (:func:`wbc.sim.terrain.add_terrain`)."""
+    its blocks and ramps stand on the floor (:func:`wbc.sim.terrain.add_terrain`); with
+    ``contact_solver`` MuJoCo's contact options changed (:class:`ContactSolver`)."""
     if not spec.mjcf_path.is_file():
         raise ModelFileNotFoundError(f"model file not found: {spec.mjcf_path}")
     try:
@@ -131,6 +172,8 @@ def load_mujoco_model(
     mj_spec.option.timestep = timestep_s
     if terrain is not None:
         add_terrain(mj_spec, terrain)
+    if contact_solver is not None:
+        contact_solver.apply(mj_spec)
     if bush is not None:
         for foot in spec.feet:
             sole = mj_spec.body(foot.sole_frame)
@@ -203,6 +246,7 @@ class Simulator:
             knows (masses, friction, torque limits, six-axis sensor bias, latency).
         faults: sensor faults to inject into the measurements (:class:`wbc.sim.faults.Fault`).
         terrain: the ground off the flat floor (:class:`gait.terrain.Terrain`), or ``None``.
+        contact_solver: MuJoCo's contact options where they differ from the model file's.
     """
 
     def __init__(
@@ -219,13 +263,14 @@ class Simulator:
         model_errors: ModelErrors | None = None,
         faults: tuple[Fault, ...] = (),
         terrain: Terrain | None = None,
+        contact_solver: ContactSolver | None = None,
     ):
         self.spec = spec
         self.terrain = terrain
         self.imu_noise = imu_noise
         self._imu_rng = None if imu_noise is None else np.random.default_rng(imu_noise.seed)
         self.model = load_mujoco_model(spec, bush=bush, timestep_s=timestep_s,
-                                       terrain=terrain)
+                                       terrain=terrain, contact_solver=contact_solver)
         self.model_errors = model_errors or ModelErrors()
         if self.model_errors.changes_model:
             apply_model_errors(self.model, self.model_errors)
