@@ -83,7 +83,8 @@ class PatternParams(GaitParams):
             over it, down onto a foothold higher than planned where it was to land.
         step_clearance_m, unknown_ground_lift_m: off a flat floor, the swing foot's extra
             lift over a step's edge and over unknown ground (m; :class:`gait.ground.
-            GroundOverlay`, which puts the gait on the ground).
+            GroundOverlay`, which puts the gait on the ground); ``step_rise_share`` the
+            share of a swing up a step by which the foot is as high as its landing.
         limits: kinematic step limits.
     """
 
@@ -98,6 +99,7 @@ class PatternParams(GaitParams):
     swing_horizontal_window: tuple[float, float] = (0.0, 1.0)
     step_clearance_m: float = 0.03
     unknown_ground_lift_m: float = 0.0
+    step_rise_share: float = 0.5
     limits: StepLimits = field(default_factory=StepLimits)
 
     @property

@@ -32,9 +32,7 @@ from gait.terrain import Terrain
 __all__ = ["GroundOverlay", "blend"]
 
 RISE_END = 0.5
-"""Stepping up, the swing foot reaches its landing height (plus the swing's lift) by this
-share of the swing, and the CoM its new support's height by this share of the single
-support."""
+"""The CoM reaches its new support's height by this share of the single support."""
 
 DESCENT_LEAD = 0.2
 """Stepping down, the swing foot leaves its lift-off height this share of the swing before
@@ -79,11 +77,15 @@ class GroundOverlay:
         sole_heel_toe_m: how far the sole reaches behind and ahead of its centre (m): a
             foothold on known terrain is where the whole sole rests
             (:meth:`gait.terrain.Terrain.foothold`).
+        rise_share: stepping up, the swing foot reaches its landing's height (plus the
+            swing's lift) by this share of the swing: early enough for the toe to clear the
+            riser before it comes over it, late enough not to jerk a heavy leg up.
     """
 
     def __init__(self, terrain: Terrain | None, clearance_m: float = 0.03,
                  unknown_lift_m: float = 0.0, descent_start: float = 1.0,
-                 sole_heel_toe_m: tuple[float, float] = (0.09, 0.13)):
+                 sole_heel_toe_m: tuple[float, float] = (0.09, 0.13),
+                 rise_share: float = 0.5):
         if clearance_m < 0.0 or unknown_lift_m < 0.0:
             raise ValueError(f"clearance_m={clearance_m!r} and unknown_lift_m="
                              f"{unknown_lift_m!r} must be >= 0")
@@ -96,20 +98,24 @@ class GroundOverlay:
         self.unknown_lift_m = 0.0 if terrain is not None else unknown_lift_m
         self.descent_start = descent_start
         self.sole_heel_toe_m = tuple(float(v) for v in sole_heel_toe_m)
+        if not 0.0 < rise_share <= 1.0:
+            raise ValueError(f"rise_share={rise_share!r} must be within (0, 1]")
+        self.rise_share = rise_share
         self.reset()
 
     @classmethod
     def from_options(cls, terrain: Terrain | None, options: dict,
                      sole_heel_toe_m: tuple[float, float] = (0.09, 0.13)) -> GroundOverlay:
         """From a walking generator's settings (:class:`gait.generator.PatternParams`'
-        ``step_clearance_m``, ``unknown_ground_lift_m`` and ``swing_horizontal_window``;
-        their defaults where ``options`` leaves them out)."""
+        ``step_clearance_m``, ``unknown_ground_lift_m``, ``step_rise_share`` and
+        ``swing_horizontal_window``; their defaults where ``options`` leaves them out)."""
         from gait.generator import PatternParams  # its defaults: one place for them
 
         defaults = PatternParams.__dataclass_fields__
         get = lambda key: options.get(key, defaults[key].default)
         return cls(terrain, float(get("step_clearance_m")), float(get("unknown_ground_lift_m")),
-                   float(get("swing_horizontal_window")[1]), sole_heel_toe_m)
+                   float(get("swing_horizontal_window")[1]), sole_heel_toe_m,
+                   float(get("step_rise_share")))
 
     def reset(self) -> None:
         """Both feet on ground of height 0 (where the robot starts)."""
@@ -205,7 +211,7 @@ class GroundOverlay:
         the swing foot's foothold (m, its rate and acceleration), the extra lift over the
         step's edge (the same) and the share of the height change done."""
         z0 = float(self._lift_z[k])
-        b, db, ddb = (blend(s, 0.0, RISE_END) if z1 >= z0 else
+        b, db, ddb = (blend(s, 0.0, self.rise_share) if z1 >= z0 else
                       blend(s, max(self.descent_start - DESCENT_LEAD, 0.0), 1.0))
         dz = z1 - z0
         foothold = np.array([z0 + dz * b, dz * db * rate, dz * ddb * rate * rate])
