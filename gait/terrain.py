@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Block", "Ramp", "Terrain", "rough_patch", "stairs"]
+__all__ = ["RAMP_THICKNESS_M", "Block", "Ramp", "Terrain", "rough_patch", "stairs"]
 
 
 def _number(owner: str, name: str, value: Any) -> float:
@@ -136,6 +136,9 @@ def rough_patch(start_x_m: float, length_m: float, *, width_m: float = 1.2, y_m:
                   float(heights[i, j])) for i in range(nx) for j in range(ny)]
 
 
+RAMP_THICKNESS_M = 0.05
+"""How thick a ramp's plate is (m), as built (:meth:`Terrain.boxes`)."""
+
 _APRON_M = 10.0
 """How far the ground keeps its height before and after a rough patch that lowered the floor."""
 
@@ -208,6 +211,28 @@ class Terrain:
         chord = ground[0] + slope * (along + heel_m)
         lift = float(np.max(ground - chord))
         return float(ground[0] + slope * heel_m + lift), math.atan(slope)
+
+    def boxes(self) -> list[tuple[str, tuple, tuple, float]]:
+        """The terrain as boxes, for a simulator or a viewer to build: (name, centre (m),
+        half sizes (m), pitch about y (rad)) each. A block stands on the floor up to its
+        top; a ramp is a plate :data:`RAMP_THICKNESS_M` thick whose top face is its surface."""
+        boxes = []
+        for i, b in enumerate(self.blocks):
+            height = b.top_m - self.floor_m
+            if height <= 0.0:
+                continue  # level with the floor: nothing to build
+            boxes.append((f"terrain_block_{i}", (b.x_m, b.y_m, self.floor_m + 0.5 * height),
+                          (0.5 * b.length_m, 0.5 * b.width_m, 0.5 * height), 0.0))
+        for i, r in enumerate(self.ramps):
+            angle = math.radians(r.angle_deg)
+            half_run = 0.5 * r.length_m / math.cos(angle)  # along the incline
+            mid_x, mid_z = r.start_x_m + 0.5 * r.length_m, 0.5 * (r.base_m + r.end_m)
+            # the plate's centre half a thickness below the surface, along its normal
+            nx, nz = -math.sin(angle), math.cos(angle)
+            t = 0.5 * RAMP_THICKNESS_M
+            boxes.append((f"terrain_ramp_{i}", (mid_x - t * nx, r.y_m, mid_z - t * nz),
+                          (half_run, 0.5 * r.width_m, t), -angle))
+        return boxes
 
     @classmethod
     def from_table(cls, table: dict[str, Any]) -> Terrain:

@@ -359,7 +359,8 @@ def _start_viewer(args: argparse.Namespace, scenario, out_dir: Path):
                            push_height_m=pushes[0].height_m if pushes else 1.14,
                            title=scenario.name, duration_s=scenario.duration_s,
                            pushes=tuple(TimedPush(p.start_s, p.duration_s, p.force_n)
-                                        for p in pushes))
+                                        for p in pushes),
+                           terrain=scenario.terrain())
     except BaseException:
         server.close()
         raise

@@ -40,6 +40,7 @@ from meshcat.animation import Animation
 from pinocchio.visualize import MeshcatVisualizer
 from scipy.spatial import ConvexHull, QhullError
 
+from gait.terrain import Terrain
 from models import RobotSpec
 from wbc.app.viewer.hud import LEGEND, Hud, TimedPush
 from wbc.control.robot_model import RobotModel
@@ -51,6 +52,7 @@ __all__ = ["CAMERA_POSITION_M", "MeshcatServer", "RunViewer", "SceneDrawer", "Vi
 
 CONTACT_FORCE_N = 5.0  # a foot whose contact force exceeds this is in the support polygon
 PUSH_ARROW_M_PER_N = 0.004  # arrow length per newton of push
+TERRAIN_COLOUR = 0x8C857A  # the terrain's boxes (the simulator's colour)
 GROUND_HALF_M, GROUND_CELL_M = 4.0, 0.25  # the ground grid: +-4 m around the robot
 COLOUR = {what: int(colour[1:], 16) for what, _, colour in LEGEND}
 POLYGON_EDGES = 8  # the hull of two rectangular soles has at most 8 edges
@@ -129,7 +131,8 @@ class _Frame:
     push_force: np.ndarray
     push_point: np.ndarray
     landing: np.ndarray | None  # (2, 3) planned landing points of the feet
-    footprints: list = field(default_factory=list)  # (x, y, yaw) of the touchdowns so far
+    footprints: list = field(default_factory=list)  # (x, y, yaw, z) of the touchdowns so far
+    ground_z: float = 0.0  # the supporting soles' mean height: the markers drawn on it
 
 
 def _segment_transform(p0: np.ndarray, p1: np.ndarray) -> tuple[np.ndarray, float]:
@@ -162,7 +165,8 @@ class SceneDrawer:
     """
 
     def __init__(self, spec: RobotSpec, zmq_url: str, title: str = "",
-                 duration_s: float | None = None, pushes: tuple[TimedPush, ...] = ()):
+                 duration_s: float | None = None, pushes: tuple[TimedPush, ...] = (),
+                 terrain: Terrain | None = None):
         robot = RobotModel(spec)
         with contextlib.redirect_stdout(io.StringIO()):  # it prints the URL: the CLI does
             self.vis = meshcat.Visualizer(zmq_url=zmq_url)
@@ -177,6 +181,9 @@ class SceneDrawer:
         self.sole_size_m = robot.sole_size_m()
         place_camera(self.vis, CAMERA_POSITION_M)
         self._create_overlays()
+        self.floor_z = 0.0
+        if terrain is not None:
+            self._draw_terrain(terrain)
         self.hud = Hud(self.vis, title or spec.name, duration_s, pushes)
         self.footprints_drawn = 0
 
@@ -215,15 +222,28 @@ class SceneDrawer:
         o["ground"].set_object(mg.LineSegments(mg.PointsGeometry(_grid_segments()),
                                                mg.LineBasicMaterial(color=0x8A8A8A)))
 
+    def _draw_terrain(self, terrain: Terrain) -> None:
+        """The terrain's blocks and ramps as boxes (the simulator's own,
+        :meth:`gait.terrain.Terrain.boxes`), the ground grid at its floor."""
+        material = mg.MeshLambertMaterial(color=TERRAIN_COLOUR)
+        for name, centre, half, pitch in terrain.boxes():
+            node = self.vis["terrain"][name]
+            node.set_object(mg.Box([2.0 * h for h in half]), material)
+            T = _translation(np.asarray(centre, float))
+            T[:3, :3] = pin.rpy.rpyToMatrix(0.0, pitch, 0.0)
+            node.set_transform(T)
+        self.floor_z = terrain.floor_m
+
     def footprint(self, index: int, pose_xyyaw: np.ndarray) -> None:
-        """A footprint (sole outline) at (x, y, yaw) (m, rad)."""
+        """A footprint (sole outline) at (x, y, yaw[, z]) (m, rad)."""
         length, width = self.sole_size_m
         node = self.vis[OVERLAY]["footprints"][str(index)]
         node.set_object(mg.Box([length, width, 0.003]),
                         mg.MeshLambertMaterial(color=COLOUR["where a foot landed"], opacity=0.35,
                                                transparent=True, depthTest=False))
-        x, y, yaw = pose_xyyaw
-        T = _translation(np.array([x, y, 0.0015]))
+        x, y, yaw = pose_xyyaw[:3]
+        z = float(pose_xyyaw[3]) if len(pose_xyyaw) > 3 else 0.0
+        T = _translation(np.array([x, y, z + 0.0015]))
         T[:3, :3] = pin.rpy.rpyToMatrix(0.0, 0.0, yaw)
         node.set_transform(T)
 
@@ -241,23 +261,25 @@ class SceneDrawer:
             self.viz.viewer = self.vis
         # the view follows the robot: the world (robot, overlays, grid) moves under the camera,
         # which keeps looking at Meshcat's origin (its orbit target cannot be moved)
-        follow = _translation(np.r_[-f.com[:2], -LOOK_AT_HEIGHT_M])
+        # (and up or down the terrain with the soles it stands on)
+        follow = _translation(np.r_[-f.com[:2], -LOOK_AT_HEIGHT_M - f.ground_z])
         for node in (vis, vis["/Axes"]):
             node.set_transform(follow)
         o = vis[OVERLAY]
-        o["ground"].set_transform(_translation(np.r_[np.round(f.com[:2]), 0.0]))
+        o["ground"].set_transform(_translation(np.r_[np.round(f.com[:2]), self.floor_z]))
         o["com"].set_transform(_translation(f.com))
-        o["com_ground"].set_transform(_ground_disc(f.com[:2], 0.002))
+        g = f.ground_z  # the markers on the supporting soles' level
+        o["com_ground"].set_transform(_ground_disc(f.com[:2], g + 0.002))
         for name, zmp, z in (("zmp_des", f.zmp_des, 0.003), ("zmp_meas", f.zmp_meas, 0.004)):
             _visible(o[name], zmp is not None, animated)
             if zmp is not None:
-                o[name].set_transform(_ground_disc(zmp, z))
+                o[name].set_transform(_ground_disc(zmp, g + z))
         n = len(f.polygon)
         for i in range(POLYGON_EDGES):
             node = o[f"polygon/{i}"]
             if i < n:
-                p0 = np.r_[f.polygon[i], 0.002]
-                p1 = np.r_[f.polygon[(i + 1) % n], 0.002]
+                p0 = np.r_[f.polygon[i], g + 0.002]
+                p1 = np.r_[f.polygon[(i + 1) % n], g + 0.002]
                 T, length = _segment_transform(p0, p1)
                 _place_scaled(node, T, np.array([length, 1.0, 1.0]), animated)
             _visible(node, i < n, animated)
@@ -278,7 +300,7 @@ class SceneDrawer:
             o["push/head"].set_transform(Th)
         if f.landing is not None:
             for k in range(2):
-                yaw_T = _translation(np.r_[f.landing[k][:2], 0.001])
+                yaw_T = _translation(np.r_[f.landing[k][:2], g + 0.001])
                 o[f"landing/{k}"].set_transform(yaw_T)
         if animated:  # every footprint exists from the start; each shows from its touchdown
             for i in range(self.footprints_drawn):
@@ -326,11 +348,13 @@ class RunViewer:
         title: the legend's first line (the scenario's name; default the robot's).
         duration_s: the run's duration, for the timeline (none without it).
         pushes: the run's pushes, shaded on the timeline.
+        terrain: the ground off the flat floor, drawn as the simulator builds it.
     """
 
     def __init__(self, robot: RobotModel, zmq_url: str, live: bool = True, record: bool = False,
                  rate_hz: float = 30.0, push_height_m: float = 1.14, title: str = "",
-                 duration_s: float | None = None, pushes: tuple[TimedPush, ...] = ()):
+                 duration_s: float | None = None, pushes: tuple[TimedPush, ...] = (),
+                 terrain: Terrain | None = None):
         if not 1.0 <= rate_hz <= 120.0:
             raise ViewerError(f"viewer rate_hz must be within 1-120, got {rate_hz!r}")
         self.robot, self.zmq_url = robot, zmq_url
@@ -338,7 +362,8 @@ class RunViewer:
         self.period_s = 1.0 / rate_hz
         self.rate_hz = rate_hz
         self.push_height_m = push_height_m
-        self._scene = {"title": title, "duration_s": duration_s, "pushes": tuple(pushes)}
+        self._scene = {"title": title, "duration_s": duration_s, "pushes": tuple(pushes),
+                       "terrain": terrain}
         self._data = robot.model.createData()
         self._corner_frames = [list(foot.corners) for foot in robot.feet]
         self._push_frame = robot.frame_id(robot.spec.push_body)
@@ -392,17 +417,18 @@ class RunViewer:
         q = row["q"]
         pin.framesForwardKinematics(self.robot.model, self._data, q)
         rot = self._data.oMf[self.robot.feet[k].sole_center].rotation
-        pose = np.array([pos[0], pos[1], yaw_of(rot)])
+        pose = np.array([pos[0], pos[1], yaw_of(rot), pos[2]])
         self.footprints.append(pose)
 
     def _frame(self, row: dict, contact: np.ndarray) -> _Frame:
         q = np.asarray(row["q"], float).copy()
         pin.framesForwardKinematics(self.robot.model, self._data, q)
-        corners = [self._data.oMf[c].translation[:2] for k, frames in
+        corners = [self._data.oMf[c].translation for k, frames in
                    enumerate(self._corner_frames) if contact[k] for c in frames]
         polygon = np.zeros((0, 2))
+        ground_z = float(np.mean([c[2] for c in corners])) if corners else 0.0
         if len(corners) >= 3:
-            pts = np.array(corners)
+            pts = np.array(corners)[:, :2]
             try:
                 polygon = pts[ConvexHull(pts).vertices]
             except QhullError:  # degenerate (a foot on its edge)
@@ -417,7 +443,7 @@ class RunViewer:
             push_force=np.asarray(row["push_force_world"], float).copy(),
             push_point=np.array([top[0], top[1], self.push_height_m]),
             landing=None if get("landing_plan") is None else get("landing_plan").copy(),
-            footprints=list(self.footprints))
+            footprints=list(self.footprints), ground_z=ground_z)
 
     # -- the end ---------------------------------------------------------------------------
 
