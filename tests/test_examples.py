@@ -28,10 +28,14 @@ DURATIONS_S = {
     "push-in-place": 3.5, "push-walking": 1.3, "push-slow-steps": 1.3,
     "run-in-place": 1.3, "run-forward": 1.3, "push-running": 1.3,
     "jumping-pendulum": 3.0,  # the full run: a reduced model, well under a second
+    # the first step onto the terrain: up the first riser, down the first, onto the ramp,
+    # over the first patches, off the drop
+    "stairs-up": 2.8, "stairs-down": 2.8, "slope": 2.6, "rough-ground": 2.4, "step-down": 5.0,
 }
 WITH_PLOTS = {"pd-stand", "jumping-pendulum"}
 # criteria whose value grows over a run: a shortened run may fall short of them
-GROW_WITH_THE_RUN = {"min_steps", "min_speed_ratio", "min_flight_s", "min_model_zmp_peak_nm"}  # the others skip the PNGs (about 1 s each)
+GROW_WITH_THE_RUN = {"min_steps", "min_speed_ratio", "min_flight_s", "min_model_zmp_peak_nm",
+                     "min_distance_m"}  # the others skip the PNGs (about 1 s each)
 
 
 def script_for(scenario: str) -> Path:

@@ -30,13 +30,14 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
+from gait.terrain import Terrain
 from wbc.app.log import load_log
 from wbc.app.summary import (CONTACT_FZ_N, FLIGHT_PHASE, detect_steps, measured_flights,
                              number_steps, true_runs)
 from wbc.errors import ConfigError
 
 __all__ = ["balance_figure", "footprints_figure", "jumping_pendulum_figure",
-           "moment_split_figure", "write_plots"]
+           "moment_split_figure", "terrain_figure", "terrain_of", "write_plots"]
 
 DPI = 110
 MARKER_SIZE_M = 0.02
@@ -56,6 +57,7 @@ JUMPING_KEYS = ("time_s", "fz_over_m", "in_flight",
 SPLIT_KEYS = ("m_stab", "m_cmpl", "m_pend", "m_wheel", "m_model_zmp", "cmpl_lower",
               "cmpl_upper")
 FOOTPRINT_KEYS = ("contact_force_world", "sole_center_world")
+TERRAIN_KEYS = ("sole_center_world", "com_world", "q", "est_q")
 RUNNING_KEYS = ("gait_phase", "contact_force_world", "upper_body_tilt_rad", "m_wheel")
 
 
@@ -92,6 +94,9 @@ def write_plots(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
             figures["footprints.png"] = footprints_figure(log, summary)
         if all(k in log for k in RUNNING_KEYS) and np.any(log["gait_phase"] == FLIGHT_PHASE):
             figures["running.png"] = running_figure(log, summary)
+        terrain = terrain_of(summary)
+        if terrain is not None and all(k in log for k in TERRAIN_KEYS):
+            figures["terrain.png"] = terrain_figure(log, summary, terrain)
     return _write_figures(figures, out_dir)
 
 
@@ -436,6 +441,65 @@ def running_figure(log: dict[str, np.ndarray], summary: dict[str, Any]) -> Figur
     axes[-1].set_xlabel("time (s)")
     axes[-1].set_xlim(log["time_s"][0], log["time_s"][-1])
     fig.suptitle(_title(summary, "running (paper Fig. 15); flights shaded"))
+    return fig
+
+
+# --- terrain.png ---------------------------------------------------------------------------------
+
+def terrain_of(summary: dict[str, Any]) -> Terrain | None:
+    """The terrain a run walked on, rebuilt from its summary's ``terrain.*`` keys (``None``
+    without, or if they do not make one)."""
+    table: dict[str, Any] = {}
+    for key, value in _params(summary).items():
+        if key.startswith("terrain."):
+            *parents, leaf = key.split(".")[1:]
+            node = table
+            for part in parents:
+                node = node.setdefault(part, {})
+            node[leaf] = value
+    if not table:
+        return None
+    try:
+        return Terrain.from_table(table)
+    except ValueError:
+        return None
+
+
+def terrain_figure(log: dict[str, np.ndarray], summary: dict[str, Any],
+                   terrain: Terrain) -> Figure:
+    """A run off the flat floor: a side view (x against z, m) of the ground under the walk
+    (at the feet's mean y), the soles' and the CoM's paths (truth) and the CoM's reference;
+    under it the base height's estimate against the truth over time (mm), and whether the
+    controller was told of the terrain."""
+    fig = Figure(figsize=(11, 6.4), dpi=DPI, layout="constrained")
+    side, error = fig.subplots(2, 1, height_ratios=(2.2, 1.0))
+    sole, com = log["sole_center_world"], log["com_world"]
+    y = float(np.mean(sole[:, :, 1]))
+    x = np.linspace(min(sole[:, :, 0].min(), com[:, 0].min()) - 0.3,
+                    max(sole[:, :, 0].max(), com[:, 0].max()) + 0.3, 600)
+    ground = np.array([terrain.height_at(float(v), y) for v in x])
+    side.fill_between(x, ground, terrain.floor_m - 0.05, color="0.8", step=None,
+                      label=f"ground at y = {y:+.2f} m")
+    side.plot(x, ground, color="0.35", lw=1.0)
+    for k, (name, color) in enumerate((("left sole", "tab:blue"), ("right sole", "tab:red"))):
+        side.plot(sole[:, k, 0], sole[:, k, 2], color=color, lw=1.0, label=name)
+    side.plot(com[:, 0], com[:, 2], color="tab:green", lw=1.3, label="CoM")
+    if "com_ref" in log:
+        side.plot(log["com_ref"][:, 0], log["com_ref"][:, 2], color="tab:green", lw=0.8,
+                  ls="--", label="CoM reference")
+    side.set_xlabel("x (m)")
+    side.set_ylabel("z (m)")
+    side.set_aspect("equal", adjustable="datalim")
+    side.legend(loc="center left", bbox_to_anchor=(1.005, 0.5), fontsize="small", frameon=False)
+    t = log["time_s"]
+    error.plot(t, 1000 * (log["est_q"][:, 2] - log["q"][:, 2]), color="tab:purple", lw=1.0,
+               label="estimated - true base height")
+    error.axhline(0.0, color="0.6", lw=0.6)
+    error.set_xlabel("time (s)")
+    error.set_xlim(t[0], t[-1])
+    _finish(error, "mm")
+    told = "known to the gait" if terrain.known else "not known to the controller"
+    fig.suptitle(_title(summary, f"off the flat floor (terrain {told})"))
     return fig
 
 
