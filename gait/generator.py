@@ -125,7 +125,7 @@ class PatternParams(GaitParams):
             if getattr(self, name) < 0:
                 raise ValueError(f"gait parameter {name} must be >= 0, got {getattr(self, name)!r}")
         start, end = self.swing_horizontal_window
-        if not (0.0 <= start and end <= 1.0 and end - start >= 0.5):
+        if not (0.0 <= start and end <= 1.0 and end - start >= 0.5 - 1e-9):
             raise ValueError("gait parameter swing_horizontal_window must be (start, end) "
                              "within [0, 1], at least 0.5 apart, got "
                              f"{self.swing_horizontal_window!r}")

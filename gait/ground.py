@@ -89,13 +89,15 @@ class GroundOverlay:
         if clearance_m < 0.0 or unknown_lift_m < 0.0:
             raise ValueError(f"clearance_m={clearance_m!r} and unknown_lift_m="
                              f"{unknown_lift_m!r} must be >= 0")
+        if terrain is not None:  # known ground: nothing unknown to lift the foot over
+            unknown_lift_m = 0.0
         if not UNKNOWN_LIFT_RISE < descent_start <= 1.0 or (
                 unknown_lift_m > 0.0 and descent_start == 1.0):
             raise ValueError(f"descent_start={descent_start!r} must be within "
                              f"({UNKNOWN_LIFT_RISE}, 1), or 1 without an unknown_lift_m")
         self.terrain = terrain
         self.clearance_m = clearance_m
-        self.unknown_lift_m = 0.0 if terrain is not None else unknown_lift_m
+        self.unknown_lift_m = unknown_lift_m
         self.descent_start = descent_start
         self.sole_heel_toe_m = tuple(float(v) for v in sole_heel_toe_m)
         if not 0.0 < rise_share <= 1.0:
