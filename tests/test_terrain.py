@@ -147,3 +147,41 @@ def test_terrain_turns_the_floor_off_and_the_scenarios_tell_the_gait_only_known_
     assert load_scenario("stairs-up").terrain().known
     assert not load_scenario("rough-ground").terrain().known
     assert not load_scenario("step-down").terrain().known
+
+
+def test_on_an_inclined_sole_the_contact_cone_is_the_soles_friction_cone():
+    """The QP's contact rows, rotated into world axes for a sole pitched 10 deg up a ramp
+    (:func:`wbc.control.qp.reduced._rotate_rows`), against the friction pyramid checked by
+    hand in the sole's frame (mu 0.7): a force along the sole's normal is inside, one 30 deg
+    off it too (tan 30 = 0.58), one 40 deg off it is not (tan 40 = 0.84); so the world's
+    vertical force holds on a 10 deg slope and slips on a 40 deg one."""
+    from wbc.control.qp.contact import sole_contact_rows
+    from wbc.control.qp.reduced import _rotate_rows
+    from wbc.control.small_math import pitch_rotation
+
+    corners = np.array([[0.13, 0.06, 0.0], [0.13, -0.06, 0.0], [-0.09, 0.06, 0.0],
+                        [-0.09, -0.06, 0.0]])
+    mu = 0.7
+    rows, upper = sole_contact_rows(corners, mu, 0.0, 0.0)
+
+    def inside(force_world, pitch_deg):
+        rot = pitch_rotation(math.radians(pitch_deg))
+        world = np.empty_like(rows)
+        _rotate_rows(rows, rot, world)
+        wrench = np.r_[force_world, 0.0, 0.0, 0.0]
+        return bool(np.all(world @ wrench <= upper + 1e-9))
+
+    for pitch in (10.0, 40.0):
+        rot = pitch_rotation(math.radians(pitch))
+        normal = rot[:, 2]
+        assert inside(500.0 * normal, pitch)
+        # 30 deg off the normal toward the sole's x axis (tan 30 = 0.58 < 0.7: holds)
+        tilted = 500.0 * (math.cos(math.radians(30)) * normal + math.sin(math.radians(30))
+                          * rot[:, 0])
+        assert inside(tilted, pitch)
+        # 40 deg off it (tan 40 = 0.84 > 0.7: slips)
+        slipping = 500.0 * (math.cos(math.radians(40)) * normal + math.sin(math.radians(40))
+                            * rot[:, 0])
+        assert not inside(slipping, pitch)
+    weight = np.array([0.0, 0.0, 500.0])  # straight up from the ground, world
+    assert inside(weight, 10.0) and not inside(weight, 40.0)
