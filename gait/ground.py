@@ -12,8 +12,8 @@ its ends), and its velocity and acceleration are added to the reference's feed-f
 
 Where the footholds' heights come from:
 
-* known terrain (:class:`gait.terrain.Terrain`): the ground's height and slope at each
-  planned landing;
+* known terrain (:class:`gait.terrain.Terrain`): where the whole sole comes to rest at each
+  planned landing, its height and slope (:meth:`~gait.terrain.Terrain.foothold`);
 * unknown ground (``terrain=None``): the height where each foot last touched down
   (:meth:`GroundOverlay.foot_landed`, the controller's touchdown); the next landing is
   planned at the height of the support foot: the plan re-anchored on the ground the robot
@@ -31,8 +31,9 @@ from gait.terrain import Terrain
 
 __all__ = ["GroundOverlay", "blend"]
 
-RISE_END = 0.5
-"""The CoM reaches its new support's height by this share of the single support."""
+COM_RISE_SHARE = 0.5
+"""The CoM reaches its new support foot's height after the double support and this share of
+the single support."""
 
 DESCENT_LEAD = 0.2
 """Stepping down, the swing foot leaves its lift-off height this share of the swing before
@@ -180,7 +181,7 @@ class GroundOverlay:
     def _com_offset(self, ref: GaitReference) -> np.ndarray:
         """The CoM's height offset (m), its rate and acceleration: from where it was when
         the step began to the support foot's foothold height over the double support and
-        the first :data:`RISE_END` of the single support (the new stance leg lifts or lowers
+        the first :data:`COM_RISE_SHARE` of the single support (the new stance leg lifts or lowers
         the body as the weight comes onto it); stepping down, lowered further in the single
         support toward the landing (:data:`STEP_DOWN_LOWERING`); standing, the feet's
         mean."""
@@ -193,7 +194,7 @@ class GroundOverlay:
             self._com_from = (self._com_last if self._com_last is not None
                               else float(self.stand_z[1 - k]))
         z_new = float(self.stand_z[k])
-        rise_s = ref.double_support_s + RISE_END * ref.single_support_s
+        rise_s = ref.double_support_s + COM_RISE_SHARE * ref.single_support_s
         b, db, ddb = blend(ref.phase_time_s / rise_s, 0.0, 1.0)
         dz = z_new - self._com_from
         out = np.array([self._com_from + dz * b, dz * db / rise_s, dz * ddb / rise_s**2])
@@ -223,8 +224,7 @@ class GroundOverlay:
             lift += self.clearance_m * np.array([bump, dbump * rate, ddbump * rate * rate])
         if self.unknown_lift_m > 0.0:  # up early, down only after the horizontal motion
             up = np.array(blend(s, 0.0, UNKNOWN_LIFT_RISE))
-            down = np.array(blend(s, self.descent_start, 1.0)) if self.descent_start < 1.0 \
-                else np.zeros(3)
+            down = np.array(blend(s, self.descent_start, 1.0))  # descent_start < 1 here
             lift += self.unknown_lift_m * (up - down) * (1.0, rate, rate * rate)
         return foothold, lift, b
 

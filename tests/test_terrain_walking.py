@@ -144,3 +144,12 @@ def test_rough_ground_of_another_seed_passes_too():
     scenario = apply_overrides(load_scenario("rough-ground"), ["terrain.rough.seed=3"])
     result = run_scenario(scenario)
     assert result.passed, result.summary["criteria"]
+
+
+def test_terrain_given_to_a_controller_that_assumes_a_flat_floor_is_refused(robot):
+    from wbc.control.controller import BalanceController, BalanceParams
+    from wbc.errors import ConfigError
+
+    terrain = load_scenario("stairs-up").terrain()
+    with pytest.raises(ConfigError, match="contact.flat_floor = false"):
+        BalanceController(robot, BalanceParams(), None, DT, terrain=terrain)

@@ -63,6 +63,7 @@ from wbc.control.supervisors import (
 )
 from wbc.control.task_targets import TaskTargets
 from wbc.control.terms import TickState, default_terms
+from wbc.errors import ConfigError
 
 __all__ = ["BalanceController", "BalanceParams"]
 
@@ -140,6 +141,9 @@ class BalanceController:
         self.touchdown = Touchdown.from_params(supervisors, len(robot.feet),
                                                self.dynamics.corner_rows, control_period_s,
                                                params.contact.flat_floor)
+        if terrain is not None and params.contact.flat_floor:
+            raise ConfigError("terrain given to a controller that assumes a flat floor: set "
+                              "contact.flat_floor = false")
         # off the flat floor, the gait's reference put on the footholds (known or learnt)
         self.ground = (None if params.contact.flat_floor and terrain is None
                        else GroundOverlay.from_options(terrain, self.gaits.walking_options,

@@ -102,17 +102,19 @@ class Touchdown:
                 landed.append(k)
             elif contact:
                 self._down_s[k] += self.dt
-            if contact and self._down_s[k] == 0.0:
+            if contact and self._settling(k):
                 self.holds[k] = (flat_pose(foot_pose[k]) if self.flat_floor else
                                  foothold_pose(foot_pose[k], float(ref.feet_pitch_rad[k])))
-            elif contact and not self.flat_floor and self._down_s[k] < SETTLE_S:
-                self.holds[k] = foothold_pose(foot_pose[k], float(ref.feet_pitch_rad[k]))
             self.contact[k] = contact
             self.corner_active[rows] = contact
-        settle = 0.0 if self.flat_floor else SETTLE_S
-        self.retaken = [k for k in range(self.n_feet)
-                        if self.contact[k] and self._down_s[k] <= settle]
+        self.retaken = [k for k in range(self.n_feet) if self.contact[k] and self._settling(k)]
         return landed
+
+    def _settling(self, k: int) -> bool:
+        """Whether foot ``k``'s hold is (re)taken this tick: at its touchdown, and off a flat
+        floor for ``SETTLE_S`` after it."""
+        return self._down_s[k] == 0.0 or (not self.flat_floor
+                                         and self._down_s[k] < SETTLE_S - 1e-9)
 
     def _not_late(self, k: int, fz_n: float) -> bool:
         """The plan puts foot ``k`` down: whether it is down, or late (its sensor does not
