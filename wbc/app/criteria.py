@@ -125,10 +125,8 @@ CRITERIA: dict[str, Criterion] = {
         "largest distance of a landing from its plan (m; infinite before the first landing)",
         lambda s, log, c: s.get("walking", {}).get("max_landing_error_m", math.inf)),
     "min_distance_m": Criterion(
-        "horizontal distance of the CoM at the end from where it started (m)",
-        lambda s, log, c: float(np.linalg.norm(log["com_world"][-1, :2]
-                                               - log["com_world"][0, :2]))
-        if log["time_s"].size else 0.0),
+        "horizontal distance of the CoM at the end from where it started (m): walked at least",
+        lambda s, log, c: s["com_drift_m"]),
     "max_height_estimate_error_m": Criterion(
         "largest error of the estimated base height against the truth (m): the leg odometry "
         "over ground off the flat floor", _height_estimate_error),
