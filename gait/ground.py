@@ -129,6 +129,7 @@ class GroundOverlay:
         self._swinging = [False, False]  # the plan swings the foot
         self._touched = [True, True]  # the foot touched down since it lifted off
         self._planned = [(0.0, 0.0), (0.0, 0.0)]  # the swing's landing: height, slope
+        self._foothold_of = [(None, (0.0, 0.0))] * 2  # each foot's landing pose, foothold
         self._com_step = None  # (support foot, step index) of the step the CoM blends in
         self._com_from = None  # the CoM offset (m) when that step began
         self._com_last = None  # the CoM offset of the last tick
@@ -145,8 +146,11 @@ class GroundOverlay:
         """Where foot ``foot`` lands next: the ground's height (m) and slope (rad)."""
         if self.terrain is None:  # unknown: at the height of the foot it steps from
             return float(self.stand_z[1 - foot]), 0.0
-        x, y, yaw = (float(v) for v in ref.landing_m[foot])
-        return self.terrain.foothold(x, y, yaw, *self.sole_heel_toe_m)
+        pose = tuple(float(v) for v in ref.landing_m[foot])
+        if pose != self._foothold_of[foot][0]:  # a landing moves rarely: asked once a pose
+            self._foothold_of[foot] = (pose, self.terrain.foothold(*pose,
+                                                                    *self.sole_heel_toe_m))
+        return self._foothold_of[foot][1]
 
     def apply(self, ref: GaitReference) -> GaitReference:
         """``ref`` (changed in place, and returned) on the ground."""
