@@ -215,6 +215,9 @@ class WalkingPatternGenerator:
         self._next_ahead: dict | None = None  # that step, its inputs and its samples' job
         self.steps_prepared_ahead = 0  # step ends that entered the step prepared ahead
         self._next_step_plan: dict | None = None  # the two-step search's plan of the next step
+        # how far (back, forward; m) a changed landing may move along its heading and still
+        # rest on the ground (known terrain: gait.terrain.Terrain.supported_run); None: freely
+        self.landing_run = None
         self.step_changes: list[dict] = []  # each change of a landing point or duration
         self.replans = 0
         self.boundary_failures = 0
@@ -901,6 +904,11 @@ class WalkingPatternGenerator:
         landing_nom = local(ph.landing[swing, :2])
         command = self.command or self._planned
         lo, hi = self._landing_box(side)
+        if self.landing_run is not None:  # kept on the ground the landing's sole rests on
+            back, forward = self.landing_run(ph.landing[swing])
+            cut_lo, cut_hi = max(lo[0], landing_nom[0] - back), min(hi[0], landing_nom[0] + forward)
+            if cut_lo <= cut_hi:
+                lo[0], hi[0] = cut_lo, cut_hi
         first_step = dict(
             q0=local(q_now), p_ss=local(ss_zmp), a=local(ph.zmp_toe + self.shift[0]),
             l_nom=landing_nom,

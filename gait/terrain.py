@@ -212,6 +212,37 @@ class Terrain:
         lift = float(np.max(ground - chord))
         return float(ground[0] + slope * heel_m + lift), math.atan(slope)
 
+    def supported_run(self, x: float, y: float, yaw: float, heel_m: float, toe_m: float,
+                      half_width_m: float, max_m: float = 0.3, step_m: float = 0.005,
+                      gap_m: float = 0.005) -> tuple[float, float]:
+        """How far (m) a sole centred at (x, y), heading ``yaw``, may move back and forward
+        along its heading and still rest on the ground under all of it (no point of its
+        foothold more than ``gap_m`` above the ground there, across its ``half_width_m``):
+        on a tread, to the tread's edges; on a ramp, along it. (0, 0) if it does not rest
+        on the ground where it is."""
+        c, s = math.cos(yaw), math.sin(yaw)
+        along = np.linspace(-heel_m, toe_m, 12)
+
+        def supported(shift: float) -> bool:
+            px, py = x + shift * c, y + shift * s
+            z, pitch = self.foothold(px, py, yaw, heel_m, toe_m)
+            for w in (-half_width_m, 0.0, half_width_m):
+                for d in along:
+                    ground = self.height_at(px + d * c - w * s, py + d * s + w * c)
+                    if z + d * math.tan(pitch) - ground > gap_m:
+                        return False
+            return True
+
+        if not supported(0.0):
+            return 0.0, 0.0
+        reach = []
+        for sign in (-1.0, 1.0):
+            shift = 0.0
+            while shift + step_m <= max_m + 1e-12 and supported(sign * (shift + step_m)):
+                shift += step_m
+            reach.append(shift)
+        return reach[0], reach[1]
+
     def boxes(self) -> list[tuple[str, tuple, tuple, float]]:
         """The terrain as boxes, for a simulator or a viewer to build: (name, centre (m),
         half sizes (m), pitch about y (rad)) each. A block stands on the floor up to its

@@ -185,3 +185,28 @@ def test_on_an_inclined_sole_the_contact_cone_is_the_soles_friction_cone():
         assert not inside(slipping, pitch)
     weight = np.array([0.0, 0.0, 500.0])  # straight up from the ground, world
     assert inside(weight, 10.0) and not inside(weight, 40.0)
+
+
+@pytest.mark.parametrize("x", [0.40, 0.15, 0.47])
+def test_a_soles_supported_run_ends_where_the_sole_would_leave_its_ground(x):
+    """Against a brute force on a 1 mm grid: every shift within the run leaves the whole sole
+    on the ground (no point of it more than 5 mm above the ground), the next 5 mm step beyond
+    does not, or the run is at its 0.3 m cap."""
+    terrain = Terrain(*stairs(0.295, 4, 0.15, 0.25))
+    heel, toe, half = 0.09, 0.13, 0.06
+
+    def rests(shift):
+        z, pitch = terrain.foothold(x + shift, 0.0, 0.0, heel, toe)
+        return all(z + d * math.tan(pitch) - terrain.height_at(x + shift + d, w) <= 0.005
+                   for d in np.linspace(-heel, toe, 45) for w in (-half, 0.0, half))
+
+    back, forward = terrain.supported_run(x, 0.0, 0.0, heel, toe, half)
+    if not rests(0.0):
+        assert (back, forward) == (0.0, 0.0)
+        return
+    for shift in np.arange(-back, forward + 1e-9, 0.001):
+        assert rests(shift), shift
+    for run, sign in ((back, -1.0), (forward, 1.0)):
+        assert run == pytest.approx(0.3) or not rests(sign * (run + 0.005))
+    ramp = Terrain(ramps=(Ramp(0.5, 1.5, 10.0),))
+    assert ramp.supported_run(1.2, 0.0, 0.0, heel, toe, half) == pytest.approx((0.3, 0.3))

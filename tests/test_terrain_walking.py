@@ -153,3 +153,35 @@ def test_terrain_given_to_a_controller_that_assumes_a_flat_floor_is_refused(robo
     terrain = load_scenario("stairs-up").terrain()
     with pytest.raises(ConfigError, match="contact.flat_floor = false"):
         BalanceController(robot, BalanceParams(), None, DT, terrain=terrain)
+
+
+def test_a_changed_landing_stays_within_the_ground_its_sole_rests_on():
+    """The generator's virtual push that moves a step forward by more than 5 cm (its own test,
+    tests/test_gait_generator.py), with the landing allowed 1 cm forward (a tread's edge): the
+    step changes by at most that much along its heading."""
+    import test_gait_generator as tg
+
+    params = PatternParams(total_mass_kg=49.9, foot_mass_kg=1.6, com_height_m=0.743)
+    for run, most in ((None, None), ((0.02, 0.01), 0.01)):
+        gen = WalkingPatternGenerator(params, DT, tg.FEET, np.zeros(2))
+        gen.landing_run = None if run is None else (lambda pose, run=run: run)
+        gen.start(MoveCommand(step_s=0.5, double_support_s=0.1))
+        moment = np.array([200.0 * params.pendulum_height_m, 0.0])
+        for _ in range(4500):
+            gen.step(moment if 3.2 <= gen.time_s < 3.3 else None)
+        forward = max(c["landing_change_m"][0] for c in gen.step_changes)
+        if most is None:
+            assert forward > 0.05  # free: the push moves the step well forward
+        else:
+            assert forward <= most + 1e-6
+
+
+def test_a_push_on_the_stairs_is_caught_without_a_step_across_an_edge():
+    """200 N from behind for 100 ms on the first tread: the step search moved the landing
+    +50 mm onto the next riser's edge and the robot fell, before its changes were kept on the
+    tread the sole rests on."""
+    scenario = apply_overrides(load_scenario("stairs-up"), [
+        "push.force_n=200", "push.start_s=3.4", "push.duration_s=0.1"])
+    result = run_scenario(scenario)
+    assert result.passed, result.summary["criteria"]
+    assert result.summary["walking"]["step_changes"]  # it did change a step, within the tread

@@ -144,6 +144,8 @@ class BalanceController:
         if terrain is not None and params.contact.flat_floor:
             raise ConfigError("terrain given to a controller that assumes a flat floor: set "
                               "contact.flat_floor = false")
+        if terrain is not None:  # a step change keeps the sole on the ground it rests on
+            self.gaits.landing_run = _landing_run(terrain, robot)
         # off the flat floor, the gait's reference put on the footholds (known or learnt)
         self.ground = (None if params.contact.flat_floor and terrain is None
                        else GroundOverlay.from_options(terrain, self.gaits.walking_options,
@@ -348,3 +350,19 @@ class BalanceController:
             self.pendulum.step(solution.m_pend.copy(), self.dt)
             return None
         return solution.m_pend.copy()
+
+
+def _landing_run(terrain: Terrain, robot: RobotModel):
+    """How far a landing may move along its heading on ``terrain`` with ``robot``'s soles
+    (:meth:`gait.terrain.Terrain.supported_run`), asked once a landing pose."""
+    heel, toe = robot.sole_heel_toe_m()
+    half_width = 0.5 * robot.sole_size_m()[1]
+    runs: dict[tuple, tuple[float, float]] = {}
+
+    def run(pose: np.ndarray) -> tuple[float, float]:
+        key = tuple(round(float(v), 6) for v in pose)
+        if key not in runs:
+            runs[key] = terrain.supported_run(*key, heel, toe, half_width)
+        return runs[key]
+
+    return run

@@ -101,6 +101,9 @@ class GaitManager:
         self._flywheel_inertia = tuple(float(i) for i in flywheel_inertia_kgm2)
         self._pendulum, self._feet_standing = pendulum, feet_standing
         self.gait: Gait | None = None
+        # where a walking step's changed landing may go (known terrain; None: the step
+        # limits only): :attr:`gait.generator.WalkingPatternGenerator.landing_run`
+        self.landing_run = None
         self.standing_height_m = math.nan
 
     def reset(self, com_xy: np.ndarray, time_s: float, standing_height_m: float) -> None:
@@ -306,6 +309,7 @@ class GaitManager:
                                        time_s=time_s, planner=self.planner)
         if com_vel_xy is not None and np.any(com_vel_xy):
             gait.displace_pendulum(np.zeros(2), np.asarray(com_vel_xy, float)[:2])
+        gait.landing_run = self.landing_run
         return gait
 
     def _walk_on_target(self, feet: np.ndarray, landed: int, command: MoveCommand
