@@ -216,7 +216,8 @@ class WalkingPatternGenerator:
         self.steps_prepared_ahead = 0  # step ends that entered the step prepared ahead
         self._next_step_plan: dict | None = None  # the two-step search's plan of the next step
         # how far (back, forward; m) a changed landing may move along its heading and still
-        # rest on the ground (known terrain: gait.terrain.Terrain.supported_run); None: freely
+        # rest on the ground, given how far it may move sideways (m): known terrain,
+        # gait.terrain.Terrain.supported_run; None: within the step limits only
         self.landing_run = None
         self.step_changes: list[dict] = []  # each change of a landing point or duration
         self.replans = 0
@@ -905,7 +906,8 @@ class WalkingPatternGenerator:
         command = self.command or self._planned
         lo, hi = self._landing_box(side)
         if self.landing_run is not None:  # kept on the ground the landing's sole rests on
-            back, forward = self.landing_run(ph.landing[swing])
+            lateral = float(max(landing_nom[1] - lo[1], hi[1] - landing_nom[1]))
+            back, forward = self.landing_run(ph.landing[swing], lateral)
             cut_lo, cut_hi = max(lo[0], landing_nom[0] - back), min(hi[0], landing_nom[0] + forward)
             if cut_lo <= cut_hi:
                 lo[0], hi[0] = cut_lo, cut_hi

@@ -164,7 +164,7 @@ def test_a_changed_landing_stays_within_the_ground_its_sole_rests_on():
     params = PatternParams(total_mass_kg=49.9, foot_mass_kg=1.6, com_height_m=0.743)
     for run, most in ((None, None), ((0.02, 0.01), 0.01)):
         gen = WalkingPatternGenerator(params, DT, tg.FEET, np.zeros(2))
-        gen.landing_run = None if run is None else (lambda pose, run=run: run)
+        gen.landing_run = None if run is None else (lambda pose, lateral, run=run: run)
         gen.start(MoveCommand(step_s=0.5, double_support_s=0.1))
         moment = np.array([200.0 * params.pendulum_height_m, 0.0])
         for _ in range(4500):

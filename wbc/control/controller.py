@@ -354,15 +354,20 @@ class BalanceController:
 
 def _landing_run(terrain: Terrain, robot: RobotModel):
     """How far a landing may move along its heading on ``terrain`` with ``robot``'s soles
-    (:meth:`gait.terrain.Terrain.supported_run`), asked once a landing pose."""
+    (:meth:`gait.terrain.Terrain.supported_run`, asked once a landing pose), less what a
+    sideways move of up to ``lateral_m`` moves it along the world's x and y by when it is
+    turned (the terrain's edges run along them)."""
     heel, toe = robot.sole_heel_toe_m()
     half_width = 0.5 * robot.sole_size_m()[1]
     runs: dict[tuple, tuple[float, float]] = {}
 
-    def run(pose: np.ndarray) -> tuple[float, float]:
+    def run(pose: np.ndarray, lateral_m: float) -> tuple[float, float]:
         key = tuple(round(float(v), 6) for v in pose)
         if key not in runs:
             runs[key] = terrain.supported_run(*key, heel, toe, half_width)
-        return runs[key]
+        yaw = key[2]
+        skew = lateral_m * min(abs(math.sin(yaw)), abs(math.cos(yaw)))
+        back, forward = runs[key]
+        return max(back - skew, 0.0), max(forward - skew, 0.0)
 
     return run
