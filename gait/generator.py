@@ -129,6 +129,13 @@ class PatternParams(GaitParams):
             raise ValueError("gait parameter swing_horizontal_window must be (start, end) "
                              "within [0, 1], at least 0.5 apart, got "
                              f"{self.swing_horizontal_window!r}")
+        if not 0.0 < self.step_rise_share <= 1.0:
+            raise ValueError("gait parameter step_rise_share must be within (0, 1], got "
+                             f"{self.step_rise_share!r}")
+        if self.unknown_ground_lift_m > 0.0 and not 0.3 < end < 1.0:
+            raise ValueError("gait parameter unknown_ground_lift_m > 0 needs the swing to come "
+                             "down after its horizontal motion: swing_horizontal_window's end "
+                             f"within (0.3, 1), got {end!r}")
 
 
 def _heading(yaw: float) -> np.ndarray:
@@ -908,7 +915,8 @@ class WalkingPatternGenerator:
         if self.landing_run is not None:  # kept on the ground the landing's sole rests on
             lateral = float(max(landing_nom[1] - lo[1], hi[1] - landing_nom[1]))
             back, forward = self.landing_run(ph.landing[swing], lateral)
-            cut_lo, cut_hi = max(lo[0], landing_nom[0] - back), min(hi[0], landing_nom[0] + forward)
+            cut_lo = max(lo[0], landing_nom[0] - back)
+            cut_hi = min(hi[0], landing_nom[0] + forward)
             if cut_lo <= cut_hi:
                 lo[0], hi[0] = cut_lo, cut_hi
         first_step = dict(

@@ -257,3 +257,17 @@ def test_cli_ablation_directions_are_named_when_bad(capsys):
     assert "--directions '0,north'" in capsys.readouterr().err
     assert main(["ablation", "stand-push", "--directions", "0", "--variants", "wheel"]) == 2
     assert "unknown variants ['wheel']" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("assignment, words", [
+    ("gait.heel_toe_m=-1", "heel_toe_m must be >= 0, got -1.0"),
+    ("gait.swing_horizontal_window=0.6,0.7", "swing_horizontal_window must be (start, end)"),
+    ("gait.step_rise_share=0", "step_rise_share must be within (0, 1], got 0.0"),
+    ("gait.unknown_ground_lift_m=0.03", "swing_horizontal_window's end within (0.3, 1)"),
+])
+def test_bad_walking_generator_settings_are_named_when_the_scenario_loads(assignment, words):
+    """Before the run starts, as the running ones are (a traceback from the generator's
+    construction, before)."""
+    with pytest.raises(ConfigError) as info:
+        apply_overrides(load_scenario("walk-in-place"), [assignment])
+    assert words in str(info.value) and "walk-in-place" in str(info.value)

@@ -188,7 +188,8 @@ def test_the_overlays_settings_come_from_the_gaits_and_are_checked():
                                                 "swing_horizontal_window": (0.0, 0.8)})
     assert overlay.unknown_lift_m == 0.02 and overlay.descent_start == 0.8
     defaults = PatternParams.__dataclass_fields__
-    assert GroundOverlay.from_options(STAIRS, {}).clearance_m == defaults["step_clearance_m"].default
+    clearance = defaults["step_clearance_m"].default
+    assert GroundOverlay.from_options(STAIRS, {}).clearance_m == clearance
     with pytest.raises(ValueError, match="descent_start"):
         GroundOverlay(None, unknown_lift_m=0.03, descent_start=1.0)
     assert math.isclose(GroundOverlay(STAIRS, unknown_lift_m=0.05).unknown_lift_m, 0.0)

@@ -147,6 +147,7 @@ class GaitSchedule:
                 if key in table:
                     raise ConfigError(f"{source}: gait.{key} is a running setting: set "
                                       "gait.mode = 'run' or leave it out")
+            _check_pattern_settings(table, source)
         return cls(command, start_s, stop_s, first_swing, math.radians(min_knee_deg),
                    run_command)
 
@@ -161,6 +162,19 @@ class GaitSchedule:
             return max(abs(run.speed_m_s) * run.support_s,
                        min(run.speed_m_s, run.walk_run_speed_m_s) * run.step_s)
         return abs(self.command.forward_speed_m_s) * self.command.step_s
+
+
+def _check_pattern_settings(table: dict[str, Any], source: str) -> None:
+    """The walking generator's settings in a ``gait`` table, checked as the generator will
+    (a :class:`ConfigError` naming the bad one; robot facts stand in for the robot's)."""
+    keys = set(PatternParams.__dataclass_fields__) - ROBOT_FACTS - {"limits"}
+    settings = {k: tuple(float(x) for x in v) if isinstance(v, (list, tuple)) else v
+                for k, v in table.items() if k in keys}
+    try:
+        PatternParams(total_mass_kg=50.0, foot_mass_kg=1.0, com_height_m=0.7,
+                      **settings).validate()
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{source}: {exc}") from None
 
 
 _LEG_SEGMENTS_M: dict[tuple, tuple[float, float]] = {}

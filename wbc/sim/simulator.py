@@ -29,8 +29,8 @@ from wbc.sim.state_map import StateMap
 from wbc.sim.terrain import add_terrain
 
 __all__ = [
-    "ContactSolver", "ImuNoise", "LoadedRobot", "Simulator", "SoleBush", "load_mujoco_model", "load_robot",
-    "state_map_for",
+    "ContactSolver", "ImuNoise", "LoadedRobot", "Simulator", "SoleBush", "load_mujoco_model",
+    "load_robot", "state_map_for",
 ]
 
 
