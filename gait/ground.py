@@ -28,6 +28,7 @@ import numpy as np
 
 from gait.reference import GaitReference
 from gait.terrain import Terrain
+from gait.trajectories import lift_bump, quintic
 
 __all__ = ["GroundOverlay", "blend"]
 
@@ -49,17 +50,11 @@ the swing."""
 
 
 def blend(s: float, a: float, b: float) -> tuple[float, float, float]:
-    """A quintic step from 0 (``s <= a``) to 1 (``s >= b``), zero slope and curvature at both
-    ends, and its first two derivatives in ``s``."""
-    u = (s - a) / (b - a)
-    if u <= 0.0:
-        return 0.0, 0.0, 0.0
-    if u >= 1.0:
-        return 1.0, 0.0, 0.0
+    """The minimum-jerk step (:func:`gait.trajectories.quintic`) from 0 (``s <= a``) to 1
+    (``s >= b``) and its first two derivatives in ``s``."""
     k = 1.0 / (b - a)
-    return (u**3 * (10.0 - 15.0 * u + 6.0 * u * u),
-            30.0 * u * u * (1.0 - u) ** 2 * k,
-            60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) * k * k)
+    value, rate, curvature = quintic((s - a) * k)
+    return value, rate * k, curvature * k * k
 
 
 class GroundOverlay:
@@ -223,18 +218,13 @@ class GroundOverlay:
         dz = z1 - z0
         foothold = np.array([z0 + dz * b, dz * db * rate, dz * ddb * rate * rate])
         lift = np.zeros(3)
-        if abs(dz) > 1e-3:  # over the step's edge: a lift of its own
-            bump, dbump, ddbump = _bump(s)
-            lift += self.clearance_m * np.array([bump, dbump * rate, ddbump * rate * rate])
+        if abs(dz) > 1e-3:  # over the step's edge: a lift of its own, in the swing's time
+            lift += lift_bump(self.clearance_m, 1.0 / rate, s / rate)
         if self.unknown_lift_m > 0.0:  # up early, down only after the horizontal motion
-            up = np.array(blend(s, 0.0, UNKNOWN_LIFT_RISE))
-            down = np.array(blend(s, self.descent_start, 1.0))  # descent_start < 1 here
-            lift += self.unknown_lift_m * (up - down) * (1.0, rate, rate * rate)
+            up = blend(s, 0.0, UNKNOWN_LIFT_RISE)
+            down = blend(s, self.descent_start, 1.0)  # descent_start < 1 here
+            h = self.unknown_lift_m
+            lift += (h * (up[0] - down[0]), h * (up[1] - down[1]) * rate,
+                     h * (up[2] - down[2]) * rate * rate)
         return foothold, lift, b
 
-
-def _bump(s: float) -> tuple[float, float, float]:
-    """``64 s^3 (1-s)^3`` (1 mid-swing, flat at both ends) and its derivatives in s."""
-    u = 1.0 - s
-    return (64.0 * s**3 * u**3, 192.0 * s * s * u * u * (u - s),
-            384.0 * s * u * (u * u - 3.0 * s * u + s * s))

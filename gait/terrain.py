@@ -185,18 +185,6 @@ class Terrain:
                 z = max(z, ramp.height_at(x))
         return z
 
-    def slope_at(self, x: float, y: float) -> float:
-        """The ground's pitch under (x, y) (rad, positive rising along +x): a ramp's angle
-        where a ramp is the highest surface, else 0."""
-        z, pitch = self.floor_m, 0.0
-        for block in self.blocks:
-            if block.covers(x, y) and block.top_m >= z:
-                z, pitch = block.top_m, 0.0
-        for ramp in self.ramps:
-            if ramp.covers(x, y) and ramp.height_at(x) >= z - 1e-12:
-                z, pitch = ramp.height_at(x), math.radians(ramp.angle_deg)
-        return pitch
-
     def foothold(self, x: float, y: float, yaw: float, heel_m: float, toe_m: float,
                  samples: int = 12) -> tuple[float, float]:
         """Where a sole centred at (x, y) (m), heading ``yaw`` (rad), reaching ``heel_m``
@@ -283,8 +271,8 @@ class Terrain:
         if not isinstance(known, bool):
             raise ValueError(f"terrain.known={known!r}: expected true or false")
         floor = _number("terrain", "floor_m", table.get("floor_m", 0.0))
-        blocks = [_make(Block, "block", b) for b in _tables(table, "blocks")]
-        ramps = [_make(Ramp, "ramp", r) for r in _tables(table, "ramps")]
+        blocks = [_call(Block, "block", b) for b in _tables(table, "blocks")]
+        ramps = [_call(Ramp, "ramp", r) for r in _tables(table, "ramps")]
         if "stairs" in table:
             floor_s, flight = _call(stairs, "stairs", table["stairs"])
             floor, blocks = min(floor, floor_s), blocks + flight
@@ -307,21 +295,11 @@ def _tables(table: dict, key: str) -> list[dict]:
     return items
 
 
-def _make(cls, label: str, args: dict):
-    valid = {f.name for f in fields(cls)}
-    unknown = sorted(set(args) - valid)
-    if unknown:
-        raise ValueError(f"unknown {label} keys {unknown}; valid: {sorted(valid)}")
-    try:
-        return cls(**args)
-    except TypeError as exc:
-        raise ValueError(f"{label} {args!r}: {exc}") from None
-
-
 def _call(function, label: str, args: Any):
+    """``function(**args)`` (a builder, or a dataclass), its unknown and mistyped arguments
+    raised as a ValueError naming them."""
     if not isinstance(args, dict):
         raise ValueError(f"terrain.{label}: expected a table, got {args!r}")
-
     valid = set(inspect.signature(function).parameters)
     unknown = sorted(set(args) - valid)
     if unknown:

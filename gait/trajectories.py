@@ -32,8 +32,11 @@ def quintic(s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     derivatives (with respect to s): zero slope and curvature at both ends.
 
     The rest-to-rest case of :func:`quintic_coefficients`; used by :func:`swing_foot` (the
-    tests' reference swing), not by the generator."""
-    s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
+    tests' reference swing) and :mod:`gait.ground`'s height blends, not by the generator."""
+    if isinstance(s, float):  # one value (the ground overlay's, every tick): no arrays
+        s = min(max(s, 0.0), 1.0)
+    else:
+        s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
     b = s**3 * (10 - 15 * s + 6 * s**2)
     db = 30 * s**2 * (1 - s) ** 2
     ddb = 60 * s * (1 - s) * (1 - 2 * s)
@@ -133,7 +136,10 @@ def lift_bump(height_m: float, duration_s: float, t_s: np.ndarray
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The swing foot's lift ``h 64 s^3 (1 - s)^3``, s = t / T, and its first two time
     derivatives: peak ``h`` mid-swing, zero value, velocity and acceleration at both ends."""
-    s = np.clip(np.asarray(t_s, float) / duration_s, 0.0, 1.0)
+    if isinstance(t_s, float):  # one time (the ground overlay's, every tick): no arrays
+        s = min(max(t_s / duration_s, 0.0), 1.0)
+    else:
+        s = np.clip(np.asarray(t_s, float) / duration_s, 0.0, 1.0)
     u = 1.0 - s
     pos = 64.0 * height_m * s**3 * u**3
     vel = 64.0 * height_m * 3.0 * s**2 * u**2 * (u - s) / duration_s

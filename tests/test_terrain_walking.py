@@ -15,7 +15,7 @@ from gait.step_plan import MoveCommand
 from wbc.app.runner import run_scenario
 from wbc.app.scenario import apply_overrides, load_scenario
 from wbc.control.measurement import ForceTorque
-from wbc.control.supervisors.touchdown import SETTLE_S, Touchdown
+from wbc.control.supervisors.touchdown import Touchdown
 
 DT = 0.001
 PARAMS = PatternParams(total_mass_kg=49.9, foot_mass_kg=1.6, com_height_m=0.743)
@@ -70,7 +70,8 @@ def uneven(spec, robot):
     sim, ctrl = balance_loop(spec, robot, ticks=5)
     td = ctrl.touchdown
     ctrl.touchdown = Touchdown(td.n_feet, td.corner_rows, td.dt, td.touchdown_force_n,
-                               td.touchdown_height_m, td.late_touchdown_max_s, flat_floor=False)
+                               td.touchdown_height_m, td.late_touchdown_max_s, flat_floor=False,
+                               settle_s=0.03)
     ctrl.touchdown.reset(list(td.holds))
     ctrl.touchdown.contact[1] = False
     ref = replace(ctrl.gait.reference(), contact=np.array([True, True]))
@@ -82,14 +83,15 @@ def test_off_a_flat_floor_a_landed_foot_is_held_where_it_settles_then_stays(unev
     loaded = replace(meas, ft_right=ForceTorque(np.array([0.0, 0.0, 150.0]), np.zeros(3)))
     pose = [p.copy() for p in ctrl.dynamics.foot_pose]
     td = ctrl.touchdown
-    for tick in range(round(2 * SETTLE_S / DT)):
+    settle_s = td.settle_s
+    for tick in range(round(2 * settle_s / DT)):
         pose[1].translation = pose[1].translation + np.array([0.0, 0.0, -0.001])  # sinking
         td.update(ref, loaded, pose)
         held = td.holds[1].translation[2]
-        if tick * DT <= SETTLE_S - 1e-9:  # followed while it settles, at its height (not 0)
+        if tick * DT <= settle_s - 1e-9:  # followed while it settles, at its height (not 0)
             assert held == pytest.approx(pose[1].translation[2]) and 1 in td.retaken
         else:  # then held where it settled
-            assert held == pytest.approx(pose[1].translation[2] + (tick - SETTLE_S / DT) * 0.001,
+            assert held == pytest.approx(pose[1].translation[2] + (tick - settle_s / DT) * 0.001,
                                          abs=1.5e-3) and 1 not in td.retaken
     assert held < -0.02
 

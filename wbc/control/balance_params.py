@@ -112,8 +112,9 @@ class EstimatorParams(_Section):
             one accepted used, for at most this many ticks in a row (a real change that
             fast is then taken).
         touchdown_settle_s: a landing foot is followed, not held, this long after its
-            touchdown while another foot holds the base (s): longer where soles land on
-            edges and corners and settle over tens of milliseconds (rough ground).
+            touchdown while another foot holds the base (s), and off a flat floor the
+            touchdown's hold follows it as long: longer where soles land on edges and
+            corners and settle over tens of milliseconds (rough ground).
     """
 
     table: ClassVar[str] = "estimator"

@@ -140,7 +140,8 @@ class BalanceController:
         supervisors = params.supervisors
         self.touchdown = Touchdown.from_params(supervisors, len(robot.feet),
                                                self.dynamics.corner_rows, control_period_s,
-                                               params.contact.flat_floor)
+                                               params.contact.flat_floor,
+                                               params.estimator.touchdown_settle_s)
         if terrain is not None and params.contact.flat_floor:
             raise ConfigError("terrain given to a controller that assumes a flat floor: set "
                               "contact.flat_floor = false")

@@ -14,10 +14,7 @@ from wbc.control.balance_params import SupervisorParams
 from wbc.control.measurement import Measurement
 from wbc.control.small_math import pitch_rotation, yaw_of, yaw_rotation
 
-__all__ = ["SETTLE_S", "Touchdown", "flat_pose", "foothold_pose"]
-
-SETTLE_S = 0.03
-"""Off a flat floor, how long after its touchdown a foot's hold follows the foot (s)."""
+__all__ = ["Touchdown", "flat_pose", "foothold_pose"]
 
 
 def flat_pose(pose: pin.SE3) -> pin.SE3:
@@ -41,8 +38,9 @@ class Touchdown:
     its sensor feels nothing is late, and keeps swinging down (the feet task's target goes on
     below the planned landing) until it is loaded, for ``late_touchdown_max_s`` at most.
     On a flat floor (``flat_floor``) a landed foot is held at height 0, level; off it, where
-    it is, turned to the gait's planned slope, taken again every tick for ``SETTLE_S`` after
-    the touchdown while the sole settles onto the ground (a sole that lands on an edge or a
+    it is, turned to the gait's planned slope, taken again every tick for ``settle_s`` after
+    the touchdown while the sole settles onto the ground (the estimator follows it as long:
+    ``estimator.touchdown_settle_s``) (a sole that lands on an edge or a
     corner first sinks a centimetre or more).
 
     Attributes:
@@ -54,8 +52,9 @@ class Touchdown:
 
     def __init__(self, n_feet: int, corner_rows: list[slice], dt_s: float,
                  touchdown_force_n: float, touchdown_height_m: float,
-                 late_touchdown_max_s: float, flat_floor: bool = True):
-        self.flat_floor = flat_floor
+                 late_touchdown_max_s: float, flat_floor: bool = True,
+                 settle_s: float = 0.02):
+        self.flat_floor, self.settle_s = flat_floor, settle_s
         self.n_feet, self.corner_rows, self.dt = n_feet, corner_rows, dt_s
         self.touchdown_force_n = touchdown_force_n
         self.touchdown_height_m = touchdown_height_m
@@ -65,10 +64,11 @@ class Touchdown:
 
     @classmethod
     def from_params(cls, params: SupervisorParams, n_feet: int, corner_rows: list[slice],
-                    dt_s: float, flat_floor: bool = True) -> Touchdown:
-        """From the supervisors' settings (and the contact's ``flat_floor``)."""
+                    dt_s: float, flat_floor: bool = True, settle_s: float = 0.02) -> Touchdown:
+        """From the supervisors' settings (and the contact's ``flat_floor``, the
+        estimator's ``touchdown_settle_s``)."""
         return cls(n_feet, corner_rows, dt_s, params.touchdown_force_n,
-                   params.touchdown_height_m, params.late_touchdown_max_s, flat_floor)
+                   params.touchdown_height_m, params.late_touchdown_max_s, flat_floor, settle_s)
 
     def reset(self, holds: list[pin.SE3]) -> None:
         """Both feet down, held at ``holds``."""
@@ -107,14 +107,15 @@ class Touchdown:
                                  foothold_pose(foot_pose[k], float(ref.feet_pitch_rad[k])))
             self.contact[k] = contact
             self.corner_active[rows] = contact
-        self.retaken = [k for k in range(self.n_feet) if self.contact[k] and self._settling(k)]
+        self.retaken = landed if self.flat_floor else [
+            k for k in range(self.n_feet) if self.contact[k] and self._settling(k)]
         return landed
 
     def _settling(self, k: int) -> bool:
         """Whether foot ``k``'s hold is (re)taken this tick: at its touchdown, and off a flat
-        floor for ``SETTLE_S`` after it."""
+        floor for ``settle_s`` after it."""
         return self._down_s[k] == 0.0 or (not self.flat_floor
-                                         and self._down_s[k] < SETTLE_S - 1e-9)
+                                         and self._down_s[k] < self.settle_s - 1e-9)
 
     def _not_late(self, k: int, fz_n: float) -> bool:
         """The plan puts foot ``k`` down: whether it is down, or late (its sensor does not
